@@ -1,0 +1,37 @@
+# Two commands do all the set-up on a fresh Debian machine:
+#   make demo   venv + package + lavapipe (when missing), then the demo gallery into out/
+#   make test   the same set-up, then the test suite
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup vulkan demo test bench lint clean
+
+setup: $(STAMP) vulkan
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+vulkan:
+	@bash scripts/ensure_vulkan.sh
+
+demo: setup
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m demos.gallery --out out
+
+test: setup
+	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
+
+bench: setup
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m pytest -m slow
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.cli bench --out out/bench
+
+lint: setup
+	$(PY) -m ruff check gpu_shading tests demos
+	$(PY) -m ruff format --check gpu_shading tests demos
+
+clean:
+	rm -rf $(VENV) out build dist *.egg-info

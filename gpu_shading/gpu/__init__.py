@@ -1,0 +1,1 @@
+"""GPU plumbing shared by both GPU backends: adapter choice, WGSL loading, packing."""

@@ -1,0 +1,177 @@
+"""One place that picks the wgpu adapter and creates the device.
+
+``GPU_SHADING_ADAPTER`` selects the adapter:
+
+* ``cpu``  -- a CPU (software) Vulkan adapter, i.e. Mesa's lavapipe. Tests use this so
+  that results do not depend on the machine.
+* ``gpu``  -- a hardware adapter (discrete preferred, then integrated).
+* ``auto`` -- (default) a hardware adapter when there is one, otherwise lavapipe.
+
+The device is created once per process and per adapter choice and then reused, so that
+pipelines and buffers cached against it stay valid.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from dataclasses import dataclass
+
+import wgpu
+
+from ..errors import DeviceError
+
+#: The features this project uses when the adapter offers them.
+WANTED_FEATURES = (
+    "shader-int64",
+    "shader-int64-atomic-min-max",
+    "shader-f64",
+    "timestamp-query",
+    "timestamp-query-inside-passes",
+    "timestamp-query-inside-encoders",
+    "primitive-index",
+    "float32-blendable",
+)
+
+#: The features ``gpu-shading info`` reports.
+REPORTED_FEATURES = ("shader-int64-atomic-min-max", "shader-f64", "timestamp-query")
+
+REPORTED_LIMITS = (
+    "max-texture-dimension-2d",
+    "max-storage-buffer-binding-size",
+    "max-buffer-size",
+    "max-compute-workgroup-size-x",
+    "max-compute-invocations-per-workgroup",
+    "max-compute-workgroups-per-dimension",
+    "max-inter-stage-shader-variables",
+)
+
+INSTALL_HINT = (
+    "no usable wgpu adapter was found. On Debian/Ubuntu install the Vulkan loader and "
+    "Mesa's software driver (lavapipe): `sudo apt-get install libvulkan1 "
+    "mesa-vulkan-drivers` (or run `make test`, which does it as root)."
+)
+
+
+@dataclass(frozen=True)
+class Gpu:
+    """The chosen adapter and its device, with what it offers."""
+
+    adapter: wgpu.GPUAdapter
+    device: wgpu.GPUDevice
+    features: frozenset[str]
+    limits: dict
+    info: dict
+
+    def has(self, feature: str) -> bool:
+        return feature in self.features
+
+    @property
+    def is_software(self) -> bool:
+        return self.info.get("adapter_type") == "CPU"
+
+
+def adapter_choice() -> str:
+    choice = os.environ.get("GPU_SHADING_ADAPTER", "auto").strip().lower() or "auto"
+    if choice not in ("cpu", "gpu", "auto"):
+        raise DeviceError(
+            f"GPU_SHADING_ADAPTER={choice!r}: must be one of 'cpu', 'gpu', 'auto'"
+        )
+    return choice
+
+
+def _enumerate() -> list:
+    try:
+        # Only Vulkan: lavapipe and every hardware driver we target speak it, and the
+        # GL backend's probing prints EGL noise on headless machines.
+        from wgpu.backends.wgpu_native.extras import set_instance_extras
+
+        set_instance_extras(backends=["Vulkan"])
+    except Exception:  # instance already created, or not the wgpu-native backend
+        pass
+    try:
+        return list(wgpu.gpu.enumerate_adapters_sync())
+    except Exception as exc:  # the loader itself is missing
+        raise DeviceError(f"{INSTALL_HINT} ({exc})") from None
+
+
+def _pick(adapters: list, choice: str):
+    def kind(a) -> str:
+        return a.info.get("adapter_type", "")
+
+    software = [a for a in adapters if kind(a) == "CPU"]
+    rank = {"DiscreteGPU": 0, "IntegratedGPU": 1, "VirtualGPU": 2}
+    hardware = sorted(
+        (a for a in adapters if kind(a) in rank), key=lambda a: rank[kind(a)]
+    )
+    if choice == "cpu":
+        pool = software
+    elif choice == "gpu":
+        pool = hardware
+    else:
+        pool = hardware + software
+    if not pool:
+        found = ", ".join(f"{a.info['device']} ({kind(a)})" for a in adapters) or "none"
+        want = {"cpu": "a CPU (lavapipe)", "gpu": "a hardware", "auto": "any"}[choice]
+        raise DeviceError(
+            f"GPU_SHADING_ADAPTER={choice}: {want} adapter is needed, found: {found}. "
+            + (INSTALL_HINT if choice != "gpu" else "Use GPU_SHADING_ADAPTER=cpu.")
+        )
+    return pool[0]
+
+
+@functools.lru_cache(maxsize=None)
+def _gpu_for(choice: str) -> Gpu:
+    adapter = _pick(_enumerate(), choice)
+    features = [f for f in WANTED_FEATURES if f in adapter.features]
+    limits = dict(adapter.limits)
+    # Ask for the adapter's own limits where we need big buffers and textures.
+    required = {
+        k: limits[k]
+        for k in (
+            "max-storage-buffer-binding-size",
+            "max-buffer-size",
+            "max-texture-dimension-2d",
+            "max-compute-workgroup-size-x",
+            "max-compute-invocations-per-workgroup",
+            "max-storage-buffers-per-shader-stage",
+            "max-inter-stage-shader-variables",
+        )
+        if k in limits
+    }
+    device = adapter.request_device_sync(
+        required_features=features, required_limits=required
+    )
+    return Gpu(
+        adapter=adapter,
+        device=device,
+        features=frozenset(features),
+        limits=limits,
+        info=dict(adapter.info),
+    )
+
+
+def get_gpu() -> Gpu:
+    """The process-wide adapter and device for ``GPU_SHADING_ADAPTER``."""
+    return _gpu_for(adapter_choice())
+
+
+def describe(gpu: Gpu | None = None) -> str:
+    """Human-readable adapter report (what ``gpu-shading info`` prints)."""
+    gpu = gpu or get_gpu()
+    info = gpu.info
+    lines = [
+        f"adapter:  {info.get('device', '?')}",
+        f"type:     {info.get('adapter_type', '?')}",
+        f"backend:  {info.get('backend_type', '?')}",
+        f"driver:   {info.get('description', '?')}",
+        f"vendor:   {info.get('vendor', '?')} (id {info.get('vendor_id', '?')})",
+        "features:",
+    ]
+    for f in REPORTED_FEATURES:
+        lines.append(f"  {f:32s} {'yes' if f in gpu.adapter.features else 'no'}")
+    lines.append("limits:")
+    for k in REPORTED_LIMITS:
+        if k in gpu.limits:
+            lines.append(f"  {k:40s} {gpu.limits[k]}")
+    return "\n".join(lines)
