@@ -1,7 +1,52 @@
-"""gpu-shading: the local illumination chapter on wgpu, checked against a float64 oracle."""
+"""gpu-shading: the local illumination chapter on wgpu, checked against a float64 oracle.
 
+>>> import gpu_shading
+>>> scene = gpu_shading.load_scene("demos/scenes/spheres.toml")   # doctest: +SKIP
+>>> result = gpu_shading.render(scene, backend="reference")       # doctest: +SKIP
+>>> result.image.shape, result.image.dtype                         # doctest: +SKIP
+((512, 512, 3), dtype('uint8'))
+"""
+
+from .api import available_backends, render
 from .errors import DeviceError, MeshError, SceneError
+from .scene import (
+    AmbientLight,
+    Camera,
+    DirectionalLight,
+    Material,
+    MeshSpec,
+    Object,
+    Output,
+    PointLight,
+    Scene,
+    Shading,
+    SpotLight,
+    load_scene,
+    make_transform,
+    scene_from_dict,
+)
 
 __version__ = "0.1.0"
 
-__all__ = ["DeviceError", "MeshError", "SceneError", "__version__"]
+__all__ = [
+    "AmbientLight",
+    "Camera",
+    "DeviceError",
+    "DirectionalLight",
+    "Material",
+    "MeshError",
+    "MeshSpec",
+    "Object",
+    "Output",
+    "PointLight",
+    "Scene",
+    "SceneError",
+    "Shading",
+    "SpotLight",
+    "available_backends",
+    "load_scene",
+    "make_transform",
+    "render",
+    "scene_from_dict",
+    "__version__",
+]

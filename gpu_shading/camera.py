@@ -1,0 +1,53 @@
+"""Camera matrices (float64), named destination-from-source.
+
+WebGPU conventions: right-handed view space looking down -z, clip-space depth in
+[0, w] (NDC z in [0, 1]), NDC y up. All backends receive these matrices as input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .scene import Camera
+
+
+def view_from_world(cam: Camera) -> np.ndarray:
+    """Look-at matrix ``float64 [4, 4]``."""
+    eye = np.asarray(cam.eye, dtype=np.float64)
+    f = np.asarray(cam.target, dtype=np.float64) - eye
+    f /= np.linalg.norm(f)
+    s = np.cross(f, cam.up)
+    s /= np.linalg.norm(s)
+    u = np.cross(s, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m
+
+
+def clip_from_view(cam: Camera, aspect: float) -> np.ndarray:
+    """Projection ``float64 [4, 4]`` mapping view depth [-near, -far] to z_ndc [0, 1]."""
+    n, f = cam.near, cam.far
+    m = np.zeros((4, 4))
+    if cam.projection == "perspective":
+        t = 1.0 / np.tan(np.radians(cam.fov_deg) / 2.0)
+        m[0, 0], m[1, 1] = t / aspect, t
+        m[2, 2], m[2, 3] = f / (n - f), n * f / (n - f)
+        m[3, 2] = -1.0
+    else:
+        h = cam.height
+        m[0, 0], m[1, 1] = 2.0 / (h * aspect), 2.0 / h
+        m[2, 2], m[2, 3] = 1.0 / (n - f), n / (n - f)
+        m[3, 3] = 1.0
+    return m
+
+
+def clip_from_world(cam: Camera, width: int, height: int) -> np.ndarray:
+    return clip_from_view(cam, width / height) @ view_from_world(cam)
+
+
+def view_direction(cam: Camera) -> np.ndarray:
+    """Unit vector from the target towards the eye: V for an orthographic camera,
+    whose viewer is at infinity."""
+    v = np.subtract(cam.eye, cam.target).astype(np.float64)
+    return v / np.linalg.norm(v)

@@ -1,0 +1,362 @@
+"""Meshes: loading (trimesh or primitives), vertex normals, crease splitting, and the
+world-space draw data every backend renders.
+
+Vertex normals (lecture 6.4) are weighted averages of the adjacent face normals,
+normalised: ``N_v = normalize(sum_f w_f N_f)`` with ``w_f`` = 1 (``uniform``), the face
+area (``area``) or the face's interior angle at the vertex (``angle``). With a crease
+angle below 180 degrees, a corner only averages the faces whose normals lie within that
+angle of its own face's normal, and vertices are split where corners disagree, so feature
+lines keep distinct normals on either side.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import MeshError
+from .scene import Material, MeshSpec, Object, Scene
+
+#: A normal shorter than this is treated as undefined (zero).
+NORMAL_EPS = 1e-20
+
+
+@dataclass(frozen=True)
+class MeshData:
+    """Model-space triangles.
+
+    positions: float64 [n_vertices, 3]; faces: int64 [n_faces, 3];
+    normals: float64 [n_vertices, 3] or None; colors: float64 [n_vertices, 3] or None.
+    """
+
+    positions: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray | None = None
+    colors: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class DrawData:
+    """All objects of a scene in world space, concatenated. Shared input of every
+    backend (the oracle in float64; the GPU backends cast to float32).
+
+    positions: float64 [N, 3]; normals: float64 [N, 3] (unit, or zero where undefined);
+    colors: float64 [N, 3] (vertex colours, ones when the mesh has none);
+    vertex_material: int32 [N]; faces: int64 [M, 3] (global vertex indices);
+    face_material: int32 [M]; face_normals: float64 [M, 3] (unit geometric normals from
+    the winding, zero for degenerate faces); materials: one per object.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    colors: np.ndarray
+    vertex_material: np.ndarray
+    faces: np.ndarray
+    face_material: np.ndarray
+    face_normals: np.ndarray
+    materials: tuple[Material, ...]
+
+    @property
+    def n_faces(self) -> int:
+        return int(self.faces.shape[0])
+
+
+def _normalize_rows(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > NORMAL_EPS, v / np.where(n > NORMAL_EPS, n, 1.0), 0.0)
+
+
+def face_normals(positions: np.ndarray, faces: np.ndarray):
+    """Unit face normals ``float64 [M, 3]`` (zero for degenerate faces) and the
+    unnormalised cross products (length = twice the area)."""
+    if len(faces) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    p = positions[faces]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    return _normalize_rows(cross), cross
+
+
+def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Interior angle of each face at each of its corners: float64 [M, 3]."""
+    p = positions[faces]
+    out = np.zeros(faces.shape)
+    for k in range(3):
+        a = _normalize_rows(p[:, (k + 1) % 3] - p[:, k])
+        b = _normalize_rows(p[:, (k + 2) % 3] - p[:, k])
+        out[:, k] = np.arccos(np.clip(np.sum(a * b, axis=1), -1.0, 1.0))
+    return out
+
+
+def vertex_normals(
+    positions: np.ndarray,
+    faces: np.ndarray,
+    weighting: str = "area",
+    crease_deg: float = 180.0,
+):
+    """Vertex normals by weighted averaging, with optional crease splitting.
+
+    Returns ``(positions, faces, normals, source_vertex)``: when a crease splits
+    vertices, new vertices are appended and ``source_vertex`` (int64 [n_out]) maps each
+    output vertex to its input vertex (use it to carry colours along).
+    A vertex whose adjacent normals cancel takes its corner's face normal.
+    """
+    n_v = len(positions)
+    fn, cross = face_normals(positions, faces)
+    if weighting == "area":
+        w = np.repeat(np.linalg.norm(cross, axis=1)[:, None] * 0.5, 3, axis=1)
+    elif weighting == "angle":
+        w = _corner_angles(positions, faces)
+    else:
+        w = np.ones(faces.shape)
+    corner_face = np.repeat(np.arange(len(faces)), 3)
+    corner_vertex = faces.ravel()
+    corner_w = w.ravel()
+
+    if crease_deg >= 180.0 or len(faces) == 0:
+        acc = np.zeros((n_v, 3))
+        np.add.at(acc, corner_vertex, fn[corner_face] * corner_w[:, None])
+        normals = _normalize_rows(acc)
+        # Adjacent normals cancelled (or only degenerate faces): use a face normal.
+        bad = np.linalg.norm(normals, axis=1) == 0
+        if bad.any():
+            fallback = np.zeros((n_v, 3))
+            fallback[corner_vertex[::-1]] = fn[corner_face[::-1]]  # first corner wins
+            normals[bad] = fallback[bad]
+        return positions, faces, normals, np.arange(n_v)
+
+    # Per-corner averaging: corner c = (face f, vertex v) sums the faces g around v
+    # whose normal is within the crease angle of N_f.
+    cos_crease = np.cos(np.radians(crease_deg))
+    order = np.argsort(corner_vertex, kind="stable")
+    sorted_v = corner_vertex[order]
+    starts = np.searchsorted(sorted_v, np.arange(n_v))
+    ends = np.searchsorted(sorted_v, np.arange(n_v), side="right")
+    deg = (ends - starts)[corner_vertex]  # for each corner, the degree of its vertex
+    pair_c = np.repeat(np.arange(len(corner_vertex)), deg)
+    offs = np.arange(len(pair_c)) - np.repeat(np.cumsum(deg) - deg, deg)
+    pair_other = order[np.repeat(starts[corner_vertex], deg) + offs]
+    nf = fn[corner_face[pair_c]]
+    ng = fn[corner_face[pair_other]]
+    keep = (np.sum(nf * ng, axis=1) >= cos_crease - 1e-12) | (pair_c == pair_other)
+    acc = np.zeros((len(corner_vertex), 3))
+    np.add.at(acc, pair_c[keep], ng[keep] * corner_w[pair_other[keep], None])
+    cn = _normalize_rows(acc)
+    bad = np.linalg.norm(cn, axis=1) == 0
+    cn[bad] = fn[corner_face[bad]]
+    # Merge corners of the same vertex whose normals agree (to ~1e-9).
+    key = np.concatenate(
+        [corner_vertex[:, None].astype(np.float64), np.round(cn * 1e9)], axis=1
+    )
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    src = corner_vertex[first]
+    return positions[src], inverse.reshape(-1, 3).astype(np.int64), cn[first], src
+
+
+# ------------------------------------------------------------------------ loading
+
+
+def _primitive(spec: MeshSpec):
+    import trimesh.creation as tc
+
+    g = spec.get
+    kind = spec.kind
+    if kind == "icosphere":
+        m = tc.icosphere(subdivisions=g("subdivisions"), radius=g("radius"))
+    elif kind == "uv_sphere":
+        m = tc.uv_sphere(radius=g("radius"), count=[g("rings") + 1, g("segments") + 1])
+    elif kind == "torus":
+        m = tc.torus(
+            major_radius=g("major_radius"),
+            minor_radius=g("minor_radius"),
+            major_sections=g("major_sections"),
+            minor_sections=g("minor_sections"),
+        )
+    elif kind == "box":
+        m = tc.box(extents=g("extents"))
+    elif kind == "cylinder":
+        m = tc.cylinder(radius=g("radius"), height=g("height"), sections=g("sections"))
+    elif kind == "plane":
+        return _plane(g("size"), g("subdivisions"))
+    else:  # pragma: no cover - guarded by scene validation
+        raise MeshError(f"unknown primitive {kind!r}")
+    return MeshData(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
+
+
+def _plane(size, n: int) -> MeshData:
+    """A grid of ``n x n`` quads in the z = 0 plane, facing +z."""
+    xs = np.linspace(-size[0] / 2, size[0] / 2, n + 1)
+    ys = np.linspace(-size[1] / 2, size[1] / 2, n + 1)
+    gx, gy = np.meshgrid(xs, ys)
+    pos = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    v00 = (i * (n + 1) + j).ravel()
+    v01, v10, v11 = v00 + 1, v00 + n + 1, v00 + n + 2
+    faces = np.concatenate([np.stack([v00, v01, v11], 1), np.stack([v00, v11, v10], 1)])
+    return MeshData(
+        pos, faces.astype(np.int64), np.tile([0.0, 0.0, 1.0], (len(pos), 1))
+    )
+
+
+def _load_file(spec: MeshSpec, base_dir: str, where: str) -> MeshData:
+    import trimesh
+
+    path = Path(spec.get("file"))
+    if not path.is_absolute():
+        path = Path(base_dir) / path
+    if not path.is_file():
+        raise MeshError(f"{where}.mesh.file = {str(path)!r}: no such file")
+    try:
+        m = trimesh.load(str(path), force="mesh", process=False)
+    except Exception as exc:
+        raise MeshError(
+            f"{where}.mesh.file = {str(path)!r}: trimesh cannot load it "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
+    pos = np.asarray(m.vertices, np.float64)
+    faces = np.asarray(m.faces, np.int64).reshape(-1, 3)
+    normals = None
+    if "vertex_normals" in m._cache or getattr(m, "_vertex_normals", None) is not None:
+        normals = np.asarray(m.vertex_normals, np.float64)
+    colors = None
+    vis = getattr(m, "visual", None)
+    if vis is not None and getattr(vis, "kind", None) == "vertex":
+        colors = np.asarray(vis.vertex_colors, np.float64)[:, :3] / 255.0
+    return MeshData(pos, faces, normals, colors)
+
+
+def _inline(spec: MeshSpec, where: str) -> MeshData:
+    def arr(key, cols, dtype):
+        raw = spec.get(key)
+        if raw is None:
+            return None
+        try:
+            a = np.array(raw, dtype=dtype)
+        except (ValueError, TypeError):
+            raise MeshError(
+                f"{where}.mesh.{key}: must be a list of [{cols} numbers] rows"
+            ) from None
+        if a.size == 0:
+            return a.reshape(0, cols)
+        if a.ndim == 1 and a.size % cols == 0:
+            a = a.reshape(-1, cols)
+        if a.ndim != 2 or a.shape[1] != cols:
+            raise MeshError(
+                f"{where}.mesh.{key}: must have {cols} values per row, got "
+                f"shape {a.shape}"
+            )
+        return a
+
+    pos = arr("positions", 3, np.float64)
+    idx = arr("indices", 3, np.float64)
+    if idx is not None and np.any(idx != np.round(idx)):
+        i = int(np.argwhere(idx != np.round(idx))[0][0])
+        raise MeshError(f"{where}.mesh.indices[{i}] = {idx[i].tolist()}: not integers")
+    return MeshData(
+        pos if pos is not None else np.zeros((0, 3)),
+        (idx if idx is not None else np.zeros((0, 3))).astype(np.int64),
+        arr("normals", 3, np.float64),
+        arr("colors", 3, np.float64),
+    )
+
+
+def load_mesh(spec: MeshSpec, base_dir: str = ".", where: str = "mesh") -> MeshData:
+    """Load an object's mesh and validate it (names the first bad index)."""
+    if spec.kind == "file":
+        m = _load_file(spec, base_dir, where)
+    elif spec.kind == "triangles":
+        m = _inline(spec, where)
+    else:
+        m = _primitive(spec)
+    validate_mesh(m, where)
+    return m
+
+
+def validate_mesh(m: MeshData, where: str = "mesh") -> None:
+    """Reject NaN/Inf coordinates, out-of-range indices and mis-sized attributes."""
+    n = len(m.positions)
+    bad = ~np.isfinite(m.positions).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise MeshError(
+            f"{where}: positions[{i}] = {m.positions[i].tolist()}: not finite"
+        )
+    if len(m.faces):
+        out = (m.faces < 0) | (m.faces >= n)
+        if out.any():
+            f = int(np.argmax(out.any(axis=1)))
+            raise MeshError(
+                f"{where}: faces[{f}] = {m.faces[f].tolist()}: index out of "
+                f"range for {n} vertices"
+            )
+    for name in ("normals", "colors"):
+        a = getattr(m, name)
+        if a is None:
+            continue
+        if len(a) != n:
+            raise MeshError(f"{where}: {name} has {len(a)} rows for {n} vertices")
+        bad = ~np.isfinite(a).all(axis=1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeshError(f"{where}: {name}[{i}] = {a[i].tolist()}: not finite")
+
+
+def _object_normals(m: MeshData, obj: Object):
+    """Normals for one object; returns (positions, faces, normals, colours)."""
+    colors = m.colors if m.colors is not None else np.ones_like(m.positions)
+    if obj.normals == "file" and m.normals is not None:
+        n = _normalize_rows(m.normals)
+        zero = np.linalg.norm(n, axis=1) == 0
+        if zero.any():  # zero-length input normals: fall back to the computed ones
+            _, _, computed, _ = vertex_normals(m.positions, m.faces, "area")
+            n[zero] = computed[zero]
+        return m.positions, m.faces, n, colors
+    weighting = "area" if obj.normals == "file" else obj.normals
+    pos, faces, n, src = vertex_normals(m.positions, m.faces, weighting, obj.crease_deg)
+    return pos, faces, n, colors[src]
+
+
+def prepare(scene: Scene) -> DrawData:
+    """Load every object, compute its normals and move it to world space."""
+    pos_l, nrm_l, col_l, vmat_l, face_l, fmat_l = [], [], [], [], [], []
+    offset = 0
+    for i, obj in enumerate(scene.objects):
+        m = load_mesh(obj.mesh, scene.base_dir, f"{scene.source}: objects[{i}]")
+        p, f, n, c = _object_normals(m, obj)
+        world_from_model = obj.world_from_model()
+        pw = p @ world_from_model[:3, :3].T + world_from_model[:3, 3]
+        # Normals transform with the inverse transpose (non-uniform scale).
+        normal_from_model = np.linalg.inv(world_from_model[:3, :3]).T
+        nw = _normalize_rows(n @ normal_from_model.T)
+        if np.linalg.det(world_from_model[:3, :3]) < 0:  # a mirror flips the winding
+            f = f[:, [0, 2, 1]]
+        pos_l.append(pw)
+        nrm_l.append(nw)
+        col_l.append(np.clip(c, 0.0, 1.0))
+        vmat_l.append(np.full(len(pw), i, np.int32))
+        face_l.append(f + offset)
+        fmat_l.append(np.full(len(f), i, np.int32))
+        offset += len(pw)
+    if not pos_l:
+        pos_l, nrm_l, col_l = [np.zeros((0, 3))] * 3
+        vmat_l, face_l, fmat_l = (
+            [np.zeros(0, np.int32)],
+            [np.zeros((0, 3), np.int64)],
+            [np.zeros(0, np.int32)],
+        )
+    positions = np.concatenate(pos_l)
+    faces = np.concatenate(face_l).astype(np.int64)
+    fn, _ = face_normals(positions, faces)
+    return DrawData(
+        positions=positions,
+        normals=np.concatenate(nrm_l),
+        colors=np.concatenate(col_l),
+        vertex_material=np.concatenate(vmat_l),
+        faces=faces,
+        face_material=np.concatenate(fmat_l),
+        face_normals=fn,
+        materials=tuple(o.material for o in scene.objects),
+    )
