@@ -55,14 +55,14 @@ def spec_power(base, n):
     return np.where(n == 0.0, 1.0, p)
 
 
-def reflect(L, N):
+def reflection_vector(L, N):
     """Mirror direction of L about N: ``R = 2 (L.N) N - L`` (lecture 6.3)."""
     return 2.0 * dot(L, N)[..., None] * N - L
 
 
 def phong_specular(N, L, V, n):
     """``max(R.V, 0)^n`` with ``R = 2 (L.N) N - L``; zero where ``N.L <= 0``."""
-    spec = spec_power(dot(reflect(L, N), V), n)
+    spec = spec_power(dot(reflection_vector(L, N), V), n)
     return np.where(dot(N, L) > 0.0, spec, 0.0)
 
 

@@ -120,7 +120,7 @@ def _pick(adapters: list, choice: str):
     return pool[0]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _gpu_for(choice: str) -> Gpu:
     adapter = _pick(_enumerate(), choice)
     features = [f for f in WANTED_FEATURES if f in adapter.features]

@@ -23,7 +23,7 @@ def _wgsl_root():
     return Path(__file__).resolve().parents[2] / "wgsl"
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def wgsl_source(name: str) -> str:
     """The text of ``wgsl/<name>`` (e.g. ``"lighting.wgsl"``)."""
     path = _wgsl_root().joinpath(name)
