@@ -183,7 +183,7 @@ __all__ = [
     "attenuation",
     "blinn_specular",
     "phong_specular",
-    "reflect",
+    "reflection_vector",
     "safe_normalize",
     "shade",
     "spec_power",
