@@ -340,13 +340,10 @@ def prepare(scene: Scene) -> DrawData:
         face_l.append(f + offset)
         fmat_l.append(np.full(len(f), i, np.int32))
         offset += len(pw)
-    if not pos_l:
-        pos_l, nrm_l, col_l = [np.zeros((0, 3))] * 3
-        vmat_l, face_l, fmat_l = (
-            [np.zeros(0, np.int32)],
-            [np.zeros((0, 3), np.int64)],
-            [np.zeros(0, np.int32)],
-        )
+    if not pos_l:  # no objects: an empty scene renders the background
+        pos_l, nrm_l, col_l = [np.zeros((0, 3))], [np.zeros((0, 3))], [np.zeros((0, 3))]
+        vmat_l, fmat_l = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)]
+        face_l = [np.zeros((0, 3), np.int64)]
     positions = np.concatenate(pos_l)
     faces = np.concatenate(face_l).astype(np.int64)
     fn, _ = face_normals(positions, faces)

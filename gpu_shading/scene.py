@@ -42,13 +42,36 @@ MESH_KINDS = PRIMITIVES + ("file", "triangles")
 MAX_SIZE = 16384
 
 
+def _vec3(value) -> tuple[float, float, float]:
+    """A scalar (grey) or a 3-sequence as a tuple of floats, so Python-built scenes
+    accept the same shorthand as scene files and stay hashable."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (float(value),) * 3
+    t = tuple(float(x) for x in value)
+    if len(t) != 3:
+        raise SceneError(f"{value!r}: must be one number or three")
+    return t
+
+
+class _Vectors:
+    """Mixin: coerce the fields named in ``_VEC3`` with :func:`_vec3`."""
+
+    _VEC3: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        for name in self._VEC3:
+            object.__setattr__(self, name, _vec3(getattr(self, name)))
+
+
 # --------------------------------------------------------------------------- dataclasses
 
 
 @dataclass(frozen=True)
-class Camera:
+class Camera(_Vectors):
     """Look-at camera. ``fov_deg`` is the vertical field of view (perspective);
     ``height`` the vertical extent of the view volume (orthographic)."""
+
+    _VEC3 = ("eye", "target", "up")
 
     eye: Vec3 = (0.0, 0.0, 4.0)
     target: Vec3 = (0.0, 0.0, 0.0)
@@ -61,14 +84,18 @@ class Camera:
 
 
 @dataclass(frozen=True)
-class AmbientLight:
+class AmbientLight(_Vectors):
+    _VEC3 = ("intensity",)
+
     intensity: Vec3 = (0.1, 0.1, 0.1)
     kind = "ambient"
 
 
 @dataclass(frozen=True)
-class DirectionalLight:
+class DirectionalLight(_Vectors):
     """``direction`` points from the surface towards the light (position ``(x,y,z,0)``)."""
+
+    _VEC3 = ("direction", "intensity")
 
     direction: Vec3 = (1.0, 1.0, 1.0)
     intensity: Vec3 = (1.0, 1.0, 1.0)
@@ -76,7 +103,9 @@ class DirectionalLight:
 
 
 @dataclass(frozen=True)
-class PointLight:
+class PointLight(_Vectors):
+    _VEC3 = ("position", "intensity", "attenuation")
+
     position: Vec3 = (0.0, 0.0, 5.0)
     intensity: Vec3 = (1.0, 1.0, 1.0)
     attenuation: Vec3 = (1.0, 0.0, 0.0)
@@ -84,9 +113,11 @@ class PointLight:
 
 
 @dataclass(frozen=True)
-class SpotLight:
+class SpotLight(_Vectors):
     """A point light restricted to a cone around ``direction`` (from the light outwards);
     inside the cone the intensity falls off as ``cos(angle) ** exponent``."""
+
+    _VEC3 = ("position", "direction", "intensity", "attenuation")
 
     position: Vec3 = (0.0, 0.0, 5.0)
     direction: Vec3 = (0.0, 0.0, -1.0)
@@ -107,11 +138,13 @@ LIGHT_TYPES: dict[str, type] = {
 
 
 @dataclass(frozen=True)
-class Material:
+class Material(_Vectors):
     """Phong material: per-channel reflection coefficients and shininess ``n``.
 
     ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the mesh's vertex colours.
     """
+
+    _VEC3 = ("ka", "kd", "ks")
 
     ka: Vec3 = (1.0, 1.0, 1.0)
     kd: Vec3 = (0.7, 0.7, 0.7)
@@ -165,7 +198,9 @@ class Shading:
 
 
 @dataclass(frozen=True)
-class Output:
+class Output(_Vectors):
+    _VEC3 = ("background",)
+
     width: int = 512
     height: int = 512
     background: Vec3 = (0.0, 0.0, 0.0)

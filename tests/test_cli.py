@@ -1,0 +1,73 @@
+"""The gpu-shading command (reference backend; the GPU backends test their own)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+
+from gpu_shading.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "demos" / "scenes" / "spheres.toml"
+
+
+def test_render_png_and_linear(tmp_path, capsys):
+    png = tmp_path / "a.png"
+    assert (
+        main(
+            [
+                "render",
+                str(SCENE),
+                "-o",
+                str(png),
+                "--size",
+                "80x60",
+                "--shading",
+                "gouraud",
+            ]
+        )
+        == 0
+    )
+    img = iio.imread(png)
+    assert img.shape == (60, 80, 3) and img.dtype == np.uint8 and img.max() > 100
+    npy = tmp_path / "a.npy"
+    assert main(["render", str(SCENE), "-o", str(npy), "--size", "80x60"]) == 0
+    lin = np.load(npy)
+    assert lin.shape == (60, 80, 3) and 0 <= lin.min() and lin.max() <= 1
+    assert "80x60" in capsys.readouterr().out
+
+
+def test_explain_reports_energy_excess(tmp_path, capsys):
+    scene = tmp_path / "s.toml"
+    scene.write_text(
+        "[output]\nsize = [16, 16]\n[[objects]]\nmesh = { primitive = "
+        '"box" }\nmaterial = { ka = 0.5, kd = 0.5, ks = 0.5 }\n'
+    )
+    assert main(["render", str(scene), "-o", str(tmp_path / "s.png"), "--explain"]) == 0
+    out = capsys.readouterr().out
+    assert "ka + kd + ks > 1" in out and "not rescaled" in out
+
+
+def test_errors_are_one_clear_line(tmp_path, capsys):
+    scene = tmp_path / "bad.toml"
+    scene.write_text('[[lights]]\ntype = "spot"\ncutoff_deg = 95\n')
+    assert main(["render", str(scene), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert "lights[0].cutoff_deg = 95.0: must be in (0, 90]" in err
+    assert "Traceback" not in err
+    assert main(["render", str(SCENE), "-o", str(tmp_path / "x.bmpx")]) == 2
+    assert "unknown image type" in capsys.readouterr().err
+
+
+def test_console_script_runs_as_a_module():
+    r = subprocess.run(
+        [sys.executable, "-m", "gpu_shading.cli", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "render" in r.stdout and "compare" in r.stdout
