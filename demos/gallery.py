@@ -31,8 +31,13 @@ DEMOS = [
     "demos.mach_bands",
     "demos.brdf_lobes",
 ]
-TILES = ["material_grid.png", "light_types.png", "shading_modes.png",
-         "crease_cylinder.png", "knot_file.png"]
+TILES = [
+    "material_grid.png",
+    "light_types.png",
+    "shading_modes.png",
+    "crease_cylinder.png",
+    "knot_file.png",
+]
 
 
 def pick_backend(requested: str) -> str:
@@ -96,8 +101,11 @@ def render(out_dir="out", backend: str = "auto") -> list[Path]:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", default="out")
-    p.add_argument("--backend", default="auto",
-                   choices=["auto", "reference", "pipeline", "compute"])
+    p.add_argument(
+        "--backend",
+        default="auto",
+        choices=["auto", "reference", "pipeline", "compute"],
+    )
     args = p.parse_args(argv)
     render(args.out, args.backend)
     return 0

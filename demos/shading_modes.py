@@ -21,8 +21,10 @@ def render(out_dir="out", backend: str = "reference") -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scene = gpu_shading.load_scene(SCENE)
-    images = [gpu_shading.render(scene, backend=backend, shading=mode).image
-              for mode in ("flat", "gouraud", "phong")]
+    images = [
+        gpu_shading.render(scene, backend=backend, shading=mode).image
+        for mode in ("flat", "gouraud", "phong")
+    ]
     gap = np.zeros((images[0].shape[0], 4, 3), np.uint8)
     strip = np.concatenate([images[0], gap, images[1], gap, images[2]], axis=1)
     path = out / "shading_modes.png"

@@ -1,4 +1,4 @@
-"""gpu-shading: the local illumination chapter on wgpu, checked against a float64 oracle.
+"""gpu-shading: local illumination on wgpu, checked against a float64 oracle.
 
 >>> import gpu_shading
 >>> scene = gpu_shading.load_scene("demos/scenes/spheres.toml")   # doctest: +SKIP

@@ -26,7 +26,7 @@ def view_from_world(cam: Camera) -> np.ndarray:
 
 
 def clip_from_view(cam: Camera, aspect: float) -> np.ndarray:
-    """Projection ``float64 [4, 4]`` mapping view depth [-near, -far] to z_ndc [0, 1]."""
+    """Projection ``float64 [4, 4]``: view depth [-near, -far] to z_ndc [0, 1]."""
     n, f = cam.near, cam.far
     m = np.zeros((4, 4))
     if cam.projection == "perspective":

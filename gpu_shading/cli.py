@@ -30,7 +30,9 @@ def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--size {text!r}: expected WxH, e.g. 640x480")
+        raise argparse.ArgumentTypeError(
+            f"--size {text!r}: expected WxH, e.g. 640x480"
+        ) from None
     if w < 1 or h < 1:
         raise argparse.ArgumentTypeError(
             f"--size {text!r}: width and height must be >= 1"

@@ -3,11 +3,11 @@ subclasses so callers can catch them generically."""
 
 
 class SceneError(ValueError):
-    """A scene file or Scene object is invalid; the message names file, key path and value."""
+    """A scene file or Scene is invalid; the message names file, key path and value."""
 
 
 class MeshError(ValueError):
-    """Mesh data is invalid (NaN/Inf, index out of range, ...); names the first bad index."""
+    """Mesh data is invalid (NaN/Inf, index out of range); names the first bad index."""
 
 
 class DeviceError(RuntimeError):

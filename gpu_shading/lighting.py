@@ -1,4 +1,5 @@
-"""The local illumination model (lecture 6.2-6.3) in float64 numpy: the oracle's formulas.
+"""The local illumination model (lecture 6.2-6.3) in float64 numpy: the oracle's
+formulas.
 
 For a surface point P with unit normal N, unit vector V towards the viewer and each
 light l with unit vector L towards it::

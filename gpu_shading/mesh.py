@@ -5,8 +5,8 @@ Vertex normals (lecture 6.4) are weighted averages of the adjacent face normals,
 normalised: ``N_v = normalize(sum_f w_f N_f)`` with ``w_f`` = 1 (``uniform``), the face
 area (``area``) or the face's interior angle at the vertex (``angle``). With a crease
 angle below 180 degrees, a corner only averages the faces whose normals lie within that
-angle of its own face's normal, and vertices are split where corners disagree, so feature
-lines keep distinct normals on either side.
+angle of its own face's normal, and vertices are split where corners disagree, so
+feature lines keep distinct normals on either side.
 """
 
 from __future__ import annotations

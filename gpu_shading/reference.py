@@ -9,14 +9,14 @@ Raster rules (shared with the compute backend, which implements them independent
    space (Sutherland-Hodgman), so no division by ``w <= 0`` ever happens, and the
    polygon is fanned into triangles from its first vertex. Each new vertex carries its
    barycentric coordinates in the original triangle.
-3. Viewport: ``x_win = (x/w + 1) W / 2``, ``y_win = (1 - y/w) H / 2`` (row 0 at the top);
+3. Viewport: ``x_win = (x/w + 1) W / 2``, ``y_win = (1 - y/w) H / 2`` (row 0 on top);
    pixel ``(i, j)`` has its centre at ``(i + 0.5, j + 0.5)``.
 4. Snapping: ``X = floor(x_win * 256 + 0.5)`` -- an 8-bit sub-pixel grid
    (:data:`SUBPIXEL_BITS`), int64.
-5. Edge functions ``E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a)``, exact in
-   int64 (|coordinates| < 2^23, products < 2^48). Front faces are counter-clockwise in
-   NDC, i.e. have a negative signed area in window coordinates; triangles are reordered
-   to positive area before the inside test. Zero-area triangles produce nothing.
+5. Edge functions ``E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a)``,
+   exact in int64 (|coordinates| < 2^23, products < 2^48). Front faces are
+   counter-clockwise in NDC, i.e. have a negative signed area in window coordinates;
+   triangles are reordered to positive area before the inside test. Zero-area triangles produce nothing.
 6. Top-left rule: a pixel centre with ``E = 0`` belongs to the triangle only if that
    edge is a top edge (``dy == 0 and dx > 0``) or a left edge (``dy < 0``).
 7. Depth ``z_ndc`` is interpolated linearly in screen space; the smaller depth wins,
@@ -419,7 +419,7 @@ def shade_gbuffer(draw: DrawData, scene: Scene, gb: GBuffer) -> np.ndarray:
         )
         out[gb.coverage] = interp(vcol)
     else:
-        # Phong: position, normal (renormalised) and colour interpolated; light per pixel.
+        # Phong: position, normal (renormalised), colour interpolated; light per pixel.
         P = interp(draw.positions)
         N = lighting.safe_normalize(interp(draw.normals))
         C = interp(draw.colors)

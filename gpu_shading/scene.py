@@ -1,16 +1,16 @@
 """Scene model: camera, lights, materials, meshes, shading and output settings.
 
-A scene is a tree of frozen dataclasses, loaded from TOML (:func:`load_scene`) or built in
-Python. Loading validates every key: unknown keys, wrong types and out-of-range values
-raise :class:`~gpu_shading.errors.SceneError` naming the file, the key path and the value,
-for example ``scene.toml: lights[2].cutoff_deg = 95: must be in (0, 90]``.
+A scene is a tree of frozen dataclasses, loaded from TOML (:func:`load_scene`) or
+built in Python. Loading validates every key: unknown keys, wrong types and
+out-of-range values raise :class:`~gpu_shading.errors.SceneError` naming the file, the key path and the
+value, for example ``scene.toml: lights[2].cutoff_deg = 95: must be in (0, 90]``.
 
 The lecture's light sources (6.2) are :class:`AmbientLight`, :class:`DirectionalLight`
 (a position ``(x, y, z, 0)``: the direction *towards* the light), :class:`PointLight`
 (``(x, y, z, 1)``) and :class:`SpotLight`; point and spot lights may carry the distance
 attenuation ``f_att = min(1, 1 / (c0 + c1 d + c2 d^2))`` (Foley et al., eq. 16.8).
-Materials (6.3) have per-channel ``k_a``, ``k_d``, ``k_s`` and a shininess ``n`` with the
-``phong`` or ``blinn`` specular term.
+Materials (6.3) have per-channel ``k_a``, ``k_d``, ``k_s`` and a shininess ``n`` with
+the ``phong`` or ``blinn`` specular term.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ class _Vectors:
             object.__setattr__(self, name, _vec3(getattr(self, name)))
 
 
-# --------------------------------------------------------------------------- dataclasses
+# ------------------------------------------------------------------------ dataclasses
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ class AmbientLight(_Vectors):
 
 @dataclass(frozen=True)
 class DirectionalLight(_Vectors):
-    """``direction`` points from the surface towards the light (position ``(x,y,z,0)``)."""
+    """``direction`` points from the surface to the light: position ``(x,y,z,0)``."""
 
     _VEC3 = ("direction", "intensity")
 
@@ -114,7 +114,7 @@ class PointLight(_Vectors):
 
 @dataclass(frozen=True)
 class SpotLight(_Vectors):
-    """A point light restricted to a cone around ``direction`` (from the light outwards);
+    """A point light restricted to a cone around ``direction`` (from the light out);
     inside the cone the intensity falls off as ``cos(angle) ** exponent``."""
 
     _VEC3 = ("position", "direction", "intensity", "attenuation")
@@ -141,7 +141,7 @@ LIGHT_TYPES: dict[str, type] = {
 class Material(_Vectors):
     """Phong material: per-channel reflection coefficients and shininess ``n``.
 
-    ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the mesh's vertex colours.
+    ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the vertex colours.
     """
 
     _VEC3 = ("ka", "kd", "ks")
@@ -651,7 +651,7 @@ def scene_from_dict(data: dict, source: str = "<dict>", base_dir: str = ".") -> 
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Load and validate a scene file (TOML). Errors name the file, key path and value."""
+    """Load and validate a scene file (TOML); errors name the file, key and value."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

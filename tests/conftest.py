@@ -1,4 +1,4 @@
-"""Shared fixtures. GPU tests run on lavapipe (GPU_SHADING_ADAPTER=cpu, set by make test)."""
+"""Shared fixtures. GPU tests run on lavapipe (GPU_SHADING_ADAPTER=cpu)."""
 
 from __future__ import annotations
 

@@ -335,3 +335,55 @@ def test_empty_scene_is_background():
     r = reference.render(scene)
     assert (r.image == [128, 64, 0]).all()
     assert not r.gbuffer.coverage.any()
+
+
+def test_perspective_interpolation_matches_ray_casting_and_screen_does_not():
+    # One big triangle of a floor seen at a grazing angle; the vertex colour's red
+    # channel equals the world z coordinate (scaled), so the exact value per pixel is
+    # known from a ray cast.
+    pos = [[-4.0, 0.0, 2.0], [4.0, 0.0, 2.0], [0.0, 0.0, -30.0]]
+    zs = np.array([p[2] for p in pos])
+    red = (zs + 30.0) / 32.0
+    cols = tuple((float(r), 0.0, 0.0) for r in red)
+    mesh = triangles(pos, [[0, 1, 2]], colors=cols)
+    W = H = 64
+    cam = Camera(eye=(0.0, 0.6, 3.0), target=(0.0, 0.0, -10.0), fov_deg=60)
+    base = Scene(
+        camera=cam,
+        lights=(reference.lighting.AmbientLight((1.0, 1.0, 1.0)),),
+        objects=(
+            Object(
+                mesh=mesh, material=Material(ka=1.0, kd=0.0, ks=0.0, vertex_colors=True)
+            ),
+        ),
+        output=Output(width=W, height=H, gamma="none"),
+    )
+    persp = reference.render(base.with_shading(mode="gouraud"))
+    screen = reference.render(base.with_shading(mode="gouraud", interpolation="screen"))
+    cov = persp.gbuffer.coverage
+    assert (cov == screen.gbuffer.coverage).all() and cov.sum() > 500
+    # Ray cast: pixel centre ray hits y = 0 at world z.
+    from gpu_shading import camera
+
+    inv = np.linalg.inv(camera.clip_from_world(cam, W, H))
+    yy, xx = np.mgrid[0:H, 0:W]
+    ndc = np.stack(
+        [
+            (xx + 0.5) / W * 2 - 1,
+            1 - (yy + 0.5) / H * 2,
+            np.ones_like(xx, float),
+            np.ones_like(xx, float),
+        ],
+        -1,
+    )
+    far = ndc @ inv.T
+    far = far[..., :3] / far[..., 3:]
+    d = far - np.asarray(cam.eye)
+    t = -cam.eye[1] / d[..., 1]
+    z = cam.eye[2] + t * d[..., 2]
+    truth = (z + 30.0) / 32.0
+    # Not exact: the raster uses vertices snapped to 1/256 px, so barycentrics move by
+    # up to ~1e-3 where the far vertex sits near the horizon.
+    np.testing.assert_allclose(persp.linear[cov][:, 0], truth[cov], atol=2e-3)
+    err_screen = np.abs(screen.linear[cov][:, 0] - truth[cov])
+    assert err_screen.max() > 0.2  # the scanline's "wrong" ratios

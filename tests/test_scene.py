@@ -72,7 +72,8 @@ def test_loads_lights_materials_and_defaults(tmp_path):
             "[1, 1, 1]",
         ),
         (
-            '[[objects]]\nmesh = { primitive = "box" }\nmaterial = { shininess = -1 }\n',
+            '[[objects]]\nmesh = { primitive = "box" }\n'
+            "material = { shininess = -1 }\n",
             "objects[1].material.shininess",
             "-1",
         ),
