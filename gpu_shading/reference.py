@@ -16,7 +16,8 @@ Raster rules (shared with the compute backend, which implements them independent
 5. Edge functions ``E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a)``,
    exact in int64 (|coordinates| < 2^23, products < 2^48). Front faces are
    counter-clockwise in NDC, i.e. have a negative signed area in window coordinates;
-   triangles are reordered to positive area before the inside test. Zero-area triangles produce nothing.
+   triangles are reordered to positive area before the inside test. Zero-area
+   triangles produce nothing.
 6. Top-left rule: a pixel centre with ``E = 0`` belongs to the triangle only if that
    edge is a top edge (``dy == 0 and dx > 0``) or a left edge (``dy < 0``).
 7. Depth ``z_ndc`` is interpolated linearly in screen space; the smaller depth wins,
