@@ -3,7 +3,8 @@
 A scene is a tree of frozen dataclasses, loaded from TOML (:func:`load_scene`) or
 built in Python. Loading validates every key: unknown keys, wrong types and
 out-of-range values raise :class:`~gpu_shading.errors.SceneError` naming the file,
-the key path and the value, for example ``scene.toml: lights[2].cutoff_deg = 95: must be in (0, 90]``.
+the key path and the value, for example
+``scene.toml: lights[2].cutoff_deg = 95: must be in (0, 90]``.
 
 The lecture's light sources (6.2) are :class:`AmbientLight`, :class:`DirectionalLight`
 (a position ``(x, y, z, 0)``: the direction *towards* the light), :class:`PointLight`
