@@ -147,9 +147,9 @@ class Material(_Vectors):
 
     _VEC3 = ("ka", "kd", "ks")
 
-    ka: Vec3 = (1.0, 1.0, 1.0)
-    kd: Vec3 = (0.7, 0.7, 0.7)
-    ks: Vec3 = (0.3, 0.3, 0.3)
+    ka: Vec3 = (0.2, 0.2, 0.2)
+    kd: Vec3 = (0.6, 0.6, 0.6)
+    ks: Vec3 = (0.2, 0.2, 0.2)
     shininess: float = 32.0
     model: str = "phong"
     vertex_colors: bool = False
