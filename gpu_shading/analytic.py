@@ -8,8 +8,8 @@ of tessellation and interpolation from everything else.
 * Sphere (``icosphere`` / ``uv_sphere`` primitives): ``|o + t d|^2 = r^2``, the nearer
   root of the quadratic, normal ``p / r``.
 * Torus (``torus`` primitive, axis z in model space):
-  ``(|p|^2 + R^2 - r^2)^2 = 4 R^2 (x^2 + y^2)``. The ray gives a quartic in t whose roots
-  are the eigenvalues of its companion matrix (vectorised over pixels with
+  ``(|p|^2 + R^2 - r^2)^2 = 4 R^2 (x^2 + y^2)``. The ray gives a quartic in t whose
+  roots are the eigenvalues of its companion matrix (vectorised over pixels with
   ``numpy.linalg.eigvals``), polished by two Newton steps; the normal is the gradient
   ``4 (|p|^2 + R^2 - r^2) p - 8 R^2 (x, y, 0)``.
 
