@@ -26,6 +26,7 @@ test: setup
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
 
 bench: setup
+	GPU_SHADING_ADAPTER=cpu HYPOTHESIS_PROFILE=thorough $(PY) -m pytest -m 'slow or not slow' tests/hard_cases
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m pytest -m slow
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.cli bench --out out/bench
 

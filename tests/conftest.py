@@ -5,8 +5,15 @@ from __future__ import annotations
 import os
 
 import pytest
+from hypothesis import settings
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
+
+# Property-based tests: a quick profile for `make test`, a thorough one (>= 1000
+# examples per property) for `make bench` (HYPOTHESIS_PROFILE=thorough).
+settings.register_profile("quick", max_examples=40)
+settings.register_profile("thorough", max_examples=1000)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "quick"))
 
 
 @pytest.fixture(scope="session")
