@@ -105,7 +105,8 @@ def test_random_triangulated_grid_is_watertight(seed):
     g = np.stack(np.meshgrid(np.arange(n + 1), np.arange(n + 1)), -1).reshape(-1, 2)
     pts = (g * 6 + 2) * SUBPIXEL + 128  # grid points on pixel centres
     inner = (g[:, 0] > 0) & (g[:, 0] < n) & (g[:, 1] > 0) & (g[:, 1] < n)
-    pts[inner] += rng.integers(-400, 400, (inner.sum(), 2))  # jitter interior points
+    # Jitter interior points by < 0.15 cell (6 px = 1536 units): quads stay convex.
+    pts[inner] += rng.integers(-200, 200, (inner.sum(), 2))
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     v00 = (i * (n + 1) + j).ravel()
     quads = np.stack([v00, v00 + 1, v00 + n + 2, v00 + n + 1], 1)

@@ -200,7 +200,8 @@ def test_random_triangulated_regions_are_covered_exactly_once(seed, n):
     g = np.stack(np.meshgrid(np.arange(n + 1), np.arange(n + 1)), -1).reshape(-1, 2)
     pts = (g * (40.0 / n) + 4.0).astype(np.float64)
     inner = (g > 0).all(1) & (g < n).all(1)
-    pts[inner] += rng.uniform(-0.3, 0.3, (inner.sum(), 2)) * (40.0 / n)
+    # Jitter below 0.15 cell keeps every quad convex, so the triangulation never folds.
+    pts[inner] += rng.uniform(-0.15, 0.15, (inner.sum(), 2)) * (40.0 / n)
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     v00 = (i * (n + 1) + j).ravel()
     q = np.stack([v00, v00 + 1, v00 + n + 2, v00 + n + 1], 1)
