@@ -64,6 +64,10 @@ LUT_8BIT_MAX_ERROR = 1
 #: The Wyman et al. multi-lobe fit against the tabulated CIE 1931 CMFs: the paper
 #: reports it close to the data, the worst of the points below is 0.0095.
 CMF_FIT_ATOL = 0.015
+#: Chromaticity of the fit's spectral locus against the CIE 1931 locus over 420-640 nm
+#: (worst measured: 0.016 at 520 nm). Outside that range the CMFs are tiny and the
+#: fit's ratios drift (0.1 at 680 nm), which demos/color_demos.py avoids.
+CMF_LOCUS_ATOL = 0.02
 #: CMF peak positions of the fit vs the CIE data (599, 555, 446 nm): the fit's zbar
 #: peak sits at 448 nm.
 CMF_PEAK_ATOL_NM = 2.5
@@ -395,7 +399,7 @@ def test_delta_e_2000_is_zero_for_identical_and_weights_scale():
 
 
 def test_cie1931_cmf_fit():
-    # Tabulated CIE 1931 2-degree CMFs (CIE 15:2004, table T.4).
+    # Tabulated CIE 1931 2-degree CMFs (as in CIE 15:2004).
     table = {
         450: (0.33620, 0.03800, 1.77211),
         500: (0.00490, 0.32300, 0.27200),
@@ -411,6 +415,24 @@ def test_cie1931_cmf_fit():
     np.testing.assert_allclose(peaks, [599, 555, 446], atol=CMF_PEAK_ATOL_NM)
     assert color.cie1931_cmf(lam).shape == lam.shape + (3,)
     assert np.all(color.cie1931_cmf(lam) > -0.01)  # the -0.065 lobe stays hidden
+    # The CIE 1931 spectral locus, chromaticities as tabulated with the CMFs.
+    locus = {
+        420: (0.17141, 0.00510),
+        440: (0.16441, 0.01086),
+        460: (0.14396, 0.02970),
+        480: (0.09129, 0.13270),
+        500: (0.00817, 0.53842),
+        520: (0.07430, 0.83380),
+        540: (0.22962, 0.75433),
+        560: (0.37310, 0.62445),
+        580: (0.51249, 0.48659),
+        600: (0.62704, 0.37249),
+        620: (0.69150, 0.30834),
+        640: (0.71903, 0.28093),
+    }
+    xy = color.xyz_to_xyy(color.cie1931_cmf(np.array(list(locus))))[:, :2]
+    distance = np.hypot(*(xy - np.array(list(locus.values()))).T)
+    assert distance.max() < CMF_LOCUS_ATOL, distance
 
 
 def test_constants_are_read_only():
