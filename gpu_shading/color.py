@@ -21,6 +21,7 @@ Conventions shared by every conversion here:
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 # IEC 61966-2-1 (sRGB) transfer function constants.
 SRGB_THRESHOLD_LINEAR = 0.0031308
@@ -76,7 +77,7 @@ for _constant in (D65_WHITE_XYZ, XYZ_FROM_LINEAR_SRGB, LINEAR_SRGB_FROM_XYZ):
 # --------------------------------------------------------------------------------------
 
 
-def _colour(x, n: int, name: str, what: str) -> np.ndarray:
+def _colour(x: ArrayLike, n: int, name: str, what: str) -> np.ndarray:
     """``x`` as float64 with a last axis of length ``n``; ValueError otherwise."""
     a = np.asarray(x, dtype=np.float64)
     if a.ndim == 0 or a.shape[-1] != n:
@@ -116,7 +117,7 @@ def _wrap_degrees(h: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def linear_to_srgb(c):
+def linear_to_srgb(c: ArrayLike) -> np.ndarray:
     """Encode linear RGB with the sRGB transfer function (IEC 61966-2-1).
 
     ``c``: float array, any shape (each element is one channel).
@@ -132,7 +133,7 @@ def linear_to_srgb(c):
     )
 
 
-def srgb_to_linear(c):
+def srgb_to_linear(c: ArrayLike) -> np.ndarray:
     """Decode sRGB-encoded values to linear RGB (IEC 61966-2-1).
 
     Domain [0, 1] (clipped, so +-inf -> 1 / 0), range [0, 1]. NaN stays NaN.
@@ -146,27 +147,27 @@ def srgb_to_linear(c):
     )
 
 
-def linear_to_gamma(c, gamma: float):
+def linear_to_gamma(c: ArrayLike, gamma: float) -> np.ndarray:
     """Plain power-law encoding ``c ** (1 / gamma)``.
 
     Domain [0, 1] (clipped) and gamma > 0; range [0, 1]; NaN stays NaN.
-    In WGSL: ``linear_to_gamma(c, gamma)``.
+    In WGSL: ``linear_to_gamma(c, gamma)``. Lecture 6.1 (gamma correction).
     """
     c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
     return np.power(c, 1.0 / gamma)
 
 
-def gamma_to_linear(c, gamma: float):
+def gamma_to_linear(c: ArrayLike, gamma: float) -> np.ndarray:
     """Plain power-law decoding ``c ** gamma``.
 
     Domain [0, 1] (clipped) and gamma > 0; range [0, 1]; NaN stays NaN.
-    In WGSL: ``gamma_to_linear(c, gamma)``.
+    In WGSL: ``gamma_to_linear(c, gamma)``. Lecture 6.1 (gamma correction).
     """
     c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
     return np.power(c, gamma)
 
 
-def encode(c, gamma):
+def encode(c: ArrayLike, gamma: str | float) -> np.ndarray:
     """Apply an output gamma: ``"srgb"``, ``"none"`` or a positive exponent."""
     if gamma == "srgb":
         return linear_to_srgb(c)
@@ -175,7 +176,7 @@ def encode(c, gamma):
     return linear_to_gamma(c, float(gamma))
 
 
-def gamma_lut(gamma) -> np.ndarray:
+def gamma_lut(gamma: str | float) -> np.ndarray:
     """The lecture's three arrays of length 256: ``uint8 [3, 256]``.
 
     Entry ``i`` of channel ``k`` is the 8-bit output for the 8-bit linear value ``i``:
@@ -187,7 +188,7 @@ def gamma_lut(gamma) -> np.ndarray:
     return np.stack([row, row, row])
 
 
-def quantize(c) -> np.ndarray:
+def quantize(c: ArrayLike) -> np.ndarray:
     """Linear [0, 1] float -> 8-bit index, round half up.
 
     ``floor(clip(c, 0, 1) * 255 + 0.5)`` as uint8, any shape. NaN -> 0, -inf -> 0,
@@ -197,7 +198,7 @@ def quantize(c) -> np.ndarray:
     return np.floor(c * 255.0 + 0.5).astype(np.uint8)
 
 
-def apply_lut(linear, lut: np.ndarray) -> np.ndarray:
+def apply_lut(linear: ArrayLike, lut: np.ndarray) -> np.ndarray:
     """Quantise linear RGB ``float [..., 3]`` to 8 bits and map each channel through
     its LUT row: ``uint8 [..., 3]``."""
     q = quantize(linear)
@@ -212,7 +213,7 @@ def apply_lut(linear, lut: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def rgb_to_hsv(rgb) -> np.ndarray:
+def rgb_to_hsv(rgb: ArrayLike) -> np.ndarray:
     """RGB -> HSV with the lecture's hexcone formulas (lecture 6.1; Smith 1978).
 
     ``rgb``: float ``[..., 3]``. Returns float64 ``[..., 3]`` = (H, S, V).
@@ -221,10 +222,11 @@ def rgb_to_hsv(rgb) -> np.ndarray:
     H = 60 (G - B) / Delta (mod 360) where V = R, 60 ((B - R) / Delta + 2) where V = G,
     60 ((R - G) / Delta + 4) where V = B (ties resolved in that order).
 
-    Domain: RGB in [0, 1] gives H in [0, 360) degrees, S and V in [0, 1]. Greys
-    (Delta = 0) get H = 0, black (V = 0) gets S = 0. Other finite RGB are not clipped:
-    the same formulas apply (V or S may leave [0, 1]), and ``hsv_to_rgb`` inverts them
-    except where V = 0 with Delta > 0, which maps to black. Non-finite -> NaN.
+    Domain: RGB in [0, 1]; other finite RGB are not clipped but go through the same
+    formulas, and ``hsv_to_rgb`` inverts them except where V = 0 with Delta > 0,
+    which maps to black. Range: H in [0, 360) degrees, S and V in [0, 1] (S and V
+    leave [0, 1] only for RGB outside it). Greys (Delta = 0) get H = 0, black (V = 0)
+    gets S = 0. Non-finite -> NaN.
 
     References: A. R. Smith, "Color gamut transform pairs", SIGGRAPH 1978.
 
@@ -252,7 +254,7 @@ def rgb_to_hsv(rgb) -> np.ndarray:
     return _nan_where_nonfinite(out, rgb)
 
 
-def hsv_to_rgb(hsv) -> np.ndarray:
+def hsv_to_rgb(hsv: ArrayLike) -> np.ndarray:
     """HSV -> RGB with the lecture's table (lecture 6.1; Smith 1978).
 
     ``hsv``: float ``[..., 3]`` = (H degrees, S, V). Returns float64 ``[..., 3]``.
@@ -275,7 +277,8 @@ def hsv_to_rgb(hsv) -> np.ndarray:
     The lecture's table prints the last row as h_i = 6; since h_i = floor(H/60) mod 6
     for H in [0, 360), that row is h_i = 5.
 
-    Domain: any finite H; S, V in [0, 1] give RGB in [0, 1] (not clipped otherwise).
+    Domain: any finite H (wrapped), S and V in [0, 1]; other finite S, V go through
+    the same formulas, not clipped. Range: RGB in [0, 1] for S, V in [0, 1].
     Non-finite -> NaN.
 
     >>> hsv_to_rgb([30.0, 1.0, 1.0]).tolist()
@@ -306,11 +309,11 @@ def hsv_to_rgb(hsv) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def rgb_to_cmy(rgb) -> np.ndarray:
+def rgb_to_cmy(rgb: ArrayLike) -> np.ndarray:
     """RGB -> CMY: ``(C, M, Y) = 1 - (R, G, B)`` (lecture 6.1).
 
-    ``rgb``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite value
-    (RGB in [0, 1] gives CMY in [0, 1]). Non-finite -> NaN.
+    ``rgb``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite
+    value. Range: CMY in [0, 1] for RGB in [0, 1]. Non-finite -> NaN.
 
     >>> rgb_to_cmy([1.0, 0.0, 0.0]).tolist()
     [0.0, 1.0, 1.0]
@@ -319,17 +322,17 @@ def rgb_to_cmy(rgb) -> np.ndarray:
     return _nan_where_nonfinite(1.0 - rgb, rgb)
 
 
-def cmy_to_rgb(cmy) -> np.ndarray:
+def cmy_to_rgb(cmy: ArrayLike) -> np.ndarray:
     """CMY -> RGB: ``(R, G, B) = 1 - (C, M, Y)``; the inverse of ``rgb_to_cmy``.
 
-    ``cmy``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite value.
-    Non-finite -> NaN.
+    ``cmy``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite
+    value. Range: RGB in [0, 1] for CMY in [0, 1]. Non-finite -> NaN.
     """
     cmy = _colour(cmy, 3, "cmy_to_rgb", "cmy")
     return _nan_where_nonfinite(1.0 - cmy, cmy)
 
 
-def rgb_to_cmyk(rgb) -> np.ndarray:
+def rgb_to_cmyk(rgb: ArrayLike) -> np.ndarray:
     """RGB -> CMYK with full black generation (lecture 6.1).
 
     ``rgb``: float ``[..., 3]``; returns float64 ``[..., 4]`` = (C, M, Y, K).
@@ -338,9 +341,9 @@ def rgb_to_cmyk(rgb) -> np.ndarray:
     (V - R) / V with V = max(R, G, B) = 1 - K so that dark colours keep their
     precision. Black (V = 0) gives C = M = Y = 0, K = 1.
 
-    Domain: RGB in [0, 1] gives CMYK in [0, 1]. Other finite RGB use the same formulas
-    (components may leave [0, 1]); ``cmyk_to_rgb`` inverts them except where V = 0
-    with non-zero channels, which maps to black. Non-finite -> NaN.
+    Domain: RGB in [0, 1]; other finite RGB go through the same formulas, and
+    ``cmyk_to_rgb`` inverts them except where V = 0 with non-zero channels, which
+    maps to black. Range: CMYK in [0, 1] for RGB in [0, 1]. Non-finite -> NaN.
 
     >>> rgb_to_cmyk([0.5, 0.25, 0.0]).tolist()
     [0.0, 0.5, 1.0, 0.5]
@@ -355,11 +358,11 @@ def rgb_to_cmyk(rgb) -> np.ndarray:
     return _nan_where_nonfinite(out, rgb)
 
 
-def cmyk_to_rgb(cmyk) -> np.ndarray:
+def cmyk_to_rgb(cmyk: ArrayLike) -> np.ndarray:
     """CMYK -> RGB: ``R = (1 - C)(1 - K)`` (G, B likewise); inverse of ``rgb_to_cmyk``.
 
     ``cmyk``: float ``[..., 4]``; returns float64 ``[..., 3]``. Domain: any finite
-    value (CMYK in [0, 1] gives RGB in [0, 1]). Non-finite -> NaN.
+    value. Range: RGB in [0, 1] for CMYK in [0, 1]. Non-finite -> NaN.
     """
     cmyk = _colour(cmyk, 4, "cmyk_to_rgb", "cmyk")
     with np.errstate(all="ignore"):
@@ -372,15 +375,15 @@ def cmyk_to_rgb(cmyk) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def rgb_to_xyz(rgb) -> np.ndarray:
+def rgb_to_xyz(rgb: ArrayLike) -> np.ndarray:
     """Linear sRGB -> CIE 1931 XYZ (D65): ``xyz = XYZ_FROM_LINEAR_SRGB @ rgb``.
 
     ``rgb``: float ``[..., 3]``; returns float64 ``[..., 3]``. The matrix is derived
     from the sRGB primaries and the D65 chromaticity (IEC 61966-2-1), normalised so
     that white (1, 1, 1) has Y = 1 and maps to ``D65_WHITE_XYZ``.
 
-    Domain: any finite value (linear, not gamma-encoded). RGB in [0, 1] gives Y in
-    [0, 1]. Non-finite -> NaN.
+    Domain: any finite value (linear, not gamma-encoded). Range: for RGB in [0, 1],
+    X in [0, 0.9505], Y in [0, 1], Z in [0, 1.0891]. Non-finite -> NaN.
 
     >>> np.round(rgb_to_xyz([1.0, 1.0, 1.0]), 6).tolist()
     [0.950456, 1.0, 1.089058]
@@ -391,12 +394,12 @@ def rgb_to_xyz(rgb) -> np.ndarray:
     return _nan_where_nonfinite(out, rgb)
 
 
-def xyz_to_rgb(xyz) -> np.ndarray:
+def xyz_to_rgb(xyz: ArrayLike) -> np.ndarray:
     """CIE XYZ (D65) -> linear sRGB: ``rgb = LINEAR_SRGB_FROM_XYZ @ xyz``.
 
-    ``xyz``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite value;
-    colours outside the sRGB gamut give components outside [0, 1] (not clipped).
-    Non-finite -> NaN.
+    ``xyz``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite
+    value. Range: [0, 1] for colours inside the sRGB gamut with Y <= 1; others give
+    components outside [0, 1] (not clipped). Non-finite -> NaN.
     """
     xyz = _colour(xyz, 3, "xyz_to_rgb", "xyz")
     with np.errstate(all="ignore"):
@@ -404,15 +407,16 @@ def xyz_to_rgb(xyz) -> np.ndarray:
     return _nan_where_nonfinite(out, xyz)
 
 
-def xyz_to_xyy(xyz) -> np.ndarray:
+def xyz_to_xyy(xyz: ArrayLike) -> np.ndarray:
     """CIE XYZ -> xyY: ``x = X / (X + Y + Z)``, ``y = Y / (X + Y + Z)``, Y.
 
     ``xyz``: float ``[..., 3]``; returns float64 ``[..., 3]`` = (x, y, Y).
 
-    Domain: any finite value. Where X + Y + Z = 0 (black) the chromaticity is that of
-    the white point, ``D65_XY``, and Y passes through (0 for black). Non-finite -> NaN.
+    Domain: any finite value. Range: x, y in [0, 1] for real colours (non-negative
+    XYZ), Y unchanged. Where X + Y + Z = 0 (black) the chromaticity is that of the
+    white point, ``D65_XY``, and Y passes through (0 for black). Non-finite -> NaN.
 
-    References: CIE 15:2004, section 7.3.
+    References: CIE 15:2004, Colorimetry, 3rd ed. (chromaticity coordinates).
     """
     xyz = _colour(xyz, 3, "xyz_to_xyy", "xyz")
     with np.errstate(all="ignore"):
@@ -424,12 +428,14 @@ def xyz_to_xyy(xyz) -> np.ndarray:
     return _nan_where_nonfinite(out, xyz)
 
 
-def xyy_to_xyz(xyy) -> np.ndarray:
+def xyy_to_xyz(xyy: ArrayLike) -> np.ndarray:
     """xyY -> CIE XYZ: ``X = x Y / y``, ``Z = (1 - x - y) Y / y``.
 
     ``xyy``: float ``[..., 3]`` = (x, y, Y); returns float64 ``[..., 3]``.
 
-    Domain: any finite value; where y = 0 the result is (0, 0, 0). Non-finite -> NaN.
+    Domain: any finite value; where y = 0 the result is (0, 0, 0), so
+    ``xyy_to_xyz(xyz_to_xyy(XYZ))`` returns XYZ wherever Y != 0. Range: non-negative
+    XYZ for x, y >= 0 with x + y <= 1 and Y >= 0. Non-finite -> NaN.
     """
     xyy = _colour(xyy, 3, "xyy_to_xyz", "xyy")
     x, y, Y = xyy[..., 0], xyy[..., 1], xyy[..., 2]
@@ -447,7 +453,7 @@ def xyy_to_xyz(xyy) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def xyz_to_lab(xyz) -> np.ndarray:
+def xyz_to_lab(xyz: ArrayLike) -> np.ndarray:
     """CIE XYZ -> CIE 1976 L*a*b* relative to the D65 white ``D65_WHITE_XYZ``.
 
     ``xyz``: float ``[..., 3]`` (white has Y = 1); returns float64 ``[..., 3]``.
@@ -456,10 +462,11 @@ def xyz_to_lab(xyz) -> np.ndarray:
     (kappa t + 16) / 116: L* = 116 f_y - 16, a* = 500 (f_x - f_y), b* = 200 (f_y - f_z).
     epsilon = 216/24389, kappa = 24389/27 (CIE 15:2004 in exact form).
 
-    Domain: any finite value (the linear piece also covers t <= 0). XYZ of real
-    colours gives L* in [0, 100]; white gives (100, 0, 0). Non-finite -> NaN.
+    Domain: any finite value (the linear piece also covers t <= 0). Range: L* in
+    [0, 100] for 0 <= Y <= 1; for linear sRGB colours a* lies in [-86.2, 98.3] and b*
+    in [-107.9, 94.5]; white gives (100, 0, 0). Non-finite -> NaN.
 
-    References: CIE 15:2004, section 8.2.1; B. Lindbloom, "XYZ to Lab".
+    References: CIE 15:2004 (CIELAB); B. Lindbloom, "XYZ to Lab".
     """
     xyz = _colour(xyz, 3, "xyz_to_lab", "xyz")
     with np.errstate(all="ignore"):
@@ -472,7 +479,7 @@ def xyz_to_lab(xyz) -> np.ndarray:
     return _nan_where_nonfinite(out, xyz)
 
 
-def lab_to_xyz(lab) -> np.ndarray:
+def lab_to_xyz(lab: ArrayLike) -> np.ndarray:
     """CIE 1976 L*a*b* (D65) -> CIE XYZ; the inverse of ``xyz_to_lab``.
 
     ``lab``: float ``[..., 3]``; returns float64 ``[..., 3]``.
@@ -482,9 +489,10 @@ def lab_to_xyz(lab) -> np.ndarray:
     y_r = f_y^3 if L* > kappa epsilon else L* / kappa;
     XYZ = (x_r X_n, y_r Y_n, z_r Z_n).
 
-    Domain: any finite value. Non-finite -> NaN.
+    Domain: any finite value. Range: Y in [0, 1] for L* in [0, 100]; X, Z may be
+    negative for (a*, b*) outside the real colours. Non-finite -> NaN.
 
-    References: CIE 15:2004, section 8.2.1; B. Lindbloom, "Lab to XYZ".
+    References: CIE 15:2004 (CIELAB); B. Lindbloom, "Lab to XYZ".
     """
     lab = _colour(lab, 3, "lab_to_xyz", "lab")
     L, a, b = lab[..., 0], lab[..., 1], lab[..., 2]
@@ -498,14 +506,14 @@ def lab_to_xyz(lab) -> np.ndarray:
     return _nan_where_nonfinite(out, lab)
 
 
-def lab_to_lch(lab) -> np.ndarray:
+def lab_to_lch(lab: ArrayLike) -> np.ndarray:
     """L*a*b* -> LCh(ab): ``C = sqrt(a^2 + b^2)``, ``h = atan2(b, a)`` in degrees.
 
-    ``lab``: float ``[..., 3]``; returns float64 ``[..., 3]`` = (L*, C*, h), with
-    h in [0, 360) and h = 0 where C* = 0 (achromatic). Domain: any finite value.
-    Non-finite -> NaN.
+    ``lab``: float ``[..., 3]``; returns float64 ``[..., 3]`` = (L*, C*, h).
+    Domain: any finite value. Range: L* unchanged, C* >= 0, h in [0, 360) degrees,
+    h = 0 where C* = 0 (achromatic). Non-finite -> NaN.
 
-    References: CIE 15:2004, section 8.2.1.
+    References: CIE 15:2004 (CIELAB, CIE 1976 hue angle and chroma).
     """
     lab = _colour(lab, 3, "lab_to_lch", "lab")
     L, a, b = lab[..., 0], lab[..., 1], lab[..., 2]
@@ -516,11 +524,14 @@ def lab_to_lch(lab) -> np.ndarray:
     return _nan_where_nonfinite(out, lab)
 
 
-def lch_to_lab(lch) -> np.ndarray:
+def lch_to_lab(lch: ArrayLike) -> np.ndarray:
     """LCh(ab) -> L*a*b*: ``a = C cos h``, ``b = C sin h`` (h in degrees).
 
-    ``lch``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite value
-    (any h; negative C is a rotation by 180 degrees). Non-finite -> NaN.
+    ``lch``: float ``[..., 3]``; returns float64 ``[..., 3]``. Domain: any finite
+    value (any h; negative C is a rotation by 180 degrees). Range: L* unchanged,
+    a*, b* in [-|C|, |C|]. Non-finite -> NaN.
+
+    References: CIE 15:2004 (CIELAB, CIE 1976 hue angle and chroma).
     """
     lch = _colour(lch, 3, "lch_to_lab", "lch")
     L, C, h = lch[..., 0], lch[..., 1], lch[..., 2]
@@ -535,13 +546,13 @@ def lch_to_lab(lch) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def delta_e_76(lab1, lab2) -> np.ndarray:
+def delta_e_76(lab1: ArrayLike, lab2: ArrayLike) -> np.ndarray:
     """CIE 1976 colour difference: the Euclidean distance in L*a*b*.
 
     ``lab1``, ``lab2``: float ``[..., 3]``, broadcast against each other; returns
     float64 ``[...]``. Domain: any finite value; range [0, inf). Non-finite -> NaN.
 
-    References: CIE 15:2004, section 8.2.1 (Delta E*ab).
+    References: CIE 15:2004 (CIELAB colour difference Delta E*ab).
     """
     lab1 = _colour(lab1, 3, "delta_e_76", "lab1")
     lab2 = _colour(lab2, 3, "delta_e_76", "lab2")
@@ -562,17 +573,22 @@ def _sqrt_c7_ratio(C: np.ndarray) -> np.ndarray:
 
 
 def delta_e_2000(
-    lab1, lab2, *, k_L: float = 1.0, k_C: float = 1.0, k_H: float = 1.0
+    lab1: ArrayLike,
+    lab2: ArrayLike,
+    *,
+    k_L: float = 1.0,
+    k_C: float = 1.0,
+    k_H: float = 1.0,
 ) -> np.ndarray:
     """CIEDE2000 colour difference Delta E_00 (CIE 142-2001), as written out by
-    Sharma, Wu & Dalal (2005), equations (1)-(17), symbols as there.
+    Sharma, Wu & Dalal (2005) in their three steps, with their symbols.
 
     ``lab1``, ``lab2``: float ``[..., 3]``, broadcast; returns float64 ``[...]``.
     ``k_L, k_C, k_H``: parametric weights (1 for the reference conditions; the WGSL
     twin ``delta_e_2000(lab1, lab2)`` uses 1).
 
     Hue angles h' are 0 where C' = 0; the mean hue and the hue difference take the
-    short way round the circle as in eqs. (10) and (14), including the documented
+    short way round the circle as in their steps 2 and 3, including the documented
     discontinuity where |h1' - h2'| = 180 degrees. Domain: any finite value; range
     [0, inf); symmetric in its arguments. Non-finite -> NaN.
 
@@ -585,7 +601,7 @@ def delta_e_2000(
     L1, a1, b1 = lab1[..., 0], lab1[..., 1], lab1[..., 2]
     L2, a2, b2 = lab2[..., 0], lab2[..., 1], lab2[..., 2]
     with np.errstate(all="ignore"):
-        # (2)-(6): chroma-dependent rescaling of a*, then C' and h'.
+        # Step 1: chroma-dependent rescaling of a* (G), then C' and h'.
         C_bar = 0.5 * (np.hypot(a1, b1) + np.hypot(a2, b2))
         G = 0.5 * (1.0 - _sqrt_c7_ratio(C_bar))
         a1p, a2p = (1.0 + G) * a1, (1.0 + G) * a2
@@ -593,7 +609,7 @@ def delta_e_2000(
         h1p = np.where(C1p > 0.0, _wrap_degrees(np.degrees(np.arctan2(b1, a1p))), 0.0)
         h2p = np.where(C2p > 0.0, _wrap_degrees(np.degrees(np.arctan2(b2, a2p))), 0.0)
 
-        # (8)-(11): differences.
+        # Step 2: the differences dL', dC', dH'.
         dLp = L2 - L1
         dCp = C2p - C1p
         dh = h2p - h1p
@@ -605,7 +621,7 @@ def delta_e_2000(
         )
         dHp = 2.0 * np.sqrt(C1p * C2p) * np.sin(np.radians(dhp) / 2.0)
 
-        # (12)-(14): means; the mean hue takes the short arc.
+        # Step 3: means (the mean hue takes the short arc), ...
         Lp_bar = 0.5 * (L1 + L2)
         Cp_bar = 0.5 * (C1p + C2p)
         h_sum = h1p + h2p
@@ -619,7 +635,7 @@ def delta_e_2000(
             ),
         )
 
-        # (15)-(17): weighting functions and the rotation term.
+        # ... the weighting functions S_L, S_C, S_H and the rotation term R_T.
         T = (
             1.0
             - 0.17 * np.cos(np.radians(hp_bar - 30.0))
@@ -647,7 +663,7 @@ def delta_e_2000(
 # CIE 1931 colour-matching functions (analytic fit)
 # --------------------------------------------------------------------------------------
 
-#: Multi-lobe piecewise-Gaussian fit of Wyman, Sloan & Shirley (2013), eq. (2):
+#: The multi-lobe piecewise-Gaussian fit of Wyman, Sloan & Shirley (2013):
 #: per CMF, rows of (alpha, mu, sigma below mu, sigma above mu), wavelengths in nm.
 WYMAN_2013_CMF_LOBES = (
     (
@@ -660,19 +676,22 @@ WYMAN_2013_CMF_LOBES = (
 )
 
 
-def cie1931_cmf(wavelength_nm) -> np.ndarray:
+def cie1931_cmf(wavelength_nm: ArrayLike) -> np.ndarray:
     """CIE 1931 2-degree colour-matching functions xbar, ybar, zbar (analytic fit).
 
     ``wavelength_nm``: float array, any shape; returns float64 ``[..., 3]``.
 
     Each CMF is a sum of piecewise Gaussians
     ``alpha exp(-(lambda - mu)^2 / (2 sigma^2))`` with sigma = sigma_1 below mu and
-    sigma_2 above (``WYMAN_2013_CMF_LOBES``). Peaks near 599 nm (xbar, 1.06), 555 nm
-    (ybar, 1.0) and 446 nm (zbar, 1.78); the fit stays within a few hundredths of the
-    tabulated CIE 1931 data over the visible range.
+    sigma_2 above (``WYMAN_2013_CMF_LOBES``). The CIE data peak at 599 nm (xbar 1.06),
+    555 nm (ybar 1.0) and 446 nm (zbar 1.78); the fit's peaks lie within 2.5 nm of
+    these and its values within 0.01 of the tables at 450-650 nm. Its chromaticity
+    follows the CIE locus within 0.016 over 420-640 nm and drifts beyond, where all
+    three CMFs are close to 0.
 
-    Domain: any finite wavelength (meaningful over 360-830 nm; values decay to 0
-    outside). Non-finite -> NaN.
+    Domain: any finite wavelength (meaningful over 360-830 nm; the values decay to 0
+    outside). Range: xbar in [0, 1.06], ybar in [0, 1.0], zbar in [0, 1.79].
+    Non-finite -> NaN.
 
     References: C. Wyman, P.-P. Sloan, P. Shirley, "Simple analytic approximations to
     the CIE XYZ color matching functions", JCGT 2(2), 1-11, 2013.

@@ -414,7 +414,7 @@ def test_cie1931_cmf_fit():
     peaks = lam[np.argmax(color.cie1931_cmf(lam), axis=0)]
     np.testing.assert_allclose(peaks, [599, 555, 446], atol=CMF_PEAK_ATOL_NM)
     assert color.cie1931_cmf(lam).shape == lam.shape + (3,)
-    assert np.all(color.cie1931_cmf(lam) > -0.01)  # the -0.065 lobe stays hidden
+    assert np.all(color.cie1931_cmf(lam) >= 0.0)  # the -0.065 lobe stays hidden
     # The CIE 1931 spectral locus, chromaticities as tabulated with the CMFs.
     locus = {
         420: (0.17141, 0.00510),

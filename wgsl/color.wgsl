@@ -307,7 +307,7 @@ fn delta_e_76(lab1: vec3<f32>, lab2: vec3<f32>) -> f32 {
 }
 
 // Mirrors gpu_shading.color.delta_e_2000
-// CIEDE2000 with k_L = k_C = k_H = 1; Sharma, Wu & Dalal (2005), eqs. (1)-(17).
+// CIEDE2000 with k_L = k_C = k_H = 1; Sharma, Wu & Dalal (2005), steps 1-3.
 fn delta_e_2000(lab1: vec3<f32>, lab2: vec3<f32>) -> f32 {
     let c_bar = 0.5 * (length(lab1.yz) + length(lab2.yz));
     let g = 0.5 * (1.0 - color_sqrt_c7_ratio(c_bar));
@@ -358,7 +358,7 @@ fn delta_e_2000(lab1: vec3<f32>, lab2: vec3<f32>) -> f32 {
 }
 
 // ---------------------------------------------------------------------------------
-// CIE 1931 colour-matching functions (Wyman, Sloan & Shirley 2013, eq. 2)
+// CIE 1931 colour-matching functions (Wyman, Sloan & Shirley 2013, multi-lobe fit)
 // ---------------------------------------------------------------------------------
 
 // One piecewise Gaussian lobe: alpha exp(-((lambda - mu) / sigma)^2 / 2), sigma =

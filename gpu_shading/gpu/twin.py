@@ -25,8 +25,9 @@ from __future__ import annotations
 import functools
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 import wgpu
@@ -55,7 +56,7 @@ class WgslType:
         return self.stride * 4
 
 
-def _build_types() -> dict[str, WgslType]:
+def _build_types() -> Mapping[str, WgslType]:
     types = {}
     for scalar, dtype in (("f32", np.float32), ("u32", np.uint32), ("i32", np.int32)):
         types[scalar] = WgslType(scalar, np.dtype(dtype), 1, 1)
@@ -63,11 +64,11 @@ def _build_types() -> dict[str, WgslType]:
             name = f"vec{n}<{scalar}>"
             types[name] = WgslType(name, np.dtype(dtype), n, 4 if n == 3 else n)
             types[f"vec{n}{scalar[0]}"] = types[name]  # vec3f, vec3u, vec3i
-    return types
+    return MappingProxyType(types)
 
 
 #: The WGSL types ``run_twin`` can pass in and out, by spelling.
-WGSL_TYPES: dict[str, WgslType] = _build_types()
+WGSL_TYPES: Mapping[str, WgslType] = _build_types()
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
