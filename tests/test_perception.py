@@ -211,11 +211,11 @@ def test_measure_names_a_bad_backend_and_row(setup):
 # --------------------------------------------------------------------- the numbers
 
 
-def test_all_interior_edges_away_from_the_silhouette_are_measured(bands, setup):
+def test_every_interior_edge_is_measured(bands, setup):
     assert setup.sections == 12
     for m in bands.values():
-        # Edges at +-15 and +-45 degrees; the ones at +-75 lie within the eye
-        # model's reach of the silhouette.
+        # Edges at +-15 and +-45 degrees; those at +-75 are the silhouette (the
+        # sides at +-90 degrees are seen edge-on).
         want = setup.window_x(setup.edge_points())[[11, 0, 1, 2]]
         np.testing.assert_allclose(m.edges_px, want)
 
