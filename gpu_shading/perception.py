@@ -12,10 +12,10 @@ discontinuities, and this module measures them on rendered images:
    vertex normals) seen side-on through an orthographic camera, lit by one
    directional light, diffuse only (``ka = ks = 0``).
 2. :func:`measure` renders it with :func:`gpu_shading.render` (any backend), takes
-   the relative luminance ``Y`` along the middle scanline, locates the vertical
-   polygon edges from the geometry (each pixel is labelled with its cylinder side
-   from the G-buffer's ``triangle_id``, which must agree with the geometry), and
-   reports at every interior edge
+   the relative luminance ``Y`` (CIE Y of the linear image) along the middle
+   scanline, locates the vertical polygon edges from the geometry (each pixel is
+   labelled with its cylinder side from the G-buffer's ``triangle_id``, which must
+   agree with the geometry), and reports at every interior edge
 
    - the jump in value (C0): both sides' profiles are fitted with a cubic and
      extrapolated to the edge, ``c0 = Y_right(x_e) - Y_left(x_e)``;
@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import camera as camera_mod
+from . import color
 from .scene import (
     Camera,
     DirectionalLight,
@@ -52,10 +53,6 @@ from .scene import (
     Shading,
 )
 
-#: Rec. 709 / sRGB luminance weights: the Y row of the linear sRGB -> XYZ matrix
-#: (ITU-R BT.709-6, IEC 61966-2-1).
-LUMINANCE_WEIGHTS = (0.2126, 0.7152, 0.0722)
-
 #: Each side of an edge is fitted (a cubic) over at most this many pixels ...
 FIT_PX = 16
 #: ... and needs at least this many, or the edge is not measured.
@@ -63,18 +60,16 @@ MIN_FIT_PX = 8
 
 
 def relative_luminance(rgb) -> np.ndarray:
-    """Relative luminance ``Y = 0.2126 R + 0.7152 G + 0.0722 B`` of linear RGB.
+    """Relative luminance: the CIE Y of linear sRGB, ``rgb_to_xyz(rgb)[..., 1]``
+    (about ``0.2126 R + 0.7152 G + 0.0722 B``, ITU-R BT.709).
 
     ``rgb``: float ``[..., 3]`` linear (not gamma-encoded); returns float64 ``[...]``.
-    White (1, 1, 1) has Y = 1.
+    White (1, 1, 1) has Y = 1. ValueError for a last axis other than 3.
 
-    >>> float(relative_luminance([1.0, 1.0, 1.0]))
+    >>> round(float(relative_luminance([1.0, 1.0, 1.0])), 12)
     1.0
     """
-    rgb = np.asarray(rgb, dtype=np.float64)
-    if rgb.shape[-1:] != (3,):
-        raise ValueError(f"rgb has shape {rgb.shape}: the last axis must have 3 values")
-    return rgb @ np.asarray(LUMINANCE_WEIGHTS)
+    return color.rgb_to_xyz(rgb)[..., 1]
 
 
 # --------------------------------------------------------------------------- the eye
@@ -559,7 +554,6 @@ def table(results: dict[str, MachBands]) -> str:
 
 __all__ = [
     "FIT_PX",
-    "LUMINANCE_WEIGHTS",
     "MIN_FIT_PX",
     "LateralInhibition",
     "MachBandSetup",

@@ -68,8 +68,10 @@ def _left_right(setup, m):
 
 def test_relative_luminance_of_white_and_primaries():
     assert relative_luminance([1.0, 1.0, 1.0]) == pytest.approx(1.0, abs=TOL["exact"])
+    # BT.709 prints the weights to 4 decimals; the XYZ matrix is derived from the
+    # primaries' chromaticities.
     np.testing.assert_allclose(
-        relative_luminance(np.eye(3)), [0.2126, 0.7152, 0.0722], atol=TOL["exact"]
+        relative_luminance(np.eye(3)), [0.2126, 0.7152, 0.0722], atol=5e-5
     )
 
 
@@ -77,8 +79,8 @@ def test_relative_luminance_keeps_leading_shape_and_rejects_non_rgb():
     rgb = np.random.default_rng(1).random((4, 5, 3))
     y = relative_luminance(rgb)
     assert y.shape == (4, 5)
-    assert y[2, 3] == pytest.approx(rgb[2, 3] @ [0.2126, 0.7152, 0.0722])
-    with pytest.raises(ValueError, match="last axis"):
+    assert y[2, 3] == pytest.approx(rgb[2, 3] @ relative_luminance(np.eye(3)))
+    with pytest.raises(ValueError, match="shape"):
         relative_luminance(np.zeros((4, 2)))
 
 
