@@ -316,10 +316,13 @@ def test_gpu_backends_measure_the_same_bands(backend, bands, setup, gpu):
     for mode, m in got.items():
         ref = bands[mode]
         np.testing.assert_allclose(m.edges_px, ref.edges_px)
-        # float32 shading: a few 1e-7 in Y, amplified by the fits.
-        np.testing.assert_allclose(m.c0, ref.c0, atol=1e-4)
-        np.testing.assert_allclose(m.c1, ref.c1, atol=5e-3)
-        np.testing.assert_allclose(m.overshoot, ref.overshoot, atol=1e-4)
+        # float32 shading and interpolation: on lavapipe the pipeline and compute
+        # backends were within 3e-6 (c0), 1.5e-5 (c1) and 2e-7 (bands) of the
+        # oracle; a GPU's float32 arithmetic may round differently.
+        np.testing.assert_allclose(m.c0, ref.c0, atol=5e-5)
+        np.testing.assert_allclose(m.c1, ref.c1, atol=5e-4)
+        np.testing.assert_allclose(m.overshoot, ref.overshoot, atol=1e-5)
+        np.testing.assert_allclose(m.undershoot, ref.undershoot, atol=1e-5)
 
 
 def test_table_lists_every_mode(bands):
