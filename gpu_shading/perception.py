@@ -172,14 +172,8 @@ def kink_band_peak(slope_jump_per_px: float, model: LateralInhibition) -> float:
     ``(G_s * |x|)(0) = s sqrt(2 / pi)``. A kink that bends down (c < 0, a ridge)
     makes a bright band (D > 0), one that bends up a dark band."""
     sc, ss, k = model.sigma_center_px, model.sigma_surround_px, model.surround_weight
-    return (
-        k
-        / (1.0 - k)
-        * abs(slope_jump_per_px)
-        / 2.0
-        * math.sqrt(2.0 / math.pi)
-        * (ss - sc)
-    )
+    gain = k / (1.0 - k)
+    return gain * 0.5 * abs(slope_jump_per_px) * math.sqrt(2.0 / math.pi) * (ss - sc)
 
 
 # --------------------------------------------------------------------------- the scene
@@ -209,11 +203,6 @@ class MachBandSetup:
     def face_angles(self) -> np.ndarray:
         """Angles of the sides' normals, radians: float64 [sections]."""
         return np.arange(self.sections, dtype=np.float64) * 2.0 * np.pi / self.sections
-
-    def light_direction(self) -> np.ndarray:
-        """Unit vector towards the light, in the xz-plane: float64 [3]."""
-        a = math.radians(self.light_deg)
-        return np.array([math.sin(a), 0.0, math.cos(a)])
 
     def diffuse_luminance(self, angles) -> np.ndarray:
         """``Y(k_d) max(N.L, 0)`` for radial normals at ``angles`` (radians)."""
@@ -246,8 +235,7 @@ class MachBandSetup:
     def interior_edges(self) -> np.ndarray:
         """Edges between two front sides, left to right: int64 [k - 1]; edge ``j``
         has side ``j - 1`` on its left and side ``j`` on its right."""
-        front = self.front_sides()
-        return (front[1:]).astype(np.int64)
+        return self.front_sides()[1:].astype(np.int64)
 
     def side_at(self, x_px) -> np.ndarray:
         """The side whose span contains window x ``x_px`` (-1 off the cylinder):
