@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup vulkan demo test bench lint clean
+.PHONY: setup vulkan x11 demo test bench lint clean
 
 setup: $(STAMP) vulkan
 
@@ -19,10 +19,16 @@ $(STAMP): pyproject.toml
 vulkan:
 	@bash scripts/ensure_vulkan.sh
 
+# tests/test_viewer.py opens a real window under Xvfb: X11 tools and the [viewer] extra
+# (rendercanvas + glfw). Only `make test` needs them, `make demo` does not.
+x11: $(STAMP)
+	@bash scripts/ensure_x11.sh
+	@$(PY) -c "import rendercanvas, glfw" 2>/dev/null || $(PY) -m pip install --quiet -e '.[viewer]'
+
 demo: setup
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m demos.gallery --out out
 
-test: setup
+test: setup x11
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
 
 bench: setup
