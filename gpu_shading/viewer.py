@@ -20,6 +20,7 @@ import argparse
 import dataclasses
 import math
 import os
+import re
 import sys
 import time
 import warnings
@@ -335,7 +336,11 @@ def display_problem() -> str | None:
         warnings.simplefilter("always")
         ok = glfw.init()
     if not ok:
-        why = "; ".join(str(w.message) for w in caught) or "glfw.init() failed"
+        # glfw words its warnings "(65550) b'X11: Failed to open display :9'"
+        why = "; ".join(
+            re.sub(r"^\(\d+\) b?['\"](.*)['\"]$", r"\1", str(w.message)) for w in caught
+        )
+        why = why or "glfw.init() failed"
         return f"no display available ({why})"
     return None
 
@@ -401,14 +406,16 @@ class Viewer:
             self.result, self.result_state = result, state
             self.frames += 1
             if self.verbose:
+                # key=repr(value) for every field but size, so that a script (the
+                # test) can rebuild the exact state with ast.literal_eval.
+                fields = " ".join(
+                    f"{f.name}={getattr(state, f.name)!r}"
+                    for f in dataclasses.fields(state)
+                    if f.name != "size"
+                )
                 w, h = state.size
                 self.say(
-                    f"frame {self.frames}: {w}x{h} backend={state.backend} "
-                    f"shading={state.shading} model={state.model or 'own'} "
-                    f"interpolation={state.interpolation} "
-                    f"shininess_steps={state.shininess_steps} "
-                    f"light={'all' if state.light is None else state.light} "
-                    f"{self.frame_ms:.1f} ms"
+                    f"frame {self.frames}: {w}x{h} {fields} ({self.frame_ms:.1f} ms)"
                 )
         return self.result
 
