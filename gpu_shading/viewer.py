@@ -590,15 +590,16 @@ def main(argv: list[str] | None = None) -> int:
                 f"{problem}, so no window can open. Render headless instead:\n"
                 f"  gpu-shading render {args.scene} -o out.png"
             )
+        # The window presents through wgpu (rendercanvas uploads the bitmap to a
+        # texture). Creating the project's device first, before any backend or
+        # rendercanvas touches wgpu, selects the adapter as the GPU backends do
+        # (Vulkan only, no GL/EGL probing) and turns "no adapter" into DeviceError's
+        # install hint.
+        get_gpu()
         viewer = Viewer(base, state, Path(args.screenshot_dir), verbose=args.verbose)
         # Render once before the window opens: a scene or backend that cannot render
         # fails here with one clear line instead of inside the event loop.
         viewer.result_for(state)
-        # The window presents through wgpu (rendercanvas uploads the bitmap to a
-        # texture). Creating the project's device first selects the adapter the same
-        # way as the GPU backends (Vulkan only, no GL/EGL probing) and turns "no
-        # adapter" into DeviceError's install hint.
-        get_gpu()
     except (SceneError, MeshError, DeviceError, ViewerUnavailable) as exc:
         print(f"gpu-shading view: {exc}", file=sys.stderr)
         return 2
