@@ -202,14 +202,16 @@ def test_missing_extra_names_the_install_command(monkeypatch, capsys):
 
 
 @needs_extra
+@pytest.mark.skipif(
+    not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux"
+)
 def test_no_display_says_how_to_render_headless(monkeypatch, capsys):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if sys.platform.startswith("linux"):
-        assert main([str(SCENE)]) == 2
-        err = capsys.readouterr().err
-        assert "no display available" in err
-        assert f"gpu-shading render {SCENE} -o out.png" in err
+    assert main([str(SCENE)]) == 2
+    err = capsys.readouterr().err
+    assert "no display available" in err
+    assert f"gpu-shading render {SCENE} -o out.png" in err
 
 
 @needs_extra
@@ -470,6 +472,10 @@ def test_window_shows_the_headless_render(base, tmp_path):
         if state.backend == "reference":
             assert "not installed" in m.string or "failed" in m.string
         expect_window(state, f"backend-{state.backend}")
+
+        viewer.x("xdotool", "key", "--window", wid, "h")
+        viewer.wait_line(r"^keys:$")
+        assert viewer.wait_line(r"^\s+S\s+save a screenshot")
 
         # S writes the headless image of this state and says where.
         viewer.x("xdotool", "key", "--window", wid, "s")
