@@ -1,10 +1,16 @@
 #!/usr/bin/env bash
 # Make sure a Vulkan loader and a driver (Mesa's lavapipe at least) are installed.
 # As root on Debian/Ubuntu it installs them; otherwise it prints the exact command.
-set -euo pipefail
-have_loader() { ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1'; }
+set -eu
+have_loader() {
+  # No pipe into grep -q: under pipefail an early exit of grep fails the pipeline.
+  local libs
+  libs=$(ldconfig -p 2>/dev/null || true)
+  [[ $libs == *libvulkan.so.1* ]]
+}
 have_driver() {
-  ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json 2>/dev/null | grep -q .
+  compgen -G '/usr/share/vulkan/icd.d/*.json' >/dev/null ||
+    compgen -G '/etc/vulkan/icd.d/*.json' >/dev/null
 }
 if have_loader && have_driver; then
   exit 0
