@@ -1,0 +1,244 @@
+"""Scene data packed into GPU buffers: numpy structured dtypes that follow WGSL layout.
+
+WGSL's host-shareable layout rules (WGSL spec, "Memory Layout"): ``vec3<f32>`` has size
+12 but alignment 16, so a scalar may fill the 4 bytes after it; ``mat4x4<f32>`` is four
+column vectors (column-major); a struct's size is rounded up to its largest member
+alignment, which is the array stride in ``array<Struct>``. Each dtype here names its
+WGSL struct; ``tests/test_packing.py`` checks the offsets and strides against the real
+WGSL by round-tripping packed values through a compute shader.
+
+Both GPU backends pack through this module, so a layout change happens in one place.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import camera
+from ..lighting import safe_normalize
+from ..mesh import DrawData
+from ..scene import (
+    AmbientLight,
+    DirectionalLight,
+    Material,
+    PointLight,
+    Scene,
+    SpotLight,
+)
+
+#: ``Light.kind`` values; mirror the LIGHT_* constants in ``wgsl/lighting.wgsl``.
+LIGHT_KIND = {"ambient": 0, "directional": 1, "point": 2, "spot": 3}
+#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN in lighting.wgsl.
+MODEL = {"phong": 0, "blinn": 1}
+
+#: ``struct Light`` in wgsl/lighting.wgsl (64 bytes).
+LIGHT_DTYPE = np.dtype(
+    {
+        "names": [
+            "position",
+            "kind",
+            "direction",
+            "cos_cutoff",
+            "intensity",
+            "exponent",
+            "attenuation",
+            "_pad",
+        ],
+        "formats": ["3<f4", "<u4", "3<f4", "<f4", "3<f4", "<f4", "3<f4", "<f4"],
+        "offsets": [0, 12, 16, 28, 32, 44, 48, 60],
+        "itemsize": 64,
+    }
+)
+
+#: ``struct Material`` in wgsl/lighting.wgsl (48 bytes).
+MATERIAL_DTYPE = np.dtype(
+    {
+        "names": ["ka", "shininess", "kd", "model", "ks", "vertex_colors"],
+        "formats": ["3<f4", "<f4", "3<f4", "<u4", "3<f4", "<u4"],
+        "offsets": [0, 12, 16, 28, 32, 44],
+        "itemsize": 48,
+    }
+)
+
+#: ``struct Frame`` (per-frame camera uniforms) in wgsl/camera.wgsl (112 bytes).
+#: clip_from_world is stored column-major: ``clip_from_world[c]`` is column ``c``.
+FRAME_DTYPE = np.dtype(
+    {
+        "names": [
+            "clip_from_world",
+            "eye",
+            "orthographic",
+            "view_dir",
+            "n_lights",
+            "viewport",
+        ],
+        "formats": ["(4,4)<f4", "3<f4", "<u4", "3<f4", "<u4", "2<f4"],
+        "offsets": [0, 64, 76, 80, 92, 96],
+        "itemsize": 112,
+    }
+)
+
+#: One vertex of an indexed draw (Gouraud and Phong): a vertex buffer, not a WGSL
+#: struct, so only the attribute formats' 4-byte alignment applies (40 bytes).
+VERTEX_DTYPE = np.dtype(
+    {
+        "names": ["position", "normal", "color", "material"],
+        "formats": ["3<f4", "3<f4", "3<f4", "<u4"],
+        "offsets": [0, 12, 24, 36],
+        "itemsize": 40,
+    }
+)
+
+#: One vertex of the de-indexed flat draw: every corner of a face carries that face's
+#: sample point, face normal and sample colour, so any provoking vertex gives the face
+#: colour (52 bytes).
+FLAT_VERTEX_DTYPE = np.dtype(
+    {
+        "names": ["position", "sample_point", "face_normal", "color", "material"],
+        "formats": ["3<f4", "3<f4", "3<f4", "3<f4", "<u4"],
+        "offsets": [0, 12, 24, 36, 48],
+        "itemsize": 52,
+    }
+)
+
+#: wgpu vertex formats for the dtype fields above.
+_VERTEX_FORMATS = {
+    np.dtype("3<f4"): "float32x3",
+    np.dtype("<u4"): "uint32",
+    np.dtype("2<f4"): "float32x2",
+    np.dtype("<f4"): "float32",
+}
+
+
+def vertex_buffer_layout(dtype: np.dtype, first_location: int = 0) -> dict:
+    """A wgpu ``GPUVertexBufferLayout`` dict for a vertex dtype: field ``k`` (in
+    offset order) is ``@location(first_location + k)``."""
+    names = sorted(dtype.names, key=lambda n: dtype.fields[n][1])
+    attributes = [
+        {
+            "format": _VERTEX_FORMATS[dtype.fields[name][0]],
+            "offset": dtype.fields[name][1],
+            "shader_location": first_location + k,
+        }
+        for k, name in enumerate(names)
+    ]
+    return {
+        "array_stride": dtype.itemsize,
+        "step_mode": "vertex",
+        "attributes": attributes,
+    }
+
+
+def pack_lights(lights) -> np.ndarray:
+    """``LIGHT_DTYPE [max(1, n)]``: one element per light, in the scene's order.
+
+    Directions are normalised here, in float64, as ``lighting.shade`` does before it
+    uses them; ``cos_cutoff = cos(radians(cutoff_deg))`` likewise. An empty list packs
+    one zero ambient light (a GPU buffer cannot be empty); pass ``len(lights)`` as the
+    light count.
+    """
+    out = np.zeros(max(1, len(lights)), LIGHT_DTYPE)
+    for i, light in enumerate(lights):
+        rec = out[i]
+        rec["kind"] = LIGHT_KIND[light.kind]
+        rec["intensity"] = light.intensity
+        if isinstance(light, AmbientLight):
+            continue
+        if isinstance(light, DirectionalLight):
+            rec["position"] = safe_normalize(np.asarray(light.direction))
+        elif isinstance(light, (PointLight, SpotLight)):
+            rec["position"] = light.position
+            rec["attenuation"] = light.attenuation
+        if isinstance(light, SpotLight):
+            rec["direction"] = safe_normalize(np.asarray(light.direction))
+            rec["cos_cutoff"] = np.cos(np.radians(light.cutoff_deg))
+            rec["exponent"] = light.exponent
+    return out
+
+
+def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
+    """``MATERIAL_DTYPE [max(1, n)]`` in object order (``DrawData.materials``); no
+    materials packs one default :class:`~gpu_shading.scene.Material`, as
+    ``lighting.MaterialArrays.table`` does."""
+    materials = tuple(materials) or (Material(),)
+    out = np.zeros(len(materials), MATERIAL_DTYPE)
+    for i, m in enumerate(materials):
+        out[i]["ka"] = m.ka
+        out[i]["kd"] = m.kd
+        out[i]["ks"] = m.ks
+        out[i]["shininess"] = m.shininess
+        out[i]["model"] = MODEL[m.model]
+        out[i]["vertex_colors"] = int(m.vertex_colors)
+    return out
+
+
+def pack_frame(scene: Scene) -> np.ndarray:
+    """``FRAME_DTYPE [1]``: camera matrix (float64 product, then cast), eye, the
+    orthographic flag with its constant view direction, the light count and the
+    viewport size in pixels."""
+    W, H = scene.output.width, scene.output.height
+    out = np.zeros(1, FRAME_DTYPE)
+    clip_from_world = camera.clip_from_world(scene.camera, W, H)
+    out["clip_from_world"][0] = clip_from_world.T  # row c of the transpose = column c
+    out["eye"] = scene.camera.eye
+    out["orthographic"] = int(scene.camera.projection == "orthographic")
+    out["view_dir"] = camera.view_direction(scene.camera)
+    out["n_lights"] = len(scene.lights)
+    out["viewport"] = (W, H)
+    return out
+
+
+def pack_vertices(draw: DrawData) -> np.ndarray:
+    """``VERTEX_DTYPE [N]`` from the shared world-space draw data."""
+    out = np.zeros(len(draw.positions), VERTEX_DTYPE)
+    out["position"] = draw.positions
+    out["normal"] = draw.normals
+    out["color"] = draw.colors
+    out["material"] = draw.vertex_material
+    return out
+
+
+def pack_indices(draw: DrawData) -> np.ndarray:
+    """``uint32 [3 M]``: the faces, flattened."""
+    return np.ascontiguousarray(draw.faces, dtype=np.uint32).ravel()
+
+
+def pack_flat_vertices(draw: DrawData, flat_sample: str = "centroid") -> np.ndarray:
+    """``FLAT_VERTEX_DTYPE [3 M]``: vertex ``3 f + k`` is corner ``k`` of face ``f``,
+    carrying the face's sample point (``centroid``: mean of the corners, in float64;
+    ``first_vertex``: corner 0), its unit geometric normal and its sample colour, as
+    the oracle's flat shading uses them."""
+    fv = draw.faces
+    out = np.zeros(3 * len(fv), FLAT_VERTEX_DTYPE)
+    if len(fv) == 0:
+        return out
+    if flat_sample == "centroid":
+        P = draw.positions[fv].mean(axis=1)
+        C = draw.colors[fv].mean(axis=1)
+    else:
+        P = draw.positions[fv[:, 0]]
+        C = draw.colors[fv[:, 0]]
+    out["position"] = draw.positions[fv.ravel()]
+    out["sample_point"] = np.repeat(P, 3, axis=0)
+    out["face_normal"] = np.repeat(draw.face_normals, 3, axis=0)
+    out["color"] = np.repeat(C, 3, axis=0)
+    out["material"] = np.repeat(draw.face_material, 3)
+    return out
+
+
+__all__ = [
+    "FLAT_VERTEX_DTYPE",
+    "FRAME_DTYPE",
+    "LIGHT_DTYPE",
+    "LIGHT_KIND",
+    "MATERIAL_DTYPE",
+    "MODEL",
+    "VERTEX_DTYPE",
+    "pack_flat_vertices",
+    "pack_frame",
+    "pack_indices",
+    "pack_lights",
+    "pack_materials",
+    "pack_vertices",
+    "vertex_buffer_layout",
+]
