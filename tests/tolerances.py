@@ -1,0 +1,55 @@
+"""Every numeric tolerance of the GPU tests, in one table, with the reason for each.
+
+Units: ``*_lsb`` are 8-bit levels of the gamma-encoded image (what a viewer sees);
+``*_abs`` / ``*_rel`` are absolute / relative errors of float results in [0, 1].
+"""
+
+from __future__ import annotations
+
+TOLERANCES = {
+    # --- lighting twins (tests/test_lighting_wgsl.py): float32 GPU vs float64 numpy on
+    # the same float32 inputs.
+    # Vector results (safe_normalize, reflection_vector, dot products): a few float32
+    # roundings of values of order 1; llvmpipe's sqrt is correctly rounded, its
+    # division may use an approximate reciprocal refined once (~2 ulp).
+    "twin_vector_abs": 4e-6,
+    # pow(x, n) is exp2(n log2 x): the float32 rounding of x (and of the dot product
+    # that made it, ~1e-7 relative) is multiplied by n in the exponent, so the relative
+    # error grows like n * 2e-7 (plus llvmpipe's own exp2/log2 error, ~1e-6).
+    "twin_pow_rel_per_n": 3e-7,
+    "twin_pow_rel": 3e-6,
+    "twin_pow_abs": 1e-6,
+    # Full shading of one point (five lights summed, then clamped): the sum of the
+    # per-term errors above, dominated by pow at n = 120 (120 * 3e-7 relative on a
+    # specular term <= 1); measured 1.1e-6 on lavapipe.
+    "twin_shade_abs": 4e-5,
+    # --- images (tests/test_pipeline.py): pipeline vs the float64 oracle.
+    # Largest shading difference on pixels both cover, in 8-bit levels. The brief's
+    # bound: float32 interpolation on lavapipe + approximate reciprocals (DESIGN.md:
+    # llvmpipe can differ by 2-3 levels between CPU vendors) + one quantisation step.
+    "image_max_lsb": 3,
+    # Differences of more than 1 level must be rare: at most this fraction of the
+    # common pixels (>= 99.9 % within 1 LSB) -- they come from values that sit on a
+    # rounding boundary of the 8-bit quantiser, which float32 crosses either way.
+    "image_over_1lsb_fraction": 1e-3,
+    # Coverage and triangle-id mismatches are allowed only where the pixel centre lies
+    # within this distance (pixels) of a triangle edge: one step of the 1/256 px
+    # sub-pixel grid, where lavapipe's snapping/fill rule and ours may disagree.
+    "edge_distance_px": 1.0 / 256.0,
+    # --- Gouraud vs Phong highlight (tests/test_pipeline.py).
+    # Phong shading keeps the highlight: the measured peak (linear, before the LUT)
+    # lies this close to the analytic peak of the exact sphere (the low-poly normals
+    # interpolate to a slightly different peak normal; the pixel grid samples the
+    # peak at a distance of at most half a pixel).
+    "phong_peak_vs_analytic_abs": 0.03,
+    # ... and this close to the oracle's peak (both sample the same pixels).
+    "phong_peak_vs_oracle_abs": 2.0 / 255.0,
+    # Gouraud loses it: its peak is at most this fraction of Phong's specular peak.
+    "gouraud_peak_fraction": 0.6,
+    # --- perspective vs screen-space interpolation on a grazing plane.
+    # The pipeline's perspective-minus-screen difference matches the oracle's: mean
+    # absolute difference (8-bit levels) of the two difference images.
+    "interp_diff_mean_lsb": 0.5,
+    # ... and the effect is large: at least this many levels at its maximum.
+    "interp_effect_min_lsb": 40,
+}
