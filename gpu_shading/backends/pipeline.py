@@ -1,0 +1,439 @@
+"""The render-pipeline backend: the scene drawn by a wgpu vertex + fragment pipeline
+into an offscreen float target, read back and gamma-mapped exactly as the oracle does.
+
+What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
+
+* **Gouraud**: lighting in the vertex stage, the clamped colour interpolated.
+* **Phong**: world position, normal and vertex colour interpolated; the fragment stage
+  renormalises the normal and lights the pixel.
+* **Flat**: the face normal at the scene's flat sample point (centroid or first
+  vertex). The draw is *de-indexed*: each face gets its own three vertices carrying the
+  face's sample point, normal and colour (packed in float64 on the CPU, as the oracle
+  computes them), and the colour is passed ``@interpolate(flat)``. Why not
+  ``@interpolate(flat)`` on the shared indexed vertices alone: WebGPU's provoking
+  vertex is always a face's first corner, and a corner shared by several faces can
+  carry only one of their values; nor can a vertex stage see the other two corners to
+  form the face normal or centroid. ``flat`` on top of de-indexing keeps the three
+  identical values from being re-interpolated (which could round differently).
+
+``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``, ``screen``
+-> ``@interpolate(linear)``, by composing ``pipeline_perspective.wgsl`` or
+``pipeline_screen.wgsl`` (whole files; WGSL fixes interpolation per struct member).
+
+Targets and readback:
+
+* colour: ``rgba32float``, cleared to the background with alpha 0; fragments write
+  alpha 1, so alpha is the coverage mask. Float32 rather than ``rgba16float`` because
+  the 8-bit image is quantised from it: half floats have an 11-bit significand (steps
+  of 1/2048 near 1), which would move values across the quantiser's rounding
+  boundaries that the float32 shader result does not cross.
+* triangle id: ``r32uint`` from ``@builtin(primitive_index)`` when the device has the
+  ``primitive-index`` feature (lavapipe does), cleared to ``0xffffffff``.
+* depth: ``depth32float``, compare ``less``, cleared to 1. The oracle breaks *exact*
+  depth ties by the lower triangle index; ``less`` keeps the first fragment drawn,
+  and WebGPU rasterises a draw's triangles in order, so exact float32 ties resolve
+  the same way. Depths equal in float64 but not in float32 (or vice versa) can still
+  resolve differently: the comparison treats a differing triangle id like coverage.
+
+The 8-bit image: the float readback goes through :func:`gpu_shading.color.apply_lut`
+on the CPU -- the very function ``reference.render`` uses -- rather than a GPU pass, so
+quantisation and the LUT are identical by construction; it costs ~1 ms at 512x512.
+Readback rows are padded to 256 bytes for any width (``gpu.readback``).
+
+Known differences from the oracle's raster rules: lavapipe snaps to its own sub-pixel
+grid and applies its own fill rule, and clips only at the near/far planes (no guard
+band), so coverage may differ at pixel centres within ~1/256 px of an edge
+(``compare.edge_proximity_mask`` finds them). With screen-space interpolation, a
+triangle clipped by the near plane gets new vertices whose attributes the driver
+interpolates in clip space, not the oracle's way; the demo scenes do not cross it.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+
+import numpy as np
+import wgpu
+
+from .. import color
+from ..errors import SceneError
+from ..gpu import packing, readback
+from ..gpu.device import Gpu, adapter_choice, get_gpu
+from ..gpu.shaders import compose
+from ..mesh import DrawData, prepare
+from ..reference import GBuffer, RenderResult
+from ..scene import Scene
+
+COLOR_FORMAT = "rgba32float"
+ID_FORMAT = "r32uint"
+DEPTH_FORMAT = "depth32float"
+#: Cleared triangle id: no triangle.
+NO_TRIANGLE = 0xFFFFFFFF
+
+_VARYINGS = {
+    "perspective": "pipeline_perspective.wgsl",
+    "screen": "pipeline_screen.wgsl",
+}
+
+
+def shader_files(interpolation: str, triangle_id: bool) -> tuple[str, ...]:
+    """The WGSL files composed into one module (the enable directive goes first)."""
+    varyings = _VARYINGS[interpolation]
+    if triangle_id:
+        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "camera.wgsl", varyings,
+                "pipeline.wgsl")  # fmt: skip
+    return ("lighting.wgsl", "camera.wgsl", varyings, "pipeline.wgsl",
+            "pipeline_fragment.wgsl")  # fmt: skip
+
+
+class PipelineRenderer:
+    """Keeps the device, the compiled pipelines and the GPU buffers and textures, and
+    reuses them across frames: rendering the same scene again allocates nothing on the
+    GPU (``allocations`` counts every buffer and texture this renderer created).
+
+    Pipelines are cached on what changes the shader or the pipeline state:
+    ``(mode, interpolation, cull_backfaces, triangle_id)``.
+    """
+
+    def __init__(self, gpu: Gpu | None = None):
+        self.gpu = gpu or get_gpu()
+        self.device = self.gpu.device
+        self.triangle_id = self.gpu.has("primitive-index")
+        self.allocations = 0
+        self._modules: dict = {}
+        self._pipelines: dict = {}
+        self._buffers: dict[str, wgpu.GPUBuffer] = {}
+        self._targets = None  # (size, colour, id, depth textures and views)
+        self._bind_group = None
+        self._bind_key = None
+        self._geometry_key = None
+        self._geometry_count = 0
+        self._draw_cache = None  # (key, DrawData) of the last scene prepared here
+        self._bind_layout = self.device.create_bind_group_layout(
+            entries=[
+                {
+                    "binding": 0,
+                    "visibility": wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT,
+                    "buffer": {"type": "uniform"},
+                },
+                *(
+                    {
+                        "binding": b,
+                        "visibility": wgpu.ShaderStage.VERTEX
+                        | wgpu.ShaderStage.FRAGMENT,
+                        "buffer": {"type": "read-only-storage"},
+                    }
+                    for b in (1, 2)
+                ),
+            ]
+        )
+        self._layout = self.device.create_pipeline_layout(
+            bind_group_layouts=[self._bind_layout]
+        )
+
+    # ------------------------------------------------------------------ resources
+
+    def _buffer(self, name: str, size: int, usage) -> wgpu.GPUBuffer:
+        """The named buffer, grown (re-created) only when ``size`` exceeds it."""
+        size = max(16, -(-size // 16) * 16)
+        buf = self._buffers.get(name)
+        if buf is None or buf.size < size:
+            if buf is not None:
+                buf.destroy()
+            buf = self.device.create_buffer(label=name, size=size, usage=usage)
+            self.allocations += 1
+            self._buffers[name] = buf
+        return buf
+
+    def _upload(self, name: str, data: np.ndarray, usage) -> wgpu.GPUBuffer:
+        data = np.ascontiguousarray(data)
+        buf = self._buffer(name, data.nbytes, usage | wgpu.BufferUsage.COPY_DST)
+        if data.nbytes:
+            self.device.queue.write_buffer(buf, 0, data.tobytes())
+        return buf
+
+    def _texture(self, label: str, size, fmt: str, usage):
+        tex = self.device.create_texture(
+            label=label, size=(size[0], size[1], 1), format=fmt, usage=usage
+        )
+        self.allocations += 1
+        return tex
+
+    def _ensure_targets(self, width: int, height: int):
+        if self._targets is not None and self._targets[0] == (width, height):
+            return self._targets
+        if self._targets is not None:
+            for tex in self._targets[1:4]:
+                if tex is not None:
+                    tex.destroy()
+        use = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
+        size = (width, height)
+        col = self._texture("colour", size, COLOR_FORMAT, use)
+        tid = (
+            self._texture("triangle", size, ID_FORMAT, use)
+            if self.triangle_id
+            else None
+        )
+        dep = self._texture("depth", size, DEPTH_FORMAT, use)
+        self._targets = (size, col, tid, dep)
+        return self._targets
+
+    def _pipeline(self, mode: str, interpolation: str, cull: bool):
+        if mode == "flat":
+            interpolation = "perspective"  # flat varyings do not interpolate
+        key = (mode, interpolation, cull, self.triangle_id)
+        pipe = self._pipelines.get(key)
+        if pipe is not None:
+            return pipe
+        mkey = (interpolation, self.triangle_id)
+        module = self._modules.get(mkey)
+        if module is None:
+            module = self.device.create_shader_module(
+                label=f"pipeline-{interpolation}",
+                code=compose(*shader_files(interpolation, self.triangle_id)),
+            )
+            self._modules[mkey] = module
+        dtype = packing.FLAT_VERTEX_DTYPE if mode == "flat" else packing.VERTEX_DTYPE
+        targets = [{"format": COLOR_FORMAT}]
+        if self.triangle_id:
+            targets.append({"format": ID_FORMAT})
+        pipe = self.device.create_render_pipeline(
+            label=f"pipeline-{mode}-{interpolation}",
+            layout=self._layout,
+            vertex={
+                "module": module,
+                "entry_point": f"vs_{mode}",
+                "buffers": [packing.vertex_buffer_layout(dtype)],
+            },
+            primitive={
+                "topology": "triangle-list",
+                # Front faces are counter-clockwise in NDC (reference.py, rule 5).
+                "front_face": "ccw",
+                "cull_mode": "back" if cull else "none",
+            },
+            depth_stencil={
+                "format": DEPTH_FORMAT,
+                "depth_write_enabled": True,
+                "depth_compare": "less",
+            },
+            multisample={"count": 1},
+            fragment={
+                "module": module,
+                "entry_point": f"fs_{mode}",
+                "targets": targets,
+            },
+        )
+        self._pipelines[key] = pipe
+        return pipe
+
+    # ------------------------------------------------------------------ frame
+
+    def _draw_data(self, scene: Scene) -> DrawData:
+        key = (scene.objects, scene.base_dir)
+        if self._draw_cache is None or self._draw_cache[0] != key:
+            self._draw_cache = (key, prepare(scene))
+        return self._draw_cache[1]
+
+    def _upload_geometry(self, draw: DrawData, mode: str, flat_sample: str):
+        """Vertex (and index) buffers; re-packed only when the geometry changes."""
+        flat = mode == "flat"
+        key = (id(draw), flat, flat_sample if flat else None)
+        V = wgpu.BufferUsage.VERTEX
+        if self._geometry_key == key and self._geometry_key_ref is draw:
+            return
+        if flat:
+            self._upload(
+                "flat_vertices", packing.pack_flat_vertices(draw, flat_sample), V
+            )
+            self._geometry_count = 3 * draw.n_faces
+        else:
+            self._upload("vertices", packing.pack_vertices(draw), V)
+            self._upload("indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX)
+            self._geometry_count = 3 * draw.n_faces
+        self._geometry_key, self._geometry_key_ref = key, draw
+
+    def check_size(self, scene: Scene) -> None:
+        """Raise SceneError naming ``output.size`` when the device cannot hold it."""
+        W, H = scene.output.width, scene.output.height
+        limit = int(self.gpu.limits.get("max-texture-dimension-2d", 8192))
+        if W > limit or H > limit:
+            raise SceneError(
+                f"{scene.source}: output.size = [{W}, {H}]: exceeds this device's "
+                f"max-texture-dimension-2d ({limit})"
+            )
+        need = readback.texture_rows(W, 16) * H
+        max_buffer = int(self.gpu.limits.get("max-buffer-size", 1 << 28))
+        if need > max_buffer:
+            raise SceneError(
+                f"{scene.source}: output.size = [{W}, {H}]: the colour readback needs "
+                f"{need} bytes, more than this device's max-buffer-size ({max_buffer})"
+            )
+
+    def render(
+        self, scene: Scene, draw: DrawData | None = None, gbuffer: bool = True
+    ) -> RenderResult:
+        """Render ``scene`` (``draw``: its prepared DrawData, or None to prepare it
+        here, cached while ``scene.objects`` stays the same). ``gbuffer``: also read
+        back coverage, depth and (with primitive-index) the triangle id."""
+        self.check_size(scene)
+        t0 = time.perf_counter()
+        if draw is None:
+            draw = self._draw_data(scene)
+        t1 = time.perf_counter()
+        W, H = scene.output.width, scene.output.height
+        mode = scene.shading.mode
+        U, S = wgpu.BufferUsage.UNIFORM, wgpu.BufferUsage.STORAGE
+        frame = self._upload("frame", packing.pack_frame(scene), U)
+        lights = self._upload("lights", packing.pack_lights(scene.lights), S)
+        mats = self._upload("materials", packing.pack_materials(draw.materials), S)
+        self._upload_geometry(draw, mode, scene.shading.flat_sample)
+        bind_key = (id(frame), id(lights), id(mats))
+        if self._bind_key != bind_key:
+            self._bind_group = self.device.create_bind_group(
+                layout=self._bind_layout,
+                entries=[
+                    {"binding": b, "resource": {"buffer": buf, "offset": 0,
+                                                "size": buf.size}}
+                    for b, buf in enumerate((frame, lights, mats))
+                ],
+            )  # fmt: skip
+            self._bind_key = bind_key
+        pipe = self._pipeline(
+            mode, scene.shading.interpolation, scene.shading.cull_backfaces
+        )
+        _, col, tid, dep = self._ensure_targets(W, H)
+        read_ids = gbuffer and tid is not None
+        col_pitch = readback.texture_rows(W, 16)
+        stage_col = self._buffer("stage_colour", col_pitch * H, _MAP_READ)
+        if gbuffer:
+            stage_dep = self._buffer(
+                "stage_depth", readback.texture_rows(W, 4) * H, _MAP_READ
+            )
+        if read_ids:
+            stage_tid = self._buffer(
+                "stage_triangle", readback.texture_rows(W, 4) * H, _MAP_READ
+            )
+        t2 = time.perf_counter()
+
+        bg = np.clip(np.asarray(scene.output.background, np.float64), 0.0, 1.0)
+        attachments = [
+            {
+                "view": col.create_view(),
+                "clear_value": (float(bg[0]), float(bg[1]), float(bg[2]), 0.0),
+                "load_op": "clear",
+                "store_op": "store",
+            }
+        ]
+        if tid is not None:
+            attachments.append(
+                {
+                    "view": tid.create_view(),
+                    "clear_value": (NO_TRIANGLE, 0, 0, 0),
+                    "load_op": "clear",
+                    "store_op": "store",
+                }
+            )
+        encoder = self.device.create_command_encoder()
+        rpass = encoder.begin_render_pass(
+            color_attachments=attachments,
+            depth_stencil_attachment={
+                "view": dep.create_view(),
+                "depth_clear_value": 1.0,
+                "depth_load_op": "clear",
+                "depth_store_op": "store",
+            },
+        )
+        if self._geometry_count:
+            rpass.set_pipeline(pipe)
+            rpass.set_bind_group(0, self._bind_group)
+            if mode == "flat":
+                rpass.set_vertex_buffer(0, self._buffers["flat_vertices"])
+                rpass.draw(self._geometry_count)
+            else:
+                rpass.set_vertex_buffer(0, self._buffers["vertices"])
+                rpass.set_index_buffer(self._buffers["indices"], "uint32")
+                rpass.draw_indexed(self._geometry_count)
+        rpass.end()
+        readback.copy_texture(encoder, col, stage_col, W, H, 16)
+        if gbuffer:
+            readback.copy_texture(encoder, dep, stage_dep, W, H, 4, aspect="depth-only")
+        if read_ids:
+            readback.copy_texture(encoder, tid, stage_tid, W, H, 4)
+        self.device.queue.submit([encoder.finish()])
+        rgba = readback.unpad_rows(
+            readback.map_read(stage_col, col_pitch * H), W, H, np.float32, 4
+        )
+        t3 = time.perf_counter()
+
+        linear = np.ascontiguousarray(rgba[..., :3])
+        coverage = rgba[..., 3] > 0.5
+        image = color.apply_lut(linear, color.gamma_lut(scene.output.gamma))
+        gb = None
+        if gbuffer:
+            depth = readback.unpad_rows(
+                readback.map_read(stage_dep, readback.texture_rows(W, 4) * H),
+                W, H, np.float32, 1,
+            )[..., 0].astype(np.float64)  # fmt: skip
+            depth[~coverage] = np.inf
+            tri = np.full((H, W), -1, np.int64)
+            if read_ids:
+                ids = readback.unpad_rows(
+                    readback.map_read(stage_tid, readback.texture_rows(W, 4) * H),
+                    W, H, np.uint32, 1,
+                )[..., 0]  # fmt: skip
+                tri = np.where(ids == NO_TRIANGLE, -1, ids.astype(np.int64))
+            gb = GBuffer(
+                coverage=coverage,
+                depth=depth,
+                triangle_id=tri,
+                # The pipeline has no barycentrics to give (no such builtin in WGSL).
+                bary=np.full((H, W, 3), np.nan),
+            )
+        t4 = time.perf_counter()
+        return RenderResult(
+            linear=linear,
+            image=image,
+            gbuffer=gb,
+            backend="pipeline",
+            timings={
+                "prepare": t1 - t0,
+                "upload": t2 - t1,
+                "gpu": t3 - t2,
+                "readback": t4 - t3,
+            },
+        )
+
+
+_MAP_READ = wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST
+
+
+@functools.cache
+def _renderer_for(choice: str) -> PipelineRenderer:
+    # Keyed like device._gpu_for (the Gpu itself holds dicts, so it is not hashable).
+    return PipelineRenderer(get_gpu())
+
+
+def default_renderer() -> PipelineRenderer:
+    """One renderer per device (like :func:`~gpu_shading.gpu.device.get_gpu`), so that
+    repeated :func:`render` calls reuse its pipelines and buffers."""
+    return _renderer_for(adapter_choice())
+
+
+def render(
+    scene: Scene,
+    draw: DrawData | None = None,
+    *,
+    renderer: PipelineRenderer | None = None,
+    gbuffer: bool = True,
+) -> RenderResult:
+    """Render a scene with the render-pipeline backend (``backend="pipeline"``).
+
+    ``draw``: the scene's prepared :class:`~gpu_shading.mesh.DrawData` (prepared here
+    when None); ``renderer``: a :class:`PipelineRenderer` (the device's default one
+    when None); ``gbuffer``: read back coverage, depth and triangle id as well.
+    Returns linear float32 ``[H, W, 3]``, the 8-bit image and the G-buffer
+    (``bary`` is NaN: the pipeline has no barycentrics to report).
+    """
+    renderer = renderer or default_renderer()
+    return renderer.render(scene, draw, gbuffer=gbuffer)

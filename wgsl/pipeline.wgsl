@@ -1,0 +1,93 @@
+// Provides the render-pipeline backend: its bindings, vertex inputs, shade_point() (the
+// light loop of gpu_shading.lighting.shade) and the vertex entry points vs_flat,
+// vs_gouraud and vs_phong.
+//
+// Compose with (gpu_shading/backends/pipeline.py does): lighting.wgsl, camera.wgsl, one
+// varyings file -- pipeline_perspective.wgsl or pipeline_screen.wgsl, which differ only
+// in the @interpolate attribute -- and one fragment file, pipeline_fragment_id.wgsl
+// (colour + triangle id, needs the primitive-index feature) or pipeline_fragment.wgsl.
+//
+//   flat     de-indexed vertices: every corner carries its face's sample point, face
+//            normal and colour, so the vertex stage lights the face once per corner
+//            and passes an @interpolate(flat) colour (any provoking vertex is right).
+//   gouraud  lighting in the vertex stage, the colour interpolated (lecture 6.4).
+//   phong    world position, normal and colour interpolated; the fragment stage
+//            renormalises the normal and lights the pixel.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> lights: array<Light>;
+@group(0) @binding(2) var<storage, read> materials: array<Material>;
+
+// packing.VERTEX_DTYPE
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) material: u32,
+}
+
+// packing.FLAT_VERTEX_DTYPE
+struct FlatVertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) sample_point: vec3<f32>,
+    @location(2) face_normal: vec3<f32>,
+    @location(3) color: vec3<f32>,
+    @location(4) material: u32,
+}
+
+// Mirrors gpu_shading.lighting.shade for one point: the lights in array order, ambient
+// and the others interleaved as the scene lists them, one clamp at the end.
+// P: world position; N: unit normal or zero; color: vertex colour.
+fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
+    -> vec3<f32> {
+    let m = materials[material];
+    let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
+    let ka = vertex_colored(m.ka, m, color);
+    let kd = vertex_colored(m.kd, m, color);
+    var I = vec3<f32>(0.0);
+    for (var l = 0u; l < frame.n_lights; l++) {
+        let light = lights[l];
+        if (light.kind == LIGHT_AMBIENT) {
+            I += ambient_term(light, ka);
+        } else {
+            I += light_contribution(light, P, N, V, m, kd);
+        }
+    }
+    return shade_clamp(I);
+}
+
+fn clip_position(P: vec3<f32>) -> vec4<f32> {
+    return frame.clip_from_world * vec4<f32>(P, 1.0);
+}
+
+@vertex
+fn vs_flat(v: FlatVertexIn) -> FlatVaryings {
+    var out: FlatVaryings;
+    out.clip = clip_position(v.position);
+    out.color = shade_point(v.sample_point, v.face_normal, v.color, v.material);
+    return out;
+}
+
+@vertex
+fn vs_gouraud(v: VertexIn) -> GouraudVaryings {
+    var out: GouraudVaryings;
+    out.clip = clip_position(v.position);
+    out.color = shade_point(v.position, v.normal, v.color, v.material);
+    return out;
+}
+
+@vertex
+fn vs_phong(v: VertexIn) -> PhongVaryings {
+    var out: PhongVaryings;
+    out.clip = clip_position(v.position);
+    out.world = v.position;
+    out.normal = v.normal;
+    out.color = v.color;
+    out.material = v.material;
+    return out;
+}
+
+// The Phong fragment colour: renormalise the interpolated normal, light the pixel.
+fn phong_color(in: PhongVaryings) -> vec3<f32> {
+    return shade_point(in.world, safe_normalize(in.normal), in.color, in.material);
+}

@@ -1,0 +1,27 @@
+// Provides the fragment entry points fs_flat, fs_gouraud and fs_phong writing two
+// targets: linear colour with alpha = 1 (alpha is the coverage mask, cleared to 0) and
+// the triangle id from @builtin(primitive_index) (r32uint, cleared to 0xffffffff). One
+// indexed draw covers every object, so the primitive index is DrawData's face index.
+// Needs the primitive-index feature; its enable directive must precede every
+// declaration, so this file goes first when composed.
+enable primitive_index;
+
+struct FragmentOut {
+    @location(0) color: vec4<f32>,
+    @location(1) triangle: u32,
+}
+
+@fragment
+fn fs_flat(in: FlatVaryings, @builtin(primitive_index) prim: u32) -> FragmentOut {
+    return FragmentOut(vec4<f32>(in.color, 1.0), prim);
+}
+
+@fragment
+fn fs_gouraud(in: GouraudVaryings, @builtin(primitive_index) prim: u32) -> FragmentOut {
+    return FragmentOut(vec4<f32>(in.color, 1.0), prim);
+}
+
+@fragment
+fn fs_phong(in: PhongVaryings, @builtin(primitive_index) prim: u32) -> FragmentOut {
+    return FragmentOut(vec4<f32>(phong_color(in), 1.0), prim);
+}
