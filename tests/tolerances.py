@@ -36,20 +36,31 @@ TOLERANCES = {
     # within this distance (pixels) of a triangle edge: one step of the 1/256 px
     # sub-pixel grid, where lavapipe's snapping/fill rule and ours may disagree.
     "edge_distance_px": 1.0 / 256.0,
+    # Depth (z_ndc) where both rasterised the same triangle: float32 transform and
+    # interpolation of values near 1 (ulp 6e-8) for most pixels ...
+    "depth_p99_abs": 1e-5,
+    # ... but at silhouettes a nearly edge-on triangle has a steep depth plane, and a
+    # one-step (1/256 px) difference in vertex snapping tilts it (measured 9.2e-5).
+    "depth_max_abs": 5e-4,
     # --- Gouraud vs Phong highlight (tests/test_pipeline.py).
     # Phong shading keeps the highlight: the measured peak (linear, before the LUT)
-    # lies this close to the analytic peak of the exact sphere (the low-poly normals
-    # interpolate to a slightly different peak normal; the pixel grid samples the
-    # peak at a distance of at most half a pixel).
-    "phong_peak_vs_analytic_abs": 0.03,
+    # lies this close to the analytic peak of the exact sphere. The interpolated
+    # normals do reach the peak normal inside face 63, but the pixel grid samples it
+    # up to half a pixel (~0.5 degrees of normal, ~1 degree of R.V) away, which costs
+    # a shininess-60 lobe up to ~1 % of k_s (measured 0.0030 at 320x240).
+    "phong_peak_vs_analytic_abs": 0.01,
     # ... and this close to the oracle's peak (both sample the same pixels).
     "phong_peak_vs_oracle_abs": 2.0 / 255.0,
-    # Gouraud loses it: its peak is at most this fraction of Phong's specular peak.
-    "gouraud_peak_fraction": 0.6,
+    # Gouraud loses it: Phong's peak exceeds Gouraud's by at least this fraction of the
+    # specular height k_s I_l (the vertices, ~20 degrees from the highlight's normal,
+    # see almost none of a shininess-60 lobe; measured 0.975).
+    "gouraud_highlight_loss_min": 0.8,
     # --- perspective vs screen-space interpolation on a grazing plane.
     # The pipeline's perspective-minus-screen difference matches the oracle's: mean
-    # absolute difference (8-bit levels) of the two difference images.
-    "interp_diff_mean_lsb": 0.5,
-    # ... and the effect is large: at least this many levels at its maximum.
+    # absolute difference (linear 8-bit levels) of the two difference images; each
+    # side is within 1 LSB of the oracle on < 1 % of pixels (measured 0.0006).
+    "interp_diff_mean_lsb": 0.05,
+    # ... and the effect is large: at least this many levels at its maximum (the
+    # grazing-plane scene measures 114 in both backends).
     "interp_effect_min_lsb": 40,
 }

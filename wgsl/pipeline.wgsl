@@ -3,9 +3,10 @@
 // vs_gouraud and vs_phong.
 //
 // Compose with (gpu_shading/backends/pipeline.py does): lighting.wgsl, camera.wgsl, one
-// varyings file -- pipeline_perspective.wgsl or pipeline_screen.wgsl, which differ only
-// in the @interpolate attribute -- and one fragment file, pipeline_fragment_id.wgsl
-// (colour + triangle id, needs the primitive-index feature) or pipeline_fragment.wgsl.
+// varyings file -- pipeline_perspective.wgsl, pipeline_screen.wgsl or
+// pipeline_screen_linear.wgsl, which provide the same structs and functions with
+// different interpolation -- and one fragment file, pipeline_fragment_id.wgsl (colour +
+// triangle id, needs the primitive-index feature) or pipeline_fragment.wgsl.
 //
 //   flat     de-indexed vertices: every corner carries its face's sample point, face
 //            normal and colour, so the vertex stage lights the face once per corner
@@ -62,32 +63,25 @@ fn clip_position(P: vec3<f32>) -> vec4<f32> {
 
 @vertex
 fn vs_flat(v: FlatVertexIn) -> FlatVaryings {
-    var out: FlatVaryings;
-    out.clip = clip_position(v.position);
-    out.color = shade_point(v.sample_point, v.face_normal, v.color, v.material);
-    return out;
+    let color = shade_point(v.sample_point, v.face_normal, v.color, v.material);
+    return flat_varyings(clip_position(v.position), color);
 }
 
 @vertex
 fn vs_gouraud(v: VertexIn) -> GouraudVaryings {
-    var out: GouraudVaryings;
-    out.clip = clip_position(v.position);
-    out.color = shade_point(v.position, v.normal, v.color, v.material);
-    return out;
+    let color = shade_point(v.position, v.normal, v.color, v.material);
+    return gouraud_varyings(clip_position(v.position), color);
 }
 
 @vertex
 fn vs_phong(v: VertexIn) -> PhongVaryings {
-    var out: PhongVaryings;
-    out.clip = clip_position(v.position);
-    out.world = v.position;
-    out.normal = v.normal;
-    out.color = v.color;
-    out.material = v.material;
-    return out;
+    return phong_varyings(
+        clip_position(v.position), v.position, v.normal, v.color, v.material
+    );
 }
 
 // The Phong fragment colour: renormalise the interpolated normal, light the pixel.
 fn phong_color(in: PhongVaryings) -> vec3<f32> {
-    return shade_point(in.world, safe_normalize(in.normal), in.color, in.material);
+    let p = phong_inputs(in);
+    return shade_point(p.world, safe_normalize(p.normal), p.color, in.material);
 }

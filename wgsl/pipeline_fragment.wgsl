@@ -4,12 +4,12 @@
 
 @fragment
 fn fs_flat(in: FlatVaryings) -> @location(0) vec4<f32> {
-    return vec4<f32>(in.color, 1.0);
+    return vec4<f32>(flat_color(in), 1.0);
 }
 
 @fragment
 fn fs_gouraud(in: GouraudVaryings) -> @location(0) vec4<f32> {
-    return vec4<f32>(in.color, 1.0);
+    return vec4<f32>(gouraud_color(in), 1.0);
 }
 
 @fragment

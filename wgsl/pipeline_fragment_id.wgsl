@@ -13,12 +13,12 @@ struct FragmentOut {
 
 @fragment
 fn fs_flat(in: FlatVaryings, @builtin(primitive_index) prim: u32) -> FragmentOut {
-    return FragmentOut(vec4<f32>(in.color, 1.0), prim);
+    return FragmentOut(vec4<f32>(flat_color(in), 1.0), prim);
 }
 
 @fragment
 fn fs_gouraud(in: GouraudVaryings, @builtin(primitive_index) prim: u32) -> FragmentOut {
-    return FragmentOut(vec4<f32>(in.color, 1.0), prim);
+    return FragmentOut(vec4<f32>(gouraud_color(in), 1.0), prim);
 }
 
 @fragment

@@ -1,9 +1,13 @@
 // Provides the varyings of pipeline.wgsl with perspective-correct interpolation
 // (attribute / w and 1 / w interpolated linearly on screen): @interpolate(perspective).
-// pipeline_screen.wgsl is the same with @interpolate(linear). WGSL fixes interpolation
-// per struct member, so the two are separate files composed whole (no templating).
+//
+// Every varyings file (this one, pipeline_screen.wgsl, pipeline_screen_linear.wgsl)
+// defines the same three structs and the same six functions, so pipeline.wgsl composes
+// with any of them: *_varyings() builds the struct in the vertex stage, *_color() /
+// phong_inputs() read it back in the fragment stage. WGSL fixes interpolation per
+// struct member, hence whole files rather than templating.
 
-// Same in both files: the flat colour is not interpolated at all.
+// The flat colour is not interpolated at all (same in every varyings file).
 struct FlatVaryings {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) color: vec3<f32>,
@@ -21,4 +25,39 @@ struct PhongVaryings {
     @location(2) @interpolate(perspective) color: vec3<f32>,
     // All corners of a face belong to one object: any provoking vertex is right.
     @location(3) @interpolate(flat) material: u32,
+}
+
+// What the Phong fragment stage lights: interpolated world position, normal (not yet
+// renormalised) and vertex colour.
+struct PhongInputs {
+    world: vec3<f32>,
+    normal: vec3<f32>,
+    color: vec3<f32>,
+}
+
+fn flat_varyings(clip: vec4<f32>, color: vec3<f32>) -> FlatVaryings {
+    return FlatVaryings(clip, color);
+}
+
+fn flat_color(in: FlatVaryings) -> vec3<f32> {
+    return in.color;
+}
+
+fn gouraud_varyings(clip: vec4<f32>, color: vec3<f32>) -> GouraudVaryings {
+    return GouraudVaryings(clip, color);
+}
+
+fn gouraud_color(in: GouraudVaryings) -> vec3<f32> {
+    return in.color;
+}
+
+fn phong_varyings(
+    clip: vec4<f32>, world: vec3<f32>, normal: vec3<f32>, color: vec3<f32>,
+    material: u32
+) -> PhongVaryings {
+    return PhongVaryings(clip, world, normal, color, material);
+}
+
+fn phong_inputs(in: PhongVaryings) -> PhongInputs {
+    return PhongInputs(in.world, in.normal, in.color);
 }

@@ -16,9 +16,15 @@ What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
   form the face normal or centroid. ``flat`` on top of de-indexing keeps the three
   identical values from being re-interpolated (which could round differently).
 
-``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``, ``screen``
--> ``@interpolate(linear)``, by composing ``pipeline_perspective.wgsl`` or
-``pipeline_screen.wgsl`` (whole files; WGSL fixes interpolation per struct member).
+``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
+(``pipeline_perspective.wgsl``); ``screen`` -> screen-space interpolation, composed
+from one of two whole files (WGSL fixes interpolation per struct member):
+``pipeline_screen.wgsl`` (default) passes ``a w`` and ``w`` perspective-interpolated and
+divides per fragment, which is exactly ``sum(b_i a_i)`` with screen-space barycentrics;
+``pipeline_screen_linear.wgsl`` uses ``@interpolate(linear)``, which lavapipe (Mesa
+22.3) turns into NaN on every triangle its guard-band clipper cuts (seen on the
+grazing-plane and lights demo scenes), so it is opt-in
+(``PipelineRenderer(screen_varyings="linear")``).
 
 Targets and readback:
 
@@ -44,8 +50,10 @@ Known differences from the oracle's raster rules: lavapipe snaps to its own sub-
 grid and applies its own fill rule, and clips only at the near/far planes (no guard
 band), so coverage may differ at pixel centres within ~1/256 px of an edge
 (``compare.edge_proximity_mask`` finds them). With screen-space interpolation, a
-triangle clipped by the near plane gets new vertices whose attributes the driver
-interpolates in clip space, not the oracle's way; the demo scenes do not cross it.
+triangle crossing the *near* plane has no screen-space projection of its hidden
+corner: the oracle interpolates linearly between the clipped polygon's vertices, the
+homogeneous varyings extend the original triangle's plane; the two then differ (the
+demo scenes do not cross the near plane).
 """
 
 from __future__ import annotations
@@ -71,19 +79,26 @@ DEPTH_FORMAT = "depth32float"
 #: Cleared triangle id: no triangle.
 NO_TRIANGLE = 0xFFFFFFFF
 
+#: Varyings file per (interpolation, screen_varyings choice).
 _VARYINGS = {
     "perspective": "pipeline_perspective.wgsl",
     "screen": "pipeline_screen.wgsl",
+    "screen-linear": "pipeline_screen_linear.wgsl",
 }
+SCREEN_VARYINGS = ("homogeneous", "linear")
 
 
-def shader_files(interpolation: str, triangle_id: bool) -> tuple[str, ...]:
-    """The WGSL files composed into one module (the enable directive goes first)."""
-    varyings = _VARYINGS[interpolation]
+def shader_files(varyings: str, triangle_id: bool) -> tuple[str, ...]:
+    """The WGSL files composed into one module (the enable directive goes first).
+
+    ``varyings``: a key of ``_VARYINGS``: ``perspective``, ``screen`` (screen-space
+    from perspective interpolation of a w and w) or ``screen-linear``
+    (``@interpolate(linear)``).
+    """
     if triangle_id:
-        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "camera.wgsl", varyings,
-                "pipeline.wgsl")  # fmt: skip
-    return ("lighting.wgsl", "camera.wgsl", varyings, "pipeline.wgsl",
+        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "camera.wgsl",
+                _VARYINGS[varyings], "pipeline.wgsl")  # fmt: skip
+    return ("lighting.wgsl", "camera.wgsl", _VARYINGS[varyings], "pipeline.wgsl",
             "pipeline_fragment.wgsl")  # fmt: skip
 
 
@@ -93,10 +108,22 @@ class PipelineRenderer:
     GPU (``allocations`` counts every buffer and texture this renderer created).
 
     Pipelines are cached on what changes the shader or the pipeline state:
-    ``(mode, interpolation, cull_backfaces, triangle_id)``.
+    ``(mode, varyings file, cull_backfaces, triangle_id)``.
+
+    ``screen_varyings`` picks how ``interpolation = "screen"`` is done:
+    ``"homogeneous"`` (default: perspective interpolation of ``a w`` and ``w``, then a
+    division, exact screen-space interpolation on every driver) or ``"linear"``
+    (WGSL's ``@interpolate(linear)``, which lavapipe gets wrong -- NaN -- on
+    triangles its guard-band clipper cuts; see ``wgsl/pipeline_screen.wgsl``).
     """
 
-    def __init__(self, gpu: Gpu | None = None):
+    def __init__(self, gpu: Gpu | None = None, screen_varyings: str = "homogeneous"):
+        if screen_varyings not in SCREEN_VARYINGS:
+            raise ValueError(
+                f"screen_varyings = {screen_varyings!r}: must be one of "
+                f"{', '.join(SCREEN_VARYINGS)}"
+            )
+        self.screen_varyings = screen_varyings
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
         self.triangle_id = self.gpu.has("primitive-index")
@@ -181,17 +208,21 @@ class PipelineRenderer:
 
     def _pipeline(self, mode: str, interpolation: str, cull: bool):
         if mode == "flat":
-            interpolation = "perspective"  # flat varyings do not interpolate
-        key = (mode, interpolation, cull, self.triangle_id)
+            varyings = "perspective"  # flat varyings are the same in every file
+        elif interpolation == "screen" and self.screen_varyings == "linear":
+            varyings = "screen-linear"
+        else:
+            varyings = interpolation
+        key = (mode, varyings, cull, self.triangle_id)
         pipe = self._pipelines.get(key)
         if pipe is not None:
             return pipe
-        mkey = (interpolation, self.triangle_id)
+        mkey = (varyings, self.triangle_id)
         module = self._modules.get(mkey)
         if module is None:
             module = self.device.create_shader_module(
-                label=f"pipeline-{interpolation}",
-                code=compose(*shader_files(interpolation, self.triangle_id)),
+                label=f"pipeline-{varyings}",
+                code=compose(*shader_files(varyings, self.triangle_id)),
             )
             self._modules[mkey] = module
         dtype = packing.FLAT_VERTEX_DTYPE if mode == "flat" else packing.VERTEX_DTYPE
@@ -199,7 +230,7 @@ class PipelineRenderer:
         if self.triangle_id:
             targets.append({"format": ID_FORMAT})
         pipe = self.device.create_render_pipeline(
-            label=f"pipeline-{mode}-{interpolation}",
+            label=f"pipeline-{mode}-{varyings}",
             layout=self._layout,
             vertex={
                 "module": module,
