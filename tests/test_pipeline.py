@@ -18,6 +18,7 @@ import gpu_shading
 from gpu_shading import color, compare, lighting, reference
 from gpu_shading.backends import pipeline
 from gpu_shading.errors import SceneError
+from gpu_shading.gpu.shaders import compose, wgsl_source
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
     AmbientLight,
@@ -252,3 +253,30 @@ def test_perspective_vs_screen_interpolation_on_a_grazing_plane(renderer):
     # ... and the pipeline measures the oracle's difference.
     assert np.abs(d_gpu - d_ref).mean() <= TOL["interp_diff_mean_lsb"]
     assert np.abs(d_gpu - d_ref).max() <= 2 * 1  # each side within 1 LSB: see matrix
+
+
+# ----------------------------------------------------------------- shader variants
+
+
+@pytest.mark.parametrize("triangle_id", [False, True])
+@pytest.mark.parametrize("varyings", ["perspective", "screen", "screen-linear"])
+def test_every_composition_compiles(renderer, varyings, triangle_id):
+    if triangle_id and not renderer.triangle_id:
+        pytest.skip("the device has no primitive-index feature")
+    files = pipeline.shader_files(varyings, triangle_id)
+    for name in files:
+        assert wgsl_source(name).startswith("// Provides"), name
+    module = renderer.device.create_shader_module(code=compose(*files))
+    assert not [m for m in module.get_compilation_info() if m.type == "error"]
+
+
+@pytest.mark.parametrize("mode", ["gouraud", "phong"])
+def test_linear_varyings_match_where_nothing_is_clipped(mode):
+    """``@interpolate(linear)`` (opt-in) gives the oracle's screen-space image where
+    lavapipe's clipper stays out of the way: spheres well inside the view."""
+    linear = pipeline.PipelineRenderer(screen_varyings="linear")
+    base, draw = _scene_and_draw(SCENES / "spheres.toml", MATRIX_SIZE)
+    scene = base.with_shading(mode=mode, interpolation="screen")
+    _check(f"spheres-{mode}-screen-linear", linear, scene, draw)
+    with pytest.raises(ValueError, match="screen_varyings"):
+        pipeline.PipelineRenderer(screen_varyings="noperspective")
