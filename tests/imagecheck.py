@@ -9,11 +9,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from tolerances import TOLERANCES as TOL
 
 from gpu_shading.compare import CompareReport, compare_images, difference_image
 from gpu_shading.reference import RenderResult
-
-from .tolerances import TOLERANCES as TOL
 
 #: Each pixel of the difference image becomes a MAGNIFY x MAGNIFY block.
 MAGNIFY = 4

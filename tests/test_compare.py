@@ -8,11 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from imagecheck import check_against_oracle
 
 from gpu_shading import color, compare
 from gpu_shading.reference import SUBPIXEL, GBuffer, RenderResult, ScreenTriangles
-
-from .imagecheck import check_against_oracle
 
 
 def _result(linear, coverage=None, tri=None) -> RenderResult:

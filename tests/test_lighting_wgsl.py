@@ -12,6 +12,8 @@ import re
 
 import numpy as np
 import pytest
+from tolerances import TOLERANCES as TOL
+from wgsl_compute import requires_gpu, run_compute
 
 from gpu_shading import lighting
 from gpu_shading.gpu import packing
@@ -24,9 +26,6 @@ from gpu_shading.scene import (
     PointLight,
     SpotLight,
 )
-
-from .tolerances import TOLERANCES as TOL
-from .wgsl_compute import requires_gpu, run_compute
 
 pytestmark = requires_gpu
 

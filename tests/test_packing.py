@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from wgsl_compute import requires_gpu, run_compute
 
 from gpu_shading import camera
 from gpu_shading.gpu import packing
@@ -27,8 +28,6 @@ from gpu_shading.scene import (
     Scene,
     SpotLight,
 )
-
-from .wgsl_compute import requires_gpu, run_compute
 
 pytestmark = requires_gpu
 
@@ -115,7 +114,7 @@ def _distinct(dtype: np.dtype, n: int) -> np.ndarray:
 STRUCTS = [
     ("Light", packing.LIGHT_DTYPE, "lighting.wgsl", 64),
     ("Material", packing.MATERIAL_DTYPE, "lighting.wgsl", 48),
-    ("Frame", packing.FRAME_DTYPE, "camera.wgsl", 112),
+    ("Frame", packing.FRAME_DTYPE, "camera.wgsl", 176),
 ]
 
 

@@ -13,6 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from imagecheck import check_against_oracle
+from tolerances import TOLERANCES as TOL
+from wgsl_compute import requires_gpu
 
 import gpu_shading
 from gpu_shading import color, compare, lighting, reference
@@ -31,10 +34,6 @@ from gpu_shading.scene import (
     load_scene,
     make_transform,
 )
-
-from .imagecheck import check_against_oracle
-from .tolerances import TOLERANCES as TOL
-from .wgsl_compute import requires_gpu
 
 pytestmark = requires_gpu
 

@@ -12,4 +12,6 @@ struct Frame {
     view_dir: vec3<f32>, // unit, from the target towards the eye
     n_lights: u32,
     viewport: vec2<f32>, // output width, height in pixels
+    // inverse of clip_from_world (float64 inverse, then cast): unprojects a fragment.
+    gpu_from_clip: mat4x4<f32>,
 }

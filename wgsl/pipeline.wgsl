@@ -12,8 +12,11 @@
 //            normal and colour, so the vertex stage lights the face once per corner
 //            and passes an @interpolate(flat) colour (any provoking vertex is right).
 //   gouraud  lighting in the vertex stage, the colour interpolated (lecture 6.4).
-//   phong    world position, normal and colour interpolated; the fragment stage
-//            renormalises the normal and lights the pixel.
+//   phong    normal and colour (and, for screen-space interpolation, the world
+//            position) interpolated; the fragment stage renormalises the normal and
+//            lights the pixel. With perspective-correct interpolation the world
+//            position is the surface point seen through the pixel centre, which
+//            world_at_fragment() unprojects from the fragment's depth instead.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -78,6 +81,25 @@ fn vs_phong(v: VertexIn) -> PhongVaryings {
     return phong_varyings(
         clip_position(v.position), v.position, v.normal, v.color, v.material
     );
+}
+
+// The surface point seen at a fragment: the pixel centre's ray at the fragment's depth,
+// unprojected with the float64-inverted camera matrix. Perspective-correct
+// interpolation of the world position gives the same point in exact arithmetic, but in
+// float32 it cancels catastrophically on huge triangles (corners at 1e6 units put a
+// point 3 units from the eye 0.06 units off); unprojecting stays within ~1e-5 units
+// (1 - z_ndc resolved to 3e-6 relative) at any triangle size.
+// position: @builtin(position) of the fragment (pixel centre, depth z_ndc).
+fn world_at_fragment(position: vec4<f32>) -> vec3<f32> {
+    let ndc = vec4<f32>(
+        2.0 * position.x / frame.viewport.x - 1.0,
+        1.0 - 2.0 * position.y / frame.viewport.y,
+        position.z,
+        1.0,
+    );
+    let p = frame.gpu_from_clip * ndc;
+    // p.w = 1 / w_clip > 0 for every fragment that survived near-plane clipping.
+    return p.xyz / p.w;
 }
 
 // The Phong fragment colour: renormalise the interpolated normal, light the pixel.

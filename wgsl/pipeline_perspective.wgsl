@@ -18,16 +18,18 @@ struct GouraudVaryings {
     @location(0) @interpolate(perspective) color: vec3<f32>,
 }
 
+// No world position: the fragment stage unprojects it (world_at_fragment in
+// pipeline.wgsl), which is the perspective-correct surface point without float32
+// cancellation.
 struct PhongVaryings {
     @builtin(position) clip: vec4<f32>,
-    @location(0) @interpolate(perspective) world: vec3<f32>,
-    @location(1) @interpolate(perspective) normal: vec3<f32>,
-    @location(2) @interpolate(perspective) color: vec3<f32>,
+    @location(0) @interpolate(perspective) normal: vec3<f32>,
+    @location(1) @interpolate(perspective) color: vec3<f32>,
     // All corners of a face belong to one object: any provoking vertex is right.
-    @location(3) @interpolate(flat) material: u32,
+    @location(2) @interpolate(flat) material: u32,
 }
 
-// What the Phong fragment stage lights: interpolated world position, normal (not yet
+// What the Phong fragment stage lights: world position, interpolated normal (not yet
 // renormalised) and vertex colour.
 struct PhongInputs {
     world: vec3<f32>,
@@ -55,9 +57,9 @@ fn phong_varyings(
     clip: vec4<f32>, world: vec3<f32>, normal: vec3<f32>, color: vec3<f32>,
     material: u32
 ) -> PhongVaryings {
-    return PhongVaryings(clip, world, normal, color, material);
+    return PhongVaryings(clip, normal, color, material);
 }
 
 fn phong_inputs(in: PhongVaryings) -> PhongInputs {
-    return PhongInputs(in.world, in.normal, in.color);
+    return PhongInputs(world_at_fragment(in.clip), in.normal, in.color);
 }

@@ -135,6 +135,7 @@ class PipelineRenderer:
         self._bind_group = None
         self._bind_key = None
         self._geometry_key = None
+        self._geometry_key_ref = None  # the DrawData the key was made for
         self._geometry_count = 0
         self._draw_cache = None  # (key, DrawData) of the last scene prepared here
         self._bind_layout = self.device.create_bind_group_layout(
@@ -266,20 +267,20 @@ class PipelineRenderer:
             self._draw_cache = (key, prepare(scene))
         return self._draw_cache[1]
 
-    def _upload_geometry(self, draw: DrawData, mode: str, flat_sample: str):
-        """Vertex (and index) buffers; re-packed only when the geometry changes."""
+    def _upload_geometry(self, draw: DrawData, mode: str, flat_sample: str, origin):
+        """Vertex (and index) buffers; re-packed only when the geometry (or the
+        camera-relative origin) changes."""
         flat = mode == "flat"
-        key = (id(draw), flat, flat_sample if flat else None)
+        key = (id(draw), flat, flat_sample if flat else None, tuple(origin))
         V = wgpu.BufferUsage.VERTEX
         if self._geometry_key == key and self._geometry_key_ref is draw:
             return
         if flat:
-            self._upload(
-                "flat_vertices", packing.pack_flat_vertices(draw, flat_sample), V
-            )
+            flat_vertices = packing.pack_flat_vertices(draw, flat_sample, origin)
+            self._upload("flat_vertices", flat_vertices, V)
             self._geometry_count = 3 * draw.n_faces
         else:
-            self._upload("vertices", packing.pack_vertices(draw), V)
+            self._upload("vertices", packing.pack_vertices(draw, origin), V)
             self._upload("indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX)
             self._geometry_count = 3 * draw.n_faces
         self._geometry_key, self._geometry_key_ref = key, draw
@@ -315,10 +316,12 @@ class PipelineRenderer:
         W, H = scene.output.width, scene.output.height
         mode = scene.shading.mode
         U, S = wgpu.BufferUsage.UNIFORM, wgpu.BufferUsage.STORAGE
-        frame = self._upload("frame", packing.pack_frame(scene), U)
-        lights = self._upload("lights", packing.pack_lights(scene.lights), S)
+        # Camera-relative coordinates keep float32 precise near the viewer.
+        origin = np.asarray(scene.camera.eye, np.float64)
+        frame = self._upload("frame", packing.pack_frame(scene, origin), U)
+        lights = self._upload("lights", packing.pack_lights(scene.lights, origin), S)
         mats = self._upload("materials", packing.pack_materials(draw.materials), S)
-        self._upload_geometry(draw, mode, scene.shading.flat_sample)
+        self._upload_geometry(draw, mode, scene.shading.flat_sample, origin)
         bind_key = (id(frame), id(lights), id(mats))
         if self._bind_key != bind_key:
             self._bind_group = self.device.create_bind_group(
@@ -418,8 +421,9 @@ class PipelineRenderer:
                 coverage=coverage,
                 depth=depth,
                 triangle_id=tri,
-                # The pipeline has no barycentrics to give (no such builtin in WGSL).
-                bary=np.full((H, W, 3), np.nan),
+                # No barycentrics to give (no such builtin in WGSL): None, as the
+                # hard-case tests expect of a backend without them.
+                bary=None,
             )
         t4 = time.perf_counter()
         return RenderResult(
@@ -464,7 +468,7 @@ def render(
     when None); ``renderer``: a :class:`PipelineRenderer` (the device's default one
     when None); ``gbuffer``: read back coverage, depth and triangle id as well.
     Returns linear float32 ``[H, W, 3]``, the 8-bit image and the G-buffer
-    (``bary`` is NaN: the pipeline has no barycentrics to report).
+    (``bary`` is None: the pipeline has no barycentrics to report).
     """
     renderer = renderer or default_renderer()
     return renderer.render(scene, draw, gbuffer=gbuffer)

@@ -8,6 +8,14 @@ WGSL struct; ``tests/test_packing.py`` checks the offsets and strides against th
 WGSL by round-tripping packed values through a compute shader.
 
 Both GPU backends pack through this module, so a layout change happens in one place.
+
+Camera-relative coordinates: every ``pack_*`` function that writes a position takes an
+``origin`` (float64 [3], default the world origin), subtracted in float64 before the
+cast, so the GPU works in ``gpu_from_world = translate(-origin)``. Passing the camera's
+eye keeps float32 precise near the viewer however far the scene lies from the world
+origin (a sphere at 1e5 units has a float32 spacing of 0.008 in world space, but 1e-7
+at 3 units from the eye). Lighting only uses differences of positions, so it is
+unchanged.
 """
 
 from __future__ import annotations
@@ -60,8 +68,8 @@ MATERIAL_DTYPE = np.dtype(
     }
 )
 
-#: ``struct Frame`` (per-frame camera uniforms) in wgsl/camera.wgsl (112 bytes).
-#: clip_from_world is stored column-major: ``clip_from_world[c]`` is column ``c``.
+#: ``struct Frame`` (per-frame camera uniforms) in wgsl/camera.wgsl (176 bytes).
+#: Matrices are stored column-major: ``clip_from_world[c]`` is column ``c``.
 FRAME_DTYPE = np.dtype(
     {
         "names": [
@@ -71,10 +79,11 @@ FRAME_DTYPE = np.dtype(
             "view_dir",
             "n_lights",
             "viewport",
+            "gpu_from_clip",
         ],
-        "formats": ["(4,4)<f4", "3<f4", "<u4", "3<f4", "<u4", "2<f4"],
-        "offsets": [0, 64, 76, 80, 92, 96],
-        "itemsize": 112,
+        "formats": ["(4,4)<f4", "3<f4", "<u4", "3<f4", "<u4", "2<f4", "(4,4)<f4"],
+        "offsets": [0, 64, 76, 80, 92, 96, 112],
+        "itemsize": 176,
     }
 )
 
@@ -129,8 +138,13 @@ def vertex_buffer_layout(dtype: np.dtype, first_location: int = 0) -> dict:
     }
 
 
-def pack_lights(lights) -> np.ndarray:
-    """``LIGHT_DTYPE [max(1, n)]``: one element per light, in the scene's order.
+def _origin(origin) -> np.ndarray:
+    return np.zeros(3) if origin is None else np.asarray(origin, np.float64)
+
+
+def pack_lights(lights, origin=None) -> np.ndarray:
+    """``LIGHT_DTYPE [max(1, n)]``: one element per light, in the scene's order;
+    positions relative to ``origin``.
 
     Directions are normalised here, in float64, as ``lighting.shade`` does before it
     uses them; ``cos_cutoff = cos(radians(cutoff_deg))`` likewise. An empty list packs
@@ -147,7 +161,7 @@ def pack_lights(lights) -> np.ndarray:
         if isinstance(light, DirectionalLight):
             rec["position"] = safe_normalize(np.asarray(light.direction))
         elif isinstance(light, (PointLight, SpotLight)):
-            rec["position"] = light.position
+            rec["position"] = np.asarray(light.position) - _origin(origin)
             rec["attenuation"] = light.attenuation
         if isinstance(light, SpotLight):
             rec["direction"] = safe_normalize(np.asarray(light.direction))
@@ -172,15 +186,20 @@ def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
     return out
 
 
-def pack_frame(scene: Scene) -> np.ndarray:
-    """``FRAME_DTYPE [1]``: camera matrix (float64 product, then cast), eye, the
-    orthographic flag with its constant view direction, the light count and the
-    viewport size in pixels."""
+def pack_frame(scene: Scene, origin=None) -> np.ndarray:
+    """``FRAME_DTYPE [1]``: the camera matrix ``clip_from_gpu = clip_from_world @
+    translate(origin)`` (float64 product, then cast; the field keeps the name
+    ``clip_from_world``), the eye relative to ``origin``, the orthographic flag with
+    its constant view direction, the light count, the viewport size in pixels and
+    the inverse matrix ``gpu_from_clip`` (inverted in float64)."""
     W, H = scene.output.width, scene.output.height
     out = np.zeros(1, FRAME_DTYPE)
-    clip_from_world = camera.clip_from_world(scene.camera, W, H)
-    out["clip_from_world"][0] = clip_from_world.T  # row c of the transpose = column c
-    out["eye"] = scene.camera.eye
+    world_from_gpu = np.eye(4)
+    world_from_gpu[:3, 3] = _origin(origin)
+    clip_from_gpu = camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
+    out["clip_from_world"][0] = clip_from_gpu.T  # row c of the transpose = column c
+    out["gpu_from_clip"][0] = np.linalg.inv(clip_from_gpu).T
+    out["eye"] = np.asarray(scene.camera.eye) - _origin(origin)
     out["orthographic"] = int(scene.camera.projection == "orthographic")
     out["view_dir"] = camera.view_direction(scene.camera)
     out["n_lights"] = len(scene.lights)
@@ -188,10 +207,11 @@ def pack_frame(scene: Scene) -> np.ndarray:
     return out
 
 
-def pack_vertices(draw: DrawData) -> np.ndarray:
-    """``VERTEX_DTYPE [N]`` from the shared world-space draw data."""
+def pack_vertices(draw: DrawData, origin=None) -> np.ndarray:
+    """``VERTEX_DTYPE [N]`` from the shared world-space draw data, positions relative
+    to ``origin``."""
     out = np.zeros(len(draw.positions), VERTEX_DTYPE)
-    out["position"] = draw.positions
+    out["position"] = draw.positions - _origin(origin)
     out["normal"] = draw.normals
     out["color"] = draw.colors
     out["material"] = draw.vertex_material
@@ -203,11 +223,13 @@ def pack_indices(draw: DrawData) -> np.ndarray:
     return np.ascontiguousarray(draw.faces, dtype=np.uint32).ravel()
 
 
-def pack_flat_vertices(draw: DrawData, flat_sample: str = "centroid") -> np.ndarray:
+def pack_flat_vertices(
+    draw: DrawData, flat_sample: str = "centroid", origin=None
+) -> np.ndarray:
     """``FLAT_VERTEX_DTYPE [3 M]``: vertex ``3 f + k`` is corner ``k`` of face ``f``,
     carrying the face's sample point (``centroid``: mean of the corners, in float64;
     ``first_vertex``: corner 0), its unit geometric normal and its sample colour, as
-    the oracle's flat shading uses them."""
+    the oracle's flat shading uses them; positions relative to ``origin``."""
     fv = draw.faces
     out = np.zeros(3 * len(fv), FLAT_VERTEX_DTYPE)
     if len(fv) == 0:
@@ -218,8 +240,9 @@ def pack_flat_vertices(draw: DrawData, flat_sample: str = "centroid") -> np.ndar
     else:
         P = draw.positions[fv[:, 0]]
         C = draw.colors[fv[:, 0]]
-    out["position"] = draw.positions[fv.ravel()]
-    out["sample_point"] = np.repeat(P, 3, axis=0)
+    o = _origin(origin)
+    out["position"] = draw.positions[fv.ravel()] - o
+    out["sample_point"] = np.repeat(P - o, 3, axis=0)
     out["face_normal"] = np.repeat(draw.face_normals, 3, axis=0)
     out["color"] = np.repeat(C, 3, axis=0)
     out["material"] = np.repeat(draw.face_material, 3)
