@@ -279,3 +279,16 @@ def test_linear_varyings_match_where_nothing_is_clipped(mode):
     _check(f"spheres-{mode}-screen-linear", linear, scene, draw)
     with pytest.raises(ValueError, match="screen_varyings"):
         pipeline.PipelineRenderer(screen_varyings="noperspective")
+
+
+def test_gouraud_vs_phong_demo_writes_three_panels(tmp_path):
+    import imageio.v3 as iio
+
+    from demos import gouraud_vs_phong
+
+    path = gouraud_vs_phong.render(tmp_path, backend="pipeline")
+    img = iio.imread(path)
+    W = 320
+    assert img.shape == (240, 3 * W + 8, 3)
+    gouraud, phong = img[:, :W], img[:, W + 4 : 2 * W + 4]
+    assert int(phong.max()) - int(gouraud.max()) > 40  # the highlight is in Phong only

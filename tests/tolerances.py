@@ -61,6 +61,6 @@ TOLERANCES = {
     # side is within 1 LSB of the oracle on < 1 % of pixels (measured 0.0006).
     "interp_diff_mean_lsb": 0.05,
     # ... and the effect is large: at least this many levels at its maximum (the
-    # grazing-plane scene measures 114 in both backends).
+    # grazing-plane scene measures 87 in both backends).
     "interp_effect_min_lsb": 40,
 }

@@ -4,8 +4,13 @@ into an offscreen float target, read back and gamma-mapped exactly as the oracle
 What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
 
 * **Gouraud**: lighting in the vertex stage, the clamped colour interpolated.
-* **Phong**: world position, normal and vertex colour interpolated; the fragment stage
-  renormalises the normal and lights the pixel.
+* **Phong**: normal and vertex colour interpolated; the fragment stage renormalises
+  the normal and lights the pixel at the world position. With perspective-correct
+  interpolation that position is *unprojected* from the pixel centre and the
+  fragment's depth (``world_at_fragment`` in ``pipeline.wgsl``) -- the same point as
+  the interpolated one in exact arithmetic, without the float32 cancellation that
+  interpolating corners 1e6 units away suffers; screen-space interpolation
+  interpolates it (that is the lecture's point), like the other attributes.
 * **Flat**: the face normal at the scene's flat sample point (centroid or first
   vertex). The draw is *de-indexed*: each face gets its own three vertices carrying the
   face's sample point, normal and colour (packed in float64 on the CPU, as the oracle
@@ -15,6 +20,8 @@ What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
   carry only one of their values; nor can a vertex stage see the other two corners to
   form the face normal or centroid. ``flat`` on top of de-indexing keeps the three
   identical values from being re-interpolated (which could round differently).
+* All positions are camera-relative on the GPU (``packing``'s ``origin`` = the eye),
+  so float32 stays precise near the viewer wherever the scene lies.
 
 ``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
 (``pipeline_perspective.wgsl``); ``screen`` -> screen-space interpolation, composed
@@ -47,8 +54,8 @@ quantisation and the LUT are identical by construction; it costs ~1 ms at 512x51
 Readback rows are padded to 256 bytes for any width (``gpu.readback``).
 
 Known differences from the oracle's raster rules: lavapipe snaps to its own sub-pixel
-grid and applies its own fill rule, and clips only at the near/far planes (no guard
-band), so coverage may differ at pixel centres within ~1/256 px of an edge
+grid, applies its own fill rule and clips at its own guard band, so coverage may
+differ at pixel centres within ~1/256 px of an edge
 (``compare.edge_proximity_mask`` finds them). With screen-space interpolation, a
 triangle crossing the *near* plane has no screen-space projection of its hidden
 corner: the oracle interpolates linearly between the clipped polygon's vertices, the
