@@ -50,7 +50,9 @@ Targets and readback:
 
 The 8-bit image: the float readback goes through :func:`gpu_shading.color.apply_lut`
 on the CPU -- the very function ``reference.render`` uses -- rather than a GPU pass, so
-quantisation and the LUT are identical by construction; it costs ~1 ms at 512x512.
+quantisation and the LUT are identical by construction (a float32 re-implementation
+could round differently at the quantiser's .5 boundaries); it costs ~6 ms of a ~35 ms
+512x512 frame on 2 lavapipe cores.
 Readback rows are padded to 256 bytes for any width (``gpu.readback``).
 
 Known differences from the oracle's raster rules: lavapipe snaps to its own sub-pixel
