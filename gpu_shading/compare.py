@@ -216,6 +216,15 @@ class CompareReport:
         cum = np.cumsum(self.histogram)
         return int(np.searchsorted(cum, q / 100.0 * self.compared))
 
+    def write_diff(self, path, gain: int = 32) -> Path:
+        """Write :func:`difference_image` (``gain`` grey levels per LSB) as a PNG
+        (``gpu-shading compare --diff``); returns the path."""
+        import imageio.v3 as iio
+
+        path = Path(path)
+        iio.imwrite(path, difference_image(self, gain))
+        return path
+
     def summary(self) -> str:
         H, W = self.shape
         lines = [

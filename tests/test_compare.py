@@ -212,6 +212,17 @@ def test_difference_image_magnifies():
     assert img.dtype == np.uint8 and img[1, 1, 0] == 100 and img[0, 0, 0] == 0
 
 
+def test_write_diff_for_the_cli(tmp_path: Path):
+    import imageio.v3 as iio
+
+    a = np.zeros((3, 4, 3), np.uint8)
+    b = a.copy()
+    b[2, 3] = 5
+    path = compare.compare_images(a, b).write_diff(tmp_path / "d.png", gain=10)
+    img = iio.imread(path)
+    assert img.shape == (3, 4, 3) and img[2, 3, 0] == 50 and img[0, 0, 0] == 0
+
+
 def test_failed_check_leaves_images_and_names_the_folder():
     lin = np.full((8, 8, 3), 0.4)
     cov = np.ones((8, 8), bool)
