@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gpu_shading import MeshError, SceneError, reference, render, scene_from_dict
+from gpu_shading import MeshError, SceneError, color, reference, render, scene_from_dict
 from gpu_shading.scene import Output, Scene
 
 from .cases import CASES, QUAD, QUAD_IDX, make, obj, pixel_camera, tri_mesh
@@ -63,7 +63,12 @@ def test_case(case, backend):
         case.check(r)
     if backend != "reference":
         oracle = reference.render(scene)
-        diff = np.abs(r.image.astype(int) - oracle.image.astype(int))
+        # Framebuffer levels (before the gamma LUT, which stretches one dark level into
+        # up to 13 sRGB levels): the quantity both backends round.
+        diff = np.abs(
+            color.quantize(r.linear).astype(int)
+            - color.quantize(oracle.linear).astype(int)
+        )
         both = (
             r.gbuffer.coverage & oracle.gbuffer.coverage
             if r.gbuffer is not None
