@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import os
+import tempfile
 from dataclasses import dataclass
 
 import wgpu
@@ -80,7 +81,23 @@ def adapter_choice() -> str:
     return choice
 
 
+def _quiet_wsi_probe() -> None:
+    """Mesa's Wayland probe prints "XDG_RUNTIME_DIR is invalid" on headless machines
+    where the variable is unset. Point it at a private directory (mode 0700, as the XDG
+    spec asks) so that offscreen rendering stays silent; an existing value is kept."""
+    if os.environ.get("XDG_RUNTIME_DIR"):
+        return
+    path = os.path.join(tempfile.gettempdir(), f"gpu-shading-runtime-{os.getuid()}")
+    try:
+        os.makedirs(path, mode=0o700, exist_ok=True)
+        os.chmod(path, 0o700)
+    except OSError:
+        return
+    os.environ["XDG_RUNTIME_DIR"] = path
+
+
 def _enumerate() -> list:
+    _quiet_wsi_probe()
     try:
         # Only Vulkan: lavapipe and every hardware driver we target speak it, and the
         # GL backend's probing prints EGL noise on headless machines.
