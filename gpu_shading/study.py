@@ -1440,6 +1440,13 @@ def targets(results: dict) -> list[dict]:
                 f"{floor['median_ms']:.2f} ms; {gpu_per[worst] / 10.0:.1f}x over); "
                 f"{_where_time_goes(std['backends'][worst])}"
             )
+            few = [r for r in tri if r["backend"] == worst]
+            if few:
+                r0 = min(few, key=lambda r: r["triangles"])
+                rec["note"] += (
+                    f"; the same pixels with {r0['triangles']:,} triangles take "
+                    f"{_median(r0):.1f} ms (per-pixel cost)"
+                )
         if "reference" in per:
             rec.setdefault("note", "")
             rec["note"] += f" (reference, the oracle: {per['reference']:.0f}x)"
@@ -1501,13 +1508,16 @@ def answers(results: dict) -> list[str]:
             p, g = get(b, "phong", lp), get(b, "gouraud", lg)
             if not (p and g) or "delta_e_mean" not in p["shading"]:
                 continue
-            ep, eg = p["shading"]["delta_e_mean"], g["shading"]["delta_e_mean"]
+            ps, gs = p["shading"], g["shading"]
+            ep, eg = ps["delta_e_mean"], gs["delta_e_mean"]
             tp, tg = p["time"]["median_ms"], g["time"]["median_ms"]
             verdict = "more" if ep < eg else "less"
             lines.append(
                 f"{b}: Phong on {p['triangles']:,} triangles is {verdict} accurate "
-                f"than Gouraud on {g['triangles']:,} (mean dE00 {ep:.3f} vs {eg:.3f}; "
-                f"coverage error {p['coverage']['area_error_px']:.0f} vs "
+                f"than Gouraud on {g['triangles']:,} on average (mean dE00 {ep:.3f} "
+                f"vs {eg:.3f}; p99 dE00 {ps['delta_e_p99']:.2f} vs "
+                f"{gs['delta_e_p99']:.2f}; max {ps['max']:.1f} vs {gs['max']:.1f} "
+                f"levels; silhouette error {p['coverage']['area_error_px']:.0f} vs "
                 f"{g['coverage']['area_error_px']:.0f} px) at "
                 f"{100 * tp / tg:.0f} % of its time ({tp:.1f} vs {tg:.1f} ms)."
             )
