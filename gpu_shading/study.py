@@ -640,6 +640,29 @@ def _stage_medians(log: list[dict]) -> dict:
     return {k: 1e3 * float(np.median([r.get(k, 0.0) for r in log])) for k in keys}
 
 
+def _frame_stats(t_s) -> dict:
+    """Median (the reported time), min and quartiles of frame times, in ms."""
+    t = 1e3 * np.asarray(t_s, np.float64)
+    return {
+        "median_ms": float(np.median(t)),
+        "min_ms": float(t.min()),
+        "p25_ms": float(np.percentile(t, 25)),
+        "p75_ms": float(np.percentile(t, 75)),
+        "frames_ms": [round(float(v), 4) for v in t],
+    }
+
+
+def _merge_times(a: dict, b: dict) -> dict:
+    """One timing record from two runs of the same frame (before and after the
+    peers ran): statistics over both runs' frames, stage medians averaged."""
+    out = a | _frame_stats(1e-3 * np.array(a["frames_ms"] + b["frames_ms"]))
+    out["runs"] = 2
+    for key in ("stages_ms", "gpu_passes_ms"):
+        if key in a and key in b:
+            out[key] = {k: 0.5 * (v + b[key].get(k, v)) for k, v in a[key].items()}
+    return out
+
+
 def time_point(
     runner: Runner, scene: Scene, draw: DrawData, s: int, frames: int, warmup: int
 ) -> dict:
@@ -664,12 +687,9 @@ def time_point(
     log = getattr(runner, "stage_log", None)
     if log is not None:
         log.clear()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     t = timing.time_frames(fn, frames, warmup)
-    out = {
-        "median_ms": 1e3 * float(np.median(t)),
-        "frames_ms": [round(1e3 * float(v), 4) for v in t],
-        "warmup": warmup,
-    }
+    out = _frame_stats(t) | {"warmup": warmup, "load_1min": load}
     if log is not None:
         out["stages_ms"] = _stage_medians(log[warmup:])
     passes = runner.passes(big, draw, frames)
@@ -1070,6 +1090,23 @@ def _floor(gpu, size: int, frames: int, warmup: int) -> dict:
     }
 
 
+def _time_backends(into: dict, ours, scene, draw, cfg, progress) -> None:
+    """Time each (name, runner) of ``ours`` on ``scene`` into ``into[name]``; a
+    second call (``progress`` given) merges its frames with the first's."""
+    second = progress is not None
+    for name, runner in ours:
+        if second and "error" in into.get(name, {}):
+            continue
+        try:
+            t = time_point(runner, scene, draw, 1, cfg.frames, cfg.warmup)
+        except Exception as exc:
+            into[name] = {"error": _error_text(exc)}
+            continue
+        into[name] = _merge_times(into[name], t) if second else t
+        if second:
+            progress.step(f"peers: {name} {draw.n_faces} tris")
+
+
 def _peers_slice(cfg, runners, gpu, progress) -> dict:
     """Every backend and every peer on the same scenes: frame times and ratios."""
     out = {"scenes": []}
@@ -1085,16 +1122,17 @@ def _peers_slice(cfg, runners, gpu, progress) -> dict:
             "backends": {},
             "peers": {},
         }
-        for name, runner in runners.items():
-            if name == "reference" and s not in cfg.peer_reference:
-                continue
-            try:
-                entry["backends"][name] = time_point(
-                    runner, scene, draw, 1, cfg.frames, cfg.warmup
-                )
-            except Exception as exc:
-                entry["backends"][name] = {"error": _error_text(exc)}
-            progress.step(f"peers: {name} {draw.n_faces} tris")
+        # Each backend is timed before and after the peers (statistics over both
+        # runs), and the floor beside them: load from other processes on the
+        # machine then weighs on both sides of a ratio alike.
+        ours = [
+            (name, runner)
+            for name, runner in runners.items()
+            if name != "reference" or s in cfg.peer_reference
+        ]
+        _time_backends(entry["backends"], ours, scene, draw, cfg, None)
+        if gpu is not None:
+            entry["floor"] = _floor(gpu, STANDARD_SIZE, cfg.frames, cfg.warmup)
         path = peers.write_scene(tmp / f"sphere{s}.npz", scene, draw)
         for p in cfg.peers:
             rec = peers.run_peer(
@@ -1110,6 +1148,7 @@ def _peers_slice(cfg, runners, gpu, progress) -> dict:
                 rec["first_frame_ms"] = 1e3 * rec.pop("first_frame_s")
             entry["peers"][p] = rec
             progress.step(f"peers: {p} {draw.n_faces} tris")
+        _time_backends(entry["backends"], ours, scene, draw, cfg, progress)
         ratios = {}
         for p, prec in entry["peers"].items():
             if not prec.get("ok"):
@@ -1414,8 +1453,9 @@ def targets(results: dict) -> list[dict]:
         out.append(rec)
 
     # 4. the standard scene within 10x of the floor.
-    floor = results.get("floor")
     std = next((s for s in scenes if s["subdivisions"] == STANDARD_SUBDIVISIONS), None)
+    # The floor measured beside the standard scene, else the run's own.
+    floor = (std or {}).get("floor") or results.get("floor")
     per = {}
     if floor and std:
         for b, brec in std["backends"].items():
@@ -1483,6 +1523,42 @@ def targets(results: dict) -> list[dict]:
             note="not measured: needs the 1.3M and 5.2M triangle frames (full run)",
         )
     out.append(rec)
+    return out
+
+
+def repeatability(results: dict) -> dict[str, list[tuple[str, float]]]:
+    """Every frame time of the standard scene (sphere, 81,920 triangles, 512 x 512,
+    Phong) measured in this run, per backend: (where, median ms). Their spread shows
+    how much the machine's load moved the numbers during the run."""
+    out: dict[str, list] = {}
+    for r in results["points"]:
+        if (
+            r["object"] == "sphere"
+            and r["level"] == STANDARD_SUBDIVISIONS
+            and r["mode"] == "phong"
+            and r["size"] == STANDARD_SIZE
+            and r["spp"] == 1
+            and r["interpolation"] == "perspective"
+            and r["model"] == "phong"
+            and "time" in r
+        ):
+            where = "+".join(r["slices"])
+            out.setdefault(r["backend"], []).append((where, r["time"]["median_ms"]))
+    for sc in results["peers"]["scenes"]:
+        if sc["subdivisions"] == STANDARD_SUBDIVISIONS:
+            for b, t in sc["backends"].items():
+                if "median_ms" in t:
+                    out.setdefault(b, []).append(("peers", t["median_ms"]))
+    sc = results["scaling"]
+    for key in ("triangles", "resolution"):
+        for r in sc.get(key, []):
+            if (
+                r["subdivisions"] == STANDARD_SUBDIVISIONS
+                and r["size"] == STANDARD_SIZE
+                and "time" in r
+            ):
+                where = f"scaling ({key})"
+                out.setdefault(r["backend"], []).append((where, r["time"]["median_ms"]))
     return out
 
 
@@ -1756,6 +1832,21 @@ def markdown(results: dict) -> str:
         for k, v in sc["ratios"].items():
             rows.append([f"ratio {k}", None, v, ""])
         L += _table(["renderer", "ms", "ratio", "note"], rows)
+        L.append("")
+    rep = repeatability(results)
+    if any(len(v) > 1 for v in rep.values()):
+        L += [
+            "Repeatability: the standard scene (81,920 triangles, 512x512, Phong) "
+            "timed in several slices of this run (median ms each):",
+            "",
+        ]
+        for b, v in rep.items():
+            ms = [t for _, t in v]
+            L.append(
+                f"- {b}: "
+                + ", ".join(f"{t:.1f} ({w})" for w, t in v)
+                + (f"; max/min {max(ms) / min(ms):.2f}" if len(ms) > 1 else "")
+            )
         L.append("")
     sc = results["scaling"]
     L += ["## scaling", ""]

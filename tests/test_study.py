@@ -116,6 +116,11 @@ def test_tiny_study_gpu_slices(tiny_run):
     pipe = [r for r in sc["triangles"] if r["backend"] == "pipeline"]
     assert all(r["gpu_bytes"] > 0 for r in pipe)
     assert "triangles_all" in sc["exponents"]["pipeline"]
+    # The peers slice times each backend before and after the peers.
+    t = results["peers"]["scenes"][0]["backends"]["pipeline"]
+    assert t["runs"] == 2 and len(t["frames_ms"]) == 2 * TINY.frames
+    assert t["min_ms"] <= t["p25_ms"] <= t["median_ms"] <= t["p75_ms"]
+    assert results["peers"]["scenes"][0]["floor"]["median_ms"] > 0
     # Peers: none configured, so the ratios against them are "not measured".
     by = {t["id"]: t for t in results["targets"]}
     assert by["vs_pygfx"]["met"] is None
