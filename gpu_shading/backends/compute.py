@@ -1,0 +1,578 @@
+"""The compute backend: rasterization entirely in compute passes (`--backend compute`).
+
+Passes per frame (WGSL in ``wgsl/compute_*.wgsl``)::
+
+    transform      clip-space vertices (and, for Gouraud, lit vertex colours)
+    setup          per face: cull, clip against near/far/guard band (Sutherland-Hodgman,
+                   fan from vertex 0), snap to the 8-bit sub-pixel grid, orient,
+                   classify: small (pixel box <= SMALL_MAX pixels) or large
+    raster_small   one invocation per small triangle, a loop over its pixel box
+    bin_large      one workgroup per large triangle: the 16 x 16 tiles it touches
+    raster_tiles   one workgroup per (triangle, tile), one pixel per invocation
+    shade          per pixel from the visibility buffer: barycentrics recomputed from
+                   the snapped vertices, flat / Gouraud / Phong, gamma LUT, RGBA8
+
+The raster rules are those of :mod:`gpu_shading.reference` (its module docstring), the
+float64 oracle; given the same snapped vertices the coverage and triangle ids are
+identical to :func:`gpu_shading.reference.rasterize`.
+
+Visibility: a 64-bit ``atomicMax`` on ``~depth << 32 | ~key`` (``key = face << 3 |
+fan index``) per covered pixel where the adapter has ``shader-int64-atomic-min-max``,
+otherwise a 32-bit two-pass scheme (nearest depth, then the lowest key at that depth);
+either way ties go to the lowest triangle, so every run gives the same image.
+
+llvmpipe (lavapipe) silently ends an invocation after 65,535 loop iterations in total;
+no pass here loops that long (see compute_raster.wgsl), so even a full-screen triangle
+at 16384 x 16384 is rasterized completely.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import wgpu
+
+from ..errors import DeviceError
+from ..gpu.device import Gpu, get_gpu
+from ..gpu.shaders import compose
+from ..reference import (
+    GUARD_PX,
+    ScreenTriangles,
+)
+
+#: Visibility-buffer schemes: ``auto`` picks ``atomic64`` where the adapter offers
+#: ``shader-int64-atomic-min-max``, else ``two-pass``.
+VIS_MODES = ("auto", "atomic64", "two-pass")
+#: A triangle whose pixel box has at most this many pixels, and no side longer than
+#: SMALL_SIDE, is rasterized by one invocation; larger ones go through 16 x 16 tiles.
+SMALL_MAX = 64
+SMALL_SIDE = 16
+TILE = 16
+FAN_BITS = 3
+WG = 64
+DISPATCH_X = 32768
+# Counter words (mirror C_* in compute_common.wgsl).
+C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
+N_COUNTERS = 8
+
+#: ``struct Params`` (compute_raster.wgsl) = clip_from_world + ``struct Raster``
+#: (compute_common.wgsl); 128 bytes.
+RASTER_PARAMS_DTYPE = np.dtype(
+    {
+        "names": [
+            "clip_from_world",
+            "width",
+            "height",
+            "n_faces",
+            "n_vertices",
+            "clip_capacity",
+            "item_capacity",
+            "large_capacity",
+            "cull_backfaces",
+            "guard",
+            "small_max",
+            "small_side",
+            "n_slots",
+            "raster_only",
+        ],
+        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 4,
+        "offsets": [0, 64, 68, 72, 76, 80, 84, 88, 92, 96, 104, 108, 112, 116],
+        "itemsize": 128,
+    }
+)
+
+#: ``struct ScreenTri`` (compute_common.wgsl), 64 bytes.
+SCREEN_TRI_DTYPE = np.dtype(
+    {
+        "names": ["X", "flags", "Y", "key", "z", "inv_area", "w"],
+        "formats": ["3<i4", "<u4", "3<i4", "<u4", "3<f4", "<f4", "3<f4"],
+        "offsets": [0, 12, 16, 28, 32, 44, 48],
+        "itemsize": 64,
+    }
+)
+
+#: ``struct ClipBary`` (compute_common.wgsl), 48 bytes.
+CLIP_BARY_DTYPE = np.dtype({"names": ["b"], "formats": ["(3,4)<f4"], "itemsize": 48})
+
+_MODULE_RASTER = ("compute_common.wgsl", "{vis}", "compute_raster.wgsl")
+_VIS_FILE = {"atomic64": "compute_vis64.wgsl", "two-pass": "compute_vis32.wgsl"}
+_U = wgpu.BufferUsage
+_STORAGE = _U.STORAGE | _U.COPY_DST | _U.COPY_SRC
+
+
+def _dispatch_2d(n: int) -> tuple[int, int, int]:
+    """Workgroup counts (x, y, 1) for n workgroups; shaders index ``x + y * nx``."""
+    if n <= 0:
+        return (0, 1, 1)
+    return (min(n, DISPATCH_X), -(-n // DISPATCH_X), 1)
+
+
+def _ceil_pow2(n: int) -> int:
+    return 1 << max(0, int(n - 1).bit_length())
+
+
+@dataclass(frozen=True)
+class RasterOutput:
+    """What the raster stage alone produces for given snapped triangles.
+
+    tri_index: int64 [H, W] index into the given :class:`ScreenTriangles` (-1 empty);
+    depth: float64 [H, W] z_ndc as the GPU interpolated it (float32 values; inf empty);
+    hits: uint32 [H, W] covering triangles per pixel (only with ``count_hits``).
+    """
+
+    tri_index: np.ndarray
+    depth: np.ndarray
+    hits: np.ndarray | None
+
+
+class _Resources:
+    """Creates and counts every GPU object, so tests can check that a second frame of
+    the same scene allocates nothing."""
+
+    def __init__(self, device):
+        self.device = device
+        self.created = {"buffers": 0, "bind_groups": 0, "pipelines": 0, "modules": 0}
+
+    def buffer(self, size: int, usage, label: str = "") -> wgpu.GPUBuffer:
+        self.created["buffers"] += 1
+        # Storage bindings must be non-empty and a multiple of 4 bytes.
+        size = max(16, -(-int(size) // 16) * 16)
+        return self.device.create_buffer(label=label, size=size, usage=usage)
+
+    def buffer_with(self, data: np.ndarray, usage, label: str = "") -> wgpu.GPUBuffer:
+        raw = np.ascontiguousarray(data).tobytes()
+        buf = self.buffer(len(raw), usage | _U.COPY_DST, label)
+        if raw:
+            self.device.queue.write_buffer(buf, 0, raw)
+        return buf
+
+    def module(self, code: str, label: str):
+        self.created["modules"] += 1
+        return self.device.create_shader_module(label=label, code=code)
+
+    def pipeline(self, layout, module, entry: str, constants=None):
+        self.created["pipelines"] += 1
+        stage = {"module": module, "entry_point": entry}
+        if constants:
+            stage["constants"] = constants
+        return self.device.create_compute_pipeline(
+            label=entry, layout=layout, compute=stage
+        )
+
+    def bind_group(self, layout, buffers: dict) -> wgpu.GPUBindGroup:
+        self.created["bind_groups"] += 1
+        return self.device.create_bind_group(
+            layout=layout,
+            entries=[
+                {"binding": b, "resource": {"buffer": buf}}
+                for b, buf in sorted(buffers.items())
+            ],
+        )
+
+
+def _layout(device, kinds: dict[int, str]):
+    """A bind group layout from {binding: 'uniform' | 'read' | 'rw'} (compute only)."""
+    t = {
+        "uniform": wgpu.BufferBindingType.uniform,
+        "read": wgpu.BufferBindingType.read_only_storage,
+        "rw": wgpu.BufferBindingType.storage,
+    }
+    return device.create_bind_group_layout(
+        entries=[
+            {
+                "binding": b,
+                "visibility": wgpu.ShaderStage.COMPUTE,
+                "buffer": {"type": t[k]},
+            }
+            for b, k in sorted(kinds.items())
+        ]
+    )
+
+
+#: Bindings of compute_raster.wgsl, group 0.
+_RASTER_BINDINGS = {
+    0: "uniform",
+    2: "read",
+    3: "read",
+    4: "rw",
+    5: "rw",
+    6: "rw",
+    7: "rw",
+    8: "rw",
+    9: "rw",
+    10: "rw",
+    11: "rw",
+    13: "rw",
+    14: "rw",
+}
+
+
+def _check_device(gpu: Gpu, vis: str, width: int, height: int) -> str:
+    """Resolve the visibility mode and refuse clearly what the adapter cannot do."""
+    if vis not in VIS_MODES:
+        raise ValueError(f"vis = {vis!r}: must be one of {', '.join(VIS_MODES)}")
+    name = gpu.info.get("device", "?")
+    if not gpu.has("shader-int64"):
+        raise DeviceError(
+            f"the compute backend needs the adapter feature 'shader-int64' (exact "
+            f"64-bit edge functions); adapter {name!r} lacks it. Use the pipeline "
+            "backend, or GPU_SHADING_ADAPTER=cpu (lavapipe has it)."
+        )
+    has64 = gpu.has("shader-int64-atomic-min-max")
+    if vis == "auto":
+        vis = "atomic64" if has64 else "two-pass"
+    if vis == "atomic64" and not has64:
+        raise DeviceError(
+            f"vis = 'atomic64' needs 'shader-int64-atomic-min-max'; adapter {name!r} "
+            "lacks it (use vis='two-pass' or 'auto')"
+        )
+    limit = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+    if width * height * 8 > limit:
+        raise DeviceError(
+            f"output {width}x{height} needs a {width * height * 8} byte visibility "
+            f"buffer; the device allows storage bindings up to {limit} bytes"
+        )
+    return vis
+
+
+class _RasterStage:
+    """The geometry passes (transform, setup, binning, raster) and their buffers for
+    one output size. Buffers grow when a frame overflows them (then the frame is
+    rendered again) and are otherwise reused frame after frame."""
+
+    def __init__(
+        self,
+        gpu: Gpu,
+        res: _Resources,
+        width: int,
+        height: int,
+        vis: str,
+        count_hits: bool,
+        timestamps: bool,
+    ):
+        self.gpu, self.res, self.device = gpu, res, gpu.device
+        self.width, self.height = width, height
+        self.vis = _check_device(gpu, vis, width, height)
+        self.count_hits = count_hits
+        self.timestamps = timestamps and gpu.has("timestamp-query")
+        d = self.device
+        code = compose(*(f.format(vis=_VIS_FILE[self.vis]) for f in _MODULE_RASTER))
+        module = res.module(code, "compute_raster")
+        self.bgl0 = _layout(d, _RASTER_BINDINGS)
+        self.bgl1 = _layout(d, {0: "rw"})
+        pl0 = d.create_pipeline_layout(bind_group_layouts=[self.bgl0])
+        pl01 = d.create_pipeline_layout(bind_group_layouts=[self.bgl0, self.bgl1])
+        hits = {"COUNT_HITS": 1} if count_hits else {}
+        p = {}
+        for name in ("transform", "setup", "classify"):
+            p[name] = res.pipeline(pl0, module, name)
+        for name in ("args_bins", "args_tiles"):
+            p[name] = res.pipeline(pl01, module, name)
+        for name in ("raster_small", "bin_large", "raster_tiles"):
+            p[name] = res.pipeline(pl0, module, name, {"VIS_PASS": 0, **hits})
+        if self.vis == "two-pass":
+            for name in ("raster_small", "raster_tiles"):
+                p[name + "_id"] = res.pipeline(pl0, module, name, {"VIS_PASS": 1})
+        self.pipelines = p
+        npx = width * height
+        self.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
+        self.counters = res.buffer(4 * N_COUNTERS, _STORAGE, "counters")
+        self.args = res.buffer(4 * 12, _U.STORAGE | _U.INDIRECT, "args")
+        self.vis_buf = res.buffer(8 * npx, _STORAGE, "vis")
+        self.hits = res.buffer(4 * npx if count_hits else 4, _STORAGE, "hits")
+        self.counters_staging = res.buffer(4 * N_COUNTERS, _U.MAP_READ | _U.COPY_DST)
+        self.vis_staging = None
+        self.hits_staging = None
+        self.bg1 = res.bind_group(self.bgl1, {0: self.args})
+        self.bg0 = None
+        self.generation = 0  # bumped whenever buffers are reallocated
+        self.n_vertices = self.n_faces = 0
+        self.clip_capacity = self.item_capacity = self.slot_capacity = 0
+        self.positions = self.faces = None
+        self.n_slots = 0
+        self.raster_only = False
+        self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
+        if self.timestamps:
+            self.n_queries = 2 * 12
+            self.query_set = d.create_query_set(type="timestamp", count=self.n_queries)
+            self.query_buf = res.buffer(
+                8 * self.n_queries, _U.QUERY_RESOLVE | _U.COPY_SRC
+            )
+            self.query_staging = res.buffer(
+                8 * self.n_queries, _U.MAP_READ | _U.COPY_DST
+            )
+        self.pass_names: list[str] = []
+
+    # ------------------------------------------------------------------ buffers
+
+    def set_mesh(self, positions: np.ndarray, faces: np.ndarray) -> None:
+        """Upload the world-space mesh: positions float [N, 3], faces int [M, 3]."""
+        res = self.res
+        n, m = len(positions), len(faces)
+        if m >= 1 << (32 - FAN_BITS):
+            raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
+        p4 = np.zeros((max(n, 1), 4), np.float32)
+        p4[:n, :3] = positions
+        p4[:n, 3] = 1.0
+        self.positions = res.buffer_with(p4, _STORAGE, "positions")
+        self.faces = res.buffer_with(
+            np.ascontiguousarray(faces, np.uint32).ravel(), _STORAGE, "faces"
+        )
+        self.clip_pos = res.buffer(16 * max(n, 1), _STORAGE, "clip_pos")
+        self.slot0 = res.buffer(4 * max(m, 1), _STORAGE, "slot0")
+        self.n_vertices, self.n_faces = n, m
+        self.raster_only = False
+        self._ensure(max(256, m // 16), self._default_items())
+
+    def _default_items(self) -> int:
+        tiles = -(-self.width // TILE) * -(-self.height // TILE)
+        return max(4096, 2 * tiles)
+
+    def _ensure(self, clip_capacity: int, item_capacity: int) -> None:
+        """(Re)allocate the slot-sized and item buffers for these capacities."""
+        res = self.res
+        changed = False
+        slots = self.n_faces + clip_capacity
+        if clip_capacity > self.clip_capacity or slots > self.slot_capacity:
+            self.clip_capacity = clip_capacity
+            self.slot_capacity = slots
+            self.tris = res.buffer(SCREEN_TRI_DTYPE.itemsize * slots, _STORAGE, "tris")
+            self.clip_bary = res.buffer(
+                CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), _STORAGE, "clip_bary"
+            )
+            self.cls = res.buffer(4 * slots, _STORAGE, "cls")
+            self.large = res.buffer(4 * slots, _STORAGE, "large")
+            changed = True
+        if item_capacity > self.item_capacity:
+            self.item_capacity = item_capacity
+            self.items = res.buffer(8 * item_capacity, _STORAGE, "items")
+            changed = True
+        if changed or self.bg0 is None:
+            self.bg0 = res.bind_group(
+                self.bgl0,
+                {
+                    0: self.params,
+                    2: self.positions,
+                    3: self.faces,
+                    4: self.clip_pos,
+                    5: self.tris,
+                    6: self.clip_bary,
+                    7: self.slot0,
+                    8: self.cls,
+                    9: self.large,
+                    10: self.items,
+                    11: self.counters,
+                    13: self.vis_buf,
+                    14: self.hits,
+                },
+            )
+            self.generation += 1
+
+    def write_params(self, clip_from_world: np.ndarray, cull_backfaces: bool) -> None:
+        h = self.params_host
+        h["clip_from_world"][0] = np.asarray(clip_from_world, np.float64).T
+        h["width"], h["height"] = self.width, self.height
+        h["n_faces"], h["n_vertices"] = self.n_faces, self.n_vertices
+        h["clip_capacity"] = 0 if self.raster_only else self.clip_capacity
+        h["item_capacity"] = self.item_capacity
+        h["large_capacity"] = self.slot_capacity
+        h["cull_backfaces"] = int(cull_backfaces)
+        # reference._planes: G = 1 + 2 GUARD_PX / size (float64, then cast).
+        h["guard"] = (
+            1.0 + 2.0 * GUARD_PX / self.width,
+            1.0 + 2.0 * GUARD_PX / self.height,
+        )
+        h["small_max"], h["small_side"] = SMALL_MAX, SMALL_SIDE
+        h["n_slots"] = self.n_slots
+        h["raster_only"] = int(self.raster_only)
+        self.device.queue.write_buffer(self.params, 0, h.tobytes())
+
+    # ------------------------------------------------------------------ passes
+
+    def _pass(self, encoder, name: str):
+        desc = {"label": name}
+        if self.timestamps and len(self.pass_names) < self.n_queries // 2:
+            i = len(self.pass_names)
+            desc["timestamp_writes"] = {
+                "query_set": self.query_set,
+                "beginning_of_pass_write_index": 2 * i,
+                "end_of_pass_write_index": 2 * i + 1,
+            }
+            self.pass_names.append(name)
+        return encoder.begin_compute_pass(**desc)
+
+    def _run(self, encoder, name, groups, n=None, indirect=None, label=None):
+        cp = self._pass(encoder, label or name)
+        cp.set_pipeline(self.pipelines[name])
+        for i, g in enumerate(groups):
+            cp.set_bind_group(i, g)
+        if indirect is not None:
+            cp.dispatch_workgroups_indirect(self.args, indirect)
+        else:
+            cp.dispatch_workgroups(*n)
+        cp.end()
+
+    def encode(self, encoder) -> None:
+        """Record clear + geometry + raster passes into ``encoder``."""
+        self.pass_names = []
+        encoder.clear_buffer(self.counters)
+        encoder.clear_buffer(self.vis_buf)
+        if self.count_hits:
+            encoder.clear_buffer(self.hits)
+        g0, g01 = [self.bg0], [self.bg0, self.bg1]
+        if self.raster_only:
+            self._run(encoder, "classify", g0, _dispatch_2d(-(-self.n_slots // WG)))
+        else:
+            self._run(encoder, "transform", g0, _dispatch_2d(-(-self.n_vertices // WG)))
+            self._run(encoder, "setup", g0, _dispatch_2d(-(-self.n_faces // WG)))
+        self._run(encoder, "args_bins", g01, (1, 1, 1))
+        self._run(encoder, "raster_small", g0, indirect=0)
+        self._run(encoder, "bin_large", g0, indirect=16)
+        self._run(encoder, "args_tiles", g01, (1, 1, 1))
+        self._run(encoder, "raster_tiles", g0, indirect=32)
+        if self.vis == "two-pass":
+            self._run(encoder, "raster_small_id", g0, indirect=0)
+            self._run(encoder, "raster_tiles_id", g0, indirect=32)
+
+    def encode_readback(self, encoder, vis: bool = False) -> None:
+        encoder.copy_buffer_to_buffer(
+            self.counters, 0, self.counters_staging, 0, 4 * N_COUNTERS
+        )
+        if vis:
+            if self.vis_staging is None:
+                npx = self.width * self.height
+                self.vis_staging = self.res.buffer(8 * npx, _U.MAP_READ | _U.COPY_DST)
+                if self.count_hits:
+                    self.hits_staging = self.res.buffer(
+                        4 * npx, _U.MAP_READ | _U.COPY_DST
+                    )
+            encoder.copy_buffer_to_buffer(
+                self.vis_buf, 0, self.vis_staging, 0, 8 * self.width * self.height
+            )
+            if self.count_hits:
+                encoder.copy_buffer_to_buffer(
+                    self.hits, 0, self.hits_staging, 0, 4 * self.width * self.height
+                )
+        if self.timestamps and self.pass_names:
+            n = 2 * len(self.pass_names)
+            encoder.resolve_query_set(self.query_set, 0, n, self.query_buf, 0)
+            encoder.copy_buffer_to_buffer(
+                self.query_buf, 0, self.query_staging, 0, 8 * n
+            )
+
+    def overflowed(self) -> bool:
+        """Read the counters of the frame just submitted; grow what overflowed."""
+        c = _map(self.counters_staging, 4 * N_COUNTERS, np.uint32)
+        clips, items = int(c[C_CLIP]), int(c[C_ITEMS])
+        grow_clip = not self.raster_only and clips > self.clip_capacity
+        grow_items = items > self.item_capacity
+        if grow_clip or grow_items:
+            self._ensure(
+                _ceil_pow2(clips) if grow_clip else self.clip_capacity,
+                _ceil_pow2(items) if grow_items else self.item_capacity,
+            )
+            return True
+        return False
+
+    def pass_times(self) -> dict[str, float]:
+        """Seconds per pass of the last frame (timestamp queries), summed by name."""
+        if not (self.timestamps and self.pass_names):
+            return {}
+        n = 2 * len(self.pass_names)
+        t = _map(self.query_staging, 8 * n, np.uint64).astype(np.int64)
+        out: dict[str, float] = {}
+        for i, name in enumerate(self.pass_names):
+            out[name] = out.get(name, 0.0) + max(0, t[2 * i + 1] - t[2 * i]) * 1e-9
+        return out
+
+    def read_vis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(covered bool [H, W], key uint32 [H, W], depth float32 [H, W])."""
+        H, W = self.height, self.width
+        v = _map(self.vis_staging, 8 * H * W, np.uint32).reshape(H, W, 2)
+        covered = (v[..., 0] != 0) | (v[..., 1] != 0)
+        key = ~v[..., 0]
+        order = ~v[..., 1]
+        bits = np.where(order & 0x80000000, order & 0x7FFFFFFF, ~order)
+        depth = bits.astype(np.uint32).view(np.float32)
+        return covered, key, depth
+
+    def read_hits(self) -> np.ndarray | None:
+        if not self.count_hits:
+            return None
+        H, W = self.height, self.width
+        return _map(self.hits_staging, 4 * H * W, np.uint32).reshape(H, W).copy()
+
+    # ------------------------------------------------------------------ raster only
+
+    def set_screen_triangles(self, tris: ScreenTriangles) -> np.ndarray:
+        """Upload given snapped triangles for a raster-only run. Slots are ordered by
+        (face, index), the oracle's tie order; returns that order (int64 [T])."""
+        T = len(tris.X)
+        if T >= 1 << (32 - FAN_BITS):
+            raise DeviceError(f"{T} triangles: at most {1 << (32 - FAN_BITS)} fit")
+        order = np.lexsort((np.arange(T), np.asarray(tris.face)))
+        rec = np.zeros(max(T, 1), SCREEN_TRI_DTYPE)
+        rec["X"][:T] = np.asarray(tris.X)[order]
+        rec["Y"][:T] = np.asarray(tris.Y)[order]
+        rec["z"][:T] = np.asarray(tris.z)[order]
+        rec["w"][:T] = np.asarray(tris.w)[order]
+        rec["key"][:T] = np.arange(T, dtype=np.uint32) << FAN_BITS
+        self.raster_only = True
+        if self.positions is None:
+            self.positions = self.res.buffer(16, _STORAGE, "positions")
+            self.faces = self.res.buffer(16, _STORAGE, "faces")
+            self.clip_pos = self.res.buffer(16, _STORAGE, "clip_pos")
+            self.slot0 = self.res.buffer(16, _STORAGE, "slot0")
+        self.n_faces = self.n_slots = T
+        self._ensure(
+            max(self.clip_capacity, 1), self.item_capacity or self._default_items()
+        )
+        self.device.queue.write_buffer(self.tris, 0, rec.tobytes())
+        return order
+
+
+def _map(staging: wgpu.GPUBuffer, size: int, dtype) -> np.ndarray:
+    staging.map_sync(wgpu.MapMode.READ, 0, size)
+    try:
+        return np.frombuffer(staging.read_mapped(0, size, copy=True), dtype=dtype)
+    finally:
+        staging.unmap()
+
+
+def rasterize(
+    tris: ScreenTriangles,
+    width: int,
+    height: int,
+    *,
+    vis: str = "auto",
+    count_hits: bool = False,
+    gpu: Gpu | None = None,
+) -> RasterOutput:
+    """Run only the GPU raster stage on given snapped triangles (e.g. the oracle's
+    :func:`gpu_shading.reference.setup`): exact integer edge functions, top-left rule,
+    screen-space depth, ties by (face, index). Mirrors
+    :func:`gpu_shading.reference.rasterize`."""
+    gpu = gpu or get_gpu()
+    stage = _RasterStage(
+        gpu, _Resources(gpu.device), width, height, vis, count_hits, False
+    )
+    return stage_rasterize(stage, tris)
+
+
+def stage_rasterize(stage: _RasterStage, tris: ScreenTriangles) -> RasterOutput:
+    order = stage.set_screen_triangles(tris)
+    while True:
+        stage.write_params(np.eye(4), False)
+        enc = stage.device.create_command_encoder()
+        stage.encode(enc)
+        stage.encode_readback(enc, vis=True)
+        stage.device.queue.submit([enc.finish()])
+        if not stage.overflowed():
+            break
+    covered, key, depth = stage.read_vis()
+    hits = stage.read_hits()
+    idx = np.full(covered.shape, -1, np.int64)
+    idx[covered] = order[(key[covered] >> FAN_BITS).astype(np.int64)]
+    d = np.where(covered, depth.astype(np.float64), np.inf)
+    return RasterOutput(tri_index=idx, depth=d, hits=hits)

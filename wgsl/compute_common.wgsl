@@ -1,0 +1,174 @@
+// Provides the shared vocabulary of the compute rasterizer (gpu_shading/backends/
+// compute.py): the snapped screen-triangle record, the raster parameters, exact integer
+// edge functions with the top-left rule, and the visibility-key encoding.
+//
+// Declares no bindings and no entry points; compute_setup.wgsl, compute_raster.wgsl and
+// compute_shade.wgsl are composed after it. Raster rules: gpu_shading/reference.py
+// (module docstring, steps 1-7), implemented here independently.
+
+// Mirrors gpu_shading.reference.SUBPIXEL_BITS: 8 fractional bits per pixel.
+const SUBPIXEL_BITS: u32 = 8u;
+const SUBPIXEL: i32 = 256;
+const HALF_PIXEL: i32 = 128;
+// A clipped triangle fans into at most 7 triangles (9 polygon vertices); the low 3 bits
+// of a triangle key number them, so ties go by (face, fan index) as in the oracle.
+const FAN_BITS: u32 = 3u;
+const CLASS_NONE: u32 = 0u;
+const CLASS_SMALL: u32 = 1u;
+const CLASS_LARGE: u32 = 2u;
+// Bit 0 of ScreenTri.flags: vertices 1 and 2 were swapped to make the area positive.
+const FLAG_FLIPPED: u32 = 1u;
+// Tiles of the large-triangle path are TILE x TILE pixels.
+const TILE_BITS: u32 = 4u;
+const TILE: i32 = 16;
+
+// Counters (atomic u32 words, cleared every frame).
+const C_SMALL: u32 = 0u;    // unused by the slot-scan small pass; kept for the bench
+const C_LARGE: u32 = 1u;    // entries in the large list
+const C_CLIP: u32 = 2u;     // slots taken by clipped fans (beyond n_faces)
+const C_ITEMS: u32 = 3u;    // (triangle, tile) work items
+const N_COUNTERS: u32 = 8u;
+
+struct Raster {
+    width: u32,
+    height: u32,
+    n_faces: u32,         // slots [0, n_faces) are the unclipped faces themselves
+    n_vertices: u32,
+    clip_capacity: u32,   // slots [n_faces, n_faces + clip_capacity) hold clipped fans
+    item_capacity: u32,
+    large_capacity: u32,
+    cull_backfaces: u32,
+    guard: vec2<f32>,     // G_x, G_y of the guard-band planes |x| <= G_x w
+    small_max: u32,       // a triangle is small if its pixel bbox has <= this many ...
+    small_side: u32,      // ... pixels and neither side exceeds this
+    n_slots: u32,         // raster-only mode: slots given; else n_faces + clip count
+    raster_only: u32,
+    _pad: vec2<u32>,
+}
+
+// One triangle after clipping, snapping and orientation (positive signed area).
+// X, Y: snapped window coordinates in 1/256 px; z: z_ndc; w: clip w (for
+// perspective-correct barycentrics); key: face << FAN_BITS | fan index.
+struct ScreenTri {
+    X: vec3<i32>,
+    flags: u32,
+    Y: vec3<i32>,
+    key: u32,
+    z: vec3<f32>,
+    inv_area: f32,
+    w: vec3<f32>,
+    _pad: f32,
+}
+
+// Barycentrics of a clipped triangle's vertices in its original face (rows b[k]).
+struct ClipBary {
+    b0: vec4<f32>,
+    b1: vec4<f32>,
+    b2: vec4<f32>,
+}
+
+// Edge k is the edge opposite vertex k: (1, 2), (2, 0), (0, 1).
+struct Edges {
+    dX: vec3<i32>,
+    dY: vec3<i32>,
+    bias: vec3<i32>,   // 0 for top/left edges, -1 otherwise: E + bias >= 0 <=> inside
+}
+
+// Pixel bounding box: pixel index ranges whose centres lie in the triangle's bbox.
+struct PixelBox {
+    x0: i32,
+    y0: i32,
+    x1: i32,
+    y1: i32,
+}
+
+// In Python: reference._top_left -- (dy == 0 and dx > 0) or dy < 0.
+fn is_top_left(dx: i32, dy: i32) -> bool {
+    return (dy == 0 && dx > 0) || dy < 0;
+}
+
+fn tri_edges(t: ScreenTri) -> Edges {
+    var e: Edges;
+    e.dX = vec3<i32>(t.X.z - t.X.y, t.X.x - t.X.z, t.X.y - t.X.x);
+    e.dY = vec3<i32>(t.Y.z - t.Y.y, t.Y.x - t.Y.z, t.Y.y - t.Y.x);
+    for (var k = 0u; k < 3u; k++) {
+        e.bias[k] = select(-1, 0, is_top_left(e.dX[k], e.dY[k]));
+    }
+    return e;
+}
+
+// E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a), exact in i64: the
+// coordinates are below 2^23 in magnitude, so each product is below 2^47.
+// Edge k starts at vertex a = (k + 1) % 3.
+fn edge_at(t: ScreenTri, e: Edges, px: i32, py: i32) -> vec3<i64> {
+    let ax = vec3<i32>(t.X.y, t.X.z, t.X.x);
+    let ay = vec3<i32>(t.Y.y, t.Y.z, t.Y.x);
+    let ry = vec3<i32>(py) - ay;
+    let rx = vec3<i32>(px) - ax;
+    return vec3<i64>(
+        i64(e.dX.x) * i64(ry.x) - i64(e.dY.x) * i64(rx.x),
+        i64(e.dX.y) * i64(ry.y) - i64(e.dY.y) * i64(rx.y),
+        i64(e.dX.z) * i64(ry.z) - i64(e.dY.z) * i64(rx.z),
+    );
+}
+
+fn inside(E: vec3<i64>, e: Edges) -> bool {
+    return E.x + i64(e.bias.x) >= 0li && E.y + i64(e.bias.y) >= 0li
+        && E.z + i64(e.bias.z) >= 0li;
+}
+
+// Twice the signed area in window coordinates, exact in i64 (reference.signed_area);
+// front faces (counter-clockwise in NDC) are negative.
+fn twice_area(X: vec3<i32>, Y: vec3<i32>) -> i64 {
+    return i64(X.y - X.x) * i64(Y.z - Y.x) - i64(Y.y - Y.x) * i64(X.z - X.x);
+}
+
+// Window-space centre of pixel (i, j) in 1/256 px: (256 i + 128, 256 j + 128).
+fn pixel_centre(i: i32) -> i32 {
+    return i * SUBPIXEL + HALF_PIXEL;
+}
+
+// In Python (reference.rasterize): x0 = max(0, -((half - X.min) // 256)),
+// x1 = min(W - 1, (X.max - half) // 256); >> is the floor division by 256 on i32.
+fn pixel_box(t: ScreenTri, width: u32, height: u32) -> PixelBox {
+    let xmin = min(t.X.x, min(t.X.y, t.X.z));
+    let xmax = max(t.X.x, max(t.X.y, t.X.z));
+    let ymin = min(t.Y.x, min(t.Y.y, t.Y.z));
+    let ymax = max(t.Y.x, max(t.Y.y, t.Y.z));
+    var b: PixelBox;
+    b.x0 = max(0, -((HALF_PIXEL - xmin) >> SUBPIXEL_BITS));
+    b.x1 = min(i32(width) - 1, (xmax - HALF_PIXEL) >> SUBPIXEL_BITS);
+    b.y0 = max(0, -((HALF_PIXEL - ymin) >> SUBPIXEL_BITS));
+    b.y1 = min(i32(height) - 1, (ymax - HALF_PIXEL) >> SUBPIXEL_BITS);
+    return b;
+}
+
+// Screen-space barycentrics of the pixel centre: b_k = E_k / area, as
+// reference.rasterize computes them (there in float64).
+fn screen_bary(t: ScreenTri, E: vec3<i64>) -> vec3<f32> {
+    return vec3<f32>(f32(E.x), f32(E.y), f32(E.z)) * t.inv_area;
+}
+
+// z_ndc interpolated linearly in screen space (raster rule 7). Written relative to
+// vertex 0 so that a triangle of constant depth gets exactly that depth.
+fn screen_depth(t: ScreenTri, E: vec3<i64>) -> f32 {
+    let b = screen_bary(t, E);
+    return t.z.x + (b.y * (t.z.y - t.z.x) + b.z * (t.z.z - t.z.x));
+}
+
+// A u32 whose unsigned order is the order of the f32 depth (negative values included).
+fn depth_order(z: f32) -> u32 {
+    let u = bitcast<u32>(z);
+    if ((u & 0x80000000u) != 0u) {
+        return ~u;
+    }
+    return u | 0x80000000u;
+}
+
+// Inverse of depth_order (for the G-buffer depth).
+fn depth_from_order(o: u32) -> f32 {
+    if ((o & 0x80000000u) != 0u) {
+        return bitcast<f32>(o & 0x7fffffffu);
+    }
+    return bitcast<f32>(~o);
+}

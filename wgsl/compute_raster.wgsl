@@ -1,0 +1,384 @@
+// Provides the geometry passes of the compute rasterizer (gpu_shading/backends/
+// compute.py), in dispatch order:
+//   transform       clip = clip_from_world (P, 1) per vertex          (raster rule 1)
+//   setup           per face: cull, clip (Sutherland-Hodgman), fan, snap, orient,
+//                   classify small / large                             (rules 2-6)
+//   classify        raster-only mode: classify given snapped triangles
+//   args_bins       indirect dispatch sizes for raster_small and bin_large
+//   raster_small    one invocation per small triangle, a loop over its pixel box
+//   bin_large       one workgroup per large triangle: emit the 16 x 16 tiles of its box
+//                   that it touches (a tile outside one edge at all 4 corners is skipped)
+//   args_tiles      indirect dispatch size for raster_tiles
+//   raster_tiles    one workgroup per (triangle, tile) item, one pixel per invocation
+// llvmpipe ends an invocation after 65,535 loop iterations in total, so no loop here
+// runs longer than that: small triangles have at most small_max pixels, bin_large does
+// ceil(tiles / 64) <= 16,384 iterations even for a 16384^2 box, and raster_tiles has
+// no pixel loop at all.
+//
+// Composed after compute_common.wgsl and one of compute_vis64.wgsl /
+// compute_vis32.wgsl (which provide vis_write).
+
+struct Params {
+    clip_from_world: mat4x4<f32>,
+    r: Raster,
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(2) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> faces: array<u32>;
+@group(0) @binding(4) var<storage, read_write> clip_pos: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
+@group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
+@group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
+@group(0) @binding(8) var<storage, read_write> cls: array<u32>;
+@group(0) @binding(9) var<storage, read_write> large: array<u32>;
+@group(0) @binding(10) var<storage, read_write> items: array<vec2<u32>>;
+@group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
+@group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
+// Indirect dispatch arguments: a separate group, bound only in the args_* passes
+// (a buffer may not be both bound as storage and read as indirect arguments).
+@group(1) @binding(0) var<storage, read_write> args: array<u32>;
+
+// Test mode: count every covered pixel of every triangle (watertightness checks).
+override COUNT_HITS: bool = false;
+
+const WG: u32 = 64u;
+// Width of the x dimension of a 2-d dispatch (dispatches are limited to 65535 per
+// dimension): workgroup index = id.x + id.y * DISPATCH_X.
+const DISPATCH_X: u32 = 32768u;
+
+fn flat_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wid.x + wid.y * nwg.x;
+}
+
+fn put_dispatch(at: u32, n: u32) {
+    args[at] = min(n, DISPATCH_X);
+    args[at + 1u] = (n + DISPATCH_X - 1u) / DISPATCH_X;
+    args[at + 2u] = 1u;
+}
+
+fn covered(pix: u32, z: f32, key: u32) {
+    if (COUNT_HITS && VIS_PASS == 0u) {
+        atomicAdd(&hits[pix], 1u);
+    }
+    vis_write(pix, z, key);
+}
+
+// --------------------------------------------------------------------- transform
+
+@compute @workgroup_size(64)
+fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
+             @builtin(num_workgroups) nwg: vec3<u32>) {
+    let v = gid.x + gid.y * nwg.x * WG;
+    if (v >= P.r.n_vertices) {
+        return;
+    }
+    clip_pos[v] = P.clip_from_world * vec4<f32>(positions[v].xyz, 1.0);
+}
+
+// --------------------------------------------------------------------- setup
+
+// Signed distances of a clip-space point to the six planes of reference._planes:
+// near z >= 0, far z <= w, then x >= -G_x w, x <= G_x w, y >= -G_y w, y <= G_y w.
+fn plane_dist(c: vec4<f32>, p: u32) -> f32 {
+    let g = P.r.guard;
+    switch p {
+        case 0u: { return c.z; }
+        case 1u: { return c.w - c.z; }
+        case 2u: { return c.x + g.x * c.w; }
+        case 3u: { return g.x * c.w - c.x; }
+        case 4u: { return c.y + g.y * c.w; }
+        default: { return g.y * c.w - c.y; }
+    }
+}
+
+fn outcode(c: vec4<f32>) -> u32 {
+    var o = 0u;
+    for (var p = 0u; p < 6u; p++) {
+        if (plane_dist(c, p) < 0.0) {
+            o |= 1u << p;
+        }
+    }
+    return o;
+}
+
+// Perspective divide, viewport and snapping (rules 3-4):
+// x_win = (x/w + 1) W/2, y_win = (1 - y/w) H/2, X = floor(256 x_win + 0.5).
+fn snap_xy(c: vec4<f32>) -> vec2<i32> {
+    let half_size = 0.5 * vec2<f32>(f32(P.r.width), f32(P.r.height));
+    let x_win = (c.x / c.w + 1.0) * half_size.x;
+    let y_win = (1.0 - c.y / c.w) * half_size.y;
+    return vec2<i32>(floor(vec2<f32>(x_win, y_win) * f32(SUBPIXEL) + 0.5));
+}
+
+fn classify_tri(slot: u32, t: ScreenTri) {
+    let b = pixel_box(t, P.r.width, P.r.height);
+    let nx = b.x1 - b.x0 + 1;
+    let ny = b.y1 - b.y0 + 1;
+    var c = CLASS_NONE;
+    if (nx > 0 && ny > 0) {
+        if (u32(nx * ny) <= P.r.small_max && u32(nx) <= P.r.small_side
+            && u32(ny) <= P.r.small_side) {
+            c = CLASS_SMALL;
+        } else {
+            c = CLASS_LARGE;
+            let i = atomicAdd(&counters[C_LARGE], 1u);
+            if (i < P.r.large_capacity) {
+                large[i] = slot;
+            }
+        }
+    }
+    cls[slot] = c;
+}
+
+// Snap, orient (rule 5) and store one triangle; classify it. c: clip-space vertices,
+// b: their barycentrics in the original face (stored for clipped fans only).
+fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
+        b0: vec3<f32>, b1: vec3<f32>, b2: vec3<f32>, clipped: bool) {
+    let s0 = snap_xy(c0);
+    let s1 = snap_xy(c1);
+    let s2 = snap_xy(c2);
+    let area = twice_area(vec3<i32>(s0.x, s1.x, s2.x), vec3<i32>(s0.y, s1.y, s2.y));
+    var keep = area != 0li;
+    if (P.r.cull_backfaces != 0u) {
+        keep = area < 0li;
+    }
+    if (!keep) {
+        cls[slot] = CLASS_NONE;
+        return;
+    }
+    var t: ScreenTri;
+    let z = vec3<f32>(c0.z / c0.w, c1.z / c1.w, c2.z / c2.w);
+    var bb = array<vec3<f32>, 3>(b0, b1, b2);
+    if (area < 0li) {
+        // Reorder to (0, 2, 1): positive area, as reference.orient does.
+        t.X = vec3<i32>(s0.x, s2.x, s1.x);
+        t.Y = vec3<i32>(s0.y, s2.y, s1.y);
+        t.z = z.xzy;
+        t.w = vec3<f32>(c0.w, c2.w, c1.w);
+        t.flags = FLAG_FLIPPED;
+        t.inv_area = 1.0 / f32(-area);
+        bb = array<vec3<f32>, 3>(b0, b2, b1);
+    } else {
+        t.X = vec3<i32>(s0.x, s1.x, s2.x);
+        t.Y = vec3<i32>(s0.y, s1.y, s2.y);
+        t.z = z;
+        t.w = vec3<f32>(c0.w, c1.w, c2.w);
+        t.flags = 0u;
+        t.inv_area = 1.0 / f32(area);
+    }
+    t.key = key;
+    tris[slot] = t;
+    if (clipped) {
+        let r = slot - P.r.n_faces;
+        clip_bary[r] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
+                                vec4<f32>(bb[2], 0.0));
+    }
+    classify_tri(slot, t);
+}
+
+@compute @workgroup_size(64)
+fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>) {
+    let f = gid.x + gid.y * nwg.x * WG;
+    if (f >= P.r.n_faces) {
+        return;
+    }
+    let c0 = clip_pos[faces[3u * f]];
+    let c1 = clip_pos[faces[3u * f + 1u]];
+    let c2 = clip_pos[faces[3u * f + 2u]];
+    let o0 = outcode(c0);
+    let o1 = outcode(c1);
+    let o2 = outcode(c2);
+    let key = f << FAN_BITS;
+    if ((o0 & o1 & o2) != 0u) {
+        cls[f] = CLASS_NONE;  // entirely outside one plane: dropped
+        return;
+    }
+    let e0 = vec3<f32>(1.0, 0.0, 0.0);
+    let e1 = vec3<f32>(0.0, 1.0, 0.0);
+    let e2 = vec3<f32>(0.0, 0.0, 1.0);
+    if ((o0 | o1 | o2) == 0u) {
+        slot0[f] = f;
+        emit(f, key, c0, c1, c2, e0, e1, e2, false);
+        return;
+    }
+    cls[f] = CLASS_NONE;
+    // Sutherland-Hodgman against each plane in turn (reference._clip_polygons): keep
+    // the vertices inside, add the crossing point t = d_i / (d_i - d_j) of each edge
+    // that changes side. Each vertex carries its barycentrics in the original face.
+    var pv: array<vec4<f32>, 9>;
+    var pb: array<vec3<f32>, 9>;
+    pv[0] = c0; pv[1] = c1; pv[2] = c2;
+    pb[0] = e0; pb[1] = e1; pb[2] = e2;
+    var n = 3u;
+    for (var p = 0u; p < 6u; p++) {
+        var qv: array<vec4<f32>, 9>;
+        var qb: array<vec3<f32>, 9>;
+        var m = 0u;
+        for (var i = 0u; i < n; i++) {
+            let j = select(0u, i + 1u, i + 1u < n);
+            let di = plane_dist(pv[i], p);
+            let dj = plane_dist(pv[j], p);
+            if (di >= 0.0) {
+                qv[m] = pv[i];
+                qb[m] = pb[i];
+                m++;
+            }
+            if ((di >= 0.0) != (dj >= 0.0)) {
+                let s = di / (di - dj);
+                qv[m] = pv[i] + s * (pv[j] - pv[i]);
+                qb[m] = pb[i] + s * (pb[j] - pb[i]);
+                m++;
+            }
+        }
+        pv = qv;
+        pb = qb;
+        n = m;
+    }
+    if (n < 3u) {
+        return;
+    }
+    let base = atomicAdd(&counters[C_CLIP], n - 2u);
+    if (base + n - 2u > P.r.clip_capacity) {
+        return;  // out of clip slots: the host sees the counter, grows and re-renders
+    }
+    let first = P.r.n_faces + base;
+    slot0[f] = first;
+    // Fan from vertex 0: (0, k + 1, k + 2).
+    for (var k = 0u; k + 2u < n; k++) {
+        emit(first + k, key | k, pv[0], pv[k + 1u], pv[k + 2u], pb[0], pb[k + 1u],
+             pb[k + 2u], true);
+    }
+}
+
+// Raster-only mode: the host uploaded snapped triangles of positive area into slots
+// [0, n_slots); the reciprocal area is computed here, exactly as emit() does.
+@compute @workgroup_size(64)
+fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
+            @builtin(num_workgroups) nwg: vec3<u32>) {
+    let s = gid.x + gid.y * nwg.x * WG;
+    if (s >= P.r.n_slots) {
+        return;
+    }
+    var t = tris[s];
+    t.inv_area = 1.0 / f32(twice_area(t.X, t.Y));
+    tris[s] = t;
+    classify_tri(s, t);
+}
+
+// --------------------------------------------------------------------- raster
+
+fn live_slots() -> u32 {
+    if (P.r.raster_only != 0u) {
+        return P.r.n_slots;
+    }
+    return P.r.n_faces + min(atomicLoad(&counters[C_CLIP]), P.r.clip_capacity);
+}
+
+@compute @workgroup_size(1)
+fn args_bins() {
+    put_dispatch(0u, (live_slots() + WG - 1u) / WG);
+    put_dispatch(4u, min(atomicLoad(&counters[C_LARGE]), P.r.large_capacity));
+}
+
+@compute @workgroup_size(1)
+fn args_tiles() {
+    put_dispatch(8u, min(atomicLoad(&counters[C_ITEMS]), P.r.item_capacity));
+}
+
+@compute @workgroup_size(64)
+fn raster_small(@builtin(local_invocation_index) lid: u32,
+                @builtin(workgroup_id) wid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let s = flat_index(wid, nwg) * WG + lid;
+    if (s >= live_slots() || cls[s] != CLASS_SMALL) {
+        return;
+    }
+    let t = tris[s];
+    let e = tri_edges(t);
+    let b = pixel_box(t, P.r.width, P.r.height);
+    // Edge functions at the box's first pixel centre, then stepped exactly:
+    // one pixel right adds -dY * 256, one pixel down adds dX * 256.
+    let row0 = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0));
+    let step_x = -vec3<i64>(e.dY) * 256li;
+    let step_y = vec3<i64>(e.dX) * 256li;
+    var row = row0;
+    for (var y = b.y0; y <= b.y1; y++) {
+        var E = row;
+        for (var x = b.x0; x <= b.x1; x++) {
+            if (inside(E, e)) {
+                covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+            }
+            E += step_x;
+        }
+        row += step_y;
+    }
+}
+
+fn tile_rejected(t: ScreenTri, e: Edges, x0: i32, y0: i32, x1: i32, y1: i32) -> bool {
+    // Edge functions are linear: their maximum over the tile's pixel centres is at a
+    // corner. An edge negative (outside) at all four corners excludes the whole tile.
+    let a = edge_at(t, e, pixel_centre(x0), pixel_centre(y0));
+    let b = edge_at(t, e, pixel_centre(x1), pixel_centre(y0));
+    let c = edge_at(t, e, pixel_centre(x0), pixel_centre(y1));
+    let d = edge_at(t, e, pixel_centre(x1), pixel_centre(y1));
+    let m = max(max(a, b), max(c, d)) + vec3<i64>(e.bias);
+    return m.x < 0li || m.y < 0li || m.z < 0li;
+}
+
+@compute @workgroup_size(64)
+fn bin_large(@builtin(local_invocation_index) lid: u32,
+             @builtin(workgroup_id) wid: vec3<u32>,
+             @builtin(num_workgroups) nwg: vec3<u32>) {
+    let li = flat_index(wid, nwg);
+    if (li >= min(atomicLoad(&counters[C_LARGE]), P.r.large_capacity)) {
+        return;
+    }
+    let slot = large[li];
+    let t = tris[slot];
+    let e = tri_edges(t);
+    let b = pixel_box(t, P.r.width, P.r.height);
+    let tx0 = b.x0 >> TILE_BITS;
+    let ty0 = b.y0 >> TILE_BITS;
+    let ntx = u32((b.x1 >> TILE_BITS) - tx0 + 1);
+    let nty = u32((b.y1 >> TILE_BITS) - ty0 + 1);
+    for (var i = lid; i < ntx * nty; i += WG) {
+        let tx = tx0 + i32(i % ntx);
+        let ty = ty0 + i32(i / ntx);
+        let x0 = max(tx * TILE, b.x0);
+        let y0 = max(ty * TILE, b.y0);
+        let x1 = min(tx * TILE + TILE - 1, b.x1);
+        let y1 = min(ty * TILE + TILE - 1, b.y1);
+        if (tile_rejected(t, e, x0, y0, x1, y1)) {
+            continue;
+        }
+        let k = atomicAdd(&counters[C_ITEMS], 1u);
+        if (k < P.r.item_capacity) {
+            items[k] = vec2<u32>(slot, u32(tx) | (u32(ty) << 16u));
+        }
+    }
+}
+
+@compute @workgroup_size(256)
+fn raster_tiles(@builtin(local_invocation_index) lid: u32,
+                @builtin(workgroup_id) wid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let ii = flat_index(wid, nwg);
+    if (ii >= min(atomicLoad(&counters[C_ITEMS]), P.r.item_capacity)) {
+        return;
+    }
+    let item = items[ii];
+    let t = tris[item.x];
+    let b = pixel_box(t, P.r.width, P.r.height);
+    let x = i32(item.y & 0xffffu) * TILE + i32(lid % u32(TILE));
+    let y = i32(item.y >> 16u) * TILE + i32(lid / u32(TILE));
+    if (x < b.x0 || x > b.x1 || y < b.y0 || y > b.y1) {
+        return;
+    }
+    let e = tri_edges(t);
+    let E = edge_at(t, e, pixel_centre(x), pixel_centre(y));
+    if (inside(E, e)) {
+        covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+    }
+}

@@ -1,0 +1,19 @@
+// Provides vis_write for the 64-bit visibility buffer: one atomicMax per covered pixel
+// on (~depth_order(z) << 32 | ~key), so the largest value is the nearest depth and,
+// among equal depths, the lowest triangle key. The buffer is cleared to 0 (= empty).
+// Needs the adapter feature shader-int64-atomic-min-max.
+//
+// Composed after compute_common.wgsl (depth_order); compute_raster.wgsl calls it.
+
+@group(0) @binding(13) var<storage, read_write> vis: array<atomic<u64>>;
+
+// 0: this module writes the whole key in one pass (compute_vis32.wgsl needs two).
+override VIS_PASS: u32 = 0u;
+
+fn vis_write(pix: u32, z: f32, key: u32) {
+    let v = (u64(~depth_order(z)) << 32u) | u64(~key);
+    // A plain load first: most losing writes then skip the locked read-modify-write.
+    if (v > atomicLoad(&vis[pix])) {
+        atomicMax(&vis[pix], v);
+    }
+}
