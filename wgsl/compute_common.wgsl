@@ -16,6 +16,7 @@ const FAN_BITS: u32 = 3u;
 const CLASS_NONE: u32 = 0u;
 const CLASS_SMALL: u32 = 1u;
 const CLASS_LARGE: u32 = 2u;
+const CLASS_EMPTY: u32 = 3u;  // kept, but no pixel centre inside its box
 // Bit 0 of ScreenTri.flags: vertices 1 and 2 were swapped to make the area positive.
 const FLAG_FLIPPED: u32 = 1u;
 // Tiles of the large-triangle path are TILE x TILE pixels.

@@ -115,7 +115,7 @@ fn classify_tri(slot: u32, t: ScreenTri) {
     let b = pixel_box(t, P.r.width, P.r.height);
     let nx = b.x1 - b.x0 + 1;
     let ny = b.y1 - b.y0 + 1;
-    var c = CLASS_NONE;
+    var c = CLASS_EMPTY;
     if (nx > 0 && ny > 0) {
         if (u32(nx * ny) <= P.r.small_max && u32(nx) <= P.r.small_side
             && u32(ny) <= P.r.small_side) {

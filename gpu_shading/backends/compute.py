@@ -28,18 +28,20 @@ at 16384 x 16384 is rasterized completely.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 import wgpu
 
+from .. import camera, color
 from ..errors import DeviceError
+from ..gpu import packing
 from ..gpu.device import Gpu, get_gpu
 from ..gpu.shaders import compose
-from ..reference import (
-    GUARD_PX,
-    ScreenTriangles,
-)
+from ..mesh import DrawData, prepare
+from ..reference import GUARD_PX, GBuffer, RenderResult, ScreenTriangles
+from ..scene import Scene
 
 #: Visibility-buffer schemes: ``auto`` picks ``atomic64`` where the adapter offers
 #: ``shader-int64-atomic-min-max``, else ``two-pass``.
@@ -402,8 +404,8 @@ class _RasterStage:
             self.pass_names.append(name)
         return encoder.begin_compute_pass(**desc)
 
-    def _run(self, encoder, name, groups, n=None, indirect=None, label=None):
-        cp = self._pass(encoder, label or name)
+    def _run(self, encoder, name, groups, n=None, indirect=None):
+        cp = self._pass(encoder, name)
         cp.set_pipeline(self.pipelines[name])
         for i, g in enumerate(groups):
             cp.set_bind_group(i, g)
@@ -411,6 +413,15 @@ class _RasterStage:
             cp.dispatch_workgroups_indirect(self.args, indirect)
         else:
             cp.dispatch_workgroups(*n)
+        cp.end()
+
+    def _dispatch_with(self, encoder, pipeline, groups, n: int, name: str) -> None:
+        """A pass of another module (shading), timed like the raster passes."""
+        cp = self._pass(encoder, name)
+        cp.set_pipeline(pipeline)
+        for i, g in enumerate(groups):
+            cp.set_bind_group(i, g)
+        cp.dispatch_workgroups(*_dispatch_2d(n))
         cp.end()
 
     def encode(self, encoder) -> None:
@@ -576,3 +587,272 @@ def stage_rasterize(stage: _RasterStage, tris: ScreenTriangles) -> RasterOutput:
     idx[covered] = order[(key[covered] >> FAN_BITS).astype(np.int64)]
     d = np.where(covered, depth.astype(np.float64), np.inf)
     return RasterOutput(tri_index=idx, depth=d, hits=hits)
+
+
+#: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
+SHADE_PARAMS_DTYPE = np.dtype(
+    {
+        "names": ["width", "height", "n_faces", "n_vertices", "background"],
+        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4"],
+        "offsets": [0, 4, 8, 12, 16],
+        "itemsize": 32,
+    }
+)
+_MODULE_SHADE = (
+    "lighting.wgsl",
+    "camera.wgsl",
+    "color.wgsl",
+    "compute_common.wgsl",
+    "compute_shade.wgsl",
+)
+_SHADE_BINDINGS = {0: "uniform", 1: "uniform"} | {b: "read" for b in range(2, 17)}
+_SHADE_BINDINGS |= {15: "rw", 17: "rw", 18: "rw", 19: "rw"}
+_MODE = {"flat": 0, "gouraud": 1, "phong": 2}
+
+
+def _vec4(a: np.ndarray, n: int) -> np.ndarray:
+    out = np.zeros((max(n, 1), 4), np.float32)
+    out[:n, :3] = a
+    return out
+
+
+class ComputeRenderer:
+    """Renders one scene at its output size with the compute passes. Buffers and
+    pipelines are created here (and grown only when a frame overflows them), so
+    rendering the same scene again allocates nothing new: see :attr:`created`.
+
+    ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
+    ``count_hits``: also count covering triangles per pixel (test mode);
+    ``timestamps``: per-pass GPU times (``timestamp-query``) in ``RenderResult.timings``.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        draw: DrawData | None = None,
+        *,
+        vis: str = "auto",
+        count_hits: bool = False,
+        timestamps: bool = False,
+        gpu: Gpu | None = None,
+    ):
+        self.gpu = gpu or get_gpu()
+        self.device = d = self.gpu.device
+        self.scene = scene
+        self.draw = draw = draw if draw is not None else prepare(scene)
+        self.res = res = _Resources(d)
+        W, H = self.width, self.height = scene.output.width, scene.output.height
+        self.stage = _RasterStage(self.gpu, res, W, H, vis, count_hits, timestamps)
+        self.stage.set_mesh(draw.positions, draw.faces)
+        n, m = len(draw.positions), draw.n_faces
+        S = _STORAGE
+        self.frame = res.buffer_with(packing.pack_frame(scene), _U.UNIFORM)
+        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
+        sp["width"], sp["height"], sp["n_faces"], sp["n_vertices"] = W, H, m, n
+        sp["background"] = np.clip(scene.output.background, 0.0, 1.0)
+        self.shade_params = res.buffer_with(sp, _U.UNIFORM)
+        self.inputs = {
+            8: res.buffer_with(_vec4(draw.normals, n), S, "normals"),
+            9: res.buffer_with(_vec4(draw.colors, n), S, "colors"),
+            10: res.buffer_with(
+                np.asarray(draw.vertex_material, np.uint32), S, "vertex_material"
+            ),
+            11: res.buffer_with(_vec4(draw.face_normals, m), S, "face_normals"),
+            12: res.buffer_with(
+                np.asarray(draw.face_material, np.uint32), S, "face_material"
+            ),
+            13: res.buffer_with(packing.pack_materials(draw.materials), S),
+            14: res.buffer_with(packing.pack_lights(scene.lights), S),
+            15: res.buffer(16 * max(n, 1), S, "vertex_color"),
+            16: res.buffer_with(
+                color.gamma_lut(scene.output.gamma).astype(np.uint32), S, "lut"
+            ),
+        }
+        npx = W * H
+        self.image = res.buffer(4 * npx, S, "image")
+        self.image_staging = res.buffer(4 * npx, _U.MAP_READ | _U.COPY_DST)
+        self.linear = self.bary = None  # allocated on the first render that needs them
+        self.bgl = _layout(d, _SHADE_BINDINGS)
+        self.layout = d.create_pipeline_layout(bind_group_layouts=[self.bgl])
+        self.module = res.module(compose(*_MODULE_SHADE), "compute_shade")
+        sh = scene.shading
+        self.constants = {
+            "MODE": _MODE[sh.mode],
+            "PERSPECTIVE": int(sh.interpolation == "perspective"),
+            "FLAT_CENTROID": int(sh.flat_sample == "centroid"),
+        }
+        self.pipelines = {"shade": self._shade_pipeline(False)}
+        if sh.mode == "gouraud":
+            self.pipelines["light_vertices"] = res.pipeline(
+                self.layout, self.module, "light_vertices", self.constants
+            )
+        self.clip_from_world = camera.clip_from_world(scene.camera, W, H)
+        self._bg_key = None
+
+    @property
+    def created(self) -> dict[str, int]:
+        """How many buffers, bind groups, pipelines and shader modules this renderer
+        has created so far."""
+        return dict(self.res.created)
+
+    def _shade_pipeline(self, extras: bool):
+        c = dict(self.constants, EXTRAS=int(extras))
+        return self.res.pipeline(self.layout, self.module, "shade", c)
+
+    def _bind_groups(self, extras: bool):
+        st = self.stage
+        key = (st.generation, extras)
+        if self._bg_key != key:
+            st.write_params(self.clip_from_world, self.scene.shading.cull_backfaces)
+            buffers = {
+                0: self.frame,
+                1: self.shade_params,
+                2: st.vis_buf,
+                3: st.tris,
+                4: st.clip_bary,
+                5: st.slot0,
+                6: st.faces,
+                7: st.positions,
+                17: self.image,
+                18: self.linear if extras else self.image,
+                19: self.bary if extras else self.image,
+            }
+            buffers |= self.inputs
+            if not extras:  # the image buffer may not be bound twice as read_write
+                buffers[18] = buffers[19] = self._dummy()
+            self.bind_group = self.res.bind_group(self.bgl, buffers)
+            self._bg_key = key
+        return self.bind_group
+
+    def _dummy(self):
+        if not hasattr(self, "_dummy_buf"):
+            self._dummy_buf = self.res.buffer(16, _STORAGE, "dummy")
+        return self._dummy_buf
+
+    def _ensure_extras(self):
+        if self.linear is None:
+            npx = self.width * self.height
+            res = self.res
+            self.linear = res.buffer(16 * npx, _STORAGE, "linear")
+            self.bary = res.buffer(16 * npx, _STORAGE, "bary")
+            self.linear_staging = res.buffer(16 * npx, _U.MAP_READ | _U.COPY_DST)
+            self.bary_staging = res.buffer(16 * npx, _U.MAP_READ | _U.COPY_DST)
+            self.pipelines["shade_extras"] = self._shade_pipeline(True)
+
+    def _encode_frame(self, extras: bool, gbuffer: bool):
+        st = self.stage
+        bg = self._bind_groups(extras)
+        enc = self.device.create_command_encoder()
+        st.encode(enc)
+        groups = [bg]
+        nv, npx = len(self.draw.positions), self.width * self.height
+        if "light_vertices" in self.pipelines:
+            st._dispatch_with(
+                enc, self.pipelines["light_vertices"], groups, -(-nv // WG),
+                "light_vertices",
+            )  # fmt: skip
+        shade = self.pipelines["shade_extras" if extras else "shade"]
+        st._dispatch_with(enc, shade, groups, -(-npx // WG), "shade")
+        enc.copy_buffer_to_buffer(self.image, 0, self.image_staging, 0, 4 * npx)
+        if extras:
+            enc.copy_buffer_to_buffer(self.linear, 0, self.linear_staging, 0, 16 * npx)
+            enc.copy_buffer_to_buffer(self.bary, 0, self.bary_staging, 0, 16 * npx)
+        st.encode_readback(enc, vis=gbuffer)
+        return enc.finish()
+
+    def render(self, *, linear: bool = True, gbuffer: bool = True) -> RenderResult:
+        """One frame. ``linear``: also read back the linear float colour (float32
+        [H, W, 3]); ``gbuffer``: also coverage, depth, triangle id and barycentrics.
+        With both off only the packed RGBA8 image is read back (``linear`` is then
+        None in the result)."""
+        t0 = time.perf_counter()
+        extras = linear or gbuffer
+        if extras:
+            self._ensure_extras()
+        frames = 0
+        while True:
+            frames += 1
+            self.device.queue.submit([self._encode_frame(extras, gbuffer)])
+            if not self.stage.overflowed():
+                break
+        H, W = self.height, self.width
+        rgba = _map(self.image_staging, 4 * H * W, np.uint8).reshape(H, W, 4)
+        t1 = time.perf_counter()
+        image = np.ascontiguousarray(rgba[..., :3])
+        lin = gb = None
+        if extras:
+            lin4 = _map(self.linear_staging, 16 * H * W, np.float32).reshape(H, W, 4)
+            lin = np.ascontiguousarray(lin4[..., :3])
+        if gbuffer:
+            covered, key, depth = self.stage.read_vis()
+            b4 = _map(self.bary_staging, 16 * H * W, np.float32).reshape(H, W, 4)
+            tri = np.where(covered, (key >> FAN_BITS).astype(np.int64), -1)
+            gb = GBuffer(
+                coverage=covered,
+                depth=np.where(covered, depth.astype(np.float64), np.inf),
+                triangle_id=tri,
+                bary=np.where(covered[..., None], b4[..., :3], 0.0).astype(np.float64),
+            )
+        timings = {"frame": t1 - t0, "frames": frames}
+        timings.update(self.stage.pass_times())
+        return RenderResult(
+            linear=lin, image=image, gbuffer=gb, backend="compute", timings=timings
+        )
+
+    def hits(self) -> np.ndarray | None:
+        """Covering triangles per pixel of the last frame rendered with ``gbuffer``
+        (uint32 [H, W]; ``count_hits`` renderers only)."""
+        return self.stage.read_hits()
+
+    def screen_triangles(self) -> ScreenTriangles:
+        """The backend's own clipped, snapped and oriented triangles for this scene
+        (float32 transform), in (face, fan index) order, as a
+        :class:`~gpu_shading.reference.ScreenTriangles` (z, w from float32)."""
+        st = self.stage
+        self._bind_groups(False)
+        while True:
+            enc = self.device.create_command_encoder()
+            st.encode(enc)
+            st.encode_readback(enc)
+            self.device.queue.submit([enc.finish()])
+            if not st.overflowed():
+                break
+        c = _map(st.counters_staging, 4 * N_COUNTERS, np.uint32)
+        n_slots = st.n_faces + int(c[C_CLIP])
+        dev = self.device
+        rec = np.frombuffer(
+            dev.queue.read_buffer(st.tris, 0, SCREEN_TRI_DTYPE.itemsize * n_slots),
+            SCREEN_TRI_DTYPE,
+        )
+        cls = np.frombuffer(dev.queue.read_buffer(st.cls, 0, 4 * n_slots), np.uint32)
+        n_clip = n_slots - st.n_faces
+        cb = np.frombuffer(
+            dev.queue.read_buffer(st.clip_bary, 0, max(16, 48 * n_clip)), np.float32
+        )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
+        live = np.nonzero(cls != 0)[0]
+        r = rec[live]
+        order = np.argsort(r["key"], kind="stable")
+        live, r = live[order], r[order]
+        bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
+        flipped = (r["flags"] & 1) != 0
+        bary[flipped] = bary[flipped][:, [0, 2, 1]]
+        clipped = live >= st.n_faces
+        bary[clipped] = cb[live[clipped] - st.n_faces]
+        return ScreenTriangles(
+            X=r["X"].astype(np.int64),
+            Y=r["Y"].astype(np.int64),
+            z=r["z"].astype(np.float64),
+            w=r["w"].astype(np.float64),
+            face=(r["key"] >> FAN_BITS).astype(np.int64),
+            bary=bary,
+        )
+
+
+def render(scene: Scene, draw: DrawData | None = None, **options) -> RenderResult:
+    """Render a scene with the compute backend (``backend="compute"``).
+
+    Options: ``vis``, ``count_hits``, ``timestamps`` (see :class:`ComputeRenderer`),
+    ``linear`` and ``gbuffer`` (see :meth:`ComputeRenderer.render`). Creates a
+    renderer for this one frame; keep a :class:`ComputeRenderer` to render again."""
+    frame_opts = {k: options.pop(k) for k in ("linear", "gbuffer") if k in options}
+    return ComputeRenderer(scene, draw, **options).render(**frame_opts)

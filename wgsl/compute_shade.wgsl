@@ -1,0 +1,166 @@
+// Provides the shading passes of the compute backend (gpu_shading/backends/compute.py):
+//   light_vertices  Gouraud: the illumination model at every vertex (clamped)
+//   shade           per pixel from the visibility buffer: the winning triangle's
+//                   barycentrics recomputed from its snapped vertices with the exact
+//                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
+//                   then quantize + the gamma LUT into a packed RGBA8 buffer
+// Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, EXTRAS.
+//
+// Composed after lighting.wgsl (the shared formulas), camera.wgsl (Frame), color.wgsl
+// (quantize) and compute_common.wgsl.
+
+struct Shade {
+    width: u32,
+    height: u32,
+    n_faces: u32,
+    n_vertices: u32,
+    background: vec3<f32>,   // linear, clamped to [0, 1] on the host
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> S: Shade;
+@group(0) @binding(2) var<storage, read> vis: array<vec2<u32>>;
+@group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
+@group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
+@group(0) @binding(5) var<storage, read> slot0: array<u32>;
+@group(0) @binding(6) var<storage, read> faces: array<u32>;
+@group(0) @binding(7) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
+@group(0) @binding(11) var<storage, read> face_normals: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> face_material: array<u32>;
+@group(0) @binding(13) var<storage, read> materials: array<Material>;
+@group(0) @binding(14) var<storage, read> lights: array<Light>;
+@group(0) @binding(15) var<storage, read_write> vertex_color: array<vec4<f32>>;
+@group(0) @binding(16) var<storage, read> lut: array<u32>;       // color.gamma_lut, [3, 256]
+@group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
+@group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
+@group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
+
+const MODE_FLAT: u32 = 0u;
+const MODE_GOURAUD: u32 = 1u;
+const MODE_PHONG: u32 = 2u;
+override MODE: u32 = MODE_PHONG;
+// true: perspective-correct barycentrics; false: screen-space (the lecture's scanline).
+override PERSPECTIVE: bool = true;
+// Flat shading samples the face at its centroid (true) or its first vertex (false).
+override FLAT_CENTROID: bool = true;
+// Also write linear colour and barycentrics (comparison with the oracle).
+override EXTRAS: bool = false;
+
+const WG: u32 = 64u;
+
+// Mirrors gpu_shading.lighting.shade for one point: the lights in array order, ambient
+// and the others as the scene lists them, one clamp at the end.
+fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
+    -> vec3<f32> {
+    let m = materials[material];
+    let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
+    let ka = vertex_colored(m.ka, m, color);
+    let kd = vertex_colored(m.kd, m, color);
+    var I = vec3<f32>(0.0);
+    for (var l = 0u; l < frame.n_lights; l++) {
+        let light = lights[l];
+        if (light.kind == LIGHT_AMBIENT) {
+            I += ambient_term(light, ka);
+        } else {
+            I += light_contribution(light, P, N, V, m, kd);
+        }
+    }
+    return shade_clamp(I);
+}
+
+@compute @workgroup_size(64)
+fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>) {
+    let v = gid.x + gid.y * nwg.x * WG;
+    if (v >= S.n_vertices) {
+        return;
+    }
+    let c = shade_point(positions[v].xyz, normals[v].xyz, colors[v].xyz,
+                        vertex_material[v]);
+    vertex_color[v] = vec4<f32>(c, 1.0);
+}
+
+// Barycentrics of pixel (x, y) in the original face of the triangle in `slot`
+// (reference.gbuffer): screen-space b = E / area, optionally perspective-corrected
+// with the clip w of the screen triangle's vertices, then mapped through the clipped
+// triangle's vertex barycentrics (or the vertex permutation of an unclipped one).
+fn face_bary(slot: u32, x: i32, y: i32) -> vec3<f32> {
+    let t = tris[slot];
+    let E = edge_at(t, tri_edges(t), pixel_centre(x), pixel_centre(y));
+    var b = screen_bary(t, E);
+    if (PERSPECTIVE) {
+        let q = b / t.w;
+        b = q / (q.x + q.y + q.z);
+    }
+    if (slot >= S.n_faces) {
+        let cb = clip_bary[slot - S.n_faces];
+        return b.x * cb.b0.xyz + b.y * cb.b1.xyz + b.z * cb.b2.xyz;
+    }
+    if ((t.flags & FLAG_FLIPPED) != 0u) {
+        return b.xzy;
+    }
+    return b;
+}
+
+fn interp(B: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+    return B.x * a + B.y * b + B.z * c;
+}
+
+fn pack_rgba8(c: vec3<f32>) -> u32 {
+    let r = lut[quantize(c.x)];
+    let g = lut[256u + quantize(c.y)];
+    let b = lut[512u + quantize(c.z)];
+    return r | (g << 8u) | (b << 16u) | 0xff000000u;
+}
+
+@compute @workgroup_size(64)
+fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>) {
+    let pix = gid.x + gid.y * nwg.x * WG;
+    if (pix >= S.width * S.height) {
+        return;
+    }
+    let v = vis[pix];
+    var c = S.background;
+    var B = vec3<f32>(0.0);
+    let hit = (v.x | v.y) != 0u;
+    if (hit) {
+        let key = ~v.x;
+        let face = key >> FAN_BITS;
+        let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+        B = face_bary(slot, i32(pix % S.width), i32(pix / S.width));
+        let i0 = faces[3u * face];
+        let i1 = faces[3u * face + 1u];
+        let i2 = faces[3u * face + 2u];
+        if (MODE == MODE_FLAT) {
+            // One colour per face: the face normal at the sample point.
+            var P = positions[i0].xyz;
+            var C = colors[i0].xyz;
+            if (FLAT_CENTROID) {
+                P = (positions[i0].xyz + positions[i1].xyz + positions[i2].xyz) / 3.0;
+                C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
+            }
+            c = shade_point(P, face_normals[face].xyz, C, face_material[face]);
+        } else if (MODE == MODE_GOURAUD) {
+            // Lighting at the vertices, colours interpolated.
+            c = interp(B, vertex_color[i0].xyz, vertex_color[i1].xyz,
+                       vertex_color[i2].xyz);
+        } else {
+            // Phong: position, normal (renormalised) and colour interpolated.
+            let P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
+            let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
+                                          normals[i2].xyz));
+            let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);
+            c = shade_point(P, N, C, face_material[face]);
+        }
+    }
+    image[pix] = pack_rgba8(c);
+    if (EXTRAS) {
+        linear_out[pix] = vec4<f32>(c, select(0.0, 1.0, hit));
+        bary_out[pix] = vec4<f32>(B, 0.0);
+    }
+}
