@@ -623,7 +623,7 @@ class ComputeRenderer:
 
     ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
     ``count_hits``: also count covering triangles per pixel (test mode);
-    ``timestamps``: per-pass GPU times (``timestamp-query``) in ``RenderResult.timings``.
+    ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings.
     """
 
     def __init__(
