@@ -28,6 +28,7 @@ const C_SMALL: u32 = 0u;    // unused by the slot-scan small pass; kept for the 
 const C_LARGE: u32 = 1u;    // entries in the large list
 const C_CLIP: u32 = 2u;     // slots taken by clipped fans (beyond n_faces)
 const C_ITEMS: u32 = 3u;    // (triangle, tile) work items
+const C_TO_CLIP: u32 = 4u;  // faces listed for the clip pass
 const N_COUNTERS: u32 = 8u;
 
 struct Raster {

@@ -1,11 +1,13 @@
 // Provides the geometry passes of the compute rasterizer (gpu_shading/backends/
 // compute.py), in dispatch order:
 //   transform       clip = clip_from_world (P, 1) per vertex          (raster rule 1)
-//   setup           per face: cull, clip (Sutherland-Hodgman), fan, snap, orient,
-//                   classify small / large                             (rules 2-6)
+//   setup           per face: cull; snap, orient (rules 2-6) and classify small /
+//                   large the faces inside every plane; list the others for clip
+//   args_clip, clip per listed face: Sutherland-Hodgman, fan, snap, orient, classify
 //   classify        raster-only mode: classify given snapped triangles
 //   args_bins       indirect dispatch sizes for raster_small and bin_large
-//   raster_small    one invocation per small triangle, a loop over its pixel box
+//   (setup, clip and classify rasterize each small triangle at once: one invocation,
+//   a loop over its pixel box; raster_small does it again for the two-pass id pass)
 //   bin_large       one workgroup per large triangle: emit the 16 x 16 tiles of its box
 //                   that it touches (a tile outside one edge at all 4 corners is skipped)
 //   args_tiles      indirect dispatch size for raster_tiles
@@ -34,6 +36,7 @@ struct Params {
 @group(0) @binding(9) var<storage, read_write> large: array<u32>;
 @group(0) @binding(10) var<storage, read_write> items: array<vec2<u32>>;
 @group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
+@group(0) @binding(12) var<storage, read_write> clip_list: array<u32>;
 @group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
 // Indirect dispatch arguments: a separate group, bound only in the args_* passes
 // (a buffer may not be both bound as storage and read as indirect arguments).
@@ -111,7 +114,7 @@ fn snap_xy(c: vec4<f32>) -> vec2<i32> {
     return vec2<i32>(floor(vec2<f32>(x_win, y_win) * f32(SUBPIXEL) + 0.5));
 }
 
-fn classify_tri(slot: u32, t: ScreenTri) {
+fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
     let b = pixel_box(t, P.r.width, P.r.height);
     let nx = b.x1 - b.x0 + 1;
     let ny = b.y1 - b.y0 + 1;
@@ -129,6 +132,44 @@ fn classify_tri(slot: u32, t: ScreenTri) {
         }
     }
     cls[slot] = c;
+    return c;
+}
+
+// Rasterize a small triangle with one invocation: all pixel centres of its box in one
+// flat loop (llvmpipe runs a SIMD group's loop until its longest lane is done, so one
+// loop of nx * ny steps beats nested loops), edge functions stepped exactly: one pixel
+// right adds -dY * 256, one row down adds dX * 256.
+fn raster_box(t: ScreenTri) {
+    let e = tri_edges(t);
+    let b = pixel_box(t, P.r.width, P.r.height);
+    let step_x = -vec3<i64>(e.dY) * 256li;
+    let step_y = vec3<i64>(e.dX) * 256li;
+    var row = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0));
+    var E = row;
+    var x = b.x0;
+    var y = b.y0;
+    let n = (b.x1 - b.x0 + 1) * (b.y1 - b.y0 + 1);
+    for (var i = 0; i < n; i++) {
+        if (inside(E, e)) {
+            covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+        }
+        x++;
+        E += step_x;
+        if (x > b.x1) {
+            x = b.x0;
+            y++;
+            row += step_y;
+            E = row;
+        }
+    }
+}
+
+// Classify, then rasterize at once if small (saves re-reading the triangle). In the
+// two-pass visibility scheme the id pass runs raster_small over the slots instead.
+fn classify_and_raster(slot: u32, t: ScreenTri) {
+    if (classify_tri(slot, t) == CLASS_SMALL) {
+        raster_box(t);
+    }
 }
 
 // Snap, orient (rule 5) and store one triangle; classify it. c: clip-space vertices,
@@ -174,7 +215,7 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         clip_bary[r] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
                                 vec4<f32>(bb[2], 0.0));
     }
-    classify_tri(slot, t);
+    classify_and_raster(slot, t);
 }
 
 @compute @workgroup_size(64)
@@ -203,7 +244,36 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
         emit(f, key, c0, c1, c2, e0, e1, e2, false);
         return;
     }
+    // Crossing a plane: clipped in a separate pass over a compact list. (llvmpipe runs
+    // both sides of a branch for a whole SIMD group, so the rare clipping code would
+    // otherwise cost every face its full price.)
     cls[f] = CLASS_NONE;
+    let i = atomicAdd(&counters[C_TO_CLIP], 1u);
+    slot0[f] = 0xffffffffu;
+    clip_list[i] = f;
+}
+
+@compute @workgroup_size(1)
+fn args_clip() {
+    put_dispatch(12u, (atomicLoad(&counters[C_TO_CLIP]) + WG - 1u) / WG);
+}
+
+@compute @workgroup_size(64)
+fn clip(@builtin(local_invocation_index) lid: u32,
+        @builtin(workgroup_id) wid: vec3<u32>,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = flat_index(wid, nwg) * WG + lid;
+    if (i >= atomicLoad(&counters[C_TO_CLIP])) {
+        return;
+    }
+    let f = clip_list[i];
+    let c0 = clip_pos[faces[3u * f]];
+    let c1 = clip_pos[faces[3u * f + 1u]];
+    let c2 = clip_pos[faces[3u * f + 2u]];
+    let key = f << FAN_BITS;
+    let e0 = vec3<f32>(1.0, 0.0, 0.0);
+    let e1 = vec3<f32>(0.0, 1.0, 0.0);
+    let e2 = vec3<f32>(0.0, 0.0, 1.0);
     // Sutherland-Hodgman against each plane in turn (reference._clip_polygons): keep
     // the vertices inside, add the crossing point t = d_i / (d_i - d_j) of each edge
     // that changes side. Each vertex carries its barycentrics in the original face.
@@ -264,7 +334,7 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
     var t = tris[s];
     t.inv_area = 1.0 / f32(twice_area(t.X, t.Y));
     tris[s] = t;
-    classify_tri(s, t);
+    classify_and_raster(s, t);
 }
 
 // --------------------------------------------------------------------- raster
@@ -287,6 +357,8 @@ fn args_tiles() {
     put_dispatch(8u, min(atomicLoad(&counters[C_ITEMS]), P.r.item_capacity));
 }
 
+// Two-pass visibility, id pass: the small triangles again (setup rasterized them for
+// the depth pass).
 @compute @workgroup_size(64)
 fn raster_small(@builtin(local_invocation_index) lid: u32,
                 @builtin(workgroup_id) wid: vec3<u32>,
@@ -295,25 +367,7 @@ fn raster_small(@builtin(local_invocation_index) lid: u32,
     if (s >= live_slots() || cls[s] != CLASS_SMALL) {
         return;
     }
-    let t = tris[s];
-    let e = tri_edges(t);
-    let b = pixel_box(t, P.r.width, P.r.height);
-    // Edge functions at the box's first pixel centre, then stepped exactly:
-    // one pixel right adds -dY * 256, one pixel down adds dX * 256.
-    let row0 = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0));
-    let step_x = -vec3<i64>(e.dY) * 256li;
-    let step_y = vec3<i64>(e.dX) * 256li;
-    var row = row0;
-    for (var y = b.y0; y <= b.y1; y++) {
-        var E = row;
-        for (var x = b.x0; x <= b.x1; x++) {
-            if (inside(E, e)) {
-                covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
-            }
-            E += step_x;
-        }
-        row += step_y;
-    }
+    raster_box(tris[s]);
 }
 
 fn tile_rejected(t: ScreenTri, e: Edges, x0: i32, y0: i32, x1: i32, y1: i32) -> bool {

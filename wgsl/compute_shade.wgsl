@@ -52,8 +52,19 @@ override EXTRAS: bool = false;
 
 const WG: u32 = 64u;
 
-// Mirrors gpu_shading.lighting.shade for one point: the lights in array order, ambient
-// and the others as the scene lists them, one clamp at the end.
+// How many lights of each kind the scene has; the host packs the lights grouped by
+// kind in this order (scene order within a kind). Specialising the light loop on them
+// matters on llvmpipe, which executes every branch of a SIMD group, taken or not: a
+// generic loop over light_contribution's switch would pay for all three kinds at
+// every light.
+override N_AMBIENT: u32 = 0u;
+override N_DIRECTIONAL: u32 = 0u;
+override N_POINT: u32 = 0u;
+override N_SPOT: u32 = 0u;
+
+// Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by
+// kind, which changes only the float32 rounding of the sum), one clamp at the end.
+// P: world position; N: unit normal or zero; color: vertex colour.
 fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
     -> vec3<f32> {
     let m = materials[material];
@@ -61,13 +72,22 @@ fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
     let ka = vertex_colored(m.ka, m, color);
     let kd = vertex_colored(m.kd, m, color);
     var I = vec3<f32>(0.0);
-    for (var l = 0u; l < frame.n_lights; l++) {
-        let light = lights[l];
-        if (light.kind == LIGHT_AMBIENT) {
-            I += ambient_term(light, ka);
-        } else {
-            I += light_contribution(light, P, N, V, m, kd);
-        }
+    var l = 0u;
+    for (var i = 0u; i < N_AMBIENT; i++) {
+        I += ambient_term(lights[l], ka);
+        l++;
+    }
+    for (var i = 0u; i < N_DIRECTIONAL; i++) {
+        I += directional_contribution(lights[l], N, V, m, kd);
+        l++;
+    }
+    for (var i = 0u; i < N_POINT; i++) {
+        I += point_contribution(lights[l], P, N, V, m, kd);
+        l++;
+    }
+    for (var i = 0u; i < N_SPOT; i++) {
+        I += spot_contribution(lights[l], P, N, V, m, kd);
+        l++;
     }
     return shade_clamp(I);
 }

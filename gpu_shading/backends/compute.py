@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import wgpu
 
-from .. import camera, color
+from .. import camera, color, lighting
 from ..errors import DeviceError
 from ..gpu import packing
 from ..gpu.device import Gpu, get_gpu
@@ -205,6 +205,7 @@ _RASTER_BINDINGS = {
     9: "rw",
     10: "rw",
     11: "rw",
+    12: "rw",
     13: "rw",
     14: "rw",
 }
@@ -266,12 +267,11 @@ class _RasterStage:
         pl0 = d.create_pipeline_layout(bind_group_layouts=[self.bgl0])
         pl01 = d.create_pipeline_layout(bind_group_layouts=[self.bgl0, self.bgl1])
         hits = {"COUNT_HITS": 1} if count_hits else {}
-        p = {}
-        for name in ("transform", "setup", "classify"):
-            p[name] = res.pipeline(pl0, module, name)
-        for name in ("args_bins", "args_tiles"):
+        p = {"transform": res.pipeline(pl0, module, "transform")}
+        for name in ("args_clip", "args_bins", "args_tiles"):
             p[name] = res.pipeline(pl01, module, name)
-        for name in ("raster_small", "bin_large", "raster_tiles"):
+        # These rasterize (small triangles inline, or tiles): depth / one-pass key.
+        for name in ("setup", "clip", "classify", "bin_large", "raster_tiles"):
             p[name] = res.pipeline(pl0, module, name, {"VIS_PASS": 0, **hits})
         if self.vis == "two-pass":
             for name in ("raster_small", "raster_tiles"):
@@ -280,7 +280,7 @@ class _RasterStage:
         npx = width * height
         self.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
         self.counters = res.buffer(4 * N_COUNTERS, _STORAGE, "counters")
-        self.args = res.buffer(4 * 12, _U.STORAGE | _U.INDIRECT, "args")
+        self.args = res.buffer(4 * 16, _U.STORAGE | _U.INDIRECT, "args")
         self.vis_buf = res.buffer(8 * npx, _STORAGE, "vis")
         self.hits = res.buffer(4 * npx if count_hits else 4, _STORAGE, "hits")
         self.counters_staging = res.buffer(4 * N_COUNTERS, _U.MAP_READ | _U.COPY_DST)
@@ -323,6 +323,7 @@ class _RasterStage:
         )
         self.clip_pos = res.buffer(16 * max(n, 1), _STORAGE, "clip_pos")
         self.slot0 = res.buffer(4 * max(m, 1), _STORAGE, "slot0")
+        self.clip_list = res.buffer(4 * max(m, 1), _STORAGE, "clip_list")
         self.n_vertices, self.n_faces = n, m
         self.raster_only = False
         self._ensure(max(256, m // 16), self._default_items())
@@ -365,6 +366,7 @@ class _RasterStage:
                     9: self.large,
                     10: self.items,
                     11: self.counters,
+                    12: self.clip_list,
                     13: self.vis_buf,
                     14: self.hits,
                 },
@@ -437,8 +439,9 @@ class _RasterStage:
         else:
             self._run(encoder, "transform", g0, _dispatch_2d(-(-self.n_vertices // WG)))
             self._run(encoder, "setup", g0, _dispatch_2d(-(-self.n_faces // WG)))
+            self._run(encoder, "args_clip", g01, (1, 1, 1))
+            self._run(encoder, "clip", g0, indirect=48)
         self._run(encoder, "args_bins", g01, (1, 1, 1))
-        self._run(encoder, "raster_small", g0, indirect=0)
         self._run(encoder, "bin_large", g0, indirect=16)
         self._run(encoder, "args_tiles", g01, (1, 1, 1))
         self._run(encoder, "raster_tiles", g0, indirect=32)
@@ -535,6 +538,7 @@ class _RasterStage:
             self.faces = self.res.buffer(16, _STORAGE, "faces")
             self.clip_pos = self.res.buffer(16, _STORAGE, "clip_pos")
             self.slot0 = self.res.buffer(16, _STORAGE, "slot0")
+            self.clip_list = self.res.buffer(16, _STORAGE, "clip_list")
         self.n_faces = self.n_slots = T
         self._ensure(
             max(self.clip_capacity, 1), self.item_capacity or self._default_items()
@@ -610,6 +614,15 @@ _SHADE_BINDINGS |= {15: "rw", 17: "rw", 18: "rw", 19: "rw"}
 _MODE = {"flat": 0, "gouraud": 1, "phong": 2}
 
 
+#: The order in which compute_shade.wgsl sums the light kinds.
+LIGHT_ORDER = ("ambient", "directional", "point", "spot")
+
+
+def _by_kind(lights) -> tuple:
+    """The lights grouped by kind in LIGHT_ORDER, scene order within a kind."""
+    return tuple(sorted(lights, key=lambda light: LIGHT_ORDER.index(light.kind)))
+
+
 def _vec4(a: np.ndarray, n: int) -> np.ndarray:
     out = np.zeros((max(n, 1), 4), np.float32)
     out[:n, :3] = a
@@ -662,7 +675,7 @@ class ComputeRenderer:
                 np.asarray(draw.face_material, np.uint32), S, "face_material"
             ),
             13: res.buffer_with(packing.pack_materials(draw.materials), S),
-            14: res.buffer_with(packing.pack_lights(scene.lights), S),
+            14: res.buffer_with(packing.pack_lights(_by_kind(scene.lights)), S),
             15: res.buffer(16 * max(n, 1), S, "vertex_color"),
             16: res.buffer_with(
                 color.gamma_lut(scene.output.gamma).astype(np.uint32), S, "lut"
@@ -681,6 +694,8 @@ class ComputeRenderer:
             "PERSPECTIVE": int(sh.interpolation == "perspective"),
             "FLAT_CENTROID": int(sh.flat_sample == "centroid"),
         }
+        for kind, n_kind in lighting.light_kinds(scene.lights).items():
+            self.constants[f"N_{kind.upper()}"] = n_kind
         self.pipelines = {"shade": self._shade_pipeline(False)}
         if sh.mode == "gouraud":
             self.pipelines["light_vertices"] = res.pipeline(
