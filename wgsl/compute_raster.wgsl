@@ -414,7 +414,14 @@ fn bin_large(@builtin(local_invocation_index) lid: u32,
     }
 }
 
-@compute @workgroup_size(256)
+// One workgroup per (triangle, tile) item; each invocation covers one column of
+// TILE_ROWS pixels, stepping its edge functions exactly from row to row, so that the
+// per-item set-up is shared by TILE_ROWS pixels. llvmpipe runs a workgroup as SIMD
+// groups of 8 and recomputes the set-up for each; the host picks 16 rows (2 groups
+// per tile) there and 1 row (256 invocations per tile) on hardware GPUs.
+override TILE_ROWS: u32 = 1u;
+
+@compute @workgroup_size(256u / TILE_ROWS)
 fn raster_tiles(@builtin(local_invocation_index) lid: u32,
                 @builtin(workgroup_id) wid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -426,13 +433,16 @@ fn raster_tiles(@builtin(local_invocation_index) lid: u32,
     let t = tris[item.x];
     let b = pixel_box(t, P.r.width, P.r.height);
     let x = i32(item.y & 0xffffu) * TILE + i32(lid % u32(TILE));
-    let y = i32(item.y >> 16u) * TILE + i32(lid / u32(TILE));
-    if (x < b.x0 || x > b.x1 || y < b.y0 || y > b.y1) {
-        return;
-    }
+    let y0 = i32(item.y >> 16u) * TILE + i32(lid / u32(TILE) * TILE_ROWS);
     let e = tri_edges(t);
-    let E = edge_at(t, e, pixel_centre(x), pixel_centre(y));
-    if (inside(E, e)) {
-        covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+    var E = edge_at(t, e, pixel_centre(x), pixel_centre(y0));
+    let step_y = vec3<i64>(e.dX) * 256li;
+    let in_x = x >= b.x0 && x <= b.x1;
+    for (var r = 0; r < i32(TILE_ROWS); r++) {
+        let y = y0 + r;
+        if (in_x && y >= b.y0 && y <= b.y1 && inside(E, e)) {
+            covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+        }
+        E += step_y;
     }
 }

@@ -51,6 +51,11 @@ VIS_MODES = ("auto", "atomic64", "two-pass")
 SMALL_MAX = 64
 SMALL_SIDE = 16
 TILE = 16
+#: Pixels per invocation (a column of the tile) in raster_tiles on a CPU adapter: 16
+#: gave the lowest CPU time per frame on lavapipe (4: +40 %, 8: +15 %, measured on the
+#: bench's quad scene), because llvmpipe repeats a workgroup's per-item set-up for
+#: each SIMD group of 8 invocations. Hardware adapters use one pixel per invocation.
+TILE_ROWS_SOFTWARE = 16
 FAN_BITS = 3
 WG = 64
 DISPATCH_X = 32768
@@ -253,6 +258,7 @@ class _RasterStage:
         vis: str,
         count_hits: bool,
         timestamps: bool,
+        tile_rows: int | None = None,
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
         self.width, self.height = width, height
@@ -271,11 +277,23 @@ class _RasterStage:
         for name in ("args_clip", "args_bins", "args_tiles"):
             p[name] = res.pipeline(pl01, module, name)
         # These rasterize (small triangles inline, or tiles): depth / one-pass key.
-        for name in ("setup", "clip", "classify", "bin_large", "raster_tiles"):
+        if tile_rows is None:
+            tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
+        if tile_rows not in (1, 2, 4, 8, 16):
+            raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
+        rows = {"TILE_ROWS": tile_rows}
+        for name in ("setup", "clip", "classify", "bin_large"):
             p[name] = res.pipeline(pl0, module, name, {"VIS_PASS": 0, **hits})
+        p["raster_tiles"] = res.pipeline(
+            pl0, module, "raster_tiles", {"VIS_PASS": 0, **hits, **rows}
+        )
         if self.vis == "two-pass":
-            for name in ("raster_small", "raster_tiles"):
-                p[name + "_id"] = res.pipeline(pl0, module, name, {"VIS_PASS": 1})
+            p["raster_small_id"] = res.pipeline(
+                pl0, module, "raster_small", {"VIS_PASS": 1}
+            )
+            p["raster_tiles_id"] = res.pipeline(
+                pl0, module, "raster_tiles", {"VIS_PASS": 1, **rows}
+            )
         self.pipelines = p
         npx = width * height
         self.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
@@ -562,6 +580,7 @@ def rasterize(
     *,
     vis: str = "auto",
     count_hits: bool = False,
+    tile_rows: int | None = None,
     gpu: Gpu | None = None,
 ) -> RasterOutput:
     """Run only the GPU raster stage on given snapped triangles (e.g. the oracle's
@@ -570,7 +589,7 @@ def rasterize(
     :func:`gpu_shading.reference.rasterize`."""
     gpu = gpu or get_gpu()
     stage = _RasterStage(
-        gpu, _Resources(gpu.device), width, height, vis, count_hits, False
+        gpu, _Resources(gpu.device), width, height, vis, count_hits, False, tile_rows
     )
     return stage_rasterize(stage, tris)
 
@@ -636,6 +655,8 @@ class ComputeRenderer:
 
     ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
     ``count_hits``: also count covering triangles per pixel (test mode);
+    ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
+    adapter, 1 on a GPU; see TILE_ROWS_SOFTWARE);
     ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings.
     """
 
@@ -647,6 +668,7 @@ class ComputeRenderer:
         vis: str = "auto",
         count_hits: bool = False,
         timestamps: bool = False,
+        tile_rows: int | None = None,
         gpu: Gpu | None = None,
     ):
         self.gpu = gpu or get_gpu()
@@ -655,7 +677,9 @@ class ComputeRenderer:
         self.draw = draw = draw if draw is not None else prepare(scene)
         self.res = res = _Resources(d)
         W, H = self.width, self.height = scene.output.width, scene.output.height
-        self.stage = _RasterStage(self.gpu, res, W, H, vis, count_hits, timestamps)
+        self.stage = _RasterStage(
+            self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows
+        )
         self.stage.set_mesh(draw.positions, draw.faces)
         n, m = len(draw.positions), draw.n_faces
         S = _STORAGE
