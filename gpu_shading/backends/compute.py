@@ -28,6 +28,7 @@ at 16384 x 16384 is rasterized completely.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -134,12 +135,12 @@ class RasterOutput:
 
 
 class _Resources:
-    """Creates and counts every GPU object, so tests can check that a second frame of
-    the same scene allocates nothing."""
+    """Creates and counts a renderer's buffers and bind groups, so tests can check that
+    a second frame of the same scene allocates nothing."""
 
     def __init__(self, device):
         self.device = device
-        self.created = {"buffers": 0, "bind_groups": 0, "pipelines": 0, "modules": 0}
+        self.created = {"buffers": 0, "bind_groups": 0}
 
     def buffer(self, size: int, usage, label: str = "") -> wgpu.GPUBuffer:
         self.created["buffers"] += 1
@@ -153,19 +154,6 @@ class _Resources:
         if raw:
             self.device.queue.write_buffer(buf, 0, raw)
         return buf
-
-    def module(self, code: str, label: str):
-        self.created["modules"] += 1
-        return self.device.create_shader_module(label=label, code=code)
-
-    def pipeline(self, layout, module, entry: str, constants=None):
-        self.created["pipelines"] += 1
-        stage = {"module": module, "entry_point": entry}
-        if constants:
-            stage["constants"] = constants
-        return self.device.create_compute_pipeline(
-            label=entry, layout=layout, compute=stage
-        )
 
     def bind_group(self, layout, buffers: dict) -> wgpu.GPUBindGroup:
         self.created["bind_groups"] += 1
@@ -244,6 +232,79 @@ def _check_device(gpu: Gpu, vis: str, width: int, height: int) -> str:
     return vis
 
 
+@dataclass(frozen=True)
+class _Programs:
+    """Compiled pipelines and the bind group layouts they were made with."""
+
+    layouts: tuple
+    pipelines: dict
+
+    @property
+    def bgl0(self):
+        return self.layouts[0]
+
+    @property
+    def bgl1(self):
+        return self.layouts[1]
+
+
+def _pipeline(device, layout, module, entry: str, constants=None):
+    stage = {"module": module, "entry_point": entry}
+    if constants:
+        stage["constants"] = constants
+    return device.create_compute_pipeline(label=entry, layout=layout, compute=stage)
+
+
+# Compiling is the slow part of making a renderer (llvmpipe JIT-compiles every
+# pipeline), so pipelines are cached per device and specialisation, like the device
+# itself (gpu.device.get_gpu); buffers and bind groups belong to each renderer.
+@functools.lru_cache(maxsize=32)
+def _raster_programs(device, vis: str, count_hits: bool, tile_rows: int) -> _Programs:
+    code = compose(*(f.format(vis=_VIS_FILE[vis]) for f in _MODULE_RASTER))
+    module = device.create_shader_module(label="compute_raster", code=code)
+    bgl0 = _layout(device, _RASTER_BINDINGS)
+    bgl1 = _layout(device, {0: "rw"})
+    pl0 = device.create_pipeline_layout(bind_group_layouts=[bgl0])
+    pl01 = device.create_pipeline_layout(bind_group_layouts=[bgl0, bgl1])
+    hits = {"COUNT_HITS": 1} if count_hits else {}
+    rows = {"TILE_ROWS": tile_rows}
+    p = {"transform": _pipeline(device, pl0, module, "transform")}
+    for name in ("args_clip", "args_bins", "args_tiles"):
+        p[name] = _pipeline(device, pl01, module, name)
+    # These rasterize (small triangles inline, or tiles): depth / one-pass key.
+    for name in ("setup", "clip", "classify", "bin_large"):
+        p[name] = _pipeline(device, pl0, module, name, {"VIS_PASS": 0, **hits})
+    p["raster_tiles"] = _pipeline(
+        device, pl0, module, "raster_tiles", {"VIS_PASS": 0, **hits, **rows}
+    )
+    if vis == "two-pass":
+        p["raster_small_id"] = _pipeline(
+            device, pl0, module, "raster_small", {"VIS_PASS": 1}
+        )
+        p["raster_tiles_id"] = _pipeline(
+            device, pl0, module, "raster_tiles", {"VIS_PASS": 1, **rows}
+        )
+    return _Programs((bgl0, bgl1), p)
+
+
+@functools.lru_cache(maxsize=64)
+def _shade_programs(device, constants: tuple) -> _Programs:
+    """Shading pipelines for one specialisation (``constants``: sorted items)."""
+    module = device.create_shader_module(
+        label="compute_shade", code=compose(*_MODULE_SHADE)
+    )
+    bgl = _layout(device, _SHADE_BINDINGS)
+    layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
+    c = dict(constants)
+    p = {
+        "shade": _pipeline(device, layout, module, "shade", dict(c, EXTRAS=0)),
+        "shade_extras": _pipeline(device, layout, module, "shade", dict(c, EXTRAS=1)),
+    }
+    if c["MODE"] == _MODE["gouraud"]:
+        p["light_vertices"] = _pipeline(device, layout, module, "light_vertices", c)
+    return _Programs((bgl,), p)
+
+
 class _RasterStage:
     """The geometry passes (transform, setup, binning, raster) and their buffers for
     one output size. Buffers grow when a frame overflows them (then the frame is
@@ -265,36 +326,13 @@ class _RasterStage:
         self.vis = _check_device(gpu, vis, width, height)
         self.count_hits = count_hits
         self.timestamps = timestamps and gpu.has("timestamp-query")
-        d = self.device
-        code = compose(*(f.format(vis=_VIS_FILE[self.vis]) for f in _MODULE_RASTER))
-        module = res.module(code, "compute_raster")
-        self.bgl0 = _layout(d, _RASTER_BINDINGS)
-        self.bgl1 = _layout(d, {0: "rw"})
-        pl0 = d.create_pipeline_layout(bind_group_layouts=[self.bgl0])
-        pl01 = d.create_pipeline_layout(bind_group_layouts=[self.bgl0, self.bgl1])
-        hits = {"COUNT_HITS": 1} if count_hits else {}
-        p = {"transform": res.pipeline(pl0, module, "transform")}
-        for name in ("args_clip", "args_bins", "args_tiles"):
-            p[name] = res.pipeline(pl01, module, name)
-        # These rasterize (small triangles inline, or tiles): depth / one-pass key.
         if tile_rows is None:
             tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
         if tile_rows not in (1, 2, 4, 8, 16):
             raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
-        rows = {"TILE_ROWS": tile_rows}
-        for name in ("setup", "clip", "classify", "bin_large"):
-            p[name] = res.pipeline(pl0, module, name, {"VIS_PASS": 0, **hits})
-        p["raster_tiles"] = res.pipeline(
-            pl0, module, "raster_tiles", {"VIS_PASS": 0, **hits, **rows}
-        )
-        if self.vis == "two-pass":
-            p["raster_small_id"] = res.pipeline(
-                pl0, module, "raster_small", {"VIS_PASS": 1}
-            )
-            p["raster_tiles_id"] = res.pipeline(
-                pl0, module, "raster_tiles", {"VIS_PASS": 1, **rows}
-            )
-        self.pipelines = p
+        prog = _raster_programs(self.device, self.vis, count_hits, tile_rows)
+        self.bgl0, self.bgl1 = prog.bgl0, prog.bgl1
+        self.pipelines = prog.pipelines
         npx = width * height
         self.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
         self.counters = res.buffer(4 * N_COUNTERS, _STORAGE, "counters")
@@ -315,7 +353,9 @@ class _RasterStage:
         self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
         if self.timestamps:
             self.n_queries = 2 * 12
-            self.query_set = d.create_query_set(type="timestamp", count=self.n_queries)
+            self.query_set = self.device.create_query_set(
+                type="timestamp", count=self.n_queries
+            )
             self.query_buf = res.buffer(
                 8 * self.n_queries, _U.QUERY_RESOLVE | _U.COPY_SRC
             )
@@ -573,43 +613,60 @@ def _map(staging: wgpu.GPUBuffer, size: int, dtype) -> np.ndarray:
         staging.unmap()
 
 
+class ComputeRaster:
+    """The GPU raster stage alone, for one output size, reusable across calls: feed it
+    snapped triangles (e.g. ``reference.setup``'s) with :meth:`rasterize`. Options as
+    for :class:`ComputeRenderer`."""
+
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        *,
+        vis: str = "auto",
+        count_hits: bool = False,
+        tile_rows: int | None = None,
+        gpu: Gpu | None = None,
+    ):
+        gpu = gpu or get_gpu()
+        self.res = _Resources(gpu.device)
+        self.stage = _RasterStage(
+            gpu, self.res, width, height, vis, count_hits, False, tile_rows
+        )
+
+    @property
+    def vis(self) -> str:
+        """The visibility scheme in use: ``"atomic64"`` or ``"two-pass"``."""
+        return self.stage.vis
+
+    def rasterize(self, tris: ScreenTriangles) -> RasterOutput:
+        """Exact integer rasterization of ``tris`` (positive area, as
+        :func:`gpu_shading.reference.orient` leaves them) with the top-left rule and
+        a screen-space depth test, ties by (face, index). Mirrors
+        :func:`gpu_shading.reference.rasterize`."""
+        stage = self.stage
+        order = stage.set_screen_triangles(tris)
+        while True:
+            stage.write_params(np.eye(4), False)
+            enc = stage.device.create_command_encoder()
+            stage.encode(enc)
+            stage.encode_readback(enc, vis=True)
+            stage.device.queue.submit([enc.finish()])
+            if not stage.overflowed():
+                break
+        covered, key, depth = stage.read_vis()
+        idx = np.full(covered.shape, -1, np.int64)
+        idx[covered] = order[(key[covered] >> FAN_BITS).astype(np.int64)]
+        d = np.where(covered, depth.astype(np.float64), np.inf)
+        return RasterOutput(tri_index=idx, depth=d, hits=stage.read_hits())
+
+
 def rasterize(
-    tris: ScreenTriangles,
-    width: int,
-    height: int,
-    *,
-    vis: str = "auto",
-    count_hits: bool = False,
-    tile_rows: int | None = None,
-    gpu: Gpu | None = None,
+    tris: ScreenTriangles, width: int, height: int, **options
 ) -> RasterOutput:
-    """Run only the GPU raster stage on given snapped triangles (e.g. the oracle's
-    :func:`gpu_shading.reference.setup`): exact integer edge functions, top-left rule,
-    screen-space depth, ties by (face, index). Mirrors
-    :func:`gpu_shading.reference.rasterize`."""
-    gpu = gpu or get_gpu()
-    stage = _RasterStage(
-        gpu, _Resources(gpu.device), width, height, vis, count_hits, False, tile_rows
-    )
-    return stage_rasterize(stage, tris)
-
-
-def stage_rasterize(stage: _RasterStage, tris: ScreenTriangles) -> RasterOutput:
-    order = stage.set_screen_triangles(tris)
-    while True:
-        stage.write_params(np.eye(4), False)
-        enc = stage.device.create_command_encoder()
-        stage.encode(enc)
-        stage.encode_readback(enc, vis=True)
-        stage.device.queue.submit([enc.finish()])
-        if not stage.overflowed():
-            break
-    covered, key, depth = stage.read_vis()
-    hits = stage.read_hits()
-    idx = np.full(covered.shape, -1, np.int64)
-    idx[covered] = order[(key[covered] >> FAN_BITS).astype(np.int64)]
-    d = np.where(covered, depth.astype(np.float64), np.inf)
-    return RasterOutput(tri_index=idx, depth=d, hits=hits)
+    """One-off :meth:`ComputeRaster.rasterize` (compiles the passes each call; keep a
+    :class:`ComputeRaster` to rasterize repeatedly)."""
+    return ComputeRaster(width, height, **options).rasterize(tris)
 
 
 #: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
@@ -709,34 +766,24 @@ class ComputeRenderer:
         self.image = res.buffer(4 * npx, S, "image")
         self.image_staging = res.buffer(4 * npx, _U.MAP_READ | _U.COPY_DST)
         self.linear = self.bary = None  # allocated on the first render that needs them
-        self.bgl = _layout(d, _SHADE_BINDINGS)
-        self.layout = d.create_pipeline_layout(bind_group_layouts=[self.bgl])
-        self.module = res.module(compose(*_MODULE_SHADE), "compute_shade")
         sh = scene.shading
-        self.constants = {
+        constants = {
             "MODE": _MODE[sh.mode],
             "PERSPECTIVE": int(sh.interpolation == "perspective"),
             "FLAT_CENTROID": int(sh.flat_sample == "centroid"),
         }
         for kind, n_kind in lighting.light_kinds(scene.lights).items():
-            self.constants[f"N_{kind.upper()}"] = n_kind
-        self.pipelines = {"shade": self._shade_pipeline(False)}
-        if sh.mode == "gouraud":
-            self.pipelines["light_vertices"] = res.pipeline(
-                self.layout, self.module, "light_vertices", self.constants
-            )
+            constants[f"N_{kind.upper()}"] = n_kind
+        prog = _shade_programs(d, tuple(sorted(constants.items())))
+        self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self.clip_from_world = camera.clip_from_world(scene.camera, W, H)
         self._bg_key = None
 
     @property
     def created(self) -> dict[str, int]:
-        """How many buffers, bind groups, pipelines and shader modules this renderer
-        has created so far."""
+        """How many buffers and bind groups this renderer has created so far
+        (pipelines come from a per-device cache, made once per specialisation)."""
         return dict(self.res.created)
-
-    def _shade_pipeline(self, extras: bool):
-        c = dict(self.constants, EXTRAS=int(extras))
-        return self.res.pipeline(self.layout, self.module, "shade", c)
 
     def _bind_groups(self, extras: bool):
         st = self.stage
@@ -776,7 +823,6 @@ class ComputeRenderer:
             self.bary = res.buffer(16 * npx, _STORAGE, "bary")
             self.linear_staging = res.buffer(16 * npx, _U.MAP_READ | _U.COPY_DST)
             self.bary_staging = res.buffer(16 * npx, _U.MAP_READ | _U.COPY_DST)
-            self.pipelines["shade_extras"] = self._shade_pipeline(True)
 
     def _encode_frame(self, extras: bool, gbuffer: bool):
         st = self.stage
