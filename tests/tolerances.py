@@ -52,4 +52,20 @@ TOLERANCES = {
     "interp_diff_mean_lsb": 0.5,
     # ... and the effect is large: at least this many levels at its maximum.
     "interp_effect_min_lsb": 40,
+    # --- compute backend (tests/test_compute.py, tests/test_compute_raster.py).
+    # Shading vs the float64 oracle on pixels both cover with the same triangle, in
+    # linear8 levels: the brief's bound (>= 99.99 % within 1 LSB, max 3 LSB). Float32
+    # barycentrics from the exact integer edge functions + float32 lighting move a value
+    # across a quantiser boundary only where it sits within ~1e-6 of one.
+    "compute_image_max_lsb": 3,
+    "compute_over_1lsb_fraction": 1e-4,
+    # Depth ties: the GPU interpolates z_ndc in float32 (z rounded to float32, then
+    # b = f32(E) / area with ~2 ulp reciprocal error, times |z_k - z_0| <= 1), so two
+    # triangles whose float64 depths differ by less than this may be ordered either
+    # way (a few float32 ulps of 1.0 = 1.2e-7 each, doubled for the two triangles).
+    "compute_depth_tie_abs": 2e-6,
+    # A vertex transformed in float32 snaps at most this many 1/256-px grid units
+    # from the oracle's float64 snap (for scenes whose window coordinates stay below
+    # 2^13 px: float32 x_win * 256 then has >= 2 fractional bits).
+    "compute_snap_units": 1,
 }
