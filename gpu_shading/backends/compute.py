@@ -777,7 +777,9 @@ class ComputeRenderer:
         prog = _shade_programs(d, tuple(sorted(constants.items())))
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self.clip_from_world = camera.clip_from_world(scene.camera, W, H)
-        self._bg_key = None
+        self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
+        self._params_generation = -1
+        self._shade_groups: dict = {}
 
     @property
     def created(self) -> dict[str, int]:
@@ -786,10 +788,14 @@ class ComputeRenderer:
         return dict(self.res.created)
 
     def _bind_groups(self, extras: bool):
+        """The shading bind group (with or without the extra outputs), made once per
+        buffer generation of the raster stage."""
         st = self.stage
-        key = (st.generation, extras)
-        if self._bg_key != key:
+        if self._params_generation != st.generation:
             st.write_params(self.clip_from_world, self.scene.shading.cull_backfaces)
+            self._params_generation = st.generation
+            self._shade_groups = {}
+        if extras not in self._shade_groups:
             buffers = {
                 0: self.frame,
                 1: self.shade_params,
@@ -800,20 +806,14 @@ class ComputeRenderer:
                 6: st.faces,
                 7: st.positions,
                 17: self.image,
-                18: self.linear if extras else self.image,
-                19: self.bary if extras else self.image,
+                # Without extras the shader never writes these; two small buffers
+                # stand in (a buffer may not be bound twice as read_write).
+                18: self.linear if extras else self._dummies[0],
+                19: self.bary if extras else self._dummies[1],
             }
             buffers |= self.inputs
-            if not extras:  # the image buffer may not be bound twice as read_write
-                buffers[18] = buffers[19] = self._dummy()
-            self.bind_group = self.res.bind_group(self.bgl, buffers)
-            self._bg_key = key
-        return self.bind_group
-
-    def _dummy(self):
-        if not hasattr(self, "_dummy_buf"):
-            self._dummy_buf = self.res.buffer(16, _STORAGE, "dummy")
-        return self._dummy_buf
+            self._shade_groups[extras] = self.res.bind_group(self.bgl, buffers)
+        return self._shade_groups[extras]
 
     def _ensure_extras(self):
         if self.linear is None:

@@ -1,0 +1,508 @@
+"""The compute backend end to end (``gpu_shading.backends.compute``): float32 transform
+and setup against the float64 oracle, shading error distribution, determinism,
+near-plane clipping, both visibility schemes, buffer reuse.
+
+GPU tests run on lavapipe (GPU_SHADING_ADAPTER=cpu).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gpu_shading import api, reference
+from gpu_shading.compare import compare_images
+from gpu_shading.errors import DeviceError
+from gpu_shading.gpu.device import Gpu
+from gpu_shading.mesh import prepare
+from gpu_shading.scene import (
+    AmbientLight,
+    Camera,
+    DirectionalLight,
+    Material,
+    MeshSpec,
+    Object,
+    Output,
+    PointLight,
+    Scene,
+    Shading,
+    SpotLight,
+    load_scene,
+    make_transform,
+)
+from tests.tolerances import TOLERANCES
+
+os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
+compute = pytest.importorskip("gpu_shading.backends.compute")
+
+DEMOS = sorted(
+    (Path(__file__).resolve().parents[1] / "demos" / "scenes").glob("*.toml")
+)
+
+
+def triangles(positions, indices, colors=None) -> MeshSpec:
+    p = {
+        "positions": tuple(map(tuple, np.asarray(positions, float).tolist())),
+        "indices": tuple(map(tuple, np.asarray(indices).tolist())),
+    }
+    if colors is not None:
+        p["colors"] = tuple(map(tuple, np.asarray(colors, float).tolist()))
+    return MeshSpec("triangles", tuple(sorted(p.items())))
+
+
+def ortho_pixels(width: int, height: int) -> Camera:
+    """Orthographic camera whose world (x, y, 0) lands at window (x, y), y down.
+    With power-of-two sizes every matrix entry is dyadic, so float32 transforms of
+    dyadic positions are exact."""
+    cx, cy = width / 2.0, height / 2.0
+    return Camera(
+        eye=(cx, cy, -10.0),
+        target=(cx, cy, 0.0),
+        up=(0.0, -1.0, 0.0),
+        projection="orthographic",
+        height=float(height),
+        near=1.0,
+        far=100.0,
+    )
+
+
+def unlit(meshes, camera, width, height, **shading) -> Scene:
+    """Ambient-only scene: colour = ka (distinct per object) -- coverage tests."""
+    objs = tuple(
+        Object(
+            mesh=m,
+            material=Material(
+                ka=(0.2 + 0.1 * (i % 7),) * 3, kd=(0.0,) * 3, ks=(0.0,) * 3
+            ),
+        )  # fmt: skip
+        for i, m in enumerate(meshes)
+    )
+    return Scene(
+        camera=camera,
+        lights=(AmbientLight((1.0, 1.0, 1.0)),),
+        objects=objs,
+        shading=Shading(mode="flat", **shading),
+        output=Output(width=width, height=height, gamma="none"),
+    )
+
+
+def lights_scene(mode: str, interpolation: str, size=(160, 120)) -> Scene:
+    """Every light kind, Phong and Blinn materials, vertex colours, a plane at a
+    grazing angle (perspective vs screen interpolation differ there)."""
+    n = 12
+    xs = np.linspace(-3, 3, n + 1)
+    gx, gz = np.meshgrid(xs, xs)
+    pos = np.stack([gx.ravel(), np.full(gx.size, -1.0), gz.ravel()], 1)
+    col = np.stack(
+        [(gx.ravel() + 3) / 6, (gz.ravel() + 3) / 6, np.full(gx.size, 0.5)], 1
+    )
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    v = (i * (n + 1) + j).ravel()
+    faces = np.concatenate(
+        [np.stack([v, v + n + 1, v + 1], 1), np.stack([v + 1, v + n + 1, v + n + 2], 1)]
+    )
+    plane = Object(
+        mesh=triangles(pos, faces, col),
+        material=Material(
+            kd=(0.6, 0.6, 0.6), ks=(0.3,) * 3, shininess=8, vertex_colors=True
+        ),  # fmt: skip
+    )
+    ball = Object(
+        mesh=MeshSpec("icosphere", (("radius", 0.8), ("subdivisions", 3))),
+        material=Material(
+            ka=(0.1, 0.05, 0.05),
+            kd=(0.7, 0.2, 0.2),
+            ks=(0.5,) * 3,
+            shininess=60,
+            model="blinn",
+        ),  # fmt: skip
+        transform=make_transform(translate=(0.6, -0.2, 0.0)),
+    )
+    return Scene(
+        camera=Camera(eye=(0.0, 1.2, 4.0), target=(0.0, -0.5, 0.0), fov_deg=50),
+        lights=(
+            AmbientLight((0.06, 0.06, 0.06)),
+            PointLight((2.0, 3.0, 3.0), (0.9, 0.9, 0.8), (1.0, 0.05, 0.01)),
+            SpotLight((-1.5, 2.5, 1.0), (0.4, -1.0, -0.2), 25.0, 8.0, (0.8, 0.8, 1.0)),
+            DirectionalLight((-1.0, 0.7, 0.3), (0.25, 0.25, 0.25)),
+        ),
+        objects=(plane, ball),
+        shading=Shading(mode=mode, interpolation=interpolation),
+        output=Output(width=size[0], height=size[1], background=(0.05, 0.05, 0.1)),
+    )
+
+
+# --------------------------------------------------------------------- helpers
+
+
+def per_face(tris) -> dict:
+    """face -> tuple of its snapped triangles ((X0, Y0, ...), ...), in order."""
+    out: dict = {}
+    for k in range(len(tris.face)):
+        out.setdefault(int(tris.face[k]), []).append(
+            tuple(tris.X[k].tolist()) + tuple(tris.Y[k].tolist())
+        )
+    return {f: tuple(v) for f, v in out.items()}
+
+
+def snap_differences(gpu_tris, ref_tris):
+    """(faces whose snapped triangles differ, largest difference in grid units among
+    faces with the same number of triangles)."""
+    a, b = per_face(gpu_tris), per_face(ref_tris)
+    differ, worst = set(), 0
+    for f in set(a) | set(b):
+        ta, tb = a.get(f, ()), b.get(f, ())
+        if ta == tb:
+            continue
+        differ.add(f)
+        if len(ta) == len(tb):
+            worst = max(worst, int(np.abs(np.subtract(ta, tb)).max()))
+    return differ, worst
+
+
+def end_to_end(scene: Scene, **options):
+    """Render with the GPU and the oracle; returns (gpu result, oracle result, the
+    GPU's snapped triangles, the oracle's)."""
+    draw = prepare(scene)
+    r = compute.ComputeRenderer(scene, draw, **options)
+    out = r.render()
+    g_tris = r.screen_triangles()
+    o_tris = reference.setup(draw, scene)
+    ref = reference.render(scene, draw)
+    return out, ref, g_tris, o_tris
+
+
+def check_raster_explained(scene: Scene, **options):
+    """The GPU's G-buffer equals the oracle's raster run on the GPU's own snapped
+    triangles (0 mismatches); against the oracle's own set-up, pixels differ only
+    where a face's float32 snap differs from float64 (by at most one grid unit).
+    Returns (mismatched pixels, explained by snapping, worst snap difference)."""
+    out, ref, g_tris, o_tris = end_to_end(scene, **options)
+    W, H = scene.output.width, scene.output.height
+    t, _, _ = reference.rasterize(g_tris, W, H)
+    faces_of_gpu_tris = np.where(t >= 0, g_tris.face[np.maximum(t, 0)], -1)
+    assert np.array_equal(out.gbuffer.triangle_id, faces_of_gpu_tris)
+    differ, worst = snap_differences(g_tris, o_tris)
+    assert worst <= TOLERANCES["compute_snap_units"]
+    a, b = out.gbuffer.triangle_id, ref.gbuffer.triangle_id
+    bad = a != b
+    explained = bad & (np.isin(a, list(differ)) | np.isin(b, list(differ)))
+    assert int((bad & ~explained).sum()) == 0, (
+        f"{int((bad & ~explained).sum())} pixels differ with identical snapped vertices"
+    )
+    assert np.isfinite(out.linear).all()
+    return int(bad.sum()), int(explained.sum()), worst
+
+
+# --------------------------------------------------------------------- end to end
+
+
+@pytest.mark.parametrize("path", DEMOS, ids=[p.stem for p in DEMOS])
+def test_demo_scene_end_to_end(gpu, path):
+    check_raster_explained(load_scene(path))
+
+
+def test_dyadic_orthographic_scene_exact(gpu):
+    """Dyadic vertices, orthographic camera, power-of-two viewport: float32 and
+    float64 transforms snap identically, so the images' coverage and ids are the
+    oracle's exactly (layers at distinct depths, so no depth tie either)."""
+    W, H = 64, 32
+    rng = np.random.default_rng(7)
+    meshes = []
+    for layer in range(6):
+        p = rng.integers(-8 * 64, 72 * 64, size=(3, 3)) / 64.0  # 1/64-px steps
+        p[:, 1] = rng.integers(-4 * 64, 36 * 64, size=3) / 64.0
+        p[:, 2] = 1.0 + layer
+        meshes.append(triangles(p, [[0, 1, 2]]))
+    scene = unlit(meshes, ortho_pixels(W, H), W, H)
+    out, ref, g_tris, o_tris = end_to_end(scene)
+    assert per_face(g_tris) == per_face(o_tris)
+    assert out.gbuffer.coverage.sum() > 300
+    assert np.array_equal(out.gbuffer.triangle_id, ref.gbuffer.triangle_id)
+
+
+NEAR_CASES = {
+    # view-space vertices: the eye at 0 looks down -z; near = 0.5, so z > -0.5 is
+    # clipped away and z > 0 is behind the eye
+    "one_behind": [[-1.5, -1.0, -3.0], [1.5, -0.8, -3.0], [0.2, 1.2, 1.0]],
+    "two_behind": [[0.0, -0.3, -2.0], [3.0, -2.0, 1.0], [-2.0, 2.5, 1.0]],
+    "straddles_near_only": [[-1.5, -1.0, -3.0], [1.5, -0.8, -0.3], [0.2, 1.2, -0.2]],
+}
+
+
+@pytest.mark.parametrize("interpolation", ["perspective", "screen"])
+@pytest.mark.parametrize("case", sorted(NEAR_CASES))
+def test_near_plane_clipping(gpu, case, interpolation):
+    pos = NEAR_CASES[case]
+    scene = unlit(
+        [triangles(pos, [[0, 1, 2]])],
+        Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_deg=60, near=0.5, far=50),
+        96,
+        64,
+        interpolation=interpolation,
+    )
+    scene = replace(scene, shading=replace(scene.shading, mode="phong"))
+    bad, explained, _ = check_raster_explained(scene)
+    out, ref, g_tris, _ = end_to_end(scene)
+    assert len(g_tris.X) >= 1 and (g_tris.w > 0).all()
+    assert out.gbuffer.coverage.sum() > 100
+    r = compare_images(out, ref)
+    assert r.max_abs <= TOLERANCES["compute_image_max_lsb"], r.summary()
+
+
+def test_triangle_entirely_behind_the_eye(gpu):
+    pos = [[-1.0, -1.0, 2.0], [1.0, -1.0, 2.0], [0.0, 1.0, 3.0]]
+    scene = unlit(
+        [triangles(pos, [[0, 1, 2]])],
+        Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_deg=60, near=0.5, far=50),
+        48,
+        32,
+    )
+    draw = prepare(scene)
+    r = compute.ComputeRenderer(scene, draw)
+    out = r.render()
+    assert len(r.screen_triangles().X) == 0
+    assert not out.gbuffer.coverage.any()
+    assert np.isfinite(out.linear).all()
+    assert (out.image == out.image[0, 0]).all()
+
+
+def test_degenerate_triangles_produce_nothing(gpu):
+    """Zero-area faces (a repeated vertex, collinear vertices, all three equal) next
+    to a real one: only the real one covers pixels, and nothing is NaN."""
+    pos = [[2, 2, 0], [30, 3, 0], [10, 25, 0], [5, 5, 0], [20, 20, 0], [35, 35, 0]]
+    idx = [[0, 1, 2], [3, 3, 4], [3, 4, 5], [4, 4, 4]]
+    W, H = 40, 40
+    scene = unlit([triangles(pos, idx)], ortho_pixels(W, H), W, H)
+    scene = replace(scene, shading=replace(scene.shading, mode="phong"))
+    r = compute.ComputeRenderer(scene)
+    out = r.render()
+    assert set(np.unique(out.gbuffer.triangle_id)) == {-1, 0}
+    assert out.gbuffer.coverage.sum() > 100
+    assert np.isfinite(out.linear).all() and np.isfinite(out.gbuffer.bary).all()
+    assert sorted(set(r.screen_triangles().face.tolist())) == [0]
+
+
+# --------------------------------------------------------------------- shading
+
+
+@pytest.mark.parametrize("interpolation", ["perspective", "screen"])
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+def test_shading_against_oracle(gpu, mode, interpolation):
+    scenes = [lights_scene(mode, interpolation)]
+    scenes += [
+        load_scene(p).with_shading(mode=mode, interpolation=interpolation)
+        for p in DEMOS
+    ]
+    for scene in scenes:
+        draw = prepare(scene)
+        out = compute.ComputeRenderer(scene, draw).render()
+        ref = reference.render(scene, draw)
+        r = compare_images(out, ref)
+        assert r.compared > 0.2 * scene.output.width * scene.output.height
+        assert r.unexplained_mismatches == 0, r.summary()
+        assert r.max_abs <= TOLERANCES["compute_image_max_lsb"], r.summary()
+        assert r.fraction_over(1) <= TOLERANCES["compute_over_1lsb_fraction"], (
+            r.summary()
+        )
+        # The G-buffer's barycentrics are the oracle's (float32).
+        both = out.gbuffer.coverage & ref.gbuffer.coverage
+        assert np.abs(out.gbuffer.bary[both] - ref.gbuffer.bary[both]).max() < 1e-4
+        assert np.array_equal(out.gbuffer.coverage, ref.gbuffer.coverage)
+
+
+def test_gouraud_and_phong_differ_where_the_lecture_says(gpu):
+    """Not a tautology check of the mode switch: the specular highlight on the ball
+    is lost by Gouraud and kept by Phong, as in the oracle."""
+    peaks = {}
+    for mode in ("gouraud", "phong"):
+        scene = lights_scene(mode, "perspective")
+        peaks[mode] = compute.ComputeRenderer(scene).render().linear.max()
+    assert peaks["phong"] > peaks["gouraud"]
+
+
+# --------------------------------------------------------------------- determinism
+
+
+def zfight_scene(size=64) -> Scene:
+    """Coplanar overlapping quads: a pair in the tilted plane z = 0.2 x + 0.1 y + 1
+    (depths equal up to float32 rounding, which decides pixel by pixel) and a pair in
+    a plane facing the camera (depths exactly equal: the lower face wins)."""
+
+    def tilted(x0, y0, x1, y1):
+        return [[x, y, 0.2 * x + 0.1 * y + 1.0] for x, y in
+                ((x0, y0), (x1, y0), (x0, y1), (x1, y1))]  # fmt: skip
+
+    def facing(x0, y0, x1, y1):
+        return [[x, y, 30.0] for x, y in ((x0, y0), (x1, y0), (x0, y1), (x1, y1))]
+
+    quads = [
+        tilted(2, 2, 40, 28),
+        tilted(14, 6, 62, 30),
+        facing(2, 36, 40, 62),
+        facing(20, 34, 62, 60),
+    ]
+    quad = [[0, 1, 3], [0, 3, 2]]
+    cam = Camera(eye=(32, 32, -60), target=(32, 32, 0), up=(0, -1, 0), fov_deg=60)
+    return unlit([triangles(p, quad) for p in quads], cam, size, size)
+
+
+def test_zfighting_100_renders_bit_identical(gpu):
+    scene = zfight_scene()
+    r = compute.ComputeRenderer(scene)
+    first = r.render()
+    ids = first.gbuffer.triangle_id
+    # A real fight: in the tilted pair's overlap both quads win pixels.
+    overlap = ids[10:26, 18:38]
+    assert (overlap <= 1).any() and (overlap >= 2).any() and (overlap <= 3).all()
+    for _ in range(99):
+        again = r.render(linear=False)
+        assert np.array_equal(again.image, first.image)
+        assert np.array_equal(again.gbuffer.triangle_id, ids)
+        assert np.array_equal(again.gbuffer.depth, first.gbuffer.depth)
+
+
+def test_exact_depth_ties_go_to_the_lowest_face(gpu):
+    """Orthographic, parallel to the image plane: two overlapping quads have exactly
+    the same depth everywhere; the overlap belongs to the lower face index."""
+    W = H = 64
+    a = [[4, 4, 5], [40, 4, 5], [4, 40, 5], [40, 40, 5]]
+    b = [[20, 20, 5], [60, 20, 5], [20, 60, 5], [60, 60, 5]]
+    quad = [[0, 1, 3], [0, 3, 2]]
+    scene = unlit([triangles(b, quad), triangles(a, quad)], ortho_pixels(W, H), W, H)
+    ids = compute.ComputeRenderer(scene).render().gbuffer.triangle_id
+    overlap = ids[21:40, 21:40]  # inside both quads
+    assert overlap.max() <= 1, "faces 0, 1 (the first quad) win every tie"
+
+
+@pytest.mark.parametrize("scene_name", ["zfight", "lights"])
+def test_visibility_schemes_identical(gpu, scene_name):
+    scene = (
+        zfight_scene() if scene_name == "zfight" else lights_scene("phong", "screen")
+    )
+    draw = prepare(scene)
+    a = compute.ComputeRenderer(scene, draw, vis="atomic64").render()
+    b = compute.ComputeRenderer(scene, draw, vis="two-pass").render()
+    assert np.array_equal(a.image, b.image)
+    assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
+    assert np.array_equal(a.gbuffer.depth, b.gbuffer.depth)
+    assert np.array_equal(a.linear, b.linear)
+
+
+def test_watertight_mesh_end_to_end(gpu):
+    """A finely subdivided plane, perspective, through transform and setup: no pixel
+    is covered twice, and every pixel inside the plane's outline once."""
+    scene = Scene(
+        camera=Camera(eye=(0.3, 1.5, 2.0), target=(0, 0, 0), fov_deg=50),
+        lights=(AmbientLight((1.0, 1.0, 1.0)),),
+        objects=(
+            Object(
+                mesh=MeshSpec("plane", (("size", (3.0, 3.0)), ("subdivisions", 40))),
+                transform=make_transform(rotate_deg=(-70, 0, 10)),
+            ),
+        ),
+        shading=Shading(mode="flat"),
+        output=Output(width=128, height=96),
+    )
+    r = compute.ComputeRenderer(scene, count_hits=True)
+    out = r.render()
+    hits = r.hits()
+    assert out.gbuffer.coverage.sum() > 3000
+    assert hits.max() == 1
+    assert np.array_equal(hits == 1, out.gbuffer.coverage)
+
+
+# --------------------------------------------------------------------- resources
+
+
+def test_second_frame_allocates_nothing(gpu):
+    scene = lights_scene("gouraud", "perspective")
+    r = compute.ComputeRenderer(scene)
+    r.render(linear=False, gbuffer=False)
+    before = r.created
+    for _ in range(3):
+        r.render(linear=False, gbuffer=False)
+    assert r.created == before
+    # The first frame with the extra outputs allocates them (and their bind group)
+    # once; after that no frame in either mode allocates anything.
+    r.render()
+    with_extras = r.created
+    assert with_extras["buffers"] > before["buffers"]
+    for _ in range(2):
+        r.render()
+        r.render(linear=False, gbuffer=False)
+    assert r.created == with_extras
+
+
+def test_clip_capacity_grows_then_stays(gpu):
+    """Hundreds of triangles crossing the near plane overflow the initial clipped-fan
+    capacity: the first frame grows the buffers and renders again, matching the
+    oracle; later frames need one pass and allocate nothing."""
+    rng = np.random.default_rng(3)
+    n = 600
+    a = rng.uniform(-1, 1, (n, 3)) * [2.0, 2.0, 0.0] + [0.0, 0.0, -3.0]
+    b = a + rng.uniform(-1, 1, (n, 3)) * [0.5, 0.5, 0.0] + [0.0, 0.0, 4.0]
+    c = a + rng.uniform(-1, 1, (n, 3)) * [0.8, 0.8, 0.5]
+    pos = np.stack([a, b, c], 1).reshape(-1, 3)
+    scene = unlit(
+        [triangles(pos, np.arange(3 * n).reshape(n, 3))],
+        Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_deg=70, near=0.5, far=50),
+        64,
+        48,
+    )
+    draw = prepare(scene)
+    r = compute.ComputeRenderer(scene, draw)
+    assert r.stage.clip_capacity < n
+    first = r.render()
+    assert first.timings["frames"] > 1
+    created = r.created
+    second = r.render()
+    assert second.timings["frames"] == 1 and r.created == created
+    assert np.array_equal(first.image, second.image)
+    bad, explained, _ = check_raster_explained(scene)
+    assert bad == explained
+
+
+def test_timestamps_per_pass(gpu):
+    if not gpu.has("timestamp-query"):
+        pytest.skip("adapter has no timestamp-query")
+    out = compute.ComputeRenderer(lights_scene("phong", "perspective"),
+                                  timestamps=True).render()  # fmt: skip
+    for name in ("transform", "setup", "raster_tiles", "shade"):
+        assert out.timings[name] >= 0.0
+    assert out.timings["shade"] > 0.0
+
+
+def test_api_render(gpu):
+    scene = lights_scene("phong", "perspective", size=(48, 32))
+    out = api.render(scene, backend="compute")
+    assert out.backend == "compute" and out.image.shape == (32, 48, 3)
+    assert out.gbuffer.coverage.any()
+
+
+def _fake_gpu(features, limits=None) -> Gpu:
+    return Gpu(
+        adapter=None,
+        device=None,
+        features=frozenset(features),
+        limits=limits or {"max-storage-buffer-binding-size": 1 << 27},
+        info={"device": "fake"},
+    )
+
+
+def test_refuses_clearly_without_int64():
+    with pytest.raises(DeviceError, match="shader-int64"):
+        compute._check_device(_fake_gpu([]), "auto", 64, 64)
+    with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
+        compute._check_device(_fake_gpu(["shader-int64"]), "atomic64", 64, 64)
+    assert (
+        compute._check_device(_fake_gpu(["shader-int64"]), "auto", 8, 8) == "two-pass"
+    )
+    with pytest.raises(DeviceError, match="visibility buffer"):
+        compute._check_device(_fake_gpu(["shader-int64"]), "auto", 8192, 8192)
+    with pytest.raises(ValueError, match="vis"):
+        compute._check_device(_fake_gpu(["shader-int64"]), "fast", 8, 8)

@@ -1,0 +1,309 @@
+"""The compute backend's raster stage alone (``gpu_shading.backends.compute``), fed the
+same snapped vertices as the oracle: coverage and triangle ids must be identical to
+``reference.rasterize``, shared edges watertight, large triangles complete.
+
+GPU tests run on lavapipe (GPU_SHADING_ADAPTER=cpu).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gpu_shading import reference
+from gpu_shading.mesh import prepare
+from gpu_shading.reference import SUBPIXEL, ScreenTriangles
+from gpu_shading.scene import load_scene
+from tests.tolerances import TOLERANCES
+
+os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
+compute = pytest.importorskip("gpu_shading.backends.compute")
+
+DEMOS = sorted(
+    (Path(__file__).resolve().parents[1] / "demos" / "scenes").glob("*.toml")
+)
+W, H = 40, 32  # soup tests: small, and not a multiple of the 16-px tile
+
+
+@pytest.fixture(scope="module")
+def raster(gpu):
+    """ComputeRaster instances shared by the tests of this module, by options."""
+    cache = {}
+
+    def get(width, height, **options):
+        key = (width, height, tuple(sorted(options.items())))
+        if key not in cache:
+            cache[key] = compute.ComputeRaster(width, height, gpu=gpu, **options)
+        return cache[key]
+
+    return get
+
+
+def screen_tris(X, Y, z=None, face=None) -> ScreenTriangles:
+    """Triangles from snapped window coordinates int [T, 3] (1/256 px), oriented and
+    with degenerate ones removed by the oracle's own ``orient``."""
+    X = np.asarray(X, np.int64).reshape(-1, 3)
+    Y = np.asarray(Y, np.int64).reshape(-1, 3)
+    T = len(X)
+    z = np.full((T, 3), 0.5) if z is None else np.asarray(z, np.float64).reshape(T, 3)
+    face = np.arange(T) if face is None else np.asarray(face, np.int64)
+    eye = np.broadcast_to(np.eye(3), (T, 3, 3))
+    return reference.orient(X, Y, z, np.ones((T, 3)), face, eye, False)
+
+
+def mismatch_message(ref_t, got_t, tris) -> str:
+    bad = np.argwhere(ref_t != got_t)
+    j, i = bad[0]
+    return (
+        f"{len(bad)} pixels differ; first at (x={i}, y={j}): oracle triangle "
+        f"{ref_t[j, i]}, GPU {got_t[j, i]} (of {len(tris.X)})"
+    )
+
+
+# --------------------------------------------------------------------- demo scenes
+
+
+@pytest.mark.parametrize("vis", ["atomic64", "two-pass"])
+@pytest.mark.parametrize("path", DEMOS, ids=[p.stem for p in DEMOS])
+def test_demo_scene_coverage_identical(raster, path, vis):
+    scene = load_scene(path)
+    W_, H_ = scene.output.width, scene.output.height
+    for cull in (False, True):
+        s = scene.with_shading(cull_backfaces=cull)
+        tris = reference.setup(prepare(s), s)
+        ref_t, _, _ = reference.rasterize(tris, W_, H_)
+        got = raster(W_, H_, vis=vis).rasterize(tris)
+        assert (ref_t >= 0).sum() > 1000, "the scene should cover something"
+        assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+            ref_t, got.tri_index, tris
+        )
+
+
+# --------------------------------------------------------------------- soups
+
+# Vertex coordinates: anywhere on the sub-pixel grid, exactly on pixel centres (edges
+# and vertices through centres: the top-left rule decides), or on pixel corners;
+# some beyond the viewport (box clipping).
+_coord_x = st.one_of(
+    st.integers(-3 * SUBPIXEL, (W + 3) * SUBPIXEL),
+    st.integers(-2, W + 2).map(lambda i: i * SUBPIXEL + SUBPIXEL // 2),
+    st.integers(-2, W + 2).map(lambda i: i * SUBPIXEL),
+)
+_coord_y = st.one_of(
+    st.integers(-3 * SUBPIXEL, (H + 3) * SUBPIXEL),
+    st.integers(-2, H + 2).map(lambda i: i * SUBPIXEL + SUBPIXEL // 2),
+    st.integers(-2, H + 2).map(lambda i: i * SUBPIXEL),
+)
+_vertex = st.tuples(_coord_x, _coord_y)
+_soup = st.lists(st.tuples(_vertex, _vertex, _vertex), min_size=1, max_size=14)
+
+SOUP_SETTINGS = settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+
+
+def _soup_arrays(soup):
+    a = np.array(soup, np.int64)  # [T, 3, 2]
+    return a[..., 0], a[..., 1]
+
+
+@SOUP_SETTINGS
+@given(soup=_soup, data=st.data())
+def test_soup_identical_to_oracle(raster, soup, data):
+    """Overlapping triangles at distinct constant depths: ids identical, pixel for
+    pixel, including pixel centres exactly on edges and vertices."""
+    X, Y = _soup_arrays(soup)
+    T = len(X)
+    layer = data.draw(st.permutations(range(T)))
+    z = np.repeat((np.array(layer, np.float64)[:, None] + 1.0) / (T + 1.0), 3, axis=1)
+    face = np.array(data.draw(st.permutations(range(T))))
+    tris = screen_tris(X, Y, z, face)
+    ref_t, _, _ = reference.rasterize(tris, W, H)
+    got = raster(W, H).rasterize(tris)
+    assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+        ref_t, got.tri_index, tris
+    )
+
+
+@SOUP_SETTINGS
+@given(soup=_soup, data=st.data())
+def test_soup_sloped_depth(raster, soup, data):
+    """Random depths per vertex: coverage identical; where the winner differs, the
+    two candidates' oracle depths are within float32 interpolation error (a tie)."""
+    X, Y = _soup_arrays(soup)
+    T = len(X)
+    z = np.array(
+        data.draw(st.lists(st.floats(0.0, 1.0), min_size=3 * T, max_size=3 * T))
+    )
+    tris = screen_tris(X, Y, z.reshape(T, 3))
+    ref_t, ref_z, _ = reference.rasterize(tris, W, H)
+    got = raster(W, H).rasterize(tris)
+    assert np.array_equal(got.tri_index >= 0, ref_t >= 0)
+    for j, i in np.argwhere(got.tri_index != ref_t):
+        z_got = _oracle_depth(tris, got.tri_index[j, i], i, j)
+        assert abs(z_got - ref_z[j, i]) <= TOLERANCES["compute_depth_tie_abs"], (j, i)
+
+
+def _oracle_depth(tris, t, i, j) -> float:
+    """The oracle's depth of triangle t at pixel (i, j), float64."""
+    X, Y = tris.X[t], tris.Y[t]
+    px, py = i * SUBPIXEL + SUBPIXEL // 2, j * SUBPIXEL + SUBPIXEL // 2
+    E = [
+        (X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a])
+        for a, b in ((1, 2), (2, 0), (0, 1))
+    ]
+    area = reference.signed_area(X[None], Y[None])[0]
+    return float(np.dot(np.array(E, np.float64) / area, tris.z[t]))
+
+
+@settings(max_examples=25, deadline=None)
+@given(soup=_soup, data=st.data())
+def test_exact_ties_go_to_lowest_face(raster, soup, data):
+    """All triangles at one constant depth: every tie is exact on the GPU, and each
+    pixel goes to the covering triangle with the lowest (face, index)."""
+    X, Y = _soup_arrays(soup)
+    T = len(X)
+    face = np.array(data.draw(st.lists(st.integers(0, 5), min_size=T, max_size=T)))
+    tris = screen_tris(X, Y, None, face)
+    got = raster(W, H).rasterize(tris)
+    expect = np.full((H, W), -1, np.int64)
+    # Oracle coverage of each triangle alone; visit in descending (face, index) so
+    # the lowest one is written last.
+    for t in np.lexsort((np.arange(len(tris.X)), tris.face))[::-1]:
+        one = ScreenTriangles(*(a[t : t + 1] for a in _fields(tris)))
+        cov, _, _ = reference.rasterize(one, W, H)
+        expect[cov >= 0] = t
+    assert np.array_equal(got.tri_index, expect)
+
+
+def _fields(tris):
+    return (tris.X, tris.Y, tris.z, tris.w, tris.face, tris.bary)
+
+
+@settings(max_examples=20, deadline=None)
+@given(soup=_soup, data=st.data())
+def test_visibility_paths_identical(raster, soup, data):
+    """The 32-bit two-pass scheme gives exactly the 64-bit atomic's result."""
+    X, Y = _soup_arrays(soup)
+    T = len(X)
+    z = np.array(data.draw(st.lists(st.sampled_from([0.25, 0.5, 0.75]), min_size=3 * T,
+                                    max_size=3 * T)))  # fmt: skip
+    tris = screen_tris(X, Y, z.reshape(T, 3))
+    a = raster(W, H, vis="atomic64").rasterize(tris)
+    b = raster(W, H, vis="two-pass").rasterize(tris)
+    assert np.array_equal(a.tri_index, b.tri_index)
+    assert np.array_equal(a.depth, b.depth)
+
+
+# --------------------------------------------------------------------- watertight
+
+
+def grid_mesh(nx, ny, x0, y0, cell, jitter=0.0, seed=0):
+    """A grid of nx x ny quads (two triangles each) in sub-pixel units, inner
+    vertices jittered by up to ``jitter`` cells; shared vertices are exactly shared."""
+    rng = np.random.default_rng(seed)
+    gx, gy = np.meshgrid(np.arange(nx + 1), np.arange(ny + 1), indexing="ij")
+    px = x0 + gx * cell
+    py = y0 + gy * cell
+    inner = (gx > 0) & (gx < nx) & (gy > 0) & (gy < ny)
+    px = px + np.where(inner, rng.uniform(-jitter, jitter, px.shape) * cell, 0)
+    py = py + np.where(inner, rng.uniform(-jitter, jitter, py.shape) * cell, 0)
+    px, py = np.round(px).astype(np.int64), np.round(py).astype(np.int64)
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    v = lambda a, b: ((i + a) * (ny + 1) + (j + b)).ravel()  # noqa: E731
+    f = np.concatenate(
+        [
+            np.stack([v(0, 0), v(1, 0), v(1, 1)], 1),
+            np.stack([v(0, 0), v(1, 1), v(0, 1)], 1),
+        ]
+    )
+    return px.ravel()[f], py.ravel()[f]
+
+
+def fan_mesh(cx, cy, radius, n):
+    """n triangles around a centre vertex (a regular polygon), in sub-pixel units."""
+    a = np.linspace(0.0, 2 * np.pi, n + 1)
+    rx = np.round(cx + radius * np.cos(a)).astype(np.int64)
+    ry = np.round(cy + radius * np.sin(a)).astype(np.int64)
+    X = np.stack([np.full(n, cx), rx[:-1], rx[1:]], 1)
+    Y = np.stack([np.full(n, cy), ry[:-1], ry[1:]], 1)
+    return X, Y
+
+
+def sliver_mesh(apex, y_top, y_bottom, x_line, n):
+    """n long slivers from one far apex to consecutive points on a vertical line."""
+    ys = np.round(np.linspace(y_top, y_bottom, n + 1)).astype(np.int64)
+    X = np.stack([np.full(n, apex[0]), np.full(n, x_line), np.full(n, x_line)], 1)
+    Y = np.stack([np.full(n, apex[1]), ys[:-1], ys[1:]], 1)
+    return X, Y
+
+
+S = SUBPIXEL
+MESHES = {
+    # cells of 3 px: every triangle small (one invocation each)
+    "grid_small": grid_mesh(30, 20, 5 * S + 37, 3 * S + 11, 3 * S),
+    # cells of 25 px: every triangle large (tiles)
+    "grid_large": grid_mesh(4, 3, 2 * S + 100, 1 * S + 7, 25 * S),
+    "grid_jittered": grid_mesh(12, 9, 4 * S + 5, 4 * S + 201, 9 * S, jitter=0.3),
+    # vertices on pixel centres: edges through rows of centres
+    "grid_on_centres": grid_mesh(8, 6, 3 * S + S // 2, 2 * S + S // 2, 12 * S),
+    "fan": fan_mesh(50 * S + 3, 40 * S + 77, 37 * S, 64),
+    "slivers": sliver_mesh(
+        (-400 * S, 41 * S), 2 * S + 9, 78 * S + 100, 95 * S + 17, 50
+    ),
+}
+
+
+@pytest.mark.parametrize("tile_rows", [None, 1])
+@pytest.mark.parametrize("name", sorted(MESHES))
+def test_shared_edges_covered_exactly_once(raster, name, tile_rows):
+    X, Y = MESHES[name]
+    tris = screen_tris(X, Y)
+    assert len(tris.X) == len(X), "no triangle of the mesh is degenerate"
+    Wm, Hm = 100, 80
+    got = raster(Wm, Hm, count_hits=True, tile_rows=tile_rows).rasterize(tris)
+    ref_t, _, _ = reference.rasterize(tris, Wm, Hm)
+    inside = ref_t >= 0
+    assert inside.sum() > 500
+    assert got.hits.max() == 1, f"{(got.hits > 1).sum()} pixels covered twice"
+    assert np.array_equal(got.hits == 1, inside)
+    assert np.array_equal(got.tri_index, ref_t)
+
+
+@pytest.mark.parametrize("vis", ["atomic64", "two-pass"])
+def test_fullscreen_pair_4096(raster, vis):
+    """llvmpipe ends an invocation after 65,535 loop iterations: a full-screen pair
+    of triangles at 4096 x 4096 (2^24 pixels) must still be rasterized completely,
+    every pixel exactly once."""
+    n = 4096
+    X = np.array([[0, n * S, n * S], [0, n * S, 0]])
+    Y = np.array([[0, n * S, 0], [0, n * S, n * S]])
+    tris = screen_tris(X, Y)
+    got = raster(n, n, vis=vis, count_hits=True).rasterize(tris)
+    assert int((got.tri_index >= 0).sum()) == n * n
+    assert int((got.hits == 1).sum()) == n * n
+
+
+def test_item_capacity_grows(raster):
+    """More (triangle, tile) items than the initial capacity: the stage grows its
+    buffers, renders again, and the result is still exact."""
+    Wm, Hm = 64, 64
+    r = raster(Wm, Hm)
+    before = r.stage.item_capacity
+    T = 300  # 300 triangles x 16 tiles > 4096 items
+    rng = np.random.default_rng(1)
+    X = np.tile([-5 * S, 80 * S, -5 * S], (T, 1)) + rng.integers(0, S, (T, 3))
+    Y = np.tile([-5 * S, -5 * S, 80 * S], (T, 1)) + rng.integers(0, S, (T, 3))
+    z = np.repeat(rng.permutation(T)[:, None] / T + 0.01, 3, axis=1)
+    tris = screen_tris(X, Y, z)
+    got = r.rasterize(tris)
+    ref_t, _, _ = reference.rasterize(tris, Wm, Hm)
+    assert r.stage.item_capacity > before
+    assert np.array_equal(got.tri_index, ref_t)
