@@ -100,41 +100,53 @@ class Timing:
         return float(np.median(self.frames))
 
 
-def _time(fn, frames: int, warmup: int) -> np.ndarray:
+def _interleaved(fns: dict, frames: int, warmup: int) -> dict[str, np.ndarray]:
+    """Frame times of each function, run in turn frame by frame (A B A B ...), so
+    that a change of machine load during the run affects every backend alike."""
     for _ in range(warmup):
-        fn()
-    out = []
+        for fn in fns.values():
+            fn()
+    out: dict[str, list] = {k: [] for k in fns}
     for _ in range(frames):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return np.array(out)
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            out[k].append(time.perf_counter() - t0)
+    return {k: np.array(v) for k, v in out.items()}
 
 
-def time_compute(scene: Scene, draw, frames: int, warmup: int, **options) -> Timing:
+def compute_pass_times(scene: Scene, draw, frames: int, **options) -> dict:
+    """Median GPU seconds per compute pass (timestamp queries; {} without them)."""
     from .backends.compute import ComputeRenderer
 
-    r = ComputeRenderer(scene, draw, **options)
-    t = _time(lambda: r.render(linear=False, gbuffer=False), frames, warmup)
-    passes: dict = {}
-    rt = ComputeRenderer(scene, draw, timestamps=True, **options)
-    if rt.stage.timestamps:
-        samples = []
-        for _ in range(max(3, frames // 2)):
-            samples.append(rt.render(linear=False, gbuffer=False).timings)
-        names = [k for k in samples[-1] if k not in ("frame", "frames")]
-        passes = {k: float(np.median([s.get(k, 0.0) for s in samples])) for k in names}
-    return Timing(t, passes)
+    r = ComputeRenderer(scene, draw, timestamps=True, **options)
+    if not r.stage.timestamps:
+        return {}
+    r.render(linear=False, gbuffer=False)
+    samples = [r.render(linear=False, gbuffer=False).timings for _ in range(frames)]
+    names = [k for k in samples[-1] if k not in ("frame", "frames")]
+    return {k: float(np.median([s.get(k, 0.0) for s in samples])) for k in names}
 
 
-def time_pipeline(scene: Scene, draw, frames: int, warmup: int) -> Timing | None:
-    if importlib.util.find_spec("gpu_shading.backends.pipeline") is None:
-        return None
-    from .backends.pipeline import PipelineRenderer
+def time_backends(
+    scene: Scene, draw, frames: int, warmup: int, passes: dict | None = None
+) -> dict[str, Timing]:
+    """Frame times (readback of the 8-bit image included) of the compute backend and,
+    when importable, the pipeline backend, interleaved; ``passes``: the compute
+    backend's pass times to attach (see :func:`compute_pass_times`)."""
+    from .backends.compute import ComputeRenderer
 
-    r = PipelineRenderer()
-    t = _time(lambda: r.render(scene, draw, gbuffer=False), frames, warmup)
-    return Timing(t, {})
+    c = ComputeRenderer(scene, draw)
+    fns = {"compute": lambda: c.render(linear=False, gbuffer=False)}
+    if importlib.util.find_spec("gpu_shading.backends.pipeline") is not None:
+        from .backends.pipeline import PipelineRenderer
+
+        p = PipelineRenderer()
+        fns["pipeline"] = lambda: p.render(scene, draw, gbuffer=False)
+    times = _interleaved(fns, frames, warmup)
+    out = {k: Timing(v, {}) for k, v in times.items()}
+    out["compute"] = Timing(times["compute"], passes or {})
+    return out
 
 
 def backends_study(
@@ -146,15 +158,21 @@ def backends_study(
     gpu = get_gpu()
     print(
         f"adapter: {gpu.info.get('device', '?')} ({gpu.info.get('adapter_type', '?')})"
-        f"; median of {frames} frames after {warmup} warm-up, readback included",
+        f"; median of {frames} frames (backends interleaved) after {warmup} "
+        "warm-up, readback included",
         file=out,
     )
+    prepared = {name: (bench_scene(name),) for name in scenes}
+    prepared = {k: (v[0], prepare(v[0])) for k, v in prepared.items()}
+    # Pass timestamps first, for every scene: on lavapipe (Mesa 22.3) compute-pass
+    # timestamps read nearly zero once a render pass has run in the process
+    # (observed, not understood), and the pipeline backend runs render passes.
+    passes = {k: compute_pass_times(s, d, frames) for k, (s, d) in prepared.items()}
     rows = []
     for name in scenes:
-        scene = bench_scene(name)
-        draw = prepare(scene)
-        c = time_compute(scene, draw, frames, warmup)
-        p = time_pipeline(scene, draw, frames, warmup)
+        scene, draw = prepared[name]
+        t = time_backends(scene, draw, frames, warmup, passes[name])
+        c, p = t["compute"], t.get("pipeline")
         row = {
             "scene": name,
             "triangles": draw.n_faces,
