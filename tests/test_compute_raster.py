@@ -28,6 +28,13 @@ DEMOS = sorted(
     (Path(__file__).resolve().parents[1] / "demos" / "scenes").glob("*.toml")
 )
 W, H = 40, 32  # soup tests: small, and not a multiple of the 16-px tile
+# Both raster paths: one invocation per triangle (the default for triangles this
+# small) and 16 x 16 tiles for all (small=(0, 0)), with 16 or 1 rows per invocation.
+PATHS = {
+    "small": {},
+    "tiles": {"small": (0, 0)},
+    "tiles_1row": {"small": (0, 0), "tile_rows": 1},
+}
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +110,7 @@ _vertex = st.tuples(_coord_x, _coord_y)
 _soup = st.lists(st.tuples(_vertex, _vertex, _vertex), min_size=1, max_size=14)
 
 SOUP_SETTINGS = settings(
-    max_examples=60,
+    max_examples=200,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
@@ -126,10 +133,11 @@ def test_soup_identical_to_oracle(raster, soup, data):
     face = np.array(data.draw(st.permutations(range(T))))
     tris = screen_tris(X, Y, z, face)
     ref_t, _, _ = reference.rasterize(tris, W, H)
-    got = raster(W, H).rasterize(tris)
-    assert np.array_equal(got.tri_index, ref_t), mismatch_message(
-        ref_t, got.tri_index, tris
-    )
+    for path in PATHS.values():
+        got = raster(W, H, **path).rasterize(tris)
+        assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+            ref_t, got.tri_index, tris
+        )
 
 
 @SOUP_SETTINGS
@@ -149,6 +157,10 @@ def test_soup_sloped_depth(raster, soup, data):
     for j, i in np.argwhere(got.tri_index != ref_t):
         z_got = _oracle_depth(tris, got.tri_index[j, i], i, j)
         assert abs(z_got - ref_z[j, i]) <= TOLERANCES["compute_depth_tie_abs"], (j, i)
+    # Both paths interpolate depth with the same arithmetic: identical results.
+    tiles = raster(W, H, **PATHS["tiles"]).rasterize(tris)
+    assert np.array_equal(tiles.tri_index, got.tri_index)
+    assert np.array_equal(tiles.depth, got.depth)
 
 
 def _oracle_depth(tris, t, i, j) -> float:
@@ -163,7 +175,7 @@ def _oracle_depth(tris, t, i, j) -> float:
     return float(np.dot(np.array(E, np.float64) / area, tris.z[t]))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(soup=_soup, data=st.data())
 def test_exact_ties_go_to_lowest_face(raster, soup, data):
     """All triangles at one constant depth: every tie is exact on the GPU, and each
@@ -173,6 +185,7 @@ def test_exact_ties_go_to_lowest_face(raster, soup, data):
     face = np.array(data.draw(st.lists(st.integers(0, 5), min_size=T, max_size=T)))
     tris = screen_tris(X, Y, None, face)
     got = raster(W, H).rasterize(tris)
+    tiles = raster(W, H, **PATHS["tiles"]).rasterize(tris)
     expect = np.full((H, W), -1, np.int64)
     # Oracle coverage of each triangle alone; visit in descending (face, index) so
     # the lowest one is written last.
@@ -181,13 +194,14 @@ def test_exact_ties_go_to_lowest_face(raster, soup, data):
         cov, _, _ = reference.rasterize(one, W, H)
         expect[cov >= 0] = t
     assert np.array_equal(got.tri_index, expect)
+    assert np.array_equal(tiles.tri_index, expect)
 
 
 def _fields(tris):
     return (tris.X, tris.Y, tris.z, tris.w, tris.face, tris.bary)
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(soup=_soup, data=st.data())
 def test_visibility_paths_identical(raster, soup, data):
     """The 32-bit two-pass scheme gives exactly the 64-bit atomic's result."""
@@ -196,10 +210,11 @@ def test_visibility_paths_identical(raster, soup, data):
     z = np.array(data.draw(st.lists(st.sampled_from([0.25, 0.5, 0.75]), min_size=3 * T,
                                     max_size=3 * T)))  # fmt: skip
     tris = screen_tris(X, Y, z.reshape(T, 3))
-    a = raster(W, H, vis="atomic64").rasterize(tris)
-    b = raster(W, H, vis="two-pass").rasterize(tris)
-    assert np.array_equal(a.tri_index, b.tri_index)
-    assert np.array_equal(a.depth, b.depth)
+    for path in (PATHS["small"], PATHS["tiles"]):
+        a = raster(W, H, vis="atomic64", **path).rasterize(tris)
+        b = raster(W, H, vis="two-pass", **path).rasterize(tris)
+        assert np.array_equal(a.tri_index, b.tri_index)
+        assert np.array_equal(a.depth, b.depth)
 
 
 # --------------------------------------------------------------------- watertight
@@ -247,10 +262,8 @@ def sliver_mesh(apex, y_top, y_bottom, x_line, n):
 
 S = SUBPIXEL
 MESHES = {
-    # cells of 3 px: every triangle small (one invocation each)
-    "grid_small": grid_mesh(30, 20, 5 * S + 37, 3 * S + 11, 3 * S),
-    # cells of 25 px: every triangle large (tiles)
-    "grid_large": grid_mesh(4, 3, 2 * S + 100, 1 * S + 7, 25 * S),
+    "grid_fine": grid_mesh(30, 20, 5 * S + 37, 3 * S + 11, 3 * S),  # 3-px cells
+    "grid_coarse": grid_mesh(4, 3, 2 * S + 100, 1 * S + 7, 25 * S),
     "grid_jittered": grid_mesh(12, 9, 4 * S + 5, 4 * S + 201, 9 * S, jitter=0.3),
     # vertices on pixel centres: edges through rows of centres
     "grid_on_centres": grid_mesh(8, 6, 3 * S + S // 2, 2 * S + S // 2, 12 * S),
@@ -261,14 +274,14 @@ MESHES = {
 }
 
 
-@pytest.mark.parametrize("tile_rows", [None, 1])
+@pytest.mark.parametrize("path", sorted(PATHS))
 @pytest.mark.parametrize("name", sorted(MESHES))
-def test_shared_edges_covered_exactly_once(raster, name, tile_rows):
+def test_shared_edges_covered_exactly_once(raster, name, path):
     X, Y = MESHES[name]
     tris = screen_tris(X, Y)
     assert len(tris.X) == len(X), "no triangle of the mesh is degenerate"
     Wm, Hm = 100, 80
-    got = raster(Wm, Hm, count_hits=True, tile_rows=tile_rows).rasterize(tris)
+    got = raster(Wm, Hm, count_hits=True, **PATHS[path]).rasterize(tris)
     ref_t, _, _ = reference.rasterize(tris, Wm, Hm)
     inside = ref_t >= 0
     assert inside.sum() > 500

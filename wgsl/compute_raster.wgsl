@@ -11,11 +11,12 @@
 //   bin_large       one workgroup per large triangle: emit the 16 x 16 tiles of its box
 //                   that it touches (a tile outside one edge at all 4 corners is skipped)
 //   args_tiles      indirect dispatch size for raster_tiles
-//   raster_tiles    one workgroup per (triangle, tile) item, one pixel per invocation
+//   raster_tiles    one workgroup per (triangle, tile) item, TILE_ROWS pixels per
+//                   invocation
 // llvmpipe ends an invocation after 65,535 loop iterations in total, so no loop here
-// runs longer than that: small triangles have at most small_max pixels, bin_large does
-// ceil(tiles / 64) <= 16,384 iterations even for a 16384^2 box, and raster_tiles has
-// no pixel loop at all.
+// runs longer than that: a small triangle has at most small_max (<= 16384, host
+// checked) pixels, bin_large does ceil(tiles / 64) <= 16,384 iterations even for a
+// 16384^2 box, and raster_tiles loops over at most 16 rows.
 //
 // Composed after compute_common.wgsl and one of compute_vis64.wgsl /
 // compute_vis32.wgsl (which provide vis_write).

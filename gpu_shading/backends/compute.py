@@ -47,10 +47,17 @@ from ..scene import Scene
 #: Visibility-buffer schemes: ``auto`` picks ``atomic64`` where the adapter offers
 #: ``shader-int64-atomic-min-max``, else ``two-pass``.
 VIS_MODES = ("auto", "atomic64", "two-pass")
-#: A triangle whose pixel box has at most this many pixels, and no side longer than
-#: SMALL_SIDE, is rasterized by one invocation; larger ones go through 16 x 16 tiles.
-SMALL_MAX = 64
-SMALL_SIDE = 16
+#: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
+#: SMALL_SIDE, is rasterized by one invocation (a loop over its box, stepping the edge
+#: functions); larger ones go through 16 x 16 tiles. Measured on lavapipe (icospheres
+#: of 3-7 subdivisions at 512-1024 px, frame time): per triangle, the tile path costs
+#: a workgroup in bin_large plus one per tile, so one invocation wins up to thousands
+#: of pixels -- 64 px / 16 side: 134 ms, 1024 / 32: 44 ms, 2048 / 64: 43 ms at 6
+#: subdivisions, 1024 px; 2048 / 64 was best or level everywhere. Tiles still take
+#: every triangle longer than 64 px in x or y, so no invocation loops over more than
+#: 2048 pixels (llvmpipe's limit is 65,535 loop iterations).
+SMALL_MAX = 2048
+SMALL_SIDE = 64
 TILE = 16
 #: Pixels per invocation (a column of the tile) in raster_tiles on a CPU adapter: 16
 #: gave the lowest CPU time per frame on lavapipe (4: +40 %, 8: +15 %, measured on the
@@ -320,8 +327,15 @@ class _RasterStage:
         count_hits: bool,
         timestamps: bool,
         tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
+        self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
+        if not (0 <= self.small[0] <= 16384 and 0 <= self.small[1] <= 16384):
+            raise ValueError(
+                f"small = {small!r}: (max pixels, max side) must be in [0, 16384] "
+                "(llvmpipe ends an invocation after 65,535 loop iterations)"
+            )
         self.width, self.height = width, height
         self.vis = _check_device(gpu, vis, width, height)
         self.count_hits = count_hits
@@ -445,7 +459,7 @@ class _RasterStage:
             1.0 + 2.0 * GUARD_PX / self.width,
             1.0 + 2.0 * GUARD_PX / self.height,
         )
-        h["small_max"], h["small_side"] = SMALL_MAX, SMALL_SIDE
+        h["small_max"], h["small_side"] = self.small
         h["n_slots"] = self.n_slots
         h["raster_only"] = int(self.raster_only)
         self.device.queue.write_buffer(self.params, 0, h.tobytes())
@@ -626,12 +640,13 @@ class ComputeRaster:
         vis: str = "auto",
         count_hits: bool = False,
         tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
         gpu: Gpu | None = None,
     ):
         gpu = gpu or get_gpu()
         self.res = _Resources(gpu.device)
         self.stage = _RasterStage(
-            gpu, self.res, width, height, vis, count_hits, False, tile_rows
+            gpu, self.res, width, height, vis, count_hits, False, tile_rows, small
         )
 
     @property
@@ -713,7 +728,9 @@ class ComputeRenderer:
     ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
     ``count_hits``: also count covering triangles per pixel (test mode);
     ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
-    adapter, 1 on a GPU; see TILE_ROWS_SOFTWARE);
+    adapter, 1 on a GPU; see TILE_ROWS_SOFTWARE); ``small``: (max pixels, max side)
+    of a triangle rasterized by one invocation (default (SMALL_MAX, SMALL_SIDE);
+    (0, 0) sends every triangle through the tiles);
     ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings.
     """
 
@@ -726,6 +743,7 @@ class ComputeRenderer:
         count_hits: bool = False,
         timestamps: bool = False,
         tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
         gpu: Gpu | None = None,
     ):
         self.gpu = gpu or get_gpu()
@@ -735,7 +753,7 @@ class ComputeRenderer:
         self.res = res = _Resources(d)
         W, H = self.width, self.height = scene.output.width, scene.output.height
         self.stage = _RasterStage(
-            self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows
+            self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows, small
         )
         self.stage.set_mesh(draw.positions, draw.faces)
         n, m = len(draw.positions), draw.n_faces
