@@ -506,3 +506,25 @@ def test_refuses_clearly_without_int64():
         compute._check_device(_fake_gpu(["shader-int64"]), "auto", 8192, 8192)
     with pytest.raises(ValueError, match="vis"):
         compute._check_device(_fake_gpu(["shader-int64"]), "fast", 8, 8)
+
+
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+def test_against_pipeline_backend(gpu, mode):
+    """Within the pipeline backend's own tolerance against the oracle (its coverage
+    may differ only on knife-edge pixels). Screen-space interpolation is left out:
+    the pipeline backend shows black pixels along the bottom row of lights_scene's
+    plane there (reported), while this backend and the oracle agree."""
+    pipeline = pytest.importorskip("gpu_shading.backends.pipeline")
+    from gpu_shading.compare import oracle_edge_mask
+
+    scenes = [lights_scene(mode, "perspective")]
+    scenes += [load_scene(p).with_shading(mode=mode) for p in DEMOS]
+    for scene in scenes:
+        draw = prepare(scene)
+        a = compute.ComputeRenderer(scene, draw).render()
+        b = pipeline.render(scene, draw)
+        r = compare_images(a, b, edge_mask=oracle_edge_mask(scene, draw))
+        assert r.compared > 0.2 * scene.output.width * scene.output.height
+        assert r.passes(
+            TOLERANCES["image_max_lsb"], TOLERANCES["image_over_1lsb_fraction"], 1
+        ), r.summary()
