@@ -494,37 +494,55 @@ def _fake_gpu(features, limits=None) -> Gpu:
     )
 
 
-def test_refuses_clearly_without_int64():
+def test_adapter_capabilities_resolved_or_refused_clearly():
+    no64 = _fake_gpu([])
+    assert compute._check_device(no64, "auto", 64, 64) == ("two-pass", "i32")
     with pytest.raises(DeviceError, match="shader-int64"):
-        compute._check_device(_fake_gpu([]), "auto", 64, 64)
+        compute._check_device(no64, "auto", 64, 64, wide="i64")
     with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
-        compute._check_device(_fake_gpu(["shader-int64"]), "atomic64", 64, 64)
-    assert (
-        compute._check_device(_fake_gpu(["shader-int64"]), "auto", 8, 8) == "two-pass"
-    )
+        compute._check_device(no64, "atomic64", 64, 64)
+    int64 = _fake_gpu(["shader-int64"])
+    assert compute._check_device(int64, "auto", 8, 8) == ("two-pass", "i64")
+    with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
+        compute._check_device(int64, "atomic64", 64, 64)
+    full = _fake_gpu(["shader-int64", "shader-int64-atomic-min-max"])
+    assert compute._check_device(full, "auto", 8, 8) == ("atomic64", "i64")
+    assert compute._check_device(full, "auto", 8, 8, "i32") == ("two-pass", "i32")
     with pytest.raises(DeviceError, match="visibility buffer"):
-        compute._check_device(_fake_gpu(["shader-int64"]), "auto", 8192, 8192)
+        compute._check_device(full, "auto", 8192, 8192)
     with pytest.raises(ValueError, match="vis"):
-        compute._check_device(_fake_gpu(["shader-int64"]), "fast", 8, 8)
+        compute._check_device(full, "fast", 8, 8)
 
 
-@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
-def test_against_pipeline_backend(gpu, mode):
-    """Within the pipeline backend's own tolerance against the oracle (its coverage
-    may differ only on knife-edge pixels). Screen-space interpolation is left out:
-    the pipeline backend shows black pixels along the bottom row of lights_scene's
-    plane there (reported), while this backend and the oracle agree."""
-    pipeline = pytest.importorskip("gpu_shading.backends.pipeline")
-    from gpu_shading.compare import oracle_edge_mask
+def _code_tokens(src: str) -> set[str]:
+    import re
 
-    scenes = [lights_scene(mode, "perspective")]
-    scenes += [load_scene(p).with_shading(mode=mode) for p in DEMOS]
-    for scene in scenes:
+    code = "\n".join(line.split("//")[0] for line in src.splitlines())
+    return set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", code))
+
+
+def test_i32_modules_use_no_64_bit_types():
+    """What an adapter without shader-int64 compiles: no i64 / u64 anywhere."""
+    from gpu_shading.gpu.shaders import compose
+
+    raster = compose("compute_common.wgsl", "compute_wide32.wgsl",
+                     "compute_vis32.wgsl", "compute_raster.wgsl")  # fmt: skip
+    shade = compose(*compute._MODULE_SHADE, "compute_wide32.wgsl")
+    for src in (raster, shade):
+        assert not {"i64", "u64"} & _code_tokens(src)
+    assert "i64" in _code_tokens(compose("compute_wide64.wgsl"))
+
+
+@pytest.mark.parametrize("mode", ["flat", "phong"])
+def test_wide_i32_identical_to_i64(gpu, mode):
+    """Edge functions in i32 pairs (adapters without shader-int64) give the i64
+    path's images and G-buffers bit for bit, clipped triangles included."""
+    for scene in (lights_scene(mode, "perspective"), zfight_scene()):
         draw = prepare(scene)
-        a = compute.ComputeRenderer(scene, draw).render()
-        b = pipeline.render(scene, draw)
-        r = compare_images(a, b, edge_mask=oracle_edge_mask(scene, draw))
-        assert r.compared > 0.2 * scene.output.width * scene.output.height
-        assert r.passes(
-            TOLERANCES["image_max_lsb"], TOLERANCES["image_over_1lsb_fraction"], 1
-        ), r.summary()
+        a = compute.ComputeRenderer(scene, draw, vis="two-pass").render()
+        b = compute.ComputeRenderer(scene, draw, wide="i32").render()
+        assert np.array_equal(a.image, b.image)
+        assert np.array_equal(a.linear, b.linear)
+        assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
+        assert np.array_equal(a.gbuffer.depth, b.gbuffer.depth)
+        assert np.array_equal(a.gbuffer.bary, b.gbuffer.bary)

@@ -30,10 +30,13 @@ DEMOS = sorted(
 W, H = 40, 32  # soup tests: small, and not a multiple of the 16-px tile
 # Both raster paths: one invocation per triangle (the default for triangles this
 # small) and 16 x 16 tiles for all (small=(0, 0)), with 16 or 1 rows per invocation.
+# Each also with the edge functions in pairs of i32 (adapters without shader-int64).
 PATHS = {
     "small": {},
     "tiles": {"small": (0, 0)},
     "tiles_1row": {"small": (0, 0), "tile_rows": 1},
+    "small_i32": {"wide": "i32"},
+    "tiles_i32": {"small": (0, 0), "wide": "i32"},
 }
 
 
@@ -75,16 +78,18 @@ def mismatch_message(ref_t, got_t, tris) -> str:
 # --------------------------------------------------------------------- demo scenes
 
 
-@pytest.mark.parametrize("vis", ["atomic64", "two-pass"])
+@pytest.mark.parametrize(
+    "opts", [{"vis": "atomic64"}, {"vis": "two-pass"}, {"wide": "i32"}], ids=str
+)
 @pytest.mark.parametrize("path", DEMOS, ids=[p.stem for p in DEMOS])
-def test_demo_scene_coverage_identical(raster, path, vis):
+def test_demo_scene_coverage_identical(raster, path, opts):
     scene = load_scene(path)
     W_, H_ = scene.output.width, scene.output.height
     for cull in (False, True):
         s = scene.with_shading(cull_backfaces=cull)
         tris = reference.setup(prepare(s), s)
         ref_t, _, _ = reference.rasterize(tris, W_, H_)
-        got = raster(W_, H_, vis=vis).rasterize(tris)
+        got = raster(W_, H_, **opts).rasterize(tris)
         assert (ref_t >= 0).sum() > 1000, "the scene should cover something"
         assert np.array_equal(got.tri_index, ref_t), mismatch_message(
             ref_t, got.tri_index, tris
@@ -290,8 +295,10 @@ def test_shared_edges_covered_exactly_once(raster, name, path):
     assert np.array_equal(got.tri_index, ref_t)
 
 
-@pytest.mark.parametrize("vis", ["atomic64", "two-pass"])
-def test_fullscreen_pair_4096(raster, vis):
+@pytest.mark.parametrize(
+    "opts", [{"vis": "atomic64"}, {"vis": "two-pass"}, {"wide": "i32"}], ids=str
+)
+def test_fullscreen_pair_4096(raster, opts):
     """llvmpipe ends an invocation after 65,535 loop iterations: a full-screen pair
     of triangles at 4096 x 4096 (2^24 pixels) must still be rasterized completely,
     every pixel exactly once."""
@@ -299,7 +306,7 @@ def test_fullscreen_pair_4096(raster, vis):
     X = np.array([[0, n * S, n * S], [0, n * S, 0]])
     Y = np.array([[0, n * S, 0], [0, n * S, n * S]])
     tris = screen_tris(X, Y)
-    got = raster(n, n, vis=vis, count_hits=True).rasterize(tris)
+    got = raster(n, n, count_hits=True, **opts).rasterize(tris)
     assert int((got.tri_index >= 0).sum()) == n * n
     assert int((got.hits == 1).sum()) == n * n
 

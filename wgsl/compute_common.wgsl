@@ -2,8 +2,9 @@
 // compute.py): the snapped screen-triangle record, the raster parameters, exact integer
 // edge functions with the top-left rule, and the visibility-key encoding.
 //
-// Declares no bindings and no entry points; compute_setup.wgsl, compute_raster.wgsl and
-// compute_shade.wgsl are composed after it. Raster rules: gpu_shading/reference.py
+// Declares no bindings and no entry points; composed with one of compute_wide64.wgsl /
+// compute_wide32.wgsl (exact wide integers) and then compute_raster.wgsl or
+// compute_shade.wgsl. Raster rules: gpu_shading/reference.py
 // (module docstring, steps 1-7), implemented here independently.
 
 // Mirrors gpu_shading.reference.SUBPIXEL_BITS: 8 fractional bits per pixel.
@@ -99,30 +100,34 @@ fn tri_edges(t: ScreenTri) -> Edges {
     return e;
 }
 
-// E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a), exact in i64: the
-// coordinates are below 2^23 in magnitude, so each product is below 2^47.
-// Edge k starts at vertex a = (k + 1) % 3.
-fn edge_at(t: ScreenTri, e: Edges, px: i32, py: i32) -> vec3<i64> {
+// E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a), exact (Wide: 49-bit
+// integers from compute_wide64.wgsl or compute_wide32.wgsl): every factor is below
+// 2^24 in magnitude, so each product is below 2^48. Edge k starts at vertex
+// a = (k + 1) % 3.
+fn edge_at(t: ScreenTri, e: Edges, px: i32, py: i32) -> Wide3 {
     let ax = vec3<i32>(t.X.y, t.X.z, t.X.x);
     let ay = vec3<i32>(t.Y.y, t.Y.z, t.Y.x);
-    let ry = vec3<i32>(py) - ay;
-    let rx = vec3<i32>(px) - ax;
-    return vec3<i64>(
-        i64(e.dX.x) * i64(ry.x) - i64(e.dY.x) * i64(rx.x),
-        i64(e.dX.y) * i64(ry.y) - i64(e.dY.y) * i64(rx.y),
-        i64(e.dX.z) * i64(ry.z) - i64(e.dY.z) * i64(rx.z),
-    );
+    return wide3_mul_sub(e.dX, vec3<i32>(py) - ay, e.dY, vec3<i32>(px) - ax);
 }
 
-fn inside(E: vec3<i64>, e: Edges) -> bool {
-    return E.x + i64(e.bias.x) >= 0li && E.y + i64(e.bias.y) >= 0li
-        && E.z + i64(e.bias.z) >= 0li;
+// The exact change of the edge functions one pixel right (-dY 256) and one pixel down
+// (dX 256).
+fn edge_step_x(e: Edges) -> Wide3 {
+    return wide3_mul_sub(vec3<i32>(0), vec3<i32>(0), e.dY, vec3<i32>(SUBPIXEL));
 }
 
-// Twice the signed area in window coordinates, exact in i64 (reference.signed_area);
-// front faces (counter-clockwise in NDC) are negative.
-fn twice_area(X: vec3<i32>, Y: vec3<i32>) -> i64 {
-    return i64(X.y - X.x) * i64(Y.z - Y.x) - i64(Y.y - Y.x) * i64(X.z - X.x);
+fn edge_step_y(e: Edges) -> Wide3 {
+    return wide3_mul_sub(e.dX, vec3<i32>(SUBPIXEL), vec3<i32>(0), vec3<i32>(0));
+}
+
+fn inside(E: Wide3, e: Edges) -> bool {
+    return all(wide3_nonneg(wide3_add_small(E, e.bias)));
+}
+
+// Twice the signed area in window coordinates, exact (reference.signed_area); front
+// faces (counter-clockwise in NDC) are negative.
+fn twice_area(X: vec3<i32>, Y: vec3<i32>) -> Wide {
+    return wide_mul_sub(X.y - X.x, Y.z - Y.x, Y.y - Y.x, X.z - X.x);
 }
 
 // Window-space centre of pixel (i, j) in 1/256 px: (256 i + 128, 256 j + 128).
@@ -147,13 +152,13 @@ fn pixel_box(t: ScreenTri, width: u32, height: u32) -> PixelBox {
 
 // Screen-space barycentrics of the pixel centre: b_k = E_k / area, as
 // reference.rasterize computes them (there in float64).
-fn screen_bary(t: ScreenTri, E: vec3<i64>) -> vec3<f32> {
-    return vec3<f32>(f32(E.x), f32(E.y), f32(E.z)) * t.inv_area;
+fn screen_bary(t: ScreenTri, E: Wide3) -> vec3<f32> {
+    return wide3_to_f32(E) * t.inv_area;
 }
 
 // z_ndc interpolated linearly in screen space (raster rule 7). Written relative to
 // vertex 0 so that a triangle of constant depth gets exactly that depth.
-fn screen_depth(t: ScreenTri, E: vec3<i64>) -> f32 {
+fn screen_depth(t: ScreenTri, E: Wide3) -> f32 {
     let b = screen_bary(t, E);
     return t.z.x + (b.y * (t.z.y - t.z.x) + b.z * (t.z.z - t.z.x));
 }

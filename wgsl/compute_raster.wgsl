@@ -18,8 +18,9 @@
 // checked) pixels, bin_large does ceil(tiles / 64) <= 16,384 iterations even for a
 // 16384^2 box, and raster_tiles loops over at most 16 rows.
 //
-// Composed after compute_common.wgsl and one of compute_vis64.wgsl /
-// compute_vis32.wgsl (which provide vis_write).
+// Composed after compute_common.wgsl, one of compute_wide64.wgsl / compute_wide32.wgsl
+// (exact wide integers) and one of compute_vis64.wgsl / compute_vis32.wgsl (which
+// provide vis_write).
 
 struct Params {
     clip_from_world: mat4x4<f32>,
@@ -143,8 +144,8 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
 fn raster_box(t: ScreenTri) {
     let e = tri_edges(t);
     let b = pixel_box(t, P.r.width, P.r.height);
-    let step_x = -vec3<i64>(e.dY) * 256li;
-    let step_y = vec3<i64>(e.dX) * 256li;
+    let step_x = edge_step_x(e);
+    let step_y = edge_step_y(e);
     var row = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0));
     var E = row;
     var x = b.x0;
@@ -155,11 +156,11 @@ fn raster_box(t: ScreenTri) {
             covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
         }
         x++;
-        E += step_x;
+        E = wide3_add(E, step_x);
         if (x > b.x1) {
             x = b.x0;
             y++;
-            row += step_y;
+            row = wide3_add(row, step_y);
             E = row;
         }
     }
@@ -181,9 +182,10 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
     let s1 = snap_xy(c1);
     let s2 = snap_xy(c2);
     let area = twice_area(vec3<i32>(s0.x, s1.x, s2.x), vec3<i32>(s0.y, s1.y, s2.y));
-    var keep = area != 0li;
+    let sign = wide_sign(area);
+    var keep = sign != 0;
     if (P.r.cull_backfaces != 0u) {
-        keep = area < 0li;
+        keep = sign < 0;
     }
     if (!keep) {
         cls[slot] = CLASS_NONE;
@@ -192,14 +194,14 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
     var t: ScreenTri;
     let z = vec3<f32>(c0.z / c0.w, c1.z / c1.w, c2.z / c2.w);
     var bb = array<vec3<f32>, 3>(b0, b1, b2);
-    if (area < 0li) {
+    if (sign < 0) {
         // Reorder to (0, 2, 1): positive area, as reference.orient does.
         t.X = vec3<i32>(s0.x, s2.x, s1.x);
         t.Y = vec3<i32>(s0.y, s2.y, s1.y);
         t.z = z.xzy;
         t.w = vec3<f32>(c0.w, c2.w, c1.w);
         t.flags = FLAG_FLIPPED;
-        t.inv_area = 1.0 / f32(-area);
+        t.inv_area = -1.0 / wide_to_f32(area);
         bb = array<vec3<f32>, 3>(b0, b2, b1);
     } else {
         t.X = vec3<i32>(s0.x, s1.x, s2.x);
@@ -207,7 +209,7 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         t.z = z;
         t.w = vec3<f32>(c0.w, c1.w, c2.w);
         t.flags = 0u;
-        t.inv_area = 1.0 / f32(area);
+        t.inv_area = 1.0 / wide_to_f32(area);
     }
     t.key = key;
     tris[slot] = t;
@@ -333,7 +335,7 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     var t = tris[s];
-    t.inv_area = 1.0 / f32(twice_area(t.X, t.Y));
+    t.inv_area = 1.0 / wide_to_f32(twice_area(t.X, t.Y));
     tris[s] = t;
     classify_and_raster(s, t);
 }
@@ -378,8 +380,8 @@ fn tile_rejected(t: ScreenTri, e: Edges, x0: i32, y0: i32, x1: i32, y1: i32) -> 
     let b = edge_at(t, e, pixel_centre(x1), pixel_centre(y0));
     let c = edge_at(t, e, pixel_centre(x0), pixel_centre(y1));
     let d = edge_at(t, e, pixel_centre(x1), pixel_centre(y1));
-    let m = max(max(a, b), max(c, d)) + vec3<i64>(e.bias);
-    return m.x < 0li || m.y < 0li || m.z < 0li;
+    let m = wide3_add_small(wide3_max(wide3_max(a, b), wide3_max(c, d)), e.bias);
+    return !all(wide3_nonneg(m));
 }
 
 @compute @workgroup_size(64)
@@ -437,13 +439,13 @@ fn raster_tiles(@builtin(local_invocation_index) lid: u32,
     let y0 = i32(item.y >> 16u) * TILE + i32(lid / u32(TILE) * TILE_ROWS);
     let e = tri_edges(t);
     var E = edge_at(t, e, pixel_centre(x), pixel_centre(y0));
-    let step_y = vec3<i64>(e.dX) * 256li;
+    let step_y = edge_step_y(e);
     let in_x = x >= b.x0 && x <= b.x1;
     for (var r = 0; r < i32(TILE_ROWS); r++) {
         let y = y0 + r;
         if (in_x && y >= b.y0 && y <= b.y1 && inside(E, e)) {
             covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
         }
-        E += step_y;
+        E = wide3_add(E, step_y);
     }
 }

@@ -7,7 +7,7 @@
 // Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, EXTRAS.
 //
 // Composed after lighting.wgsl (the shared formulas), camera.wgsl (Frame), color.wgsl
-// (quantize) and compute_common.wgsl.
+// (quantize), compute_common.wgsl and compute_wide64.wgsl or compute_wide32.wgsl.
 
 struct Shade {
     width: u32,

@@ -110,8 +110,12 @@ SCREEN_TRI_DTYPE = np.dtype(
 #: ``struct ClipBary`` (compute_common.wgsl), 48 bytes.
 CLIP_BARY_DTYPE = np.dtype({"names": ["b"], "formats": ["(3,4)<f4"], "itemsize": 48})
 
-_MODULE_RASTER = ("compute_common.wgsl", "{vis}", "compute_raster.wgsl")
+_MODULE_RASTER = ("compute_common.wgsl", "{wide}", "{vis}", "compute_raster.wgsl")
 _VIS_FILE = {"atomic64": "compute_vis64.wgsl", "two-pass": "compute_vis32.wgsl"}
+#: Exact wide integers for the edge functions: ``auto`` picks ``i64`` where the
+#: adapter has ``shader-int64``, else ``i32`` (pairs of i32; identical results).
+WIDE_MODES = ("auto", "i64", "i32")
+_WIDE_FILE = {"i64": "compute_wide64.wgsl", "i32": "compute_wide32.wgsl"}
 _U = wgpu.BufferUsage
 _STORAGE = _U.STORAGE | _U.COPY_DST | _U.COPY_SRC
 
@@ -211,24 +215,32 @@ _RASTER_BINDINGS = {
 }
 
 
-def _check_device(gpu: Gpu, vis: str, width: int, height: int) -> str:
-    """Resolve the visibility mode and refuse clearly what the adapter cannot do."""
+def _check_device(
+    gpu: Gpu, vis: str, width: int, height: int, wide: str = "auto"
+) -> tuple[str, str]:
+    """Resolve the visibility scheme and the wide-integer kind (``"i64"`` or
+    ``"i32"``) for this adapter; refuse clearly what it cannot do."""
     if vis not in VIS_MODES:
         raise ValueError(f"vis = {vis!r}: must be one of {', '.join(VIS_MODES)}")
+    if wide not in WIDE_MODES:
+        raise ValueError(f"wide = {wide!r}: must be one of {', '.join(WIDE_MODES)}")
     name = gpu.info.get("device", "?")
-    if not gpu.has("shader-int64"):
+    has_i64 = gpu.has("shader-int64")
+    if wide == "auto":
+        wide = "i64" if has_i64 else "i32"
+    if wide == "i64" and not has_i64:
         raise DeviceError(
-            f"the compute backend needs the adapter feature 'shader-int64' (exact "
-            f"64-bit edge functions); adapter {name!r} lacks it. Use the pipeline "
-            "backend, or GPU_SHADING_ADAPTER=cpu (lavapipe has it)."
+            f"wide = 'i64' needs the adapter feature 'shader-int64'; adapter {name!r} "
+            "lacks it (use wide='i32' or 'auto': exact edge functions in i32 pairs)"
         )
-    has64 = gpu.has("shader-int64-atomic-min-max")
+    has64 = gpu.has("shader-int64-atomic-min-max") and wide == "i64"
     if vis == "auto":
         vis = "atomic64" if has64 else "two-pass"
     if vis == "atomic64" and not has64:
         raise DeviceError(
-            f"vis = 'atomic64' needs 'shader-int64-atomic-min-max'; adapter {name!r} "
-            "lacks it (use vis='two-pass' or 'auto')"
+            f"vis = 'atomic64' needs 'shader-int64' and 'shader-int64-atomic-min-max' "
+            f"(and wide='i64'); adapter {name!r} lacks them (use vis='two-pass' or "
+            "'auto')"
         )
     limit = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
     if width * height * 8 > limit:
@@ -236,7 +248,7 @@ def _check_device(gpu: Gpu, vis: str, width: int, height: int) -> str:
             f"output {width}x{height} needs a {width * height * 8} byte visibility "
             f"buffer; the device allows storage bindings up to {limit} bytes"
         )
-    return vis
+    return vis, wide
 
 
 @dataclass(frozen=True)
@@ -266,8 +278,13 @@ def _pipeline(device, layout, module, entry: str, constants=None):
 # pipeline), so pipelines are cached per device and specialisation, like the device
 # itself (gpu.device.get_gpu); buffers and bind groups belong to each renderer.
 @functools.lru_cache(maxsize=32)
-def _raster_programs(device, vis: str, count_hits: bool, tile_rows: int) -> _Programs:
-    code = compose(*(f.format(vis=_VIS_FILE[vis]) for f in _MODULE_RASTER))
+def _raster_programs(
+    device, vis: str, wide: str, count_hits: bool, tile_rows: int
+) -> _Programs:
+    files = _MODULE_RASTER
+    code = compose(
+        *(f.format(vis=_VIS_FILE[vis], wide=_WIDE_FILE[wide]) for f in files)
+    )
     module = device.create_shader_module(label="compute_raster", code=code)
     bgl0 = _layout(device, _RASTER_BINDINGS)
     bgl1 = _layout(device, {0: "rw"})
@@ -295,11 +312,10 @@ def _raster_programs(device, vis: str, count_hits: bool, tile_rows: int) -> _Pro
 
 
 @functools.lru_cache(maxsize=64)
-def _shade_programs(device, constants: tuple) -> _Programs:
+def _shade_programs(device, wide: str, constants: tuple) -> _Programs:
     """Shading pipelines for one specialisation (``constants``: sorted items)."""
-    module = device.create_shader_module(
-        label="compute_shade", code=compose(*_MODULE_SHADE)
-    )
+    code = compose(*_MODULE_SHADE, _WIDE_FILE[wide])
+    module = device.create_shader_module(label="compute_shade", code=code)
     bgl = _layout(device, _SHADE_BINDINGS)
     layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
     c = dict(constants)
@@ -328,6 +344,7 @@ class _RasterStage:
         timestamps: bool,
         tile_rows: int | None = None,
         small: tuple[int, int] | None = None,
+        wide: str = "auto",
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
         self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
@@ -337,14 +354,14 @@ class _RasterStage:
                 "(llvmpipe ends an invocation after 65,535 loop iterations)"
             )
         self.width, self.height = width, height
-        self.vis = _check_device(gpu, vis, width, height)
+        self.vis, self.wide = _check_device(gpu, vis, width, height, wide)
         self.count_hits = count_hits
         self.timestamps = timestamps and gpu.has("timestamp-query")
         if tile_rows is None:
             tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
         if tile_rows not in (1, 2, 4, 8, 16):
             raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
-        prog = _raster_programs(self.device, self.vis, count_hits, tile_rows)
+        prog = _raster_programs(self.device, self.vis, self.wide, count_hits, tile_rows)
         self.bgl0, self.bgl1 = prog.bgl0, prog.bgl1
         self.pipelines = prog.pipelines
         npx = width * height
@@ -597,6 +614,13 @@ class _RasterStage:
         T = len(tris.X)
         if T >= 1 << (32 - FAN_BITS):
             raise DeviceError(f"{T} triangles: at most {1 << (32 - FAN_BITS)} fit")
+        for name in ("X", "Y"):
+            a = np.asarray(getattr(tris, name))
+            if T and np.abs(a).max() >= 1 << 23:
+                raise ValueError(
+                    f"tris.{name}: |coordinate| = {int(np.abs(a).max())} >= 2^23 "
+                    "(the edge functions are exact below that, reference.py rule 5)"
+                )
         order = np.lexsort((np.arange(T), np.asarray(tris.face)))
         rec = np.zeros(max(T, 1), SCREEN_TRI_DTYPE)
         rec["X"][:T] = np.asarray(tris.X)[order]
@@ -641,12 +665,13 @@ class ComputeRaster:
         count_hits: bool = False,
         tile_rows: int | None = None,
         small: tuple[int, int] | None = None,
+        wide: str = "auto",
         gpu: Gpu | None = None,
     ):
         gpu = gpu or get_gpu()
         self.res = _Resources(gpu.device)
         self.stage = _RasterStage(
-            gpu, self.res, width, height, vis, count_hits, False, tile_rows, small
+            gpu, self.res, width, height, vis, count_hits, False, tile_rows, small, wide
         )
 
     @property
@@ -730,7 +755,9 @@ class ComputeRenderer:
     ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
     adapter, 1 on a GPU; see TILE_ROWS_SOFTWARE); ``small``: (max pixels, max side)
     of a triangle rasterized by one invocation (default (SMALL_MAX, SMALL_SIDE);
-    (0, 0) sends every triangle through the tiles);
+    (0, 0) sends every triangle through the tiles); ``wide``: ``"auto"``, ``"i64"``
+    or ``"i32"`` (exact edge functions in pairs of i32, for adapters without
+    ``shader-int64``; forces vis ``two-pass``);
     ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings.
     """
 
@@ -744,6 +771,7 @@ class ComputeRenderer:
         timestamps: bool = False,
         tile_rows: int | None = None,
         small: tuple[int, int] | None = None,
+        wide: str = "auto",
         gpu: Gpu | None = None,
     ):
         self.gpu = gpu or get_gpu()
@@ -753,7 +781,7 @@ class ComputeRenderer:
         self.res = res = _Resources(d)
         W, H = self.width, self.height = scene.output.width, scene.output.height
         self.stage = _RasterStage(
-            self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows, small
+            self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows, small, wide
         )
         self.stage.set_mesh(draw.positions, draw.faces)
         n, m = len(draw.positions), draw.n_faces
@@ -792,7 +820,7 @@ class ComputeRenderer:
         }
         for kind, n_kind in lighting.light_kinds(scene.lights).items():
             constants[f"N_{kind.upper()}"] = n_kind
-        prog = _shade_programs(d, tuple(sorted(constants.items())))
+        prog = _shade_programs(d, self.stage.wide, tuple(sorted(constants.items())))
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self.clip_from_world = camera.clip_from_world(scene.camera, W, H)
         self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
