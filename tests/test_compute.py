@@ -465,6 +465,10 @@ def test_clip_capacity_grows_then_stays(gpu):
     assert np.array_equal(first.image, second.image)
     bad, explained, _ = check_raster_explained(scene)
     assert bad == explained
+    # Exporting the snapped triangles may be what grows the buffers, too.
+    fresh = compute.ComputeRenderer(scene, draw).screen_triangles()
+    assert per_face(fresh) == per_face(r.screen_triangles())
+    assert (fresh.face >= 0).all() and len(fresh.face) > n
 
 
 def test_timestamps_per_pass(gpu):

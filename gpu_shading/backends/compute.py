@@ -2,15 +2,23 @@
 
 Passes per frame (WGSL in ``wgsl/compute_*.wgsl``)::
 
-    transform      clip-space vertices (and, for Gouraud, lit vertex colours)
-    setup          per face: cull, clip against near/far/guard band (Sutherland-Hodgman,
-                   fan from vertex 0), snap to the 8-bit sub-pixel grid, orient,
-                   classify: small (pixel box <= SMALL_MAX pixels) or large
-    raster_small   one invocation per small triangle, a loop over its pixel box
+    transform      clip-space vertices (float32)
+    setup          per face: cull faces outside one plane; snap, orient and classify
+                   the faces inside every plane, and rasterize the small ones at once
+                   (one invocation, a loop over the pixel box); list the others
+    clip           per listed face: Sutherland-Hodgman against near/far/guard band,
+                   fan from vertex 0, then as setup
     bin_large      one workgroup per large triangle: the 16 x 16 tiles it touches
-    raster_tiles   one workgroup per (triangle, tile), one pixel per invocation
+    raster_tiles   one workgroup per (triangle, tile), TILE_ROWS pixels per invocation
+    light_vertices Gouraud only: the illumination model at every vertex
     shade          per pixel from the visibility buffer: barycentrics recomputed from
-                   the snapped vertices, flat / Gouraud / Phong, gamma LUT, RGBA8
+                   the snapped vertices, flat / Gouraud / Phong, quantize + gamma LUT
+                   into a packed RGBA8 buffer (read back without row padding)
+
+(plus three one-invocation passes writing indirect dispatch sizes). llvmpipe runs
+both sides of every branch for a whole SIMD group, taken or not, so rare work (the
+clipping) has its own pass over a compact list, and the light loop is specialised
+per scene by override constants.
 
 The raster rules are those of :mod:`gpu_shading.reference` (its module docstring), the
 float64 oracle; given the same snapped vertices the coverage and triangle ids are
@@ -376,6 +384,7 @@ class _RasterStage:
         self.bg1 = res.bind_group(self.bgl1, {0: self.args})
         self.bg0 = None
         self.generation = 0  # bumped whenever buffers are reallocated
+        self._params_generation = -1
         self.n_vertices = self.n_faces = 0
         self.clip_capacity = self.item_capacity = self.slot_capacity = 0
         self.positions = self.faces = None
@@ -383,7 +392,7 @@ class _RasterStage:
         self.raster_only = False
         self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
         if self.timestamps:
-            self.n_queries = 2 * 12
+            self.n_queries = 2 * 16  # at most 12 passes a frame
             self.query_set = self.device.create_query_set(
                 type="timestamp", count=self.n_queries
             )
@@ -563,6 +572,15 @@ class _RasterStage:
             encoder.copy_buffer_to_buffer(
                 self.query_buf, 0, self.query_staging, 0, 8 * n
             )
+
+    def sync_params(self, clip_from_world: np.ndarray, cull_backfaces: bool) -> bool:
+        """Write the parameters if the buffers changed since they were last written
+        (capacities are parameters); True if the bind groups changed too."""
+        if self._params_generation == self.generation:
+            return False
+        self.write_params(clip_from_world, cull_backfaces)
+        self._params_generation = self.generation
+        return True
 
     def overflowed(self) -> bool:
         """Read the counters of the frame just submitted; grow what overflowed."""
@@ -824,7 +842,6 @@ class ComputeRenderer:
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self.clip_from_world = camera.clip_from_world(scene.camera, W, H)
         self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
-        self._params_generation = -1
         self._shade_groups: dict = {}
 
     @property
@@ -837,9 +854,7 @@ class ComputeRenderer:
         """The shading bind group (with or without the extra outputs), made once per
         buffer generation of the raster stage."""
         st = self.stage
-        if self._params_generation != st.generation:
-            st.write_params(self.clip_from_world, self.scene.shading.cull_backfaces)
-            self._params_generation = st.generation
+        if st.sync_params(self.clip_from_world, self.scene.shading.cull_backfaces):
             self._shade_groups = {}
         if extras not in self._shade_groups:
             buffers = {
@@ -940,8 +955,8 @@ class ComputeRenderer:
         (float32 transform), in (face, fan index) order, as a
         :class:`~gpu_shading.reference.ScreenTriangles` (z, w from float32)."""
         st = self.stage
-        self._bind_groups(False)
         while True:
+            self._bind_groups(False)  # (re)writes the parameters after a growth
             enc = self.device.create_command_encoder()
             st.encode(enc)
             st.encode_readback(enc)
