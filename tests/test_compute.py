@@ -7,6 +7,7 @@ GPU tests run on lavapipe (GPU_SHADING_ADAPTER=cpu).
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import replace
 from pathlib import Path
@@ -550,3 +551,52 @@ def test_wide_i32_identical_to_i64(gpu, mode):
         assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
         assert np.array_equal(a.gbuffer.depth, b.gbuffer.depth)
         assert np.array_equal(a.gbuffer.bary, b.gbuffer.bary)
+
+
+# Each compute WGSL file with the files it is composed with (its header names them).
+WGSL_COMPOSITIONS = {
+    "compute_wide32.wgsl": ["compute_wide32.wgsl"],
+    "compute_wide64.wgsl": ["compute_wide64.wgsl"],
+    "compute_common.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl"],
+    "compute_vis32.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl",
+                           "compute_vis32.wgsl"],
+    "compute_vis64.wgsl": ["compute_common.wgsl", "compute_wide64.wgsl",
+                           "compute_vis64.wgsl"],
+    "compute_raster.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl",
+                            "compute_vis32.wgsl", "compute_raster.wgsl"],
+    "compute_shade.wgsl": ["lighting.wgsl", "camera.wgsl", "color.wgsl",
+                           "compute_common.wgsl", "compute_wide32.wgsl",
+                           "compute_shade.wgsl"],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(WGSL_COMPOSITIONS))
+def test_wgsl_compiles(gpu, name):
+    from gpu_shading.gpu.shaders import compose, wgsl_origin
+
+    assert sorted(p.name for p in Path(wgsl_origin()).glob("compute_*.wgsl")) == sorted(
+        WGSL_COMPOSITIONS
+    ), "every compute_*.wgsl file is listed"
+    module = gpu.device.create_shader_module(code=compose(*WGSL_COMPOSITIONS[name]))
+    assert module is not None
+
+
+def test_bench_backends_table(gpu, capsys, tmp_path):
+    """``python -m gpu_shading.bench --backends`` (the compute backend's part of the
+    bench module): one frame of one scene, a table and the JSON rows."""
+    from gpu_shading import bench
+
+    assert [prepare(bench.bench_scene(s)).n_faces for s in bench.SCENES] == [
+        327680,
+        1280,
+        322,
+    ]
+    out = tmp_path / "rows.json"
+    argv = ["--backends", "--scenes", "quad", "--frames", "1", "--warmup", "0"]
+    assert bench.main([*argv, "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "quad" in text and "compute" in text
+    (row,) = json.loads(out.read_text())
+    assert row["scene"] == "quad" and row["compute_ms"] > 0
+    with pytest.raises(SystemExit):
+        bench.main([])

@@ -24,8 +24,7 @@ const FLAG_FLIPPED: u32 = 1u;
 const TILE_BITS: u32 = 4u;
 const TILE: i32 = 16;
 
-// Counters (atomic u32 words, cleared every frame).
-const C_SMALL: u32 = 0u;    // unused by the slot-scan small pass; kept for the bench
+// Counters (atomic u32 words, cleared every frame; word 0 is unused).
 const C_LARGE: u32 = 1u;    // entries in the large list
 const C_CLIP: u32 = 2u;     // slots taken by clipped fans (beyond n_faces)
 const C_ITEMS: u32 = 3u;    // (triangle, tile) work items
@@ -44,7 +43,7 @@ struct Raster {
     guard: vec2<f32>,     // G_x, G_y of the guard-band planes |x| <= G_x w
     small_max: u32,       // a triangle is small if its pixel bbox has <= this many ...
     small_side: u32,      // ... pixels and neither side exceeds this
-    n_slots: u32,         // raster-only mode: slots given; else n_faces + clip count
+    n_slots: u32,         // raster-only mode: the number of triangles given
     raster_only: u32,
     _pad: vec2<u32>,
 }
