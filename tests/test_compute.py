@@ -150,9 +150,21 @@ def per_face(tris) -> dict:
     return {f: tuple(v) for f, v in out.items()}
 
 
+def _vertex_distance(ta, tb) -> int:
+    """Largest vertex difference (grid units) between two faces' snapped triangles,
+    triangle by triangle; a triangle may have vertices 1 and 2 swapped (orient() can
+    order a near-degenerate triangle differently in float32 and float64)."""
+    worst = 0
+    for a, b in zip(ta, tb, strict=True):
+        a, b = np.reshape(a, (2, 3)), np.reshape(b, (2, 3))
+        d = min(np.abs(a - b).max(), np.abs(a - b[:, [0, 2, 1]]).max())
+        worst = max(worst, int(d))
+    return worst
+
+
 def snap_differences(gpu_tris, ref_tris):
-    """(faces whose snapped triangles differ, largest difference in grid units among
-    faces with the same number of triangles)."""
+    """(faces whose snapped triangles differ, largest difference in grid units of a
+    vertex among faces with the same number of triangles)."""
     a, b = per_face(gpu_tris), per_face(ref_tris)
     differ, worst = set(), 0
     for f in set(a) | set(b):
@@ -161,7 +173,7 @@ def snap_differences(gpu_tris, ref_tris):
             continue
         differ.add(f)
         if len(ta) == len(tb):
-            worst = max(worst, int(np.abs(np.subtract(ta, tb)).max()))
+            worst = max(worst, _vertex_distance(ta, tb))
     return differ, worst
 
 
@@ -202,9 +214,31 @@ def check_raster_explained(scene: Scene, **options):
 # --------------------------------------------------------------------- end to end
 
 
+@pytest.mark.parametrize("cull", [False, True], ids=["no_cull", "cull"])
 @pytest.mark.parametrize("path", DEMOS, ids=[p.stem for p in DEMOS])
-def test_demo_scene_end_to_end(gpu, path):
-    check_raster_explained(load_scene(path))
+def test_demo_scene_end_to_end(gpu, path, cull):
+    scene = load_scene(path).with_shading(cull_backfaces=cull)
+    check_raster_explained(scene)
+    if cull:  # back faces are gone from the GPU's own set-up
+        assert len(compute.ComputeRenderer(scene).screen_triangles().X) < 0.6 * len(
+            compute.ComputeRenderer(load_scene(path)).screen_triangles().X
+        )
+
+
+def test_dense_sphere_end_to_end(gpu):
+    """20,480 small triangles: float32 snapping differs from float64 by one grid unit
+    at some vertices; the pixels that differ are exactly those of such faces."""
+    scene = Scene(
+        camera=Camera(eye=(0.2, 0.3, 3.0), fov_deg=40),
+        lights=(AmbientLight((0.1,) * 3), DirectionalLight((1, 1, 1), (0.8,) * 3)),
+        objects=(
+            Object(mesh=MeshSpec("icosphere", (("radius", 1.0), ("subdivisions", 5)))),
+        ),
+        shading=Shading(mode="phong"),
+        output=Output(width=256, height=256),
+    )
+    bad, explained, worst = check_raster_explained(scene)
+    assert bad == explained and worst <= 1
 
 
 def test_dyadic_orthographic_scene_exact(gpu):
@@ -232,12 +266,20 @@ NEAR_CASES = {
     "one_behind": [[-1.5, -1.0, -3.0], [1.5, -0.8, -3.0], [0.2, 1.2, 1.0]],
     "two_behind": [[0.0, -0.3, -2.0], [3.0, -2.0, 1.0], [-2.0, 2.5, 1.0]],
     "straddles_near_only": [[-1.5, -1.0, -3.0], [1.5, -0.8, -0.3], [0.2, 1.2, -0.2]],
+    # beyond the far plane (50) on one side
+    "crosses_far": [[-1.5, -1.0, -3.0], [30.0, 0.0, -80.0], [0.2, 1.2, -3.0]],
+    # far beyond the 8192-px guard band to the left and below: clipped there
+    "crosses_guard_band": [
+        [-2000.0, -1.0, -3.0],
+        [1.5, -0.8, -3.0],
+        [0.2, -900.0, -2.0],
+    ],
 }
 
 
 @pytest.mark.parametrize("interpolation", ["perspective", "screen"])
 @pytest.mark.parametrize("case", sorted(NEAR_CASES))
-def test_near_plane_clipping(gpu, case, interpolation):
+def test_clipping(gpu, case, interpolation):
     pos = NEAR_CASES[case]
     scene = unlit(
         [triangles(pos, [[0, 1, 2]])],
