@@ -1,16 +1,17 @@
 """Scene model: camera, lights, materials, meshes, shading and output settings.
 
-A scene is a tree of frozen dataclasses, loaded from TOML (:func:`load_scene`) or built in
-Python. Loading validates every key: unknown keys, wrong types and out-of-range values
-raise :class:`~gpu_shading.errors.SceneError` naming the file, the key path and the value,
-for example ``scene.toml: lights[2].cutoff_deg = 95: must be in (0, 90]``.
+A scene is a tree of frozen dataclasses, loaded from TOML (:func:`load_scene`) or
+built in Python. Loading validates every key: unknown keys, wrong types and
+out-of-range values raise :class:`~gpu_shading.errors.SceneError` naming the file,
+the key path and the value, for example
+``scene.toml: lights[2].cutoff_deg = 95: must be in (0, 90]``.
 
 The lecture's light sources (6.2) are :class:`AmbientLight`, :class:`DirectionalLight`
 (a position ``(x, y, z, 0)``: the direction *towards* the light), :class:`PointLight`
 (``(x, y, z, 1)``) and :class:`SpotLight`; point and spot lights may carry the distance
 attenuation ``f_att = min(1, 1 / (c0 + c1 d + c2 d^2))`` (Foley et al., eq. 16.8).
-Materials (6.3) have per-channel ``k_a``, ``k_d``, ``k_s`` and a shininess ``n`` with the
-``phong`` or ``blinn`` specular term.
+Materials (6.3) have per-channel ``k_a``, ``k_d``, ``k_s`` and a shininess ``n`` with
+the ``phong`` or ``blinn`` specular term.
 """
 
 from __future__ import annotations
@@ -42,13 +43,36 @@ MESH_KINDS = PRIMITIVES + ("file", "triangles")
 MAX_SIZE = 16384
 
 
-# --------------------------------------------------------------------------- dataclasses
+def _vec3(value) -> tuple[float, float, float]:
+    """A scalar (grey) or a 3-sequence as a tuple of floats, so Python-built scenes
+    accept the same shorthand as scene files and stay hashable."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (float(value),) * 3
+    t = tuple(float(x) for x in value)
+    if len(t) != 3:
+        raise SceneError(f"{value!r}: must be one number or three")
+    return t
+
+
+class _Vectors:
+    """Mixin: coerce the fields named in ``_VEC3`` with :func:`_vec3`."""
+
+    _VEC3: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        for name in self._VEC3:
+            object.__setattr__(self, name, _vec3(getattr(self, name)))
+
+
+# ------------------------------------------------------------------------ dataclasses
 
 
 @dataclass(frozen=True)
-class Camera:
+class Camera(_Vectors):
     """Look-at camera. ``fov_deg`` is the vertical field of view (perspective);
     ``height`` the vertical extent of the view volume (orthographic)."""
+
+    _VEC3 = ("eye", "target", "up")
 
     eye: Vec3 = (0.0, 0.0, 4.0)
     target: Vec3 = (0.0, 0.0, 0.0)
@@ -61,14 +85,18 @@ class Camera:
 
 
 @dataclass(frozen=True)
-class AmbientLight:
+class AmbientLight(_Vectors):
+    _VEC3 = ("intensity",)
+
     intensity: Vec3 = (0.1, 0.1, 0.1)
     kind = "ambient"
 
 
 @dataclass(frozen=True)
-class DirectionalLight:
-    """``direction`` points from the surface towards the light (position ``(x,y,z,0)``)."""
+class DirectionalLight(_Vectors):
+    """``direction`` points from the surface to the light: position ``(x,y,z,0)``."""
+
+    _VEC3 = ("direction", "intensity")
 
     direction: Vec3 = (1.0, 1.0, 1.0)
     intensity: Vec3 = (1.0, 1.0, 1.0)
@@ -76,7 +104,9 @@ class DirectionalLight:
 
 
 @dataclass(frozen=True)
-class PointLight:
+class PointLight(_Vectors):
+    _VEC3 = ("position", "intensity", "attenuation")
+
     position: Vec3 = (0.0, 0.0, 5.0)
     intensity: Vec3 = (1.0, 1.0, 1.0)
     attenuation: Vec3 = (1.0, 0.0, 0.0)
@@ -84,9 +114,11 @@ class PointLight:
 
 
 @dataclass(frozen=True)
-class SpotLight:
-    """A point light restricted to a cone around ``direction`` (from the light outwards);
+class SpotLight(_Vectors):
+    """A point light restricted to a cone around ``direction`` (from the light out);
     inside the cone the intensity falls off as ``cos(angle) ** exponent``."""
+
+    _VEC3 = ("position", "direction", "intensity", "attenuation")
 
     position: Vec3 = (0.0, 0.0, 5.0)
     direction: Vec3 = (0.0, 0.0, -1.0)
@@ -107,15 +139,17 @@ LIGHT_TYPES: dict[str, type] = {
 
 
 @dataclass(frozen=True)
-class Material:
+class Material(_Vectors):
     """Phong material: per-channel reflection coefficients and shininess ``n``.
 
-    ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the mesh's vertex colours.
+    ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the vertex colours.
     """
 
-    ka: Vec3 = (1.0, 1.0, 1.0)
-    kd: Vec3 = (0.7, 0.7, 0.7)
-    ks: Vec3 = (0.3, 0.3, 0.3)
+    _VEC3 = ("ka", "kd", "ks")
+
+    ka: Vec3 = (0.2, 0.2, 0.2)
+    kd: Vec3 = (0.6, 0.6, 0.6)
+    ks: Vec3 = (0.2, 0.2, 0.2)
     shininess: float = 32.0
     model: str = "phong"
     vertex_colors: bool = False
@@ -165,7 +199,9 @@ class Shading:
 
 
 @dataclass(frozen=True)
-class Output:
+class Output(_Vectors):
+    _VEC3 = ("background",)
+
     width: int = 512
     height: int = 512
     background: Vec3 = (0.0, 0.0, 0.0)
@@ -616,7 +652,7 @@ def scene_from_dict(data: dict, source: str = "<dict>", base_dir: str = ".") -> 
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Load and validate a scene file (TOML). Errors name the file, key path and value."""
+    """Load and validate a scene file (TOML); errors name the file, key and value."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -4,8 +4,13 @@ into an offscreen float target, read back and gamma-mapped exactly as the oracle
 What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
 
 * **Gouraud**: lighting in the vertex stage, the clamped colour interpolated.
-* **Phong**: world position, normal and vertex colour interpolated; the fragment stage
-  renormalises the normal and lights the pixel.
+* **Phong**: normal and vertex colour interpolated; the fragment stage renormalises
+  the normal and lights the pixel at the world position. With perspective-correct
+  interpolation that position is *unprojected* from the pixel centre and the
+  fragment's depth (``world_at_fragment`` in ``pipeline.wgsl``) -- the same point as
+  the interpolated one in exact arithmetic, without the float32 cancellation that
+  interpolating corners 1e6 units away suffers; screen-space interpolation
+  interpolates it (that is the lecture's point), like the other attributes.
 * **Flat**: the face normal at the scene's flat sample point (centroid or first
   vertex). The draw is *de-indexed*: each face gets its own three vertices carrying the
   face's sample point, normal and colour (packed in float64 on the CPU, as the oracle
@@ -15,10 +20,18 @@ What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
   carry only one of their values; nor can a vertex stage see the other two corners to
   form the face normal or centroid. ``flat`` on top of de-indexing keeps the three
   identical values from being re-interpolated (which could round differently).
+* All positions are camera-relative on the GPU (``packing``'s ``origin`` = the eye),
+  so float32 stays precise near the viewer wherever the scene lies.
 
-``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``, ``screen``
--> ``@interpolate(linear)``, by composing ``pipeline_perspective.wgsl`` or
-``pipeline_screen.wgsl`` (whole files; WGSL fixes interpolation per struct member).
+``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
+(``pipeline_perspective.wgsl``); ``screen`` -> screen-space interpolation, composed
+from one of two whole files (WGSL fixes interpolation per struct member):
+``pipeline_screen.wgsl`` (default) passes ``a w`` and ``w`` perspective-interpolated and
+divides per fragment, which is exactly ``sum(b_i a_i)`` with screen-space barycentrics;
+``pipeline_screen_linear.wgsl`` uses ``@interpolate(linear)``, which lavapipe (Mesa
+22.3) turns into NaN on every triangle its guard-band clipper cuts (seen on the
+grazing-plane and lights demo scenes), so it is opt-in
+(``PipelineRenderer(screen_varyings="linear")``).
 
 Targets and readback:
 
@@ -37,15 +50,19 @@ Targets and readback:
 
 The 8-bit image: the float readback goes through :func:`gpu_shading.color.apply_lut`
 on the CPU -- the very function ``reference.render`` uses -- rather than a GPU pass, so
-quantisation and the LUT are identical by construction; it costs ~1 ms at 512x512.
+quantisation and the LUT are identical by construction (a float32 re-implementation
+could round differently at the quantiser's .5 boundaries); it costs ~6 ms of a ~35 ms
+512x512 frame on 2 lavapipe cores.
 Readback rows are padded to 256 bytes for any width (``gpu.readback``).
 
 Known differences from the oracle's raster rules: lavapipe snaps to its own sub-pixel
-grid and applies its own fill rule, and clips only at the near/far planes (no guard
-band), so coverage may differ at pixel centres within ~1/256 px of an edge
+grid, applies its own fill rule and clips at its own guard band, so coverage may
+differ at pixel centres within ~1/256 px of an edge
 (``compare.edge_proximity_mask`` finds them). With screen-space interpolation, a
-triangle clipped by the near plane gets new vertices whose attributes the driver
-interpolates in clip space, not the oracle's way; the demo scenes do not cross it.
+triangle crossing the *near* plane has no screen-space projection of its hidden
+corner: the oracle interpolates linearly between the clipped polygon's vertices, the
+homogeneous varyings extend the original triangle's plane; the two then differ (the
+demo scenes do not cross the near plane).
 """
 
 from __future__ import annotations
@@ -71,19 +88,26 @@ DEPTH_FORMAT = "depth32float"
 #: Cleared triangle id: no triangle.
 NO_TRIANGLE = 0xFFFFFFFF
 
+#: Varyings file per (interpolation, screen_varyings choice).
 _VARYINGS = {
     "perspective": "pipeline_perspective.wgsl",
     "screen": "pipeline_screen.wgsl",
+    "screen-linear": "pipeline_screen_linear.wgsl",
 }
+SCREEN_VARYINGS = ("homogeneous", "linear")
 
 
-def shader_files(interpolation: str, triangle_id: bool) -> tuple[str, ...]:
-    """The WGSL files composed into one module (the enable directive goes first)."""
-    varyings = _VARYINGS[interpolation]
+def shader_files(varyings: str, triangle_id: bool) -> tuple[str, ...]:
+    """The WGSL files composed into one module (the enable directive goes first).
+
+    ``varyings``: a key of ``_VARYINGS``: ``perspective``, ``screen`` (screen-space
+    from perspective interpolation of a w and w) or ``screen-linear``
+    (``@interpolate(linear)``).
+    """
     if triangle_id:
-        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "camera.wgsl", varyings,
-                "pipeline.wgsl")  # fmt: skip
-    return ("lighting.wgsl", "camera.wgsl", varyings, "pipeline.wgsl",
+        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "camera.wgsl",
+                _VARYINGS[varyings], "pipeline.wgsl")  # fmt: skip
+    return ("lighting.wgsl", "camera.wgsl", _VARYINGS[varyings], "pipeline.wgsl",
             "pipeline_fragment.wgsl")  # fmt: skip
 
 
@@ -93,10 +117,22 @@ class PipelineRenderer:
     GPU (``allocations`` counts every buffer and texture this renderer created).
 
     Pipelines are cached on what changes the shader or the pipeline state:
-    ``(mode, interpolation, cull_backfaces, triangle_id)``.
+    ``(mode, varyings file, cull_backfaces, triangle_id)``.
+
+    ``screen_varyings`` picks how ``interpolation = "screen"`` is done:
+    ``"homogeneous"`` (default: perspective interpolation of ``a w`` and ``w``, then a
+    division, exact screen-space interpolation on every driver) or ``"linear"``
+    (WGSL's ``@interpolate(linear)``, which lavapipe gets wrong -- NaN -- on
+    triangles its guard-band clipper cuts; see ``wgsl/pipeline_screen.wgsl``).
     """
 
-    def __init__(self, gpu: Gpu | None = None):
+    def __init__(self, gpu: Gpu | None = None, screen_varyings: str = "homogeneous"):
+        if screen_varyings not in SCREEN_VARYINGS:
+            raise ValueError(
+                f"screen_varyings = {screen_varyings!r}: must be one of "
+                f"{', '.join(SCREEN_VARYINGS)}"
+            )
+        self.screen_varyings = screen_varyings
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
         self.triangle_id = self.gpu.has("primitive-index")
@@ -108,6 +144,7 @@ class PipelineRenderer:
         self._bind_group = None
         self._bind_key = None
         self._geometry_key = None
+        self._geometry_key_ref = None  # the DrawData the key was made for
         self._geometry_count = 0
         self._draw_cache = None  # (key, DrawData) of the last scene prepared here
         self._bind_layout = self.device.create_bind_group_layout(
@@ -181,17 +218,21 @@ class PipelineRenderer:
 
     def _pipeline(self, mode: str, interpolation: str, cull: bool):
         if mode == "flat":
-            interpolation = "perspective"  # flat varyings do not interpolate
-        key = (mode, interpolation, cull, self.triangle_id)
+            varyings = "perspective"  # flat varyings are the same in every file
+        elif interpolation == "screen" and self.screen_varyings == "linear":
+            varyings = "screen-linear"
+        else:
+            varyings = interpolation
+        key = (mode, varyings, cull, self.triangle_id)
         pipe = self._pipelines.get(key)
         if pipe is not None:
             return pipe
-        mkey = (interpolation, self.triangle_id)
+        mkey = (varyings, self.triangle_id)
         module = self._modules.get(mkey)
         if module is None:
             module = self.device.create_shader_module(
-                label=f"pipeline-{interpolation}",
-                code=compose(*shader_files(interpolation, self.triangle_id)),
+                label=f"pipeline-{varyings}",
+                code=compose(*shader_files(varyings, self.triangle_id)),
             )
             self._modules[mkey] = module
         dtype = packing.FLAT_VERTEX_DTYPE if mode == "flat" else packing.VERTEX_DTYPE
@@ -199,7 +240,7 @@ class PipelineRenderer:
         if self.triangle_id:
             targets.append({"format": ID_FORMAT})
         pipe = self.device.create_render_pipeline(
-            label=f"pipeline-{mode}-{interpolation}",
+            label=f"pipeline-{mode}-{varyings}",
             layout=self._layout,
             vertex={
                 "module": module,
@@ -235,20 +276,20 @@ class PipelineRenderer:
             self._draw_cache = (key, prepare(scene))
         return self._draw_cache[1]
 
-    def _upload_geometry(self, draw: DrawData, mode: str, flat_sample: str):
-        """Vertex (and index) buffers; re-packed only when the geometry changes."""
+    def _upload_geometry(self, draw: DrawData, mode: str, flat_sample: str, origin):
+        """Vertex (and index) buffers; re-packed only when the geometry (or the
+        camera-relative origin) changes."""
         flat = mode == "flat"
-        key = (id(draw), flat, flat_sample if flat else None)
+        key = (id(draw), flat, flat_sample if flat else None, tuple(origin))
         V = wgpu.BufferUsage.VERTEX
         if self._geometry_key == key and self._geometry_key_ref is draw:
             return
         if flat:
-            self._upload(
-                "flat_vertices", packing.pack_flat_vertices(draw, flat_sample), V
-            )
+            flat_vertices = packing.pack_flat_vertices(draw, flat_sample, origin)
+            self._upload("flat_vertices", flat_vertices, V)
             self._geometry_count = 3 * draw.n_faces
         else:
-            self._upload("vertices", packing.pack_vertices(draw), V)
+            self._upload("vertices", packing.pack_vertices(draw, origin), V)
             self._upload("indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX)
             self._geometry_count = 3 * draw.n_faces
         self._geometry_key, self._geometry_key_ref = key, draw
@@ -284,10 +325,12 @@ class PipelineRenderer:
         W, H = scene.output.width, scene.output.height
         mode = scene.shading.mode
         U, S = wgpu.BufferUsage.UNIFORM, wgpu.BufferUsage.STORAGE
-        frame = self._upload("frame", packing.pack_frame(scene), U)
-        lights = self._upload("lights", packing.pack_lights(scene.lights), S)
+        # Camera-relative coordinates keep float32 precise near the viewer.
+        origin = np.asarray(scene.camera.eye, np.float64)
+        frame = self._upload("frame", packing.pack_frame(scene, origin), U)
+        lights = self._upload("lights", packing.pack_lights(scene.lights, origin), S)
         mats = self._upload("materials", packing.pack_materials(draw.materials), S)
-        self._upload_geometry(draw, mode, scene.shading.flat_sample)
+        self._upload_geometry(draw, mode, scene.shading.flat_sample, origin)
         bind_key = (id(frame), id(lights), id(mats))
         if self._bind_key != bind_key:
             self._bind_group = self.device.create_bind_group(
@@ -387,8 +430,9 @@ class PipelineRenderer:
                 coverage=coverage,
                 depth=depth,
                 triangle_id=tri,
-                # The pipeline has no barycentrics to give (no such builtin in WGSL).
-                bary=np.full((H, W, 3), np.nan),
+                # No barycentrics to give (no such builtin in WGSL): None, as the
+                # hard-case tests expect of a backend without them.
+                bary=None,
             )
         t4 = time.perf_counter()
         return RenderResult(
@@ -433,7 +477,7 @@ def render(
     when None); ``renderer``: a :class:`PipelineRenderer` (the device's default one
     when None); ``gbuffer``: read back coverage, depth and triangle id as well.
     Returns linear float32 ``[H, W, 3]``, the 8-bit image and the G-buffer
-    (``bary`` is NaN: the pipeline has no barycentrics to report).
+    (``bary`` is None: the pipeline has no barycentrics to report).
     """
     renderer = renderer or default_renderer()
     return renderer.render(scene, draw, gbuffer=gbuffer)
