@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from tolerances import TOLERANCES
 
 from gpu_shading import reference
 from gpu_shading.mesh import prepare
 from gpu_shading.reference import SUBPIXEL, ScreenTriangles
 from gpu_shading.scene import load_scene
-from tests.tolerances import TOLERANCES
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 compute = pytest.importorskip("gpu_shading.backends.compute")
@@ -78,11 +78,62 @@ def mismatch_message(ref_t, got_t, tris) -> str:
 # --------------------------------------------------------------------- demo scenes
 
 
+def assert_same_or_depth_tie(tris, ref_t, got_t) -> int:
+    """Coverage identical; a pixel may go to a different triangle only where the
+    oracle's float64 depths of the two differ by less than float32 interpolation can
+    resolve (TOLERANCES["compute_depth_tie_abs"]). ``ref_t``, ``got_t``: int [H, W]
+    indices into ``tris``. Returns the number of such ties."""
+    assert np.array_equal(got_t >= 0, ref_t >= 0), "coverage differs"
+    ties = np.argwhere(got_t != ref_t)
+    for j, i in ties:
+        gap = _oracle_depth(tris, got_t[j, i], i, j) - _oracle_depth(
+            tris, ref_t[j, i], i, j
+        )
+        assert 0 <= gap <= TOLERANCES["compute_depth_tie_abs"], (
+            f"pixel (x={i}, y={j}): GPU triangle {got_t[j, i]} is {gap:.3g} behind "
+            f"the oracle's {ref_t[j, i]}"
+        )
+    return len(ties)
+
+
+def covering_index(tris, face: int, i: int, j: int) -> int:
+    """The index of the triangle of ``face`` in ``tris`` that covers pixel (i, j)
+    by the oracle's rules (integer edge functions, top-left rule), or -1."""
+    px, py = i * SUBPIXEL + SUBPIXEL // 2, j * SUBPIXEL + SUBPIXEL // 2
+    for k in np.nonzero(tris.face == face)[0]:
+        X, Y = tris.X[k], tris.Y[k]
+        ok = True
+        for a, b in ((1, 2), (2, 0), (0, 1)):
+            dx, dy = X[b] - X[a], Y[b] - Y[a]
+            E = dx * (py - Y[a]) - dy * (px - X[a])
+            top_left = (dy == 0 and dx > 0) or dy < 0
+            ok &= E > 0 or (E == 0 and top_left)
+        if ok:
+            return int(k)
+    return -1
+
+
+def assert_faces_same_or_depth_tie(tris, ref_t, got_face) -> int:
+    """:func:`assert_same_or_depth_tie` for a GPU result given as face ids (a
+    G-buffer's triangle_id): each differing pixel is mapped to the face's triangle
+    that covers it."""
+    ref_face = np.where(ref_t >= 0, tris.face[np.maximum(ref_t, 0)], -1)
+    got_t = ref_t.copy()
+    for j, i in np.argwhere(got_face != ref_face):
+        got_t[j, i] = (
+            covering_index(tris, got_face[j, i], i, j) if got_face[j, i] >= 0 else -1
+        )
+    return assert_same_or_depth_tie(tris, ref_t, got_t)
+
+
 @pytest.mark.parametrize(
     "opts", [{"vis": "atomic64"}, {"vis": "two-pass"}, {"wide": "i32"}], ids=str
 )
 @pytest.mark.parametrize("path", DEMOS, ids=[p.stem for p in DEMOS])
 def test_demo_scene_coverage_identical(raster, path, opts):
+    """The oracle's snapped triangles through the GPU raster stage: coverage pixel
+    for pixel, triangle ids too except at float32 depth ties (two faces meeting at a
+    fold, e.g. a cylinder's cap and far wall; none in most scenes)."""
     scene = load_scene(path)
     W_, H_ = scene.output.width, scene.output.height
     for cull in (False, True):
@@ -91,9 +142,8 @@ def test_demo_scene_coverage_identical(raster, path, opts):
         ref_t, _, _ = reference.rasterize(tris, W_, H_)
         got = raster(W_, H_, **opts).rasterize(tris)
         assert (ref_t >= 0).sum() > 1000, "the scene should cover something"
-        assert np.array_equal(got.tri_index, ref_t), mismatch_message(
-            ref_t, got.tri_index, tris
-        )
+        ties = assert_same_or_depth_tie(tris, ref_t, got.tri_index)
+        assert ties <= 1e-4 * (ref_t >= 0).sum()
 
 
 # --------------------------------------------------------------------- soups
@@ -156,12 +206,9 @@ def test_soup_sloped_depth(raster, soup, data):
         data.draw(st.lists(st.floats(0.0, 1.0), min_size=3 * T, max_size=3 * T))
     )
     tris = screen_tris(X, Y, z.reshape(T, 3))
-    ref_t, ref_z, _ = reference.rasterize(tris, W, H)
+    ref_t, _, _ = reference.rasterize(tris, W, H)
     got = raster(W, H).rasterize(tris)
-    assert np.array_equal(got.tri_index >= 0, ref_t >= 0)
-    for j, i in np.argwhere(got.tri_index != ref_t):
-        z_got = _oracle_depth(tris, got.tri_index[j, i], i, j)
-        assert abs(z_got - ref_z[j, i]) <= TOLERANCES["compute_depth_tie_abs"], (j, i)
+    assert_same_or_depth_tie(tris, ref_t, got.tri_index)
     # Both paths interpolate depth with the same arithmetic: identical results.
     tiles = raster(W, H, **PATHS["tiles"]).rasterize(tris)
     assert np.array_equal(tiles.tri_index, got.tri_index)

@@ -1,6 +1,6 @@
 // Provides the geometry passes of the compute rasterizer (gpu_shading/backends/
 // compute.py), in dispatch order:
-//   transform       clip = clip_from_world (P, 1) per vertex          (raster rule 1)
+//   transform       clip = clip_from_gpu (P, 1) per vertex            (raster rule 1)
 //   setup           per face: cull; snap, orient (rules 2-6) and classify small /
 //                   large the faces inside every plane; list the others for clip
 //   args_clip, clip per listed face: Sutherland-Hodgman, fan, snap, orient, classify
@@ -23,7 +23,9 @@
 // provide vis_write).
 
 struct Params {
-    clip_from_world: mat4x4<f32>,
+    // gpu_shading.camera.clip_from_world @ translate(eye): positions arrive relative
+    // to the eye (camera-relative, see compute.py).
+    clip_from_gpu: mat4x4<f32>,
     r: Raster,
 }
 
@@ -78,7 +80,7 @@ fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= P.r.n_vertices) {
         return;
     }
-    clip_pos[v] = P.clip_from_world * vec4<f32>(positions[v].xyz, 1.0);
+    clip_pos[v] = P.clip_from_gpu * vec4<f32>(positions[v].xyz, 1.0);
 }
 
 // --------------------------------------------------------------------- setup

@@ -25,6 +25,7 @@ struct Shade {
 @group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
 @group(0) @binding(5) var<storage, read> slot0: array<u32>;
 @group(0) @binding(6) var<storage, read> faces: array<u32>;
+// Positions, lights and Frame.eye are relative to the eye (camera-relative).
 @group(0) @binding(7) var<storage, read> positions: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
@@ -104,13 +105,20 @@ fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
     vertex_color[v] = vec4<f32>(c, 1.0);
 }
 
-// Barycentrics of pixel (x, y) in the original face of the triangle in `slot`
-// (reference.gbuffer): screen-space b = E / area, optionally perspective-corrected
-// with the clip w of the screen triangle's vertices, then mapped through the clipped
-// triangle's vertex barycentrics (or the vertex permutation of an unclipped one).
-fn face_bary(slot: u32, x: i32, y: i32) -> vec3<f32> {
+// Pixel (x, y) seen on the triangle in `slot`: the barycentrics in its original face
+// (reference.gbuffer: screen-space b = E / area, optionally perspective-corrected with
+// the clip w of the screen triangle's vertices, then mapped through the clipped
+// triangle's vertex barycentrics or the vertex permutation of an unclipped one) and
+// the screen-space depth z_ndc.
+struct PixelHit {
+    B: vec3<f32>,
+    z: f32,
+}
+
+fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
     let t = tris[slot];
     let E = edge_at(t, tri_edges(t), pixel_centre(x), pixel_centre(y));
+    let z = screen_depth(t, E);
     var b = screen_bary(t, E);
     if (PERSPECTIVE) {
         let q = b / t.w;
@@ -118,12 +126,28 @@ fn face_bary(slot: u32, x: i32, y: i32) -> vec3<f32> {
     }
     if (slot >= S.n_faces) {
         let cb = clip_bary[slot - S.n_faces];
-        return b.x * cb.b0.xyz + b.y * cb.b1.xyz + b.z * cb.b2.xyz;
+        return PixelHit(b.x * cb.b0.xyz + b.y * cb.b1.xyz + b.z * cb.b2.xyz, z);
     }
     if ((t.flags & FLAG_FLIPPED) != 0u) {
-        return b.xzy;
+        return PixelHit(b.xzy, z);
     }
-    return b;
+    return PixelHit(b, z);
+}
+
+// The surface point seen at pixel (x, y) with depth z_ndc: the pixel centre's ray
+// unprojected with the float64-inverted camera matrix (Frame.gpu_from_clip), as
+// pipeline.wgsl's world_at_fragment does. Perspective-correct interpolation of the
+// corners gives the same point in exact arithmetic, but cancels in float32 when the
+// corners lie far away (a triangle 1e6 units across seen from 3 units).
+fn surface_point(x: i32, y: i32, z_ndc: f32) -> vec3<f32> {
+    let ndc = vec4<f32>(
+        2.0 * (f32(x) + 0.5) / f32(S.width) - 1.0,
+        1.0 - 2.0 * (f32(y) + 0.5) / f32(S.height),
+        z_ndc,
+        1.0,
+    );
+    let p = frame.gpu_from_clip * ndc;
+    return p.xyz / p.w;
 }
 
 fn interp(B: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
@@ -152,7 +176,10 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
         let key = ~v.x;
         let face = key >> FAN_BITS;
         let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
-        B = face_bary(slot, i32(pix % S.width), i32(pix / S.width));
+        let x = i32(pix % S.width);
+        let y = i32(pix / S.width);
+        let h = pixel_hit(slot, x, y);
+        B = h.B;
         let i0 = faces[3u * face];
         let i1 = faces[3u * face + 1u];
         let i2 = faces[3u * face + 2u];
@@ -170,8 +197,13 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
             c = interp(B, vertex_color[i0].xyz, vertex_color[i1].xyz,
                        vertex_color[i2].xyz);
         } else {
-            // Phong: position, normal (renormalised) and colour interpolated.
-            let P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
+            // Phong: position, normal (renormalised) and colour interpolated; the
+            // perspective-correct position of a perspective camera as the unprojected
+            // pixel centre (an orthographic camera interpolates exactly on screen).
+            var P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
+            if (PERSPECTIVE && frame.orthographic == 0u) {
+                P = surface_point(x, y, h.z);
+            }
             let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
                                           normals[i2].xyz));
             let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);

@@ -44,7 +44,7 @@ import numpy as np
 import wgpu
 
 from .. import camera, color, lighting
-from ..errors import DeviceError
+from ..errors import DeviceError, SceneError
 from ..gpu import packing
 from ..gpu.device import Gpu, get_gpu
 from ..gpu.shaders import compose
@@ -79,12 +79,12 @@ DISPATCH_X = 32768
 C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
 N_COUNTERS = 8
 
-#: ``struct Params`` (compute_raster.wgsl) = clip_from_world + ``struct Raster``
+#: ``struct Params`` (compute_raster.wgsl) = clip_from_gpu + ``struct Raster``
 #: (compute_common.wgsl); 128 bytes.
 RASTER_PARAMS_DTYPE = np.dtype(
     {
         "names": [
-            "clip_from_world",
+            "clip_from_gpu",
             "width",
             "height",
             "n_faces",
@@ -221,6 +221,26 @@ _RASTER_BINDINGS = {
     13: "rw",
     14: "rw",
 }
+
+
+def check_size(gpu: Gpu, scene: Scene) -> None:
+    """Raise SceneError naming ``output.size`` when the device cannot hold it (like
+    the pipeline backend: its max-texture-dimension-2d, and here the visibility
+    buffer's storage binding)."""
+    W, H = scene.output.width, scene.output.height
+    limit = int(gpu.limits.get("max-texture-dimension-2d", 8192))
+    if W > limit or H > limit:
+        raise SceneError(
+            f"{scene.source}: output.size = [{W}, {H}]: exceeds this device's "
+            f"max-texture-dimension-2d ({limit})"
+        )
+    binding = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+    if 8 * W * H > binding:
+        raise SceneError(
+            f"{scene.source}: output.size = [{W}, {H}]: the visibility buffer needs "
+            f"{8 * W * H} bytes, more than this device's "
+            f"max-storage-buffer-binding-size ({binding})"
+        )
 
 
 def _check_device(
@@ -471,9 +491,11 @@ class _RasterStage:
             )
             self.generation += 1
 
-    def write_params(self, clip_from_world: np.ndarray, cull_backfaces: bool) -> None:
+    def write_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> None:
+        """Upload the parameters; ``clip_from_gpu`` float64 [4, 4] maps the uploaded
+        positions to clip space."""
         h = self.params_host
-        h["clip_from_world"][0] = np.asarray(clip_from_world, np.float64).T
+        h["clip_from_gpu"][0] = np.asarray(clip_from_gpu, np.float64).T
         h["width"], h["height"] = self.width, self.height
         h["n_faces"], h["n_vertices"] = self.n_faces, self.n_vertices
         h["clip_capacity"] = 0 if self.raster_only else self.clip_capacity
@@ -573,12 +595,12 @@ class _RasterStage:
                 self.query_buf, 0, self.query_staging, 0, 8 * n
             )
 
-    def sync_params(self, clip_from_world: np.ndarray, cull_backfaces: bool) -> bool:
+    def sync_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> bool:
         """Write the parameters if the buffers changed since they were last written
         (capacities are parameters); True if the bind groups changed too."""
         if self._params_generation == self.generation:
             return False
-        self.write_params(clip_from_world, cull_backfaces)
+        self.write_params(clip_from_gpu, cull_backfaces)
         self._params_generation = self.generation
         return True
 
@@ -795,16 +817,24 @@ class ComputeRenderer:
         self.gpu = gpu or get_gpu()
         self.device = d = self.gpu.device
         self.scene = scene
+        check_size(self.gpu, scene)
         self.draw = draw = draw if draw is not None else prepare(scene)
         self.res = res = _Resources(d)
         W, H = self.width, self.height = scene.output.width, scene.output.height
         self.stage = _RasterStage(
             self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows, small, wide
         )
-        self.stage.set_mesh(draw.positions, draw.faces)
+        # Camera-relative coordinates on the GPU (gpu_from_world = translate(-eye), in
+        # float64 before the cast, as packing does for both backends): float32 stays
+        # precise near the viewer however far from the world origin the scene lies.
+        origin = np.asarray(scene.camera.eye, np.float64)
+        self.stage.set_mesh(draw.positions - origin, draw.faces)
+        world_from_gpu = np.eye(4)
+        world_from_gpu[:3, 3] = origin
+        self.clip_from_gpu = camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
         n, m = len(draw.positions), draw.n_faces
         S = _STORAGE
-        self.frame = res.buffer_with(packing.pack_frame(scene), _U.UNIFORM)
+        self.frame = res.buffer_with(packing.pack_frame(scene, origin), _U.UNIFORM)
         sp = np.zeros(1, SHADE_PARAMS_DTYPE)
         sp["width"], sp["height"], sp["n_faces"], sp["n_vertices"] = W, H, m, n
         sp["background"] = np.clip(scene.output.background, 0.0, 1.0)
@@ -820,7 +850,7 @@ class ComputeRenderer:
                 np.asarray(draw.face_material, np.uint32), S, "face_material"
             ),
             13: res.buffer_with(packing.pack_materials(draw.materials), S),
-            14: res.buffer_with(packing.pack_lights(_by_kind(scene.lights)), S),
+            14: res.buffer_with(packing.pack_lights(_by_kind(scene.lights), origin), S),
             15: res.buffer(16 * max(n, 1), S, "vertex_color"),
             16: res.buffer_with(
                 color.gamma_lut(scene.output.gamma).astype(np.uint32), S, "lut"
@@ -840,7 +870,6 @@ class ComputeRenderer:
             constants[f"N_{kind.upper()}"] = n_kind
         prog = _shade_programs(d, self.stage.wide, tuple(sorted(constants.items())))
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
-        self.clip_from_world = camera.clip_from_world(scene.camera, W, H)
         self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
         self._shade_groups: dict = {}
 
@@ -854,7 +883,7 @@ class ComputeRenderer:
         """The shading bind group (with or without the extra outputs), made once per
         buffer generation of the raster stage."""
         st = self.stage
-        if st.sync_params(self.clip_from_world, self.scene.shading.cull_backfaces):
+        if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
             self._shade_groups = {}
         if extras not in self._shade_groups:
             buffers = {
