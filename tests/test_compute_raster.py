@@ -164,8 +164,14 @@ _coord_y = st.one_of(
 _vertex = st.tuples(_coord_x, _coord_y)
 _soup = st.lists(st.tuples(_vertex, _vertex, _vertex), min_size=1, max_size=14)
 
+def _examples(n: int) -> int:
+    """At least ``n`` examples (each costs a few ms), more under a profile that asks
+    for more (conftest.py: HYPOTHESIS_PROFILE=thorough)."""
+    return max(n, settings.default.max_examples)
+
+
 SOUP_SETTINGS = settings(
-    max_examples=200,
+    max_examples=_examples(200),
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
@@ -227,7 +233,7 @@ def _oracle_depth(tris, t, i, j) -> float:
     return float(np.dot(np.array(E, np.float64) / area, tris.z[t]))
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=_examples(80), deadline=None)
 @given(soup=_soup, data=st.data())
 def test_exact_ties_go_to_lowest_face(raster, soup, data):
     """All triangles at one constant depth: every tie is exact on the GPU, and each
@@ -253,7 +259,7 @@ def _fields(tris):
     return (tris.X, tris.Y, tris.z, tris.w, tris.face, tris.bary)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=_examples(60), deadline=None)
 @given(soup=_soup, data=st.data())
 def test_visibility_paths_identical(raster, soup, data):
     """The 32-bit two-pass scheme gives exactly the 64-bit atomic's result."""
