@@ -164,6 +164,7 @@ _coord_y = st.one_of(
 _vertex = st.tuples(_coord_x, _coord_y)
 _soup = st.lists(st.tuples(_vertex, _vertex, _vertex), min_size=1, max_size=14)
 
+
 def _examples(n: int) -> int:
     """At least ``n`` examples (each costs a few ms), more under a profile that asks
     for more (conftest.py: HYPOTHESIS_PROFILE=thorough)."""
