@@ -1,0 +1,1033 @@
+"""The compute backend: rasterization entirely in compute passes (`--backend compute`).
+
+Passes per frame (WGSL in ``wgsl/compute_*.wgsl``)::
+
+    transform      clip-space vertices (float32)
+    setup          per face: cull faces outside one plane; snap, orient and classify
+                   the faces inside every plane, and rasterize the small ones at once
+                   (one invocation, a loop over the pixel box); list the others
+    clip           per listed face: Sutherland-Hodgman against near/far/guard band,
+                   fan from vertex 0, then as setup
+    bin_large      one workgroup per large triangle: the 16 x 16 tiles it touches
+    raster_tiles   one workgroup per (triangle, tile), TILE_ROWS pixels per invocation
+    light_vertices Gouraud only: the illumination model at every vertex
+    shade          per pixel from the visibility buffer: barycentrics recomputed from
+                   the snapped vertices, flat / Gouraud / Phong, quantize + gamma LUT
+                   into a packed RGBA8 buffer (read back without row padding)
+
+(plus three one-invocation passes writing indirect dispatch sizes). llvmpipe runs
+both sides of every branch for a whole SIMD group, taken or not, so rare work (the
+clipping) has its own pass over a compact list, and the light loop is specialised
+per scene by override constants.
+
+The raster rules are those of :mod:`gpu_shading.reference` (its module docstring), the
+float64 oracle; given the same snapped vertices the coverage and triangle ids are
+identical to :func:`gpu_shading.reference.rasterize`.
+
+Visibility: a 64-bit ``atomicMax`` on ``~depth << 32 | ~key`` (``key = face << 3 |
+fan index``) per covered pixel where the adapter has ``shader-int64-atomic-min-max``,
+otherwise a 32-bit two-pass scheme (nearest depth, then the lowest key at that depth);
+either way ties go to the lowest triangle, so every run gives the same image.
+
+llvmpipe (lavapipe) silently ends an invocation after 65,535 loop iterations in total;
+no pass here loops that long (see compute_raster.wgsl), so even a full-screen triangle
+at 16384 x 16384 is rasterized completely.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import wgpu
+
+from .. import camera, color, lighting
+from ..errors import DeviceError, SceneError
+from ..gpu import packing
+from ..gpu.device import Gpu, get_gpu
+from ..gpu.shaders import compose
+from ..mesh import DrawData, prepare
+from ..reference import GUARD_PX, GBuffer, RenderResult, ScreenTriangles
+from ..scene import Scene
+
+#: Visibility-buffer schemes: ``auto`` picks ``atomic64`` where the adapter offers
+#: ``shader-int64-atomic-min-max``, else ``two-pass``.
+VIS_MODES = ("auto", "atomic64", "two-pass")
+#: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
+#: SMALL_SIDE, is rasterized by one invocation (a loop over its box, stepping the edge
+#: functions); larger ones go through 16 x 16 tiles. Measured on lavapipe (icospheres
+#: of 3-7 subdivisions at 512-1024 px, frame time): per triangle, the tile path costs
+#: a workgroup in bin_large plus one per tile, so one invocation wins up to thousands
+#: of pixels -- 64 px / 16 side: 134 ms, 1024 / 32: 44 ms, 2048 / 64: 43 ms at 6
+#: subdivisions, 1024 px; 2048 / 64 was best or level everywhere. Tiles still take
+#: every triangle longer than 64 px in x or y, so no invocation loops over more than
+#: 2048 pixels (llvmpipe's limit is 65,535 loop iterations).
+SMALL_MAX = 2048
+SMALL_SIDE = 64
+TILE = 16
+#: Pixels per invocation (a column of the tile) in raster_tiles on a CPU adapter: 16
+#: gave the lowest CPU time per frame on lavapipe (4: +40 %, 8: +15 %, measured on the
+#: bench's quad scene), because llvmpipe repeats a workgroup's per-item set-up for
+#: each SIMD group of 8 invocations. Hardware adapters use one pixel per invocation.
+TILE_ROWS_SOFTWARE = 16
+FAN_BITS = 3
+WG = 64
+DISPATCH_X = 32768
+# Counter words (mirror C_* in compute_common.wgsl).
+C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
+N_COUNTERS = 8
+
+#: ``struct Params`` (compute_raster.wgsl) = clip_from_gpu + ``struct Raster``
+#: (compute_common.wgsl); 128 bytes.
+RASTER_PARAMS_DTYPE = np.dtype(
+    {
+        "names": [
+            "clip_from_gpu",
+            "width",
+            "height",
+            "n_faces",
+            "n_vertices",
+            "clip_capacity",
+            "item_capacity",
+            "large_capacity",
+            "cull_backfaces",
+            "guard",
+            "small_max",
+            "small_side",
+            "n_slots",
+            "raster_only",
+        ],
+        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 4,
+        "offsets": [0, 64, 68, 72, 76, 80, 84, 88, 92, 96, 104, 108, 112, 116],
+        "itemsize": 128,
+    }
+)
+
+#: ``struct ScreenTri`` (compute_common.wgsl), 64 bytes.
+SCREEN_TRI_DTYPE = np.dtype(
+    {
+        "names": ["X", "flags", "Y", "key", "z", "inv_area", "w"],
+        "formats": ["3<i4", "<u4", "3<i4", "<u4", "3<f4", "<f4", "3<f4"],
+        "offsets": [0, 12, 16, 28, 32, 44, 48],
+        "itemsize": 64,
+    }
+)
+
+#: ``struct ClipBary`` (compute_common.wgsl), 48 bytes.
+CLIP_BARY_DTYPE = np.dtype({"names": ["b"], "formats": ["(3,4)<f4"], "itemsize": 48})
+
+_MODULE_RASTER = ("compute_common.wgsl", "{wide}", "{vis}", "compute_raster.wgsl")
+_VIS_FILE = {"atomic64": "compute_vis64.wgsl", "two-pass": "compute_vis32.wgsl"}
+#: Exact wide integers for the edge functions: ``auto`` picks ``i64`` where the
+#: adapter has ``shader-int64``, else ``i32`` (pairs of i32; identical results).
+WIDE_MODES = ("auto", "i64", "i32")
+_WIDE_FILE = {"i64": "compute_wide64.wgsl", "i32": "compute_wide32.wgsl"}
+_U = wgpu.BufferUsage
+_STORAGE = _U.STORAGE | _U.COPY_DST | _U.COPY_SRC
+
+
+def _dispatch_2d(n: int) -> tuple[int, int, int]:
+    """Workgroup counts (x, y, 1) for n workgroups; shaders index ``x + y * nx``."""
+    if n <= 0:
+        return (0, 1, 1)
+    return (min(n, DISPATCH_X), -(-n // DISPATCH_X), 1)
+
+
+def _ceil_pow2(n: int) -> int:
+    return 1 << max(0, int(n - 1).bit_length())
+
+
+@dataclass(frozen=True)
+class RasterOutput:
+    """What the raster stage alone produces for given snapped triangles.
+
+    tri_index: int64 [H, W] index into the given :class:`ScreenTriangles` (-1 empty);
+    depth: float64 [H, W] z_ndc as the GPU interpolated it (float32 values; inf empty);
+    hits: uint32 [H, W] covering triangles per pixel (only with ``count_hits``).
+    """
+
+    tri_index: np.ndarray
+    depth: np.ndarray
+    hits: np.ndarray | None
+
+
+class _Resources:
+    """Creates and counts a renderer's buffers and bind groups, so tests can check that
+    a second frame of the same scene allocates nothing."""
+
+    def __init__(self, device):
+        self.device = device
+        self.created = {"buffers": 0, "bind_groups": 0}
+
+    def buffer(self, size: int, usage, label: str = "") -> wgpu.GPUBuffer:
+        self.created["buffers"] += 1
+        # Storage bindings must be non-empty and a multiple of 4 bytes.
+        size = max(16, -(-int(size) // 16) * 16)
+        return self.device.create_buffer(label=label, size=size, usage=usage)
+
+    def buffer_with(self, data: np.ndarray, usage, label: str = "") -> wgpu.GPUBuffer:
+        raw = np.ascontiguousarray(data).tobytes()
+        buf = self.buffer(len(raw), usage | _U.COPY_DST, label)
+        if raw:
+            self.device.queue.write_buffer(buf, 0, raw)
+        return buf
+
+    def bind_group(self, layout, buffers: dict) -> wgpu.GPUBindGroup:
+        self.created["bind_groups"] += 1
+        return self.device.create_bind_group(
+            layout=layout,
+            entries=[
+                {"binding": b, "resource": {"buffer": buf}}
+                for b, buf in sorted(buffers.items())
+            ],
+        )
+
+
+def _layout(device, kinds: dict[int, str]):
+    """A bind group layout from {binding: 'uniform' | 'read' | 'rw'} (compute only)."""
+    t = {
+        "uniform": wgpu.BufferBindingType.uniform,
+        "read": wgpu.BufferBindingType.read_only_storage,
+        "rw": wgpu.BufferBindingType.storage,
+    }
+    return device.create_bind_group_layout(
+        entries=[
+            {
+                "binding": b,
+                "visibility": wgpu.ShaderStage.COMPUTE,
+                "buffer": {"type": t[k]},
+            }
+            for b, k in sorted(kinds.items())
+        ]
+    )
+
+
+#: Bindings of compute_raster.wgsl, group 0.
+_RASTER_BINDINGS = {
+    0: "uniform",
+    2: "read",
+    3: "read",
+    4: "rw",
+    5: "rw",
+    6: "rw",
+    7: "rw",
+    8: "rw",
+    9: "rw",
+    10: "rw",
+    11: "rw",
+    12: "rw",
+    13: "rw",
+    14: "rw",
+}
+
+
+def check_size(gpu: Gpu, scene: Scene) -> None:
+    """Raise SceneError naming ``output.size`` when the device cannot hold it (like
+    the pipeline backend: its max-texture-dimension-2d, and here the visibility
+    buffer's storage binding)."""
+    W, H = scene.output.width, scene.output.height
+    limit = int(gpu.limits.get("max-texture-dimension-2d", 8192))
+    if W > limit or H > limit:
+        raise SceneError(
+            f"{scene.source}: output.size = [{W}, {H}]: exceeds this device's "
+            f"max-texture-dimension-2d ({limit})"
+        )
+    binding = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+    if 8 * W * H > binding:
+        raise SceneError(
+            f"{scene.source}: output.size = [{W}, {H}]: the visibility buffer needs "
+            f"{8 * W * H} bytes, more than this device's "
+            f"max-storage-buffer-binding-size ({binding})"
+        )
+
+
+def _check_device(
+    gpu: Gpu, vis: str, width: int, height: int, wide: str = "auto"
+) -> tuple[str, str]:
+    """Resolve the visibility scheme and the wide-integer kind (``"i64"`` or
+    ``"i32"``) for this adapter; refuse clearly what it cannot do."""
+    if vis not in VIS_MODES:
+        raise ValueError(f"vis = {vis!r}: must be one of {', '.join(VIS_MODES)}")
+    if wide not in WIDE_MODES:
+        raise ValueError(f"wide = {wide!r}: must be one of {', '.join(WIDE_MODES)}")
+    name = gpu.info.get("device", "?")
+    has_i64 = gpu.has("shader-int64")
+    if wide == "auto":
+        wide = "i64" if has_i64 else "i32"
+    if wide == "i64" and not has_i64:
+        raise DeviceError(
+            f"wide = 'i64' needs the adapter feature 'shader-int64'; adapter {name!r} "
+            "lacks it (use wide='i32' or 'auto': exact edge functions in i32 pairs)"
+        )
+    has64 = gpu.has("shader-int64-atomic-min-max") and wide == "i64"
+    if vis == "auto":
+        vis = "atomic64" if has64 else "two-pass"
+    if vis == "atomic64" and not has64:
+        raise DeviceError(
+            f"vis = 'atomic64' needs 'shader-int64' and 'shader-int64-atomic-min-max' "
+            f"(and wide='i64'); adapter {name!r} lacks them (use vis='two-pass' or "
+            "'auto')"
+        )
+    limit = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+    if width * height * 8 > limit:
+        raise DeviceError(
+            f"output {width}x{height} needs a {width * height * 8} byte visibility "
+            f"buffer; the device allows storage bindings up to {limit} bytes"
+        )
+    return vis, wide
+
+
+@dataclass(frozen=True)
+class _Programs:
+    """Compiled pipelines and the bind group layouts they were made with."""
+
+    layouts: tuple
+    pipelines: dict
+
+    @property
+    def bgl0(self):
+        return self.layouts[0]
+
+    @property
+    def bgl1(self):
+        return self.layouts[1]
+
+
+def _pipeline(device, layout, module, entry: str, constants=None):
+    stage = {"module": module, "entry_point": entry}
+    if constants:
+        stage["constants"] = constants
+    return device.create_compute_pipeline(label=entry, layout=layout, compute=stage)
+
+
+# Compiling is the slow part of making a renderer (llvmpipe JIT-compiles every
+# pipeline), so pipelines are cached per device and specialisation, like the device
+# itself (gpu.device.get_gpu); buffers and bind groups belong to each renderer.
+@functools.lru_cache(maxsize=32)
+def _raster_programs(
+    device, vis: str, wide: str, count_hits: bool, tile_rows: int
+) -> _Programs:
+    files = _MODULE_RASTER
+    code = compose(
+        *(f.format(vis=_VIS_FILE[vis], wide=_WIDE_FILE[wide]) for f in files)
+    )
+    module = device.create_shader_module(label="compute_raster", code=code)
+    bgl0 = _layout(device, _RASTER_BINDINGS)
+    bgl1 = _layout(device, {0: "rw"})
+    pl0 = device.create_pipeline_layout(bind_group_layouts=[bgl0])
+    pl01 = device.create_pipeline_layout(bind_group_layouts=[bgl0, bgl1])
+    hits = {"COUNT_HITS": 1} if count_hits else {}
+    rows = {"TILE_ROWS": tile_rows}
+    p = {"transform": _pipeline(device, pl0, module, "transform")}
+    for name in ("args_clip", "args_bins", "args_tiles"):
+        p[name] = _pipeline(device, pl01, module, name)
+    # These rasterize (small triangles inline, or tiles): depth / one-pass key.
+    for name in ("setup", "clip", "classify", "bin_large"):
+        p[name] = _pipeline(device, pl0, module, name, {"VIS_PASS": 0, **hits})
+    p["raster_tiles"] = _pipeline(
+        device, pl0, module, "raster_tiles", {"VIS_PASS": 0, **hits, **rows}
+    )
+    if vis == "two-pass":
+        p["raster_small_id"] = _pipeline(
+            device, pl0, module, "raster_small", {"VIS_PASS": 1}
+        )
+        p["raster_tiles_id"] = _pipeline(
+            device, pl0, module, "raster_tiles", {"VIS_PASS": 1, **rows}
+        )
+    return _Programs((bgl0, bgl1), p)
+
+
+@functools.lru_cache(maxsize=64)
+def _shade_programs(device, wide: str, constants: tuple) -> _Programs:
+    """Shading pipelines for one specialisation (``constants``: sorted items)."""
+    code = compose(*_MODULE_SHADE, _WIDE_FILE[wide])
+    module = device.create_shader_module(label="compute_shade", code=code)
+    bgl = _layout(device, _SHADE_BINDINGS)
+    layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
+    c = dict(constants)
+    p = {
+        "shade": _pipeline(device, layout, module, "shade", dict(c, EXTRAS=0)),
+        "shade_extras": _pipeline(device, layout, module, "shade", dict(c, EXTRAS=1)),
+    }
+    if c["MODE"] == _MODE["gouraud"]:
+        p["light_vertices"] = _pipeline(device, layout, module, "light_vertices", c)
+    return _Programs((bgl,), p)
+
+
+class _RasterStage:
+    """The geometry passes (transform, setup, binning, raster) and their buffers for
+    one output size. Buffers grow when a frame overflows them (then the frame is
+    rendered again) and are otherwise reused frame after frame."""
+
+    def __init__(
+        self,
+        gpu: Gpu,
+        res: _Resources,
+        width: int,
+        height: int,
+        vis: str,
+        count_hits: bool,
+        timestamps: bool,
+        tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
+        wide: str = "auto",
+    ):
+        self.gpu, self.res, self.device = gpu, res, gpu.device
+        self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
+        if not (0 <= self.small[0] <= 16384 and 0 <= self.small[1] <= 16384):
+            raise ValueError(
+                f"small = {small!r}: (max pixels, max side) must be in [0, 16384] "
+                "(llvmpipe ends an invocation after 65,535 loop iterations)"
+            )
+        self.width, self.height = width, height
+        self.vis, self.wide = _check_device(gpu, vis, width, height, wide)
+        self.count_hits = count_hits
+        self.timestamps = timestamps and gpu.has("timestamp-query")
+        if tile_rows is None:
+            tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
+        if tile_rows not in (1, 2, 4, 8, 16):
+            raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
+        prog = _raster_programs(self.device, self.vis, self.wide, count_hits, tile_rows)
+        self.bgl0, self.bgl1 = prog.bgl0, prog.bgl1
+        self.pipelines = prog.pipelines
+        npx = width * height
+        self.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
+        self.counters = res.buffer(4 * N_COUNTERS, _STORAGE, "counters")
+        self.args = res.buffer(4 * 16, _U.STORAGE | _U.INDIRECT, "args")
+        self.vis_buf = res.buffer(8 * npx, _STORAGE, "vis")
+        self.hits = res.buffer(4 * npx if count_hits else 4, _STORAGE, "hits")
+        self.counters_staging = res.buffer(4 * N_COUNTERS, _U.MAP_READ | _U.COPY_DST)
+        self.vis_staging = None
+        self.hits_staging = None
+        self.bg1 = res.bind_group(self.bgl1, {0: self.args})
+        self.bg0 = None
+        self.generation = 0  # bumped whenever buffers are reallocated
+        self._params_generation = -1
+        self.n_vertices = self.n_faces = 0
+        self.clip_capacity = self.item_capacity = self.slot_capacity = 0
+        self.positions = self.faces = None
+        self.n_slots = 0
+        self.raster_only = False
+        self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
+        if self.timestamps:
+            self.n_queries = 2 * 16  # at most 12 passes a frame
+            self.query_set = self.device.create_query_set(
+                type="timestamp", count=self.n_queries
+            )
+            self.query_buf = res.buffer(
+                8 * self.n_queries, _U.QUERY_RESOLVE | _U.COPY_SRC
+            )
+            self.query_staging = res.buffer(
+                8 * self.n_queries, _U.MAP_READ | _U.COPY_DST
+            )
+        self.pass_names: list[str] = []
+
+    # ------------------------------------------------------------------ buffers
+
+    def set_mesh(self, positions: np.ndarray, faces: np.ndarray) -> None:
+        """Upload the world-space mesh: positions float [N, 3], faces int [M, 3]."""
+        res = self.res
+        n, m = len(positions), len(faces)
+        if m >= 1 << (32 - FAN_BITS):
+            raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
+        p4 = np.zeros((max(n, 1), 4), np.float32)
+        p4[:n, :3] = positions
+        p4[:n, 3] = 1.0
+        self.positions = res.buffer_with(p4, _STORAGE, "positions")
+        self.faces = res.buffer_with(
+            np.ascontiguousarray(faces, np.uint32).ravel(), _STORAGE, "faces"
+        )
+        self.clip_pos = res.buffer(16 * max(n, 1), _STORAGE, "clip_pos")
+        self.slot0 = res.buffer(4 * max(m, 1), _STORAGE, "slot0")
+        self.clip_list = res.buffer(4 * max(m, 1), _STORAGE, "clip_list")
+        self.n_vertices, self.n_faces = n, m
+        self.raster_only = False
+        self._ensure(max(256, m // 16), self._default_items())
+
+    def _default_items(self) -> int:
+        tiles = -(-self.width // TILE) * -(-self.height // TILE)
+        return max(4096, 2 * tiles)
+
+    def _ensure(self, clip_capacity: int, item_capacity: int) -> None:
+        """(Re)allocate the slot-sized and item buffers for these capacities."""
+        res = self.res
+        changed = False
+        slots = self.n_faces + clip_capacity
+        if clip_capacity > self.clip_capacity or slots > self.slot_capacity:
+            self.clip_capacity = clip_capacity
+            self.slot_capacity = slots
+            self.tris = res.buffer(SCREEN_TRI_DTYPE.itemsize * slots, _STORAGE, "tris")
+            self.clip_bary = res.buffer(
+                CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), _STORAGE, "clip_bary"
+            )
+            self.cls = res.buffer(4 * slots, _STORAGE, "cls")
+            self.large = res.buffer(4 * slots, _STORAGE, "large")
+            changed = True
+        if item_capacity > self.item_capacity:
+            self.item_capacity = item_capacity
+            self.items = res.buffer(8 * item_capacity, _STORAGE, "items")
+            changed = True
+        if changed or self.bg0 is None:
+            self.bg0 = res.bind_group(
+                self.bgl0,
+                {
+                    0: self.params,
+                    2: self.positions,
+                    3: self.faces,
+                    4: self.clip_pos,
+                    5: self.tris,
+                    6: self.clip_bary,
+                    7: self.slot0,
+                    8: self.cls,
+                    9: self.large,
+                    10: self.items,
+                    11: self.counters,
+                    12: self.clip_list,
+                    13: self.vis_buf,
+                    14: self.hits,
+                },
+            )
+            self.generation += 1
+
+    def write_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> None:
+        """Upload the parameters; ``clip_from_gpu`` float64 [4, 4] maps the uploaded
+        positions to clip space."""
+        h = self.params_host
+        h["clip_from_gpu"][0] = np.asarray(clip_from_gpu, np.float64).T
+        h["width"], h["height"] = self.width, self.height
+        h["n_faces"], h["n_vertices"] = self.n_faces, self.n_vertices
+        h["clip_capacity"] = 0 if self.raster_only else self.clip_capacity
+        h["item_capacity"] = self.item_capacity
+        h["large_capacity"] = self.slot_capacity
+        h["cull_backfaces"] = int(cull_backfaces)
+        # reference._planes: G = 1 + 2 GUARD_PX / size (float64, then cast).
+        h["guard"] = (
+            1.0 + 2.0 * GUARD_PX / self.width,
+            1.0 + 2.0 * GUARD_PX / self.height,
+        )
+        h["small_max"], h["small_side"] = self.small
+        h["n_slots"] = self.n_slots
+        h["raster_only"] = int(self.raster_only)
+        self.device.queue.write_buffer(self.params, 0, h.tobytes())
+
+    # ------------------------------------------------------------------ passes
+
+    def _pass(self, encoder, name: str):
+        desc = {"label": name}
+        if self.timestamps and len(self.pass_names) < self.n_queries // 2:
+            i = len(self.pass_names)
+            desc["timestamp_writes"] = {
+                "query_set": self.query_set,
+                "beginning_of_pass_write_index": 2 * i,
+                "end_of_pass_write_index": 2 * i + 1,
+            }
+            self.pass_names.append(name)
+        return encoder.begin_compute_pass(**desc)
+
+    def _run(self, encoder, name, groups, n=None, indirect=None):
+        cp = self._pass(encoder, name)
+        cp.set_pipeline(self.pipelines[name])
+        for i, g in enumerate(groups):
+            cp.set_bind_group(i, g)
+        if indirect is not None:
+            cp.dispatch_workgroups_indirect(self.args, indirect)
+        else:
+            cp.dispatch_workgroups(*n)
+        cp.end()
+
+    def _dispatch_with(self, encoder, pipeline, groups, n: int, name: str) -> None:
+        """A pass of another module (shading), timed like the raster passes."""
+        cp = self._pass(encoder, name)
+        cp.set_pipeline(pipeline)
+        for i, g in enumerate(groups):
+            cp.set_bind_group(i, g)
+        cp.dispatch_workgroups(*_dispatch_2d(n))
+        cp.end()
+
+    def encode(self, encoder) -> None:
+        """Record clear + geometry + raster passes into ``encoder``."""
+        self.pass_names = []
+        encoder.clear_buffer(self.counters)
+        encoder.clear_buffer(self.vis_buf)
+        if self.count_hits:
+            encoder.clear_buffer(self.hits)
+        g0, g01 = [self.bg0], [self.bg0, self.bg1]
+        if self.raster_only:
+            self._run(encoder, "classify", g0, _dispatch_2d(-(-self.n_slots // WG)))
+        else:
+            self._run(encoder, "transform", g0, _dispatch_2d(-(-self.n_vertices // WG)))
+            self._run(encoder, "setup", g0, _dispatch_2d(-(-self.n_faces // WG)))
+            self._run(encoder, "args_clip", g01, (1, 1, 1))
+            self._run(encoder, "clip", g0, indirect=48)
+        self._run(encoder, "args_bins", g01, (1, 1, 1))
+        self._run(encoder, "bin_large", g0, indirect=16)
+        self._run(encoder, "args_tiles", g01, (1, 1, 1))
+        self._run(encoder, "raster_tiles", g0, indirect=32)
+        if self.vis == "two-pass":
+            self._run(encoder, "raster_small_id", g0, indirect=0)
+            self._run(encoder, "raster_tiles_id", g0, indirect=32)
+
+    def encode_readback(self, encoder, vis: bool = False) -> None:
+        encoder.copy_buffer_to_buffer(
+            self.counters, 0, self.counters_staging, 0, 4 * N_COUNTERS
+        )
+        if vis:
+            if self.vis_staging is None:
+                npx = self.width * self.height
+                self.vis_staging = self.res.buffer(8 * npx, _U.MAP_READ | _U.COPY_DST)
+                if self.count_hits:
+                    self.hits_staging = self.res.buffer(
+                        4 * npx, _U.MAP_READ | _U.COPY_DST
+                    )
+            encoder.copy_buffer_to_buffer(
+                self.vis_buf, 0, self.vis_staging, 0, 8 * self.width * self.height
+            )
+            if self.count_hits:
+                encoder.copy_buffer_to_buffer(
+                    self.hits, 0, self.hits_staging, 0, 4 * self.width * self.height
+                )
+        if self.timestamps and self.pass_names:
+            n = 2 * len(self.pass_names)
+            encoder.resolve_query_set(self.query_set, 0, n, self.query_buf, 0)
+            encoder.copy_buffer_to_buffer(
+                self.query_buf, 0, self.query_staging, 0, 8 * n
+            )
+
+    def sync_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> bool:
+        """Write the parameters if the buffers changed since they were last written
+        (capacities are parameters); True if the bind groups changed too."""
+        if self._params_generation == self.generation:
+            return False
+        self.write_params(clip_from_gpu, cull_backfaces)
+        self._params_generation = self.generation
+        return True
+
+    def overflowed(self) -> bool:
+        """Read the counters of the frame just submitted; grow what overflowed."""
+        c = _map(self.counters_staging, 4 * N_COUNTERS, np.uint32)
+        clips, items = int(c[C_CLIP]), int(c[C_ITEMS])
+        grow_clip = not self.raster_only and clips > self.clip_capacity
+        grow_items = items > self.item_capacity
+        if grow_clip or grow_items:
+            self._ensure(
+                _ceil_pow2(clips) if grow_clip else self.clip_capacity,
+                _ceil_pow2(items) if grow_items else self.item_capacity,
+            )
+            return True
+        return False
+
+    def pass_times(self) -> dict[str, float]:
+        """Seconds per pass of the last frame (timestamp queries), summed by name."""
+        if not (self.timestamps and self.pass_names):
+            return {}
+        n = 2 * len(self.pass_names)
+        t = _map(self.query_staging, 8 * n, np.uint64).astype(np.int64)
+        out: dict[str, float] = {}
+        for i, name in enumerate(self.pass_names):
+            out[name] = out.get(name, 0.0) + max(0, t[2 * i + 1] - t[2 * i]) * 1e-9
+        return out
+
+    def read_vis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(covered bool [H, W], key uint32 [H, W], depth float32 [H, W])."""
+        H, W = self.height, self.width
+        v = _map(self.vis_staging, 8 * H * W, np.uint32).reshape(H, W, 2)
+        covered = (v[..., 0] != 0) | (v[..., 1] != 0)
+        key = ~v[..., 0]
+        order = ~v[..., 1]
+        bits = np.where(order & 0x80000000, order & 0x7FFFFFFF, ~order)
+        depth = bits.astype(np.uint32).view(np.float32)
+        return covered, key, depth
+
+    def read_hits(self) -> np.ndarray | None:
+        if not self.count_hits:
+            return None
+        H, W = self.height, self.width
+        return _map(self.hits_staging, 4 * H * W, np.uint32).reshape(H, W).copy()
+
+    # ------------------------------------------------------------------ raster only
+
+    def set_screen_triangles(self, tris: ScreenTriangles) -> np.ndarray:
+        """Upload given snapped triangles for a raster-only run. Slots are ordered by
+        (face, index), the oracle's tie order; returns that order (int64 [T])."""
+        T = len(tris.X)
+        if T >= 1 << (32 - FAN_BITS):
+            raise DeviceError(f"{T} triangles: at most {1 << (32 - FAN_BITS)} fit")
+        for name in ("X", "Y"):
+            a = np.asarray(getattr(tris, name))
+            if T and np.abs(a).max() >= 1 << 23:
+                raise ValueError(
+                    f"tris.{name}: |coordinate| = {int(np.abs(a).max())} >= 2^23 "
+                    "(the edge functions are exact below that, reference.py rule 5)"
+                )
+        order = np.lexsort((np.arange(T), np.asarray(tris.face)))
+        rec = np.zeros(max(T, 1), SCREEN_TRI_DTYPE)
+        rec["X"][:T] = np.asarray(tris.X)[order]
+        rec["Y"][:T] = np.asarray(tris.Y)[order]
+        rec["z"][:T] = np.asarray(tris.z)[order]
+        rec["w"][:T] = np.asarray(tris.w)[order]
+        rec["key"][:T] = np.arange(T, dtype=np.uint32) << FAN_BITS
+        self.raster_only = True
+        if self.positions is None:
+            self.positions = self.res.buffer(16, _STORAGE, "positions")
+            self.faces = self.res.buffer(16, _STORAGE, "faces")
+            self.clip_pos = self.res.buffer(16, _STORAGE, "clip_pos")
+            self.slot0 = self.res.buffer(16, _STORAGE, "slot0")
+            self.clip_list = self.res.buffer(16, _STORAGE, "clip_list")
+        self.n_faces = self.n_slots = T
+        self._ensure(
+            max(self.clip_capacity, 1), self.item_capacity or self._default_items()
+        )
+        self.device.queue.write_buffer(self.tris, 0, rec.tobytes())
+        return order
+
+
+def _map(staging: wgpu.GPUBuffer, size: int, dtype) -> np.ndarray:
+    staging.map_sync(wgpu.MapMode.READ, 0, size)
+    try:
+        return np.frombuffer(staging.read_mapped(0, size, copy=True), dtype=dtype)
+    finally:
+        staging.unmap()
+
+
+class ComputeRaster:
+    """The GPU raster stage alone, for one output size, reusable across calls: feed it
+    snapped triangles (e.g. ``reference.setup``'s) with :meth:`rasterize`. Options as
+    for :class:`ComputeRenderer`."""
+
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        *,
+        vis: str = "auto",
+        count_hits: bool = False,
+        tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
+        wide: str = "auto",
+        gpu: Gpu | None = None,
+    ):
+        gpu = gpu or get_gpu()
+        self.res = _Resources(gpu.device)
+        self.stage = _RasterStage(
+            gpu, self.res, width, height, vis, count_hits, False, tile_rows, small, wide
+        )
+
+    @property
+    def vis(self) -> str:
+        """The visibility scheme in use: ``"atomic64"`` or ``"two-pass"``."""
+        return self.stage.vis
+
+    def rasterize(self, tris: ScreenTriangles) -> RasterOutput:
+        """Exact integer rasterization of ``tris`` (positive area, as
+        :func:`gpu_shading.reference.orient` leaves them) with the top-left rule and
+        a screen-space depth test, ties by (face, index). Mirrors
+        :func:`gpu_shading.reference.rasterize`."""
+        stage = self.stage
+        order = stage.set_screen_triangles(tris)
+        while True:
+            stage.write_params(np.eye(4), False)
+            enc = stage.device.create_command_encoder()
+            stage.encode(enc)
+            stage.encode_readback(enc, vis=True)
+            stage.device.queue.submit([enc.finish()])
+            if not stage.overflowed():
+                break
+        covered, key, depth = stage.read_vis()
+        idx = np.full(covered.shape, -1, np.int64)
+        idx[covered] = order[(key[covered] >> FAN_BITS).astype(np.int64)]
+        d = np.where(covered, depth.astype(np.float64), np.inf)
+        return RasterOutput(tri_index=idx, depth=d, hits=stage.read_hits())
+
+
+def rasterize(
+    tris: ScreenTriangles, width: int, height: int, **options
+) -> RasterOutput:
+    """One-off :meth:`ComputeRaster.rasterize` (compiles the passes each call; keep a
+    :class:`ComputeRaster` to rasterize repeatedly)."""
+    return ComputeRaster(width, height, **options).rasterize(tris)
+
+
+#: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
+SHADE_PARAMS_DTYPE = np.dtype(
+    {
+        "names": ["width", "height", "n_faces", "n_vertices", "background"],
+        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4"],
+        "offsets": [0, 4, 8, 12, 16],
+        "itemsize": 32,
+    }
+)
+_MODULE_SHADE = (
+    "lighting.wgsl",
+    "camera.wgsl",
+    "color.wgsl",
+    "compute_common.wgsl",
+    "compute_shade.wgsl",
+)
+_SHADE_BINDINGS = {0: "uniform", 1: "uniform"} | {b: "read" for b in range(2, 17)}
+_SHADE_BINDINGS |= {15: "rw", 17: "rw", 18: "rw", 19: "rw"}
+_MODE = {"flat": 0, "gouraud": 1, "phong": 2}
+
+
+#: The order in which compute_shade.wgsl sums the light kinds.
+LIGHT_ORDER = ("ambient", "directional", "point", "spot")
+
+
+def _by_kind(lights) -> tuple:
+    """The lights grouped by kind in LIGHT_ORDER, scene order within a kind."""
+    return tuple(sorted(lights, key=lambda light: LIGHT_ORDER.index(light.kind)))
+
+
+def _vec4(a: np.ndarray, n: int) -> np.ndarray:
+    out = np.zeros((max(n, 1), 4), np.float32)
+    out[:n, :3] = a
+    return out
+
+
+class ComputeRenderer:
+    """Renders one scene at its output size with the compute passes. Buffers and
+    pipelines are created here (and grown only when a frame overflows them), so
+    rendering the same scene again allocates nothing new: see :attr:`created`.
+
+    ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
+    ``count_hits``: also count covering triangles per pixel (test mode);
+    ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
+    adapter, 1 on a GPU; see TILE_ROWS_SOFTWARE); ``small``: (max pixels, max side)
+    of a triangle rasterized by one invocation (default (SMALL_MAX, SMALL_SIDE);
+    (0, 0) sends every triangle through the tiles); ``wide``: ``"auto"``, ``"i64"``
+    or ``"i32"`` (exact edge functions in pairs of i32, for adapters without
+    ``shader-int64``; forces vis ``two-pass``);
+    ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        draw: DrawData | None = None,
+        *,
+        vis: str = "auto",
+        count_hits: bool = False,
+        timestamps: bool = False,
+        tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
+        wide: str = "auto",
+        gpu: Gpu | None = None,
+    ):
+        self.gpu = gpu or get_gpu()
+        self.device = d = self.gpu.device
+        self.scene = scene
+        check_size(self.gpu, scene)
+        self.draw = draw = draw if draw is not None else prepare(scene)
+        self.res = res = _Resources(d)
+        W, H = self.width, self.height = scene.output.width, scene.output.height
+        self.stage = _RasterStage(
+            self.gpu, res, W, H, vis, count_hits, timestamps, tile_rows, small, wide
+        )
+        # Camera-relative coordinates on the GPU (gpu_from_world = translate(-eye), in
+        # float64 before the cast, as packing does for both backends): float32 stays
+        # precise near the viewer however far from the world origin the scene lies.
+        origin = np.asarray(scene.camera.eye, np.float64)
+        self.stage.set_mesh(draw.positions - origin, draw.faces)
+        world_from_gpu = np.eye(4)
+        world_from_gpu[:3, 3] = origin
+        self.clip_from_gpu = camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
+        n, m = len(draw.positions), draw.n_faces
+        S = _STORAGE
+        self.frame = res.buffer_with(packing.pack_frame(scene, origin), _U.UNIFORM)
+        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
+        sp["width"], sp["height"], sp["n_faces"], sp["n_vertices"] = W, H, m, n
+        sp["background"] = np.clip(scene.output.background, 0.0, 1.0)
+        self.shade_params = res.buffer_with(sp, _U.UNIFORM)
+        self.inputs = {
+            8: res.buffer_with(_vec4(draw.normals, n), S, "normals"),
+            9: res.buffer_with(_vec4(draw.colors, n), S, "colors"),
+            10: res.buffer_with(
+                np.asarray(draw.vertex_material, np.uint32), S, "vertex_material"
+            ),
+            11: res.buffer_with(_vec4(draw.face_normals, m), S, "face_normals"),
+            12: res.buffer_with(
+                np.asarray(draw.face_material, np.uint32), S, "face_material"
+            ),
+            13: res.buffer_with(packing.pack_materials(draw.materials), S),
+            14: res.buffer_with(packing.pack_lights(_by_kind(scene.lights), origin), S),
+            15: res.buffer(16 * max(n, 1), S, "vertex_color"),
+            16: res.buffer_with(
+                color.gamma_lut(scene.output.gamma).astype(np.uint32), S, "lut"
+            ),
+        }
+        npx = W * H
+        self.image = res.buffer(4 * npx, S, "image")
+        self.image_staging = res.buffer(4 * npx, _U.MAP_READ | _U.COPY_DST)
+        self.linear = self.bary = None  # allocated on the first render that needs them
+        sh = scene.shading
+        constants = {
+            "MODE": _MODE[sh.mode],
+            "PERSPECTIVE": int(sh.interpolation == "perspective"),
+            "FLAT_CENTROID": int(sh.flat_sample == "centroid"),
+        }
+        for kind, n_kind in lighting.light_kinds(scene.lights).items():
+            constants[f"N_{kind.upper()}"] = n_kind
+        prog = _shade_programs(d, self.stage.wide, tuple(sorted(constants.items())))
+        self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
+        self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
+        self._shade_groups: dict = {}
+
+    @property
+    def created(self) -> dict[str, int]:
+        """How many buffers and bind groups this renderer has created so far
+        (pipelines come from a per-device cache, made once per specialisation)."""
+        return dict(self.res.created)
+
+    def _bind_groups(self, extras: bool):
+        """The shading bind group (with or without the extra outputs), made once per
+        buffer generation of the raster stage."""
+        st = self.stage
+        if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
+            self._shade_groups = {}
+        if extras not in self._shade_groups:
+            buffers = {
+                0: self.frame,
+                1: self.shade_params,
+                2: st.vis_buf,
+                3: st.tris,
+                4: st.clip_bary,
+                5: st.slot0,
+                6: st.faces,
+                7: st.positions,
+                17: self.image,
+                # Without extras the shader never writes these; two small buffers
+                # stand in (a buffer may not be bound twice as read_write).
+                18: self.linear if extras else self._dummies[0],
+                19: self.bary if extras else self._dummies[1],
+            }
+            buffers |= self.inputs
+            self._shade_groups[extras] = self.res.bind_group(self.bgl, buffers)
+        return self._shade_groups[extras]
+
+    def _ensure_extras(self):
+        if self.linear is None:
+            npx = self.width * self.height
+            res = self.res
+            self.linear = res.buffer(16 * npx, _STORAGE, "linear")
+            self.bary = res.buffer(16 * npx, _STORAGE, "bary")
+            self.linear_staging = res.buffer(16 * npx, _U.MAP_READ | _U.COPY_DST)
+            self.bary_staging = res.buffer(16 * npx, _U.MAP_READ | _U.COPY_DST)
+
+    def _encode_frame(self, extras: bool, gbuffer: bool):
+        st = self.stage
+        bg = self._bind_groups(extras)
+        enc = self.device.create_command_encoder()
+        st.encode(enc)
+        groups = [bg]
+        nv, npx = len(self.draw.positions), self.width * self.height
+        if "light_vertices" in self.pipelines:
+            st._dispatch_with(
+                enc, self.pipelines["light_vertices"], groups, -(-nv // WG),
+                "light_vertices",
+            )  # fmt: skip
+        shade = self.pipelines["shade_extras" if extras else "shade"]
+        st._dispatch_with(enc, shade, groups, -(-npx // WG), "shade")
+        enc.copy_buffer_to_buffer(self.image, 0, self.image_staging, 0, 4 * npx)
+        if extras:
+            enc.copy_buffer_to_buffer(self.linear, 0, self.linear_staging, 0, 16 * npx)
+            enc.copy_buffer_to_buffer(self.bary, 0, self.bary_staging, 0, 16 * npx)
+        st.encode_readback(enc, vis=gbuffer)
+        return enc.finish()
+
+    def render(self, *, linear: bool = True, gbuffer: bool = True) -> RenderResult:
+        """One frame. ``linear``: also read back the linear float colour (float32
+        [H, W, 3]); ``gbuffer``: also coverage, depth, triangle id and barycentrics.
+        With both off only the packed RGBA8 image is read back (``linear`` is then
+        None in the result)."""
+        t0 = time.perf_counter()
+        extras = linear or gbuffer
+        if extras:
+            self._ensure_extras()
+        frames = 0
+        while True:
+            frames += 1
+            self.device.queue.submit([self._encode_frame(extras, gbuffer)])
+            if not self.stage.overflowed():
+                break
+        H, W = self.height, self.width
+        rgba = _map(self.image_staging, 4 * H * W, np.uint8).reshape(H, W, 4)
+        t1 = time.perf_counter()
+        image = np.ascontiguousarray(rgba[..., :3])
+        lin = gb = None
+        if extras:
+            lin4 = _map(self.linear_staging, 16 * H * W, np.float32).reshape(H, W, 4)
+            lin = np.ascontiguousarray(lin4[..., :3])
+        if gbuffer:
+            covered, key, depth = self.stage.read_vis()
+            b4 = _map(self.bary_staging, 16 * H * W, np.float32).reshape(H, W, 4)
+            tri = np.where(covered, (key >> FAN_BITS).astype(np.int64), -1)
+            gb = GBuffer(
+                coverage=covered,
+                depth=np.where(covered, depth.astype(np.float64), np.inf),
+                triangle_id=tri,
+                bary=np.where(covered[..., None], b4[..., :3], 0.0).astype(np.float64),
+            )
+        timings = {"frame": t1 - t0, "frames": frames}
+        timings.update(self.stage.pass_times())
+        return RenderResult(
+            linear=lin, image=image, gbuffer=gb, backend="compute", timings=timings
+        )
+
+    def hits(self) -> np.ndarray | None:
+        """Covering triangles per pixel of the last frame rendered with ``gbuffer``
+        (uint32 [H, W]; ``count_hits`` renderers only)."""
+        return self.stage.read_hits()
+
+    def screen_triangles(self) -> ScreenTriangles:
+        """The backend's own clipped, snapped and oriented triangles for this scene
+        (float32 transform), in (face, fan index) order, as a
+        :class:`~gpu_shading.reference.ScreenTriangles` (z, w from float32)."""
+        st = self.stage
+        while True:
+            self._bind_groups(False)  # (re)writes the parameters after a growth
+            enc = self.device.create_command_encoder()
+            st.encode(enc)
+            st.encode_readback(enc)
+            self.device.queue.submit([enc.finish()])
+            if not st.overflowed():
+                break
+        c = _map(st.counters_staging, 4 * N_COUNTERS, np.uint32)
+        n_slots = st.n_faces + int(c[C_CLIP])
+        dev = self.device
+        rec = np.frombuffer(
+            dev.queue.read_buffer(st.tris, 0, SCREEN_TRI_DTYPE.itemsize * n_slots),
+            SCREEN_TRI_DTYPE,
+        )
+        cls = np.frombuffer(dev.queue.read_buffer(st.cls, 0, 4 * n_slots), np.uint32)
+        n_clip = n_slots - st.n_faces
+        cb = np.frombuffer(
+            dev.queue.read_buffer(st.clip_bary, 0, max(16, 48 * n_clip)), np.float32
+        )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
+        live = np.nonzero(cls != 0)[0]
+        r = rec[live]
+        order = np.argsort(r["key"], kind="stable")
+        live, r = live[order], r[order]
+        bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
+        flipped = (r["flags"] & 1) != 0
+        bary[flipped] = bary[flipped][:, [0, 2, 1]]
+        clipped = live >= st.n_faces
+        bary[clipped] = cb[live[clipped] - st.n_faces]
+        return ScreenTriangles(
+            X=r["X"].astype(np.int64),
+            Y=r["Y"].astype(np.int64),
+            z=r["z"].astype(np.float64),
+            w=r["w"].astype(np.float64),
+            face=(r["key"] >> FAN_BITS).astype(np.int64),
+            bary=bary,
+        )
+
+
+def render(scene: Scene, draw: DrawData | None = None, **options) -> RenderResult:
+    """Render a scene with the compute backend (``backend="compute"``).
+
+    Options: ``vis``, ``count_hits``, ``timestamps`` (see :class:`ComputeRenderer`),
+    ``linear`` and ``gbuffer`` (see :meth:`ComputeRenderer.render`). Creates a
+    renderer for this one frame; keep a :class:`ComputeRenderer` to render again."""
+    frame_opts = {k: options.pop(k) for k in ("linear", "gbuffer") if k in options}
+    return ComputeRenderer(scene, draw, **options).render(**frame_opts)

@@ -1,0 +1,218 @@
+// Provides the shading passes of the compute backend (gpu_shading/backends/compute.py):
+//   light_vertices  Gouraud: the illumination model at every vertex (clamped)
+//   shade           per pixel from the visibility buffer: the winning triangle's
+//                   barycentrics recomputed from its snapped vertices with the exact
+//                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
+//                   then quantize + the gamma LUT into a packed RGBA8 buffer
+// Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, EXTRAS.
+//
+// Composed after lighting.wgsl (the shared formulas), camera.wgsl (Frame), color.wgsl
+// (quantize), compute_common.wgsl and compute_wide64.wgsl or compute_wide32.wgsl.
+
+struct Shade {
+    width: u32,
+    height: u32,
+    n_faces: u32,
+    n_vertices: u32,
+    background: vec3<f32>,   // linear, clamped to [0, 1] on the host
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> S: Shade;
+@group(0) @binding(2) var<storage, read> vis: array<vec2<u32>>;
+@group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
+@group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
+@group(0) @binding(5) var<storage, read> slot0: array<u32>;
+@group(0) @binding(6) var<storage, read> faces: array<u32>;
+// Positions, lights and Frame.eye are relative to the eye (camera-relative).
+@group(0) @binding(7) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
+@group(0) @binding(11) var<storage, read> face_normals: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> face_material: array<u32>;
+@group(0) @binding(13) var<storage, read> materials: array<Material>;
+@group(0) @binding(14) var<storage, read> lights: array<Light>;
+@group(0) @binding(15) var<storage, read_write> vertex_color: array<vec4<f32>>;
+@group(0) @binding(16) var<storage, read> lut: array<u32>;       // color.gamma_lut, [3, 256]
+@group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
+@group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
+@group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
+
+const MODE_FLAT: u32 = 0u;
+const MODE_GOURAUD: u32 = 1u;
+const MODE_PHONG: u32 = 2u;
+override MODE: u32 = MODE_PHONG;
+// true: perspective-correct barycentrics; false: screen-space (the lecture's scanline).
+override PERSPECTIVE: bool = true;
+// Flat shading samples the face at its centroid (true) or its first vertex (false).
+override FLAT_CENTROID: bool = true;
+// Also write linear colour and barycentrics (comparison with the oracle).
+override EXTRAS: bool = false;
+
+const WG: u32 = 64u;
+
+// How many lights of each kind the scene has; the host packs the lights grouped by
+// kind in this order (scene order within a kind). Specialising the light loop on them
+// matters on llvmpipe, which executes every branch of a SIMD group, taken or not: a
+// generic loop over light_contribution's switch would pay for all three kinds at
+// every light.
+override N_AMBIENT: u32 = 0u;
+override N_DIRECTIONAL: u32 = 0u;
+override N_POINT: u32 = 0u;
+override N_SPOT: u32 = 0u;
+
+// Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by
+// kind, which changes only the float32 rounding of the sum), one clamp at the end.
+// P: world position; N: unit normal or zero; color: vertex colour.
+fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
+    -> vec3<f32> {
+    let m = materials[material];
+    let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
+    let ka = vertex_colored(m.ka, m, color);
+    let kd = vertex_colored(m.kd, m, color);
+    var I = vec3<f32>(0.0);
+    var l = 0u;
+    for (var i = 0u; i < N_AMBIENT; i++) {
+        I += ambient_term(lights[l], ka);
+        l++;
+    }
+    for (var i = 0u; i < N_DIRECTIONAL; i++) {
+        I += directional_contribution(lights[l], N, V, m, kd);
+        l++;
+    }
+    for (var i = 0u; i < N_POINT; i++) {
+        I += point_contribution(lights[l], P, N, V, m, kd);
+        l++;
+    }
+    for (var i = 0u; i < N_SPOT; i++) {
+        I += spot_contribution(lights[l], P, N, V, m, kd);
+        l++;
+    }
+    return shade_clamp(I);
+}
+
+@compute @workgroup_size(64)
+fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>) {
+    let v = gid.x + gid.y * nwg.x * WG;
+    if (v >= S.n_vertices) {
+        return;
+    }
+    let c = shade_point(positions[v].xyz, normals[v].xyz, colors[v].xyz,
+                        vertex_material[v]);
+    vertex_color[v] = vec4<f32>(c, 1.0);
+}
+
+// Pixel (x, y) seen on the triangle in `slot`: the barycentrics in its original face
+// (reference.gbuffer: screen-space b = E / area, optionally perspective-corrected with
+// the clip w of the screen triangle's vertices, then mapped through the clipped
+// triangle's vertex barycentrics or the vertex permutation of an unclipped one) and
+// the screen-space depth z_ndc.
+struct PixelHit {
+    B: vec3<f32>,
+    z: f32,
+}
+
+fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
+    let t = tris[slot];
+    let E = edge_at(t, tri_edges(t), pixel_centre(x), pixel_centre(y));
+    let z = screen_depth(t, E);
+    var b = screen_bary(t, E);
+    if (PERSPECTIVE) {
+        let q = b / t.w;
+        b = q / (q.x + q.y + q.z);
+    }
+    if (slot >= S.n_faces) {
+        let cb = clip_bary[slot - S.n_faces];
+        return PixelHit(b.x * cb.b0.xyz + b.y * cb.b1.xyz + b.z * cb.b2.xyz, z);
+    }
+    if ((t.flags & FLAG_FLIPPED) != 0u) {
+        return PixelHit(b.xzy, z);
+    }
+    return PixelHit(b, z);
+}
+
+// The surface point seen at pixel (x, y) with depth z_ndc: the pixel centre's ray
+// unprojected with the float64-inverted camera matrix (Frame.gpu_from_clip), as
+// pipeline.wgsl's world_at_fragment does. Perspective-correct interpolation of the
+// corners gives the same point in exact arithmetic, but cancels in float32 when the
+// corners lie far away (a triangle 1e6 units across seen from 3 units).
+fn surface_point(x: i32, y: i32, z_ndc: f32) -> vec3<f32> {
+    let ndc = vec4<f32>(
+        2.0 * (f32(x) + 0.5) / f32(S.width) - 1.0,
+        1.0 - 2.0 * (f32(y) + 0.5) / f32(S.height),
+        z_ndc,
+        1.0,
+    );
+    let p = frame.gpu_from_clip * ndc;
+    return p.xyz / p.w;
+}
+
+fn interp(B: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+    return B.x * a + B.y * b + B.z * c;
+}
+
+fn pack_rgba8(c: vec3<f32>) -> u32 {
+    let r = lut[quantize(c.x)];
+    let g = lut[256u + quantize(c.y)];
+    let b = lut[512u + quantize(c.z)];
+    return r | (g << 8u) | (b << 16u) | 0xff000000u;
+}
+
+@compute @workgroup_size(64)
+fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>) {
+    let pix = gid.x + gid.y * nwg.x * WG;
+    if (pix >= S.width * S.height) {
+        return;
+    }
+    let v = vis[pix];
+    var c = S.background;
+    var B = vec3<f32>(0.0);
+    let hit = (v.x | v.y) != 0u;
+    if (hit) {
+        let key = ~v.x;
+        let face = key >> FAN_BITS;
+        let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+        let x = i32(pix % S.width);
+        let y = i32(pix / S.width);
+        let h = pixel_hit(slot, x, y);
+        B = h.B;
+        let i0 = faces[3u * face];
+        let i1 = faces[3u * face + 1u];
+        let i2 = faces[3u * face + 2u];
+        if (MODE == MODE_FLAT) {
+            // One colour per face: the face normal at the sample point.
+            var P = positions[i0].xyz;
+            var C = colors[i0].xyz;
+            if (FLAT_CENTROID) {
+                P = (positions[i0].xyz + positions[i1].xyz + positions[i2].xyz) / 3.0;
+                C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
+            }
+            c = shade_point(P, face_normals[face].xyz, C, face_material[face]);
+        } else if (MODE == MODE_GOURAUD) {
+            // Lighting at the vertices, colours interpolated.
+            c = interp(B, vertex_color[i0].xyz, vertex_color[i1].xyz,
+                       vertex_color[i2].xyz);
+        } else {
+            // Phong: position, normal (renormalised) and colour interpolated; the
+            // perspective-correct position of a perspective camera as the unprojected
+            // pixel centre (an orthographic camera interpolates exactly on screen).
+            var P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
+            if (PERSPECTIVE && frame.orthographic == 0u) {
+                P = surface_point(x, y, h.z);
+            }
+            let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
+                                          normals[i2].xyz));
+            let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);
+            c = shade_point(P, N, C, face_material[face]);
+        }
+    }
+    image[pix] = pack_rgba8(c);
+    if (EXTRAS) {
+        linear_out[pix] = vec4<f32>(c, select(0.0, 1.0, hit));
+        bary_out[pix] = vec4<f32>(B, 0.0);
+    }
+}
