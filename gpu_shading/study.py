@@ -95,6 +95,13 @@ MODES = ("flat", "gouraud", "phong")
 GPU_BACKENDS = ("pipeline", "compute")
 ALL_BACKENDS = ("reference",) + GPU_BACKENDS
 
+#: Per-pass GPU times are measured in a first phase, before any render pass: on
+#: lavapipe (Mesa 22.3) compute-pass timestamps read nearly zero once a render pass
+#: has run in the process (seen by the compute backend's bench too, and confirmed
+#: here). Pass times summing to less than this share of the frame's wall time are
+#: dropped as that fault (recorded as implausible), not reported.
+PLAUSIBLE_PASS_SHARE = 0.2
+
 #: The standard scene of the targets: icosphere of 6 subdivisions, 512 x 512, Phong.
 STANDARD_SUBDIVISIONS = 6
 STANDARD_SIZE = 512
@@ -473,16 +480,32 @@ def _compute_runner() -> Runner:
         rr = renderer(scene, draw)
         return lambda: rr.render(linear=False, gbuffer=False).image
 
-    def passes(scene, draw, frames):
+    primed: dict = {}
+
+    def prime(scene, draw, frames):
+        """Measure the pass times of ``scene`` now (before any render pass: see
+        :data:`PLAUSIBLE_PASS_SHARE`); :func:`time_point` picks them up later."""
         rr = renderer(scene, draw, timestamps=True)
-        runs = []
+        runs, walls = [], []
         for _ in range(frames + 1):
             t = rr.render(linear=False, gbuffer=False).timings
             runs.append({k: v for k, v in t.items() if k not in ("frame", "frames")})
-        runs = runs[1:]
+            walls.append(t["frame"])
+        runs, walls = runs[1:], walls[1:]
+        cache.clear()
         if not runs or not runs[0]:
-            return None
-        return {k: float(np.median([r.get(k, 0.0) for r in runs])) for k in runs[0]}
+            primed[scene] = None
+            return
+        med = {k: float(np.median([r.get(k, 0.0) for r in runs])) for k in runs[0]}
+        # A GPU cannot spend much less time in its passes than the frame takes end
+        # to end on a software adapter, where nothing else runs: pass times summing
+        # to under a fifth of the frame are the lavapipe read-out fault, not data.
+        wall = float(np.median(walls))
+        plausible = sum(med.values()) >= PLAUSIBLE_PASS_SHARE * wall
+        primed[scene] = med if plausible else {"implausible": True}
+
+    def passes(scene, draw, frames):
+        return primed.get(scene)
 
     def gpu_bytes(scene, draw):
         rr = renderer(scene, draw)
@@ -491,7 +514,9 @@ def _compute_runner() -> Runner:
             return None
         return int(reported() if callable(reported) else reported)
 
-    return Runner("compute", "f32", accuracy, frame, passes, gpu_bytes)
+    runner = Runner("compute", "f32", accuracy, frame, passes, gpu_bytes)
+    runner.prime = prime  # type: ignore[attr-defined]
+    return runner
 
 
 def make_runners(wanted: tuple[str, ...]) -> tuple[dict[str, Runner], dict[str, str]]:
@@ -693,7 +718,11 @@ def time_point(
     if log is not None:
         out["stages_ms"] = _stage_medians(log[warmup:])
     passes = runner.passes(big, draw, frames)
-    if passes:
+    if passes and passes.get("implausible"):
+        out["gpu_passes_note"] = (
+            f"pass times summed to < {PLAUSIBLE_PASS_SHARE:.0%} of the frame: dropped"
+        )
+    elif passes:
         out["gpu_passes_ms"] = {k: 1e3 * v for k, v in passes.items()}
     return out
 
@@ -767,7 +796,9 @@ class PrecisionKernel:
         self._wgpu = wgpu
 
     def __call__(self, P, N, params, repeats: int = 1):
-        """Shade; returns (colours float64 [n, 3], median GPU seconds or None)."""
+        """Shade ``repeats`` times; returns (colours float64 [n, 3], median GPU
+        seconds of the pass (timestamps) or None, median wall seconds from submit to
+        done)."""
         wgpu = self._wgpu
         d = self.device
         S = wgpu.BufferUsage.STORAGE
@@ -787,8 +818,9 @@ class PrecisionKernel:
                 for i, b in enumerate(bufs + [out])
             ],
         )
-        times = []
+        times, walls = [], []
         for _ in range(repeats):
+            t0 = time.perf_counter()
             enc = d.create_command_encoder()
             desc = {}
             if self.timer is not None:
@@ -801,12 +833,17 @@ class PrecisionKernel:
             if self.timer is not None:
                 self.timer.resolve(enc)
             d.queue.submit([enc.finish()])
+            # Wait for the dispatch by reading 16 bytes of its output (wgpu 0.32's
+            # on_submitted_work_done_sync fails with a cffi callback type error).
+            d.queue.read_buffer(out, 0, 16)
+            walls.append(time.perf_counter() - t0)
             if self.timer is not None:
                 times.append(self.timer.seconds()["shade"])
         res = np.frombuffer(d.queue.read_buffer(out), self.dtype).reshape(n, 3)
         for b in bufs + [out]:
             b.destroy()
-        return res.astype(np.float64), (float(np.median(times)) if times else None)
+        gpu_s = float(np.median(times)) if times else None
+        return res.astype(np.float64), gpu_s, float(np.median(walls))
 
 
 def precision_study(gpu, size: int, offsets, repeats: int = 10, progress=None):
@@ -840,7 +877,7 @@ def precision_study(gpu, size: int, offsets, repeats: int = 10, progress=None):
             variants["f64-world"] = ("f64", P + shift, shift)
         for name, (prec, pts, sh) in variants.items():
             params = _precision_params(scene, sh, len(P))
-            col, gpu_s = kernels[prec](pts, N, params, repeats)
+            col, gpu_s, wall_s = kernels[prec](pts, N, params, repeats)
             d = np.abs(col - truth) * 255.0
             flips = np.any(color.quantize(col) != truth_levels, axis=-1)
             out.append(
@@ -854,6 +891,7 @@ def precision_study(gpu, size: int, offsets, repeats: int = 10, progress=None):
                     "p99_levels": float(np.percentile(d.max(-1), 99)),
                     "level_flip_fraction": float(flips.mean()),
                     "gpu_ms": None if gpu_s is None else 1e3 * gpu_s,
+                    "wall_ms": 1e3 * wall_s,
                 }
             )
         if progress is not None:
@@ -907,12 +945,19 @@ def precision_summary(records: list[dict]) -> list[str]:
         )
         t32 = [r["gpu_ms"] for r in f32.values() if r["gpu_ms"] is not None]
         t64 = [r["gpu_ms"] for r in f64.values() if r["gpu_ms"] is not None]
-        if t32 and t64:
-            lines.append(
-                f"Kernel time: f64 {np.median(t64):.3f} ms vs f32 {np.median(t32):.3f} "
-                f"ms ({np.median(t64) / np.median(t32):.2f}x) for "
-                f"{f32[offs[0]]['pixels']} pixels."
-            )
+        w32 = [r["wall_ms"] for r in f32.values()]
+        w64 = [r["wall_ms"] for r in f64.values()]
+        timed = (
+            f"GPU pass f64 {np.median(t64):.3f} ms vs f32 {np.median(t32):.3f} ms "
+            f"({np.median(t64) / np.median(t32):.2f}x); "
+            if t32 and t64
+            else ""
+        )
+        lines.append(
+            f"Kernel time (median over offsets), {f32[offs[0]]['pixels']} pixels: "
+            f"{timed}submit to done f64 {np.median(w64):.3f} ms vs f32 "
+            f"{np.median(w32):.3f} ms."
+        )
     if cam:
         worst = max(cam.values(), key=lambda r: r["max_levels"])
         lines.append(
@@ -1260,6 +1305,25 @@ def scaling_exponents(scaling: dict) -> dict:
 growth_exponent = timing.growth_exponent
 
 
+def pass_time_scenes(cfg: StudyConfig, points) -> list[Scene]:
+    """The scenes whose compute pass times the study measures up front: the
+    tessellation slice's, the peers' and the scaling slice's (in that order, each
+    once)."""
+    out: dict[Scene, None] = {}
+    for p in points:
+        if p.backend == "compute" and p.spp == 1 and p.object == "sphere":
+            if p.size == cfg.size and p.interpolation == "perspective":
+                if p.model == "phong":
+                    out.setdefault(p.scene(), None)
+    for s in cfg.peer_subdivisions:
+        out.setdefault(sphere_scene(s, STANDARD_SIZE), None)
+    for s in cfg.scaling_subdivisions:
+        out.setdefault(sphere_scene(s, STANDARD_SIZE), None)
+    for size in cfg.scaling_resolutions:
+        out.setdefault(sphere_scene(STANDARD_SUBDIVISIONS, size), None)
+    return list(out)
+
+
 def run_study(
     cfg: StudyConfig,
     out_dir: Path | None = None,
@@ -1269,27 +1333,48 @@ def run_study(
     """Run every slice of ``cfg``; write ``study.json``, ``study.md`` and the plots
     into ``out_dir`` (when given). Returns the results dict."""
     t_start = time.perf_counter()
+    started = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     runners, absent = make_runners(cfg.backends)
     gpu = None
     if any(b != "reference" for b in runners):
         from .gpu.device import get_gpu
 
         gpu = get_gpu()
+    host = machine(gpu, absent)
     sl = slices(cfg, tuple(runners))
     unique: dict[Point, list[str]] = {}
     for name, pts in sl.items():
         for p in pts:
             unique.setdefault(p, []).append(name)
+    prime = getattr(runners.get("compute"), "prime", None)
+    to_prime = pass_time_scenes(cfg, unique) if prime else []
     n_peer_scenes = len(cfg.peer_subdivisions)
     gpu_n = sum(1 for b in runners if b != "reference")
     total = (
         len(unique)
+        + len(to_prime)
         + (len(cfg.precision_offsets) if gpu is not None else 0)
         + n_peer_scenes * (len(runners) + len(cfg.peers))
         + gpu_n * (len(cfg.scaling_subdivisions) + len(cfg.scaling_resolutions))
         + 1
     )
     bar = Progress(total, progress)
+    # Timestamp phase first, before any render pass (see PLAUSIBLE_PASS_SHARE).
+    precision = []
+    if gpu is not None:
+        precision = precision_study(
+            gpu, cfg.precision_size, cfg.precision_offsets, progress=bar
+        )
+    last = None
+    for scene in to_prime:
+        if last is None or last[0] != scene.objects:
+            last = (scene.objects, prepare(scene))
+        try:
+            prime(scene, last[1], cfg.frames)
+        except Exception:  # the point itself will record the failure
+            pass
+        bar.step(f"pass times: compute {last[1].n_faces} tris {scene.output.width}px")
+    last = None
     truth = Truth()
     draws = _Draws()
     records = []
@@ -1307,20 +1392,16 @@ def run_study(
     results: dict = {
         "study": cfg.name,
         "config": dataclasses.asdict(cfg),
-        "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "machine": machine(gpu, absent),
+        "started": started,
+        "machine": host,
         "points": records,
         "truth_seconds": truth.seconds,
+        "precision": precision,
     }
     del truth
-    if gpu is not None:
-        results["precision"] = precision_study(
-            gpu, cfg.precision_size, cfg.precision_offsets, progress=bar
-        )
-        results["floor"] = _floor(gpu, STANDARD_SIZE, cfg.frames, cfg.warmup)
-    else:
-        results["precision"] = []
-        results["floor"] = None
+    results["floor"] = (
+        _floor(gpu, STANDARD_SIZE, cfg.frames, cfg.warmup) if gpu is not None else None
+    )
     bar.step("floor")
     results["peers"] = _peers_slice(cfg, runners, gpu, bar)
     results["scaling"] = _scaling_slice(cfg, runners, gpu, bar)
@@ -1790,7 +1871,16 @@ def markdown(results: dict) -> str:
             "",
         ]
         L += _table(
-            ["offset", "variant", "max lv", "RMSE lv", "p99 lv", "flips %", "GPU ms"],
+            [
+                "offset",
+                "variant",
+                "max lv",
+                "RMSE lv",
+                "p99 lv",
+                "flips %",
+                "GPU ms",
+                "wall ms",
+            ],
             [
                 [
                     f"{r['offset']:g}",
@@ -1800,6 +1890,7 @@ def markdown(results: dict) -> str:
                     r["p99_levels"],
                     100 * r["level_flip_fraction"],
                     r["gpu_ms"],
+                    r["wall_ms"],
                 ]
                 for r in results["precision"]
             ],
