@@ -213,6 +213,11 @@ def _print_table(rows: list[dict], out) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--study" in argv:  # accuracy vs time: gpu_shading.study parses the rest
+        from . import study
+
+        return study.main([a for a in argv if a != "--study"])
     ap = argparse.ArgumentParser(
         prog="gpu-shading bench", description=__doc__.split("\n\n")[0]
     )
@@ -220,6 +225,12 @@ def main(argv: list[str] | None = None) -> int:
         "--backends",
         action="store_true",
         help="compute vs pipeline backend per frame (the only study so far)",
+    )
+    ap.add_argument(
+        "--study",
+        action="store_true",
+        help="accuracy vs time against the analytic surface (gpu_shading.study; "
+        "see gpu-shading bench --study --help)",
     )
     ap.add_argument("--scenes", default=",".join(SCENES), help="comma-separated")
     ap.add_argument("--frames", type=int, default=10, help="timed frames (>= 10)")
