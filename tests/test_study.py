@@ -399,3 +399,10 @@ def test_precision_wgsl_files_compile(gpu):
         gpu.device.create_shader_module(
             code=compose("study_real_f64.wgsl", "study_precision.wgsl")
         )
+
+
+def test_bench_dispatches_study(capsys):
+    from gpu_shading import bench
+
+    assert bench.main(["--study", "--frames", "5", "--out", "unused"]) == 2
+    assert "must be >= 10" in capsys.readouterr().err
