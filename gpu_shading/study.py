@@ -727,6 +727,47 @@ def time_point(
     return out
 
 
+def time_together(
+    runners: dict[str, Runner], scene: Scene, draw: DrawData, frames: int, warmup: int
+) -> dict[str, dict]:
+    """:func:`time_point` for several backends on one scene, their frames
+    interleaved (:func:`timing.time_interleaved`): the basis of ratios between them.
+    A backend whose frame fails gets ``{"error": ...}``."""
+    out: dict[str, dict] = {}
+    fns = {}
+    for name, runner in runners.items():
+        try:
+            fn = runner.frame(scene, draw)
+            fn()  # fails here rather than inside the interleaved loop
+            fns[name] = fn
+        except Exception as exc:
+            out[name] = {"error": _error_text(exc)}
+    if not fns:
+        return out
+    for name in fns:
+        log = getattr(runners[name], "stage_log", None)
+        if log is not None:
+            log.clear()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    times = timing.time_interleaved(fns, frames, warmup)
+    for name, t in times.items():
+        rec = _frame_stats(t) | {"warmup": warmup, "load_1min": load}
+        rec["interleaved_with"] = sorted(n for n in fns if n != name)
+        log = getattr(runners[name], "stage_log", None)
+        if log is not None:
+            rec["stages_ms"] = _stage_medians(log[warmup:])
+        passes = runners[name].passes(scene, draw, frames)
+        if passes and passes.get("implausible"):
+            rec["gpu_passes_note"] = (
+                f"pass times summed to < {PLAUSIBLE_PASS_SHARE:.0%} of the frame: "
+                "dropped"
+            )
+        elif passes:
+            rec["gpu_passes_ms"] = {k: 1e3 * v for k, v in passes.items()}
+        out[name] = rec
+    return out
+
+
 # ----------------------------------------------------------------------- precision
 
 
@@ -1088,7 +1129,8 @@ class _Draws:
 
 
 def _error_text(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}"[:500]
+    text = " ".join(f"{type(exc).__name__}: {exc}".split())  # one line (tables)
+    return text[:500]
 
 
 def measure_point(
@@ -1139,16 +1181,13 @@ def _time_backends(into: dict, ours, scene, draw, cfg, progress) -> None:
     """Time each (name, runner) of ``ours`` on ``scene`` into ``into[name]``; a
     second call (``progress`` given) merges its frames with the first's."""
     second = progress is not None
-    for name, runner in ours:
-        if second and "error" in into.get(name, {}):
-            continue
-        try:
-            t = time_point(runner, scene, draw, 1, cfg.frames, cfg.warmup)
-        except Exception as exc:
-            into[name] = {"error": _error_text(exc)}
-            continue
-        into[name] = _merge_times(into[name], t) if second else t
-        if second:
+    live = {n: r for n, r in ours if not (second and "error" in into.get(n, {}))}
+    got = time_together(live, scene, draw, cfg.frames, cfg.warmup)
+    for name, t in got.items():
+        ok = second and "error" not in t and "error" not in into.get(name, {})
+        into[name] = _merge_times(into[name], t) if ok else t
+    if second:
+        for name, _ in ours:
             progress.step(f"peers: {name} {draw.n_faces} tris")
 
 
@@ -1228,6 +1267,26 @@ def _memory(runner: Runner, scene: Scene, draw: DrawData) -> dict:
     }
 
 
+def _scaling_points(runners, scene, draw, cfg, base: dict) -> list[dict]:
+    """One record per backend: memory (first frames), then the frame times of all
+    backends interleaved."""
+    recs, ok = {}, {}
+    for name, runner in runners.items():
+        rec = {"backend": name} | base
+        try:
+            rec.update(_memory(runner, scene, draw))
+            ok[name] = runner
+        except Exception as exc:
+            rec["error"] = _error_text(exc)
+        recs[name] = rec
+    for name, t in time_together(ok, scene, draw, cfg.frames, cfg.warmup).items():
+        if "error" in t:
+            recs[name]["error"] = t["error"]
+        else:
+            recs[name]["time"] = t
+    return list(recs.values())
+
+
 def _scaling_slice(cfg, runners, gpu, progress) -> dict:
     """Frame time and memory against triangles (at 512^2) and pixels (at 81,920
     triangles); reference excluded (seconds a frame, and its own memory model)."""
@@ -1237,39 +1296,27 @@ def _scaling_slice(cfg, runners, gpu, progress) -> dict:
         with timing.PeakRss() as mem_prep:
             scene = sphere_scene(s, STANDARD_SIZE)
             draw = prepare(scene)
-        for name, runner in gpu_runners.items():
-            rec = {
-                "backend": name,
-                "subdivisions": s,
-                "triangles": draw.n_faces,
-                "size": STANDARD_SIZE,
-                "prepare_peak_rss_bytes": mem_prep.peak,
-            }
-            try:
-                rec.update(_memory(runner, scene, draw))
-                rec["time"] = time_point(runner, scene, draw, 1, cfg.frames, cfg.warmup)
-            except Exception as exc:
-                rec["error"] = _error_text(exc)
-            out["triangles"].append(rec)
+        base = {
+            "subdivisions": s,
+            "triangles": draw.n_faces,
+            "size": STANDARD_SIZE,
+            "prepare_peak_rss_bytes": mem_prep.peak,
+        }
+        out["triangles"] += _scaling_points(gpu_runners, scene, draw, cfg, base)
+        for name in gpu_runners:
             progress.step(f"scaling: {name} {draw.n_faces} tris")
         del draw
     scene = sphere_scene(STANDARD_SUBDIVISIONS, STANDARD_SIZE)
     draw = prepare(scene)
     for size in cfg.scaling_resolutions:
         sc = scene.with_output(width=size, height=size)
-        for name, runner in gpu_runners.items():
-            rec = {
-                "backend": name,
-                "subdivisions": STANDARD_SUBDIVISIONS,
-                "triangles": draw.n_faces,
-                "size": size,
-            }
-            try:
-                rec.update(_memory(runner, sc, draw))
-                rec["time"] = time_point(runner, sc, draw, 1, cfg.frames, cfg.warmup)
-            except Exception as exc:
-                rec["error"] = _error_text(exc)
-            out["resolution"].append(rec)
+        base = {
+            "subdivisions": STANDARD_SUBDIVISIONS,
+            "triangles": draw.n_faces,
+            "size": size,
+        }
+        out["resolution"] += _scaling_points(gpu_runners, sc, draw, cfg, base)
+        for name in gpu_runners:
             progress.step(f"scaling: {name} {size}px")
         if gpu is not None:
             out["floor"].append(_floor(gpu, size, cfg.frames, cfg.warmup))
@@ -1448,7 +1495,15 @@ def targets(results: dict) -> list[dict]:
     measured scenes), ``want``, ``met`` (None: not measured) and a ``note``."""
     out = []
     tri = [r for r in results["scaling"]["triangles"] if "time" in r]
+    failed = [r for r in results["scaling"]["triangles"] if "error" in r]
     absent = results["machine"].get("backends_absent", {})
+
+    def failures(lo: int, hi: int = 1 << 62) -> str:
+        f = [r for r in failed if lo <= r["triangles"] <= hi]
+        return "".join(
+            f"; {r['backend']} failed at {r['triangles']:,} triangles: {r['error']}"
+            for r in f
+        )
 
     def t_of(backend, n):
         for r in tri:
@@ -1483,6 +1538,7 @@ def targets(results: dict) -> list[dict]:
         t1["note"] = "not measured: " + (
             absent.get("compute") or "no compute/pipeline frame on >= 300k triangles"
         )
+    t1["note"] = t1.get("note", "") + failures(300_000)
     out.append(t1)
 
     # 2. every backend >= 8x faster than pygfx; 3. compute >= 4x faster than PyVista.
@@ -1603,6 +1659,7 @@ def targets(results: dict) -> list[dict]:
             met=None,
             note="not measured: needs the 1.3M and 5.2M triangle frames (full run)",
         )
+    rec["note"] = rec.get("note", "") + failures(1_310_720, 5_242_880)
     out.append(rec)
     return out
 

@@ -2,7 +2,8 @@
 queries, the empty-frame floor, peak memory and the growth exponent of a cost curve.
 
 * :func:`time_frames` -- seconds per call of a frame function, after warm-up calls
-  (the study reports the median; the spread is kept).
+  (the study reports the median; the spread is kept); :func:`time_interleaved` for
+  several frame functions called in turn, for ratios between them.
 * :class:`PassTimer` -- GPU seconds per pass from ``timestamp-query``: pass
   descriptors carry ``timestamp_writes`` (beginning and end of the pass), the query set
   is resolved into a buffer at the end of the encoder and read back after the submit.
@@ -47,6 +48,26 @@ def time_frames(
         t0 = time.perf_counter()
         frame()
         out[i] = time.perf_counter() - t0
+    return out
+
+
+def time_interleaved(
+    frames_by_name: dict[str, Callable[[], object]], frames: int = 10, warmup: int = 2
+) -> dict[str, np.ndarray]:
+    """Like :func:`time_frames` for several frame functions at once, called in turn
+    (a, b, a, b, ...) so that load from elsewhere on the machine weighs on each
+    alike. Returns name -> float64 [frames] seconds."""
+    if frames < 1:
+        raise ValueError(f"frames = {frames}: must be >= 1")
+    for _ in range(warmup):
+        for fn in frames_by_name.values():
+            fn()
+    out = {k: np.empty(frames) for k in frames_by_name}
+    for i in range(frames):
+        for k, fn in frames_by_name.items():
+            t0 = time.perf_counter()
+            fn()
+            out[k][i] = time.perf_counter() - t0
     return out
 
 

@@ -236,6 +236,14 @@ def test_growth_exponent_with_noise_and_offset():
     assert timing.growth_exponent(n, 0.05 + 2e-6 * n) < 0.9
 
 
+def test_time_interleaved_calls_in_turn():
+    calls = []
+    fns = {"a": lambda: calls.append("a"), "b": lambda: calls.append("b")}
+    t = timing.time_interleaved(fns, frames=3, warmup=1)
+    assert calls == ["a", "b"] * 4
+    assert t["a"].shape == t["b"].shape == (3,) and (t["a"] >= 0).all()
+
+
 def test_growth_exponent_rejects_bad_input():
     with pytest.raises(ValueError, match="positive"):
         timing.growth_exponent([1, 2], [0, 1])
@@ -258,7 +266,9 @@ def test_scaling_exponents_and_linearity_target():
          "time": {"median_ms": 1e-4 * n * (1.5 if n > 2e6 else 1.0)}}
         for n in tri
     ]  # fmt: skip
-    sc = {"triangles": rows, "resolution": [], "floor": []}
+    failed = {"backend": "reference", "triangles": 5_242_880, "size": 512}
+    failed["error"] = "MemoryError: out of memory"
+    sc = {"triangles": rows + [failed], "resolution": [], "floor": []}
     e = study.scaling_exponents(sc)
     assert e["pipeline"]["triangles_last_two"] == pytest.approx(1.0)
     assert e["compute"]["triangles_last_two"] > 1.2
@@ -273,6 +283,7 @@ def test_scaling_exponents_and_linearity_target():
     assert lin["per_scene"]["pipeline"] == pytest.approx(1.0)
     assert lin["per_scene"]["compute"] == pytest.approx(1.5)
     assert lin["met"] is False and "compute: 1.50x of linear" in lin["note"]
+    assert "reference failed at 5,242,880 triangles: MemoryError" in lin["note"]
     cvp = by["compute_vs_pipeline"]
     assert cvp["per_scene"]["1310720"] == pytest.approx(1.0)
     assert cvp["ratio"] == pytest.approx(1 / 1.5)  # the worst scene: 5.2M
