@@ -694,13 +694,7 @@ def time_point(
     """Frame time of ``scene`` (rendered at ``s`` x its size and box-filtered when
     s > 1): median and every frame in ms, the backend's stage timings (median ms) and
     GPU pass times (median ms) where it has them."""
-    big = (
-        scene
-        if s == 1
-        else scene.with_output(
-            width=s * scene.output.width, height=s * scene.output.height
-        )
-    )
+    big = _supersampled(scene, s)
     render = runner.frame(big, draw)
     if s == 1:
         fn = render
@@ -727,17 +721,32 @@ def time_point(
     return out
 
 
+def _supersampled(scene: Scene, s: int) -> Scene:
+    if s == 1:
+        return scene
+    return scene.with_output(
+        width=s * scene.output.width, height=s * scene.output.height
+    )
+
+
 def time_together(
-    runners: dict[str, Runner], scene: Scene, draw: DrawData, frames: int, warmup: int
+    runners: dict[str, Runner],
+    scene: Scene,
+    draw: DrawData,
+    frames: int,
+    warmup: int,
+    s: int = 1,
 ) -> dict[str, dict]:
     """:func:`time_point` for several backends on one scene, their frames
     interleaved (:func:`timing.time_interleaved`): the basis of ratios between them.
     A backend whose frame fails gets ``{"error": ...}``."""
     out: dict[str, dict] = {}
     fns = {}
+    big = _supersampled(scene, s)
     for name, runner in runners.items():
         try:
-            fn = runner.frame(scene, draw)
+            render = runner.frame(big, draw)
+            fn = render if s == 1 else (lambda r=render: box_filter(r(), s))
             fn()  # fails here rather than inside the interleaved loop
             fns[name] = fn
         except Exception as exc:
@@ -756,7 +765,7 @@ def time_together(
         log = getattr(runners[name], "stage_log", None)
         if log is not None:
             rec["stages_ms"] = _stage_medians(log[warmup:])
-        passes = runners[name].passes(scene, draw, frames)
+        passes = runners[name].passes(big, draw, frames)
         if passes and passes.get("implausible"):
             rec["gpu_passes_note"] = (
                 f"pass times summed to < {PLAUSIBLE_PASS_SHARE:.0%} of the frame: "
@@ -1137,6 +1146,21 @@ def measure_point(
     point: Point, runner: Runner, draws: _Draws, truth: Truth, cfg: StudyConfig
 ) -> dict:
     """Errors and frame time of one point."""
+    rec = measure_accuracy(point, runner, draws, truth, cfg)
+    if "error" not in rec:
+        try:
+            rec["time"] = time_point(
+                runner, point.scene(), draws.get(point), point.s, cfg.frames, cfg.warmup
+            )
+        except Exception as exc:  # one failed point is a record, not a failed study
+            rec["error"] = _error_text(exc)
+    return rec
+
+
+def measure_accuracy(
+    point: Point, runner: Runner, draws: _Draws, truth: Truth, cfg: StudyConfig
+) -> dict:
+    """The point's record with its errors against the truth (no time yet)."""
     rec = {
         "object": point.object,
         "level": point.level if point.object == "sphere" else list(point.level),
@@ -1154,9 +1178,6 @@ def measure_point(
         big = point.scene(size=point.s * point.size)
         lin, cov = runner.accuracy(big, draw)
         rec.update(evaluate(point, lin, cov, truth, cfg.truth_samples))
-        rec["time"] = time_point(
-            runner, point.scene(), draw, point.s, cfg.frames, cfg.warmup
-        )
     except Exception as exc:  # one failed point is a record, not a failed study
         rec["error"] = _error_text(exc)
     return rec
@@ -1425,16 +1446,37 @@ def run_study(
     truth = Truth()
     draws = _Draws()
     records = []
-    # Order by object/level so prepared meshes are reused while they are cached.
+    # Points that differ only in the backend form a group: errors for each, then
+    # their frames timed interleaved. Ordered by object/level so prepared meshes are
+    # reused while they are cached.
+    groups: dict[Point, list[Point]] = {}
+    for p in unique:
+        groups.setdefault(dataclasses.replace(p, backend=""), []).append(p)
     order = sorted(
-        unique,
-        key=lambda p: (p.object, str(p.level), p.model, p.backend, p.size, p.spp),
+        groups,
+        key=lambda p: (p.object, str(p.level), p.model, p.size, p.spp, p.mode),
     )
-    for p in order:
-        rec = measure_point(p, runners[p.backend], draws, truth, cfg)
-        rec["slices"] = unique[p]
-        records.append(rec)
-        bar.step(p.label())
+    for key in order:
+        pts = sorted(groups[key], key=lambda p: ALL_BACKENDS.index(p.backend))
+        recs = {p: measure_accuracy(p, runners[p.backend], draws, truth, cfg)
+                for p in pts}  # fmt: skip
+        ok = {p.backend: runners[p.backend] for p in pts if "error" not in recs[p]}
+        if ok:
+            times = time_together(
+                ok, key.scene(), draws.get(key), cfg.frames, cfg.warmup, key.s
+            )
+            for p in pts:
+                t = times.get(p.backend)
+                if t is None:
+                    continue
+                if "error" in t:
+                    recs[p]["error"] = t["error"]
+                else:
+                    recs[p]["time"] = t
+        for p in pts:
+            recs[p]["slices"] = unique[p]
+            records.append(recs[p])
+            bar.step(p.label())
     draws.clear()
     results: dict = {
         "study": cfg.name,
