@@ -1495,9 +1495,7 @@ def run_study(
     results["peers"] = _peers_slice(cfg, runners, gpu, bar)
     results["scaling"] = _scaling_slice(cfg, runners, gpu, bar)
     bar.close()
-    results["targets"] = targets(results)
-    results["answers"] = answers(results)
-    results["precision_summary"] = precision_summary(results["precision"])
+    summarise(results)
     results["wall_seconds"] = time.perf_counter() - t_start
     if hasattr(os, "getloadavg"):
         results["machine"]["load_average_end"] = list(os.getloadavg())
@@ -1507,6 +1505,15 @@ def run_study(
 
 
 # ----------------------------------------------------------------------- targets
+
+
+def summarise(results: dict) -> dict:
+    """(Re)compute the targets, answers and precision sentences of ``results`` from
+    its measurements (in place; returned)."""
+    results["targets"] = targets(results)
+    results["answers"] = answers(results)
+    results["precision_summary"] = precision_summary(results["precision"])
+    return results
 
 
 def _median(rec) -> float | None:
@@ -1540,12 +1547,13 @@ def targets(results: dict) -> list[dict]:
     failed = [r for r in results["scaling"]["triangles"] if "error" in r]
     absent = results["machine"].get("backends_absent", {})
 
-    def failures(lo: int, hi: int = 1 << 62) -> str:
-        f = [r for r in failed if lo <= r["triangles"] <= hi]
-        return "".join(
-            f"; {r['backend']} failed at {r['triangles']:,} triangles: {r['error']}"
-            for r in f
-        )
+    def with_failures(note: str, lo: int, hi: int = 1 << 62) -> str:
+        f = [
+            f"{r['backend']} failed at {r['triangles']:,} triangles: {r['error']}"
+            for r in failed
+            if lo <= r["triangles"] <= hi
+        ]
+        return "; ".join([note] * bool(note) + f)
 
     def t_of(backend, n):
         for r in tri:
@@ -1580,7 +1588,7 @@ def targets(results: dict) -> list[dict]:
         t1["note"] = "not measured: " + (
             absent.get("compute") or "no compute/pipeline frame on >= 300k triangles"
         )
-    t1["note"] = t1.get("note", "") + failures(300_000)
+    t1["note"] = with_failures(t1.get("note", ""), 300_000)
     out.append(t1)
 
     # 2. every backend >= 8x faster than pygfx; 3. compute >= 4x faster than PyVista.
@@ -1613,16 +1621,24 @@ def targets(results: dict) -> list[dict]:
             worst = min(per, key=per.get)
             rec.update(ratio=per[worst], met=all(v >= want for v in per.values()))
             misses = {k: v for k, v in per.items() if v < want}
-            if misses:
-                b, n = worst.split("@")
+            parts = []
+            for b in dict.fromkeys(k.split("@")[0] for k in misses):
+                k = min((k for k in misses if k.startswith(b + "@")), key=per.get)
+                n = k.split("@")[1]
                 sc = next(x for x in scenes if str(x["triangles"]) == n)
-                rec["note"] = (
-                    f"missed on {', '.join(misses)}; worst {worst}: "
-                    f"{peer} {sc['peers'][peer]['median_ms']:.1f} ms vs {b} "
-                    f"{sc['backends'][b]['median_ms']:.1f} ms "
-                    f"({want / per[worst]:.1f}x short); "
-                    f"{b}: {_where_time_goes(sc['backends'][b])}"
+                part = (
+                    f"{b} at {int(n):,} triangles: {per[k]:.2f}x "
+                    f"({sc['backends'][b]['median_ms']:.1f} vs {peer} "
+                    f"{sc['peers'][peer]['median_ms']:.1f} ms; "
+                    f"{want / per[k]:.1f}x short"
                 )
+                if b == "reference":
+                    part += ", the float64 numpy oracle)"
+                else:
+                    part += f"; {_where_time_goes(sc['backends'][b])})"
+                parts.append(part)
+            if parts:
+                rec["note"] = "missed: " + "; ".join(parts)
         else:
             rec.update(ratio=None, met=None)
             why = reasons[0] if reasons else None
@@ -1652,23 +1668,27 @@ def targets(results: dict) -> list[dict]:
     if gpu_per:
         worst = max(gpu_per, key=gpu_per.get)
         rec.update(ratio=gpu_per[worst], met=all(v <= 10.0 for v in gpu_per.values()))
-        if not rec["met"]:
-            rec["note"] = (
-                f"{worst}: {gpu_per[worst]:.1f}x the floor "
-                f"({std['backends'][worst]['median_ms']:.1f} ms vs "
-                f"{floor['median_ms']:.2f} ms; {gpu_per[worst] / 10.0:.1f}x over); "
-                f"{_where_time_goes(std['backends'][worst])}"
+        parts = []
+        for b, v in gpu_per.items():
+            if v <= 10.0:
+                continue
+            part = (
+                f"{b}: {v:.1f}x ({std['backends'][b]['median_ms']:.1f} vs "
+                f"{floor['median_ms']:.2f} ms, {v / 10.0:.1f}x over; "
+                f"{_where_time_goes(std['backends'][b])}"
             )
-            few = [r for r in tri if r["backend"] == worst]
+            few = [r for r in tri if r["backend"] == b]
             if few:
                 r0 = min(few, key=lambda r: r["triangles"])
-                rec["note"] += (
-                    f"; the same pixels with {r0['triangles']:,} triangles take "
-                    f"{_median(r0):.1f} ms (per-pixel cost)"
+                part += (
+                    f"; the same pixels with {r0['triangles']:,} triangles: "
+                    f"{_median(r0):.1f} ms"
                 )
+            parts.append(part + ")")
         if "reference" in per:
-            rec.setdefault("note", "")
-            rec["note"] += f" (reference, the oracle: {per['reference']:.0f}x)"
+            parts.append(f"reference (the oracle): {per['reference']:.0f}x")
+        if parts:
+            rec["note"] = "; ".join(parts)
     else:
         rec.update(ratio=None, met=None, note="not measured: no GPU backend ran")
     out.append(rec)
@@ -1701,7 +1721,7 @@ def targets(results: dict) -> list[dict]:
             met=None,
             note="not measured: needs the 1.3M and 5.2M triangle frames (full run)",
         )
-    rec["note"] = rec.get("note", "") + failures(1_310_720, 5_242_880)
+    rec["note"] = with_failures(rec.get("note", ""), 1_310_720, 5_242_880)
     out.append(rec)
     return out
 
@@ -2041,37 +2061,28 @@ def markdown(results: dict) -> str:
     sc = results["scaling"]
     L += ["## scaling", ""]
     rows = []
-    for r in sc["triangles"]:
+    for r in sc["triangles"] + sc["resolution"]:
         t = r.get("time", {})
+        peak, before = r.get("peak_rss_bytes"), r.get("rss_before_bytes")
         rows.append(
             [
                 r["backend"],
                 f"{r['triangles']:,}",
                 r["size"],
                 t.get("median_ms"),
-                _mb(r.get("peak_rss_bytes")),
-                _mb(r.get("gpu_bytes")),
-                r.get("error", ""),
-            ]
-        )
-    for r in sc["resolution"]:
-        t = r.get("time", {})
-        rows.append(
-            [
-                r["backend"],
-                f"{r['triangles']:,}",
-                r["size"],
-                t.get("median_ms"),
-                _mb(r.get("peak_rss_bytes")),
+                _mb(peak),
+                _mb(peak - before) if peak is not None and before else "-",
                 _mb(r.get("gpu_bytes")),
                 r.get("error", ""),
             ]
         )
     for f in sc["floor"]:
-        rows.append(["floor", "0", f["size"], f["median_ms"], "-", "-", ""])
+        rows.append(["floor", "0", f["size"], f["median_ms"], "-", "-", "-", ""])
     L += _table(
-        ["backend", "triangles", "size", "ms", "peak RSS MiB", "GPU MiB", "note"], rows
-    )
+        ["backend", "triangles", "size", "ms", "peak RSS MiB", "+ first frames MiB",
+         "GPU MiB", "note"],
+        rows,
+    )  # fmt: skip
     L.append("")
     for b, e in sc.get("exponents", {}).items():
         parts = []
@@ -2088,8 +2099,11 @@ def markdown(results: dict) -> str:
     for h in sorted(hows):
         L.append(f"- GPU bytes: {h}.")
     L.append(
-        "- Peak RSS: the largest resident set sampled while the point ran (on a "
-        "software adapter GPU memory is host memory and is included)."
+        "- Peak RSS: the process's largest resident set sampled over the point's "
+        "first two frames (where buffers are allocated), everything resident "
+        "included; `+ first frames`: its growth over those frames (a lower bound: "
+        "memory freed by earlier points is reused before the RSS grows). On a "
+        "software adapter GPU memory is host memory and is included."
     )
     L.append("")
     return "\n".join(L)
@@ -2156,6 +2170,8 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     ax1.legend(fontsize=7, ncol=2)
     ax1.grid(True, which="both", alpha=0.3)
     ss = [r for r in pts if "supersampling" in r["slices"]]
+    levels = sorted({r["level"] for r in ss})
+    level_colour = {lv: f"C{i}" for i, lv in enumerate(levels)}
     for b in GPU_BACKENDS:
         for lv in sorted({r["level"] for r in ss if r["backend"] == b}):
             rs = sorted(
@@ -2164,7 +2180,7 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
             )
             x = [r["time"]["median_ms"] for r in rs]
             y = [max(r["coverage"]["area_error_px"], 1e-3) for r in rs]
-            ax2.plot(x, y, styles[b], marker="s", ms=3,
+            ax2.plot(x, y, styles[b], marker="s", ms=3, color=level_colour[lv],
                      label=f"{b}, subdivisions {lv}")  # fmt: skip
             for r, xi, yi in zip(rs, x, y, strict=True):
                 ax2.annotate(f"{r['spp']}", (xi, yi), fontsize=6, xytext=(2, 2),
@@ -2242,6 +2258,9 @@ def write_outputs(results: dict, out_dir: Path, plots: bool = True) -> dict[str,
 # ----------------------------------------------------------------------- CLI
 
 
+DEFAULT_OUT = "out/study"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="gpu-shading bench --study",
@@ -2249,7 +2268,7 @@ def build_parser() -> argparse.ArgumentParser:
         "surface, peers, floor and scaling",
     )
     p.add_argument("--quick", action="store_true", help="the < 2 minute configuration")
-    p.add_argument("--out", default="out/study", help="output folder")
+    p.add_argument("--out", default=DEFAULT_OUT, help="output folder")
     p.add_argument(
         "--backends",
         default=",".join(ALL_BACKENDS),
@@ -2257,12 +2276,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-peers", action="store_true", help="skip pygfx and PyVista")
     p.add_argument("--frames", type=int, help="timed frames per point (>= 10)")
+    p.add_argument(
+        "--report",
+        metavar="STUDY_JSON",
+        help="no new measurements: rebuild targets, study.md and the plots from a "
+        "study.json (into --out, default: beside it)",
+    )
     p.add_argument("--no-progress", action="store_true")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.report:
+        src = Path(args.report)
+        out = Path(args.out) if args.out != DEFAULT_OUT else src.parent
+        paths = write_outputs(summarise(json.loads(src.read_text())), out)
+        print(", ".join(str(p) for p in paths.values()))
+        return 0
     cfg = QUICK if args.quick else FULL
     wanted = tuple(b.strip() for b in args.backends.split(",") if b.strip())
     bad = [b for b in wanted if b not in ALL_BACKENDS]

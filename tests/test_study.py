@@ -142,6 +142,17 @@ def test_tiny_study_markdown_and_plot(tiny_run):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
 
 
+def test_report_rebuilds_from_json(tiny_run, tmp_path):
+    _, out = tiny_run
+    assert (
+        study.main(["--report", str(out / "study.json"), "--out", str(tmp_path)]) == 0
+    )
+    md = (tmp_path / "study.md").read_text()
+    assert md == (out / "study.md").read_text()
+    data = json.loads((tmp_path / "study.json").read_text())
+    assert data["targets"] == json.loads((out / "study.json").read_text())["targets"]
+
+
 @pytest.mark.parametrize("backend", ["reference", "pipeline"])
 def test_phong_error_falls_with_tessellation(backend):
     if backend == "pipeline" and _gpu_or_none() is None:
