@@ -20,8 +20,9 @@ Raster rules (shared with the compute backend, which implements them independent
    triangles produce nothing.
 6. Top-left rule: a pixel centre with ``E = 0`` belongs to the triangle only if that
    edge is a top edge (``dy == 0 and dx > 0``) or a left edge (``dy < 0``).
-7. Depth ``z_ndc`` is interpolated linearly in screen space; the smaller depth wins,
-   ties go to the lower triangle index.
+7. Depth ``z_ndc`` is interpolated linearly in screen space as
+   ``z0 + b1 (z1 - z0) + b2 (z2 - z0)`` (exact for constant depth); the smaller depth
+   wins, ties go to the lower triangle index.
 
 Shading (lecture 6.4): flat (face normal at the centroid or first vertex), Gouraud
 (lighting at the vertices, colours interpolated) or Phong (position and normal
@@ -309,7 +310,10 @@ def rasterize(tris: ScreenTriangles, width: int, height: int):
             inside &= E[:, e] + bias[t, e] >= 0
         t, px, py, E = t[inside], px[inside], py[inside], E[inside]
         b = E / area[t, None]
-        z = np.sum(b * tris.z[t], axis=1)
+        # z0 + b1 (z1 - z0) + b2 (z2 - z0): exact for a triangle of constant depth, so
+        # coplanar triangles tie exactly and the lower index wins.
+        zt = tris.z[t]
+        z = zt[:, 0] + b[:, 1] * (zt[:, 1] - zt[:, 0]) + b[:, 2] * (zt[:, 2] - zt[:, 0])
         pix = py * width + px
         key = tris.face[t]
         # Within the batch: lowest depth, then lowest triangle index, per pixel.
