@@ -1,14 +1,33 @@
 """Which effects a scene calls for: the shader specialisation key.
 
 A scene with one directional light, no specular term and flat shading should not pay
-for spot cones, attenuation, eight light slots, normal interpolation or a gamma pass it
-does not use. :func:`feature_key` reads a :class:`~gpu_shading.scene.Scene` and returns
-a frozen, hashable :class:`FeatureKey`; the GPU backends build their shaders from it and
-use it as the key of their pipeline cache, so changing a light's colour reuses the
-compiled pipelines while changing the kinds of light recompiles them.
+for spot cones, attenuation, a loop over every kind of light, normal interpolation or
+a gamma pass it does not use. :func:`feature_key` reads a
+:class:`~gpu_shading.scene.Scene` and returns a frozen, hashable :class:`FeatureKey`;
+both GPU backends build their shaders from it and use it as the key of their pipeline
+cache, so changing a light's colour reuses the compiled pipelines while changing the
+kinds of light recompiles them.
+
+How a key becomes a shader: :meth:`FeatureKey.constants` gives the WGSL ``override``
+constants of ``wgsl/lighting.wgsl`` and ``wgsl/lighting_loop.wgsl`` (the backends add
+their own: shading mode, interpolation, gamma LUT). A term whose constant is false sits
+behind an ``if`` on that constant, which folds when the pipeline is created; Mesa's
+compiler then removes the dead branch, and a loop over ``N_SPOT = 0`` spot lights
+disappears with it. Measured on lavapipe (the compute backend's shading pass, 512 x 512
+sphere, one directional light, k_s = 0, frames interleaved): an override-false
+specular term costs the same as a module with the specular code deleted (9.6 vs 9.0 ms,
+within the run's noise; the general shader 14.7 ms), so overrides were kept over
+composing alternative whole WGSL files, which would duplicate every function a term
+touches for the same machine code.
 
 :func:`general_key` is the key of the general path (every effect compiled in, driven by
-uniforms) that ``--no-specialize`` selects.
+uniforms) that ``render(scene, specialize=False)`` / ``--no-specialize`` selects.
+
+Both paths sum the lights in the same order -- grouped by kind (ambient, directional,
+point, spot; scene order within a kind, :func:`shader_lights`) -- so that a specialised
+image can be compared with the general one bit for bit: every term left out is one the
+general path evaluates to an exact zero (``k_s spec`` with ``k_s = 0``, ``k_a I_a`` with
+``I_a = 0``) or an exact one (``f_att = 1`` for attenuation ``(1, 0, 0)``).
 """
 
 from __future__ import annotations
@@ -18,35 +37,54 @@ from dataclasses import dataclass
 
 from .scene import Scene
 
-#: Light slots of the general (unspecialised) shader, per kind.
-GENERAL_LIGHT_SLOTS = 8
+#: Light counts of the general key: the general shader loops over ``Frame.n_lights``
+#: lights of any kind, so its pipeline does not depend on how many there are.
+ANY = -1
 
 NO_ATTENUATION = (1.0, 0.0, 0.0)
+
+#: The order in which both shaders sum the lights (``wgsl/lighting_loop.wgsl``).
+LIGHT_ORDER = ("ambient", "directional", "point", "spot")
 
 
 @dataclass(frozen=True)
 class FeatureKey:
-    """The effects a scene calls for (hashable; the pipeline-cache key)."""
+    """The effects a scene calls for (hashable; the pipeline-cache key).
+
+    Light counts are per kind; ``n_ambient`` counts ambient lights with a non-zero
+    intensity (one of zero adds exactly nothing). Booleans say whether a term is
+    compiled in. ``gamma``: ``srgb`` or ``power`` (an 8-bit LUT after quantisation),
+    ``none`` (no LUT at all), ``lut`` (the general path: the LUT always runs, with the
+    scene's table as data). ``precision``: the linear colour the shaders compute and
+    the backends read back (float32 everywhere; the 8-bit image is quantised from it).
+    """
 
     shading: str  # flat | gouraud | phong
-    flat_sample: str  # centroid | first_vertex (flat only)
+    flat_sample: str  # centroid | first_vertex (flat only; "" otherwise)
     interpolation: str  # perspective | screen
+    n_ambient: int
     n_directional: int
     n_point: int
     n_spot: int
-    ambient: bool  # any ambient light with non-zero intensity
     specular: bool  # some material has k_s > 0 (and a non-ambient light exists)
     attenuation: bool  # some point/spot light attenuates with distance
-    phong_model: bool  # some material uses (R.V)^n
-    blinn_model: bool  # some material uses (N.H)^n
+    phong_model: bool  # some material with k_s > 0 uses (R.V)^n
+    blinn_model: bool  # some material with k_s > 0 uses (N.H)^n
     vertex_colors: bool  # some material multiplies k_a, k_d by vertex colours
-    gamma: str  # srgb | power | none (| lut: the general path's data-driven pass)
+    gamma: str  # srgb | power | none | lut
     cull_backfaces: bool
     precision: str = "f32"
     general: bool = False  # True: every effect compiled in, uniforms decide
 
     @property
+    def ambient(self) -> bool:
+        return self.n_ambient != 0
+
+    @property
     def n_lights(self) -> int:
+        """Non-ambient lights the specialised loop visits (ANY for the general key)."""
+        if self.general:
+            return ANY
         return self.n_directional + self.n_point + self.n_spot
 
     @property
@@ -62,9 +100,74 @@ class FeatureKey:
     def needs_gamma_pass(self) -> bool:
         return self.gamma != "none"
 
+    def constants(self) -> dict[str, int]:
+        """The ``override`` constants of ``lighting.wgsl`` and ``lighting_loop.wgsl``
+        for this key (0 / 1 for booleans, as wgpu passes numbers)."""
+        if self.general:
+            # The WGSL defaults, spelled out: one loop over any lights, every term.
+            return {
+                "GENERAL": 1,
+                "N_AMBIENT": 0,
+                "N_DIRECTIONAL": 0,
+                "N_POINT": 0,
+                "N_SPOT": 0,
+                "SPECULAR": 1,
+                "PHONG_MODEL": 1,
+                "BLINN_MODEL": 1,
+                "ATTENUATION": 1,
+                "VERTEX_COLORS": 1,
+            }
+        return {
+            "GENERAL": 0,
+            "N_AMBIENT": self.n_ambient,
+            "N_DIRECTIONAL": self.n_directional,
+            "N_POINT": self.n_point,
+            "N_SPOT": self.n_spot,
+            "SPECULAR": int(self.specular),
+            "PHONG_MODEL": int(self.phong_model),
+            "BLINN_MODEL": int(self.blinn_model),
+            "ATTENUATION": int(self.attenuation),
+            "VERTEX_COLORS": int(self.vertex_colors),
+        }
+
     def enabled(self) -> dict[str, object]:
         """Effect name -> value, in a stable order (for ``--explain``)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def switched_on(self) -> list[str]:
+        """The effects the compiled shader contains, in words."""
+        if self.general:
+            return [
+                "every light kind (one loop over Frame.n_lights, switch on the kind)",
+                "ambient, specular (Phong and Blinn), attenuation, spot cones, "
+                "vertex colours (uniforms decide)",
+                "gamma LUT",
+                f"{self.shading} shading",
+            ]
+        on = []
+        kinds = (
+            ("ambient", self.n_ambient),
+            ("directional", self.n_directional),
+            ("point", self.n_point),
+            ("spot", self.n_spot),
+        )
+        lights = [f"{n} {kind}" for kind, n in kinds if n]
+        on.append("lights: " + (", ".join(lights) if lights else "none"))
+        on.append("diffuse term" if self.n_lights else "no direct light")
+        if self.specular:
+            pairs = (("Phong", self.phong_model), ("Blinn-Phong", self.blinn_model))
+            models = [m for m, used in pairs if used]
+            on.append("specular term (" + " and ".join(models) + ")")
+        if self.attenuation:
+            on.append("distance attenuation")
+        if self.n_spot:
+            on.append("spot cones")
+        if self.vertex_colors:
+            on.append("vertex colours")
+        on.append(f"{self.shading} shading, {self.interpolation} interpolation")
+        if self.needs_gamma_pass:
+            on.append(f"gamma LUT ({self.gamma})")
+        return on
 
     def left_out(self) -> list[str]:
         """The effects the compiled shader omits."""
@@ -95,6 +198,7 @@ class FeatureKey:
             out.append("per-vertex lighting pass")
         if not self.needs_gamma_pass:
             out.append("gamma pass")
+        out.append("the general light loop (switch on the light kind)")
         return out
 
 
@@ -104,15 +208,19 @@ def _gamma_kind(gamma) -> str:
     return "power"
 
 
+def _lit_ambient(light) -> bool:
+    return light.kind == "ambient" and any(v != 0 for v in light.intensity)
+
+
 def feature_key(scene: Scene) -> FeatureKey:
     """The effects ``scene`` calls for."""
     kinds = {"ambient": 0, "directional": 0, "point": 0, "spot": 0}
-    ambient = False
     attenuation = False
     for light in scene.lights:
+        if light.kind == "ambient":
+            kinds["ambient"] += _lit_ambient(light)
+            continue
         kinds[light.kind] += 1
-        if light.kind == "ambient" and any(v > 0 for v in light.intensity):
-            ambient = True
         if (
             light.kind in ("point", "spot")
             and tuple(light.attenuation) != NO_ATTENUATION
@@ -120,19 +228,19 @@ def feature_key(scene: Scene) -> FeatureKey:
             attenuation = True
     mats = [o.material for o in scene.objects]
     direct = kinds["directional"] + kinds["point"] + kinds["spot"] > 0
-    specular = direct and any(any(v > 0 for v in m.ks) for m in mats)
+    shiny = [m for m in mats if any(v != 0 for v in m.ks)] if direct else []
     return FeatureKey(
         shading=scene.shading.mode,
         flat_sample=scene.shading.flat_sample if scene.shading.mode == "flat" else "",
         interpolation=scene.shading.interpolation,
+        n_ambient=kinds["ambient"],
         n_directional=kinds["directional"],
         n_point=kinds["point"],
         n_spot=kinds["spot"],
-        ambient=ambient,
-        specular=specular,
+        specular=bool(shiny),
         attenuation=attenuation,
-        phong_model=specular and any(m.model == "phong" for m in mats),
-        blinn_model=specular and any(m.model == "blinn" for m in mats),
+        phong_model=any(m.model == "phong" for m in shiny),
+        blinn_model=any(m.model == "blinn" for m in shiny),
         vertex_colors=any(m.vertex_colors for m in mats),
         gamma=_gamma_kind(scene.output.gamma),
         cull_backfaces=scene.shading.cull_backfaces,
@@ -148,10 +256,10 @@ def general_key(scene: Scene) -> FeatureKey:
     k = feature_key(scene)
     return dataclasses.replace(
         k,
-        n_directional=GENERAL_LIGHT_SLOTS,
-        n_point=GENERAL_LIGHT_SLOTS,
-        n_spot=GENERAL_LIGHT_SLOTS,
-        ambient=True,
+        n_ambient=ANY,
+        n_directional=ANY,
+        n_point=ANY,
+        n_spot=ANY,
         specular=True,
         attenuation=True,
         phong_model=True,
@@ -162,14 +270,33 @@ def general_key(scene: Scene) -> FeatureKey:
     )
 
 
-def explain(scene: Scene, backend: str = "reference") -> list[str]:
+def key_for(scene: Scene, specialize: bool = True) -> FeatureKey:
+    """:func:`feature_key` or, with ``specialize=False``, :func:`general_key`."""
+    return feature_key(scene) if specialize else general_key(scene)
+
+
+def shader_lights(lights, key: FeatureKey) -> tuple:
+    """The lights as the shaders see them: grouped by kind in :data:`LIGHT_ORDER`,
+    scene order within a kind; the specialised path drops ambient lights of zero
+    intensity (the key does not count them: they add exactly nothing)."""
+    ordered = sorted(lights, key=lambda light: LIGHT_ORDER.index(light.kind))
+    if key.general:
+        return tuple(ordered)
+    return tuple(li for li in ordered if li.kind != "ambient" or _lit_ambient(li))
+
+
+def explain(
+    scene: Scene, backend: str = "reference", specialize: bool = True
+) -> list[str]:
     """Lines for ``gpu-shading render --explain``: the key, what is on, what is out."""
-    key = feature_key(scene)
-    on = [name for name, v in key.enabled().items() if v not in (False, 0, "")]
+    key = key_for(scene, specialize)
     lines = [f"features: {key}"]
-    lines.append("on:       " + ", ".join(on))
+    lines.append("on:       " + "; ".join(key.switched_on()))
     out = key.left_out()
-    lines.append("left out: " + (", ".join(out) if out else "nothing"))
+    if key.general:
+        lines.append("left out: nothing (the general path: --no-specialize)")
+    else:
+        lines.append("left out: " + (", ".join(out) if out else "nothing"))
     if backend == "reference":
         lines.append(
             "(the reference backend evaluates every term in float64; the GPU "

@@ -619,9 +619,9 @@ WGSL_COMPOSITIONS = {
                            "compute_vis64.wgsl"],
     "compute_raster.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl",
                             "compute_vis32.wgsl", "compute_raster.wgsl"],
-    "compute_shade.wgsl": ["lighting.wgsl", "camera.wgsl", "color.wgsl",
-                           "compute_common.wgsl", "compute_wide32.wgsl",
-                           "compute_shade.wgsl"],
+    "compute_shade.wgsl": ["lighting.wgsl", "lighting_loop.wgsl", "camera.wgsl",
+                           "color.wgsl", "compute_common.wgsl",
+                           "compute_wide32.wgsl", "compute_shade.wgsl"],
 }  # fmt: skip
 
 

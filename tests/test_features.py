@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 
-from gpu_shading.features import explain, feature_key, general_key
+from gpu_shading.features import (
+    ANY,
+    explain,
+    feature_key,
+    general_key,
+    key_for,
+    shader_lights,
+)
 from gpu_shading.scene import (
     AmbientLight,
     DirectionalLight,
@@ -66,11 +73,72 @@ def test_specular_needs_a_direct_light_and_ks():
 def test_general_key_has_everything_on():
     s = scene([DirectionalLight()], mode="phong")
     g = general_key(s)
-    assert g.general and g.specular and g.attenuation and g.n_spot == 8
-    assert g.shading == "phong" and g.left_out() == []
+    assert g.general and g.specular and g.attenuation and g.n_spot == ANY
+    assert g.shading == "phong" and g.left_out() == [] and g.gamma == "lut"
     assert dataclasses.replace(g, general=False) != feature_key(s)
+    assert g.constants()["GENERAL"] == 1 and g.constants()["SPECULAR"] == 1
+    # The general key does not depend on the lights or the materials ...
+    other = scene([SpotLight(), PointLight(attenuation=(1, 1, 1))], ks=0.7,
+                  mode="phong", model="blinn", gamma="srgb")  # fmt: skip
+    assert general_key(other) == g
+    # ... only on what changes the pipeline's shape.
+    assert general_key(s.with_shading(mode="flat")) != g
+    assert key_for(s, specialize=False) == g and key_for(s) == feature_key(s)
+
+
+def test_constants_follow_the_key():
+    k = feature_key(scene([AmbientLight(), PointLight(), SpotLight()], ks=0.5))
+    c = k.constants()
+    assert c["GENERAL"] == 0
+    assert (c["N_AMBIENT"], c["N_DIRECTIONAL"], c["N_POINT"], c["N_SPOT"]) == (
+        1, 0, 1, 1,
+    )  # fmt: skip
+    assert (c["SPECULAR"], c["PHONG_MODEL"], c["BLINN_MODEL"]) == (1, 1, 0)
+    assert c["ATTENUATION"] == 0 and c["VERTEX_COLORS"] == 0
+    plain = feature_key(scene([DirectionalLight()])).constants()
+    assert plain["SPECULAR"] == 0 and plain["N_SPOT"] == 0 and plain["N_POINT"] == 0
+
+
+def test_models_count_only_shiny_materials():
+    s = Scene(
+        lights=(DirectionalLight(),),
+        objects=(
+            Object(BOX, Material(ks=0.5, model="phong")),
+            Object(BOX, Material(ks=0.0, model="blinn")),
+        ),
+    )
+    k = feature_key(s)
+    assert k.specular and k.phong_model and not k.blinn_model
+
+
+def test_zero_ambient_is_not_counted_and_not_packed():
+    lights = [AmbientLight(intensity=0.0), DirectionalLight(), AmbientLight(0.2)]
+    s = scene(lights)
+    k = feature_key(s)
+    assert k.n_ambient == 1 and k.ambient
+    assert shader_lights(s.lights, k) == (lights[2], lights[1])
+    assert not feature_key(scene([AmbientLight(intensity=0.0)])).ambient
+
+
+def test_shader_lights_grouped_by_kind_in_scene_order():
+    lights = [
+        SpotLight(cutoff_deg=10),
+        PointLight(intensity=(1, 0, 0)),
+        DirectionalLight(),
+        AmbientLight(0.1),
+        PointLight(intensity=(0, 1, 0)),
+        AmbientLight(0.0),
+    ]
+    s = scene(lights)
+    want = (lights[3], lights[2], lights[1], lights[4], lights[0])
+    assert shader_lights(s.lights, feature_key(s)) == want
+    # The general path keeps the zero ambient light (it adds exactly nothing).
+    assert shader_lights(s.lights, general_key(s)) == (lights[3], lights[5]) + want[1:]
 
 
 def test_explain_lists_what_is_left_out():
     lines = explain(scene([DirectionalLight()]))
     assert any(line.startswith("left out:") and "spot cones" in line for line in lines)
+    general = explain(scene([DirectionalLight()]), "pipeline", specialize=False)
+    assert any("general=True" in line for line in general)
+    assert any(line.startswith("left out: nothing") for line in general)

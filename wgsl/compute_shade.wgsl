@@ -4,10 +4,15 @@
 //                   barycentrics recomputed from its snapped vertices with the exact
 //                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
 //                   then quantize + the gamma LUT into a packed RGBA8 buffer
-// Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, EXTRAS.
+// Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, GAMMA_LUT,
+// EXTRAS here, the lighting terms and light counts in lighting.wgsl and
+// lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's
+// shade_constants).
 //
-// Composed after lighting.wgsl (the shared formulas), camera.wgsl (Frame), color.wgsl
-// (quantize), compute_common.wgsl and compute_wide64.wgsl or compute_wide32.wgsl.
+// Composed after lighting.wgsl (the shared formulas), lighting_loop.wgsl (shade_point:
+// the light loop over the bindings `frame`, `lights`, `materials` declared here),
+// camera.wgsl (Frame), color.wgsl (quantize), compute_common.wgsl and
+// compute_wide64.wgsl or compute_wide32.wgsl.
 
 struct Shade {
     width: u32,
@@ -35,7 +40,8 @@ struct Shade {
 @group(0) @binding(13) var<storage, read> materials: array<Material>;
 @group(0) @binding(14) var<storage, read> lights: array<Light>;
 @group(0) @binding(15) var<storage, read_write> vertex_color: array<vec4<f32>>;
-@group(0) @binding(16) var<storage, read> lut: array<u32>;       // color.gamma_lut, [3, 256]
+// color.gamma_lut, [3, 256]; a placeholder when GAMMA_LUT is false.
+@group(0) @binding(16) var<storage, read> lut: array<u32>;
 @group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
 @group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
@@ -50,48 +56,11 @@ override PERSPECTIVE: bool = true;
 override FLAT_CENTROID: bool = true;
 // Also write linear colour and barycentrics (comparison with the oracle).
 override EXTRAS: bool = false;
+// false: gamma = "none", the 8-bit value is the quantised linear one (the LUT would be
+// the identity) and no LUT is bound.
+override GAMMA_LUT: bool = true;
 
 const WG: u32 = 64u;
-
-// How many lights of each kind the scene has; the host packs the lights grouped by
-// kind in this order (scene order within a kind). Specialising the light loop on them
-// matters on llvmpipe, which executes every branch of a SIMD group, taken or not: a
-// generic loop over light_contribution's switch would pay for all three kinds at
-// every light.
-override N_AMBIENT: u32 = 0u;
-override N_DIRECTIONAL: u32 = 0u;
-override N_POINT: u32 = 0u;
-override N_SPOT: u32 = 0u;
-
-// Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by
-// kind, which changes only the float32 rounding of the sum), one clamp at the end.
-// P: world position; N: unit normal or zero; color: vertex colour.
-fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
-    -> vec3<f32> {
-    let m = materials[material];
-    let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
-    let ka = vertex_colored(m.ka, m, color);
-    let kd = vertex_colored(m.kd, m, color);
-    var I = vec3<f32>(0.0);
-    var l = 0u;
-    for (var i = 0u; i < N_AMBIENT; i++) {
-        I += ambient_term(lights[l], ka);
-        l++;
-    }
-    for (var i = 0u; i < N_DIRECTIONAL; i++) {
-        I += directional_contribution(lights[l], N, V, m, kd);
-        l++;
-    }
-    for (var i = 0u; i < N_POINT; i++) {
-        I += point_contribution(lights[l], P, N, V, m, kd);
-        l++;
-    }
-    for (var i = 0u; i < N_SPOT; i++) {
-        I += spot_contribution(lights[l], P, N, V, m, kd);
-        l++;
-    }
-    return shade_clamp(I);
-}
 
 @compute @workgroup_size(64)
 fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
@@ -155,6 +124,10 @@ fn interp(B: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
 }
 
 fn pack_rgba8(c: vec3<f32>) -> u32 {
+    if (!GAMMA_LUT) {
+        return quantize(c.x) | (quantize(c.y) << 8u) | (quantize(c.z) << 16u)
+            | 0xff000000u;
+    }
     let r = lut[quantize(c.x)];
     let g = lut[256u + quantize(c.y)];
     let b = lut[512u + quantize(c.z)];

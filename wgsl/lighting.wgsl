@@ -1,20 +1,30 @@
 // Provides the local illumination model (lecture 6.2-6.3) for every GPU backend:
-// structs Light and Material, the twins of gpu_shading.lighting (safe_normalize,
-// spec_power, reflection_vector, phong_specular, blinn_specular, attenuation,
-// spot_factor; reference.view_vectors as view_vector), one contribution function per
-// light kind, light_contribution (dispatch on Light.kind), ambient_term,
+// structs Light and Material, the specialisation overrides (SPECULAR, PHONG_MODEL,
+// BLINN_MODEL, ATTENUATION, VERTEX_COLORS), the twins of gpu_shading.lighting
+// (safe_normalize, spec_power, reflection_vector, phong_specular, blinn_specular,
+// attenuation, spot_factor; reference.view_vectors as view_vector), one contribution
+// function per light kind, light_contribution (dispatch on Light.kind), ambient_term,
 // vertex_colored and shade_clamp.
 //
-// Declares no bindings and no entry points: each backend declares its own buffers and
-// loops over its own light array, in array order, as gpu_shading.lighting.shade does:
+// Declares no bindings and no entry points: each backend declares its own buffers;
+// lighting_loop.wgsl's shade_point() loops over them, in array order, as
+// gpu_shading.lighting.shade does:
 //
 //     var I = vec3<f32>(0.0);
 //     for each light:  I += ambient_term(...)        if kind == LIGHT_AMBIENT
 //                      I += light_contribution(...)  otherwise
 //     colour = shade_clamp(I);                        // the one explicit final clamp
 //
-// Struct layouts are mirrored by LIGHT_DTYPE / MATERIAL_DTYPE in gpu_shading/gpu/packing.py
-// (tests/test_packing.py round-trips them through a shader).
+// Struct layouts are mirrored by LIGHT_DTYPE / MATERIAL_DTYPE in
+// gpu_shading/gpu/packing.py (tests/test_packing.py round-trips them through a shader).
+//
+// Specialisation (gpu_shading.features.FeatureKey.constants): the override constants
+// below leave out the terms a scene does not use. Each guards its term with an `if`
+// that folds when the pipeline is created, and Mesa removes the dead branch (measured:
+// see gpu_shading/features.py). Every term left out is one the general path evaluates
+// to an exact 0 (k_s spec with k_s = 0) or an exact 1 (f_att for (1, 0, 0)), so both
+// give the same bits. The defaults are the general path: every term compiled in, the
+// uniforms (Material.ks, .model, .vertex_colors, Light.attenuation) decide.
 //
 // Numerics: WGSL leaves some builtins undefined on part of their domain, so every guard
 // sits *before* the call, as a branch (select() would evaluate both sides):
@@ -29,6 +39,17 @@ const LIGHT_SPOT: u32 = 3u;
 
 const MODEL_PHONG: u32 = 0u;
 const MODEL_BLINN: u32 = 1u;
+
+// false: no material has k_s > 0 -- reflected() is k_d max(N.L, 0) alone.
+override SPECULAR: bool = true;
+// Some material with k_s > 0 uses (R.V)^n / (N.H)^n; with only one of them true the
+// per-material branch on Material.model is compiled out.
+override PHONG_MODEL: bool = true;
+override BLINN_MODEL: bool = true;
+// false: every point and spot light has attenuation (1, 0, 0), i.e. f_att = 1.
+override ATTENUATION: bool = true;
+// false: no material multiplies k_a, k_d by the vertex colour.
+override VERTEX_COLORS: bool = true;
 
 // Mirrors gpu_shading.lighting.LENGTH2_EPS (a normal f32: the smallest is ~1.2e-38).
 const LENGTH2_EPS: f32 = 1e-30;
@@ -134,7 +155,7 @@ fn spot_factor(L: vec3<f32>, axis: vec3<f32>, cos_cutoff: f32, exponent: f32) ->
 // ka or kd, multiplied per channel by the vertex colour when the material asks for it.
 // In Python: np.where(use_vertex_color, k * vertex_color, k)  (lighting.shade).
 fn vertex_colored(k: vec3<f32>, m: Material, color: vec3<f32>) -> vec3<f32> {
-    if (m.vertex_colors != 0u) {
+    if (VERTEX_COLORS && m.vertex_colors != 0u) {
         return k * color;
     }
     return k;
@@ -144,8 +165,11 @@ fn vertex_colored(k: vec3<f32>, m: Material, color: vec3<f32>) -> vec3<f32> {
 fn reflected(N: vec3<f32>, L: vec3<f32>, V: vec3<f32>, m: Material, kd_eff: vec3<f32>)
     -> vec3<f32> {
     let diffuse = max(dot(N, L), 0.0);
+    if (!SPECULAR) {
+        return kd_eff * diffuse;  // the general path adds k_s spec = 0 exactly
+    }
     var spec: f32;
-    if (m.model == MODEL_BLINN) {
+    if (BLINN_MODEL && (!PHONG_MODEL || m.model == MODEL_BLINN)) {
         spec = blinn_specular(N, L, V, m.shininess);
     } else {
         spec = phong_specular(N, L, V, m.shininess);
@@ -171,9 +195,11 @@ fn point_contribution(
     kd_eff: vec3<f32>
 ) -> vec3<f32> {
     let to_light = light.position - P;
-    let d = sqrt(dot(to_light, to_light));
     let L = safe_normalize(to_light);
-    let f = attenuation(d, light.attenuation);
+    var f = 1.0;
+    if (ATTENUATION) {
+        f = attenuation(sqrt(dot(to_light, to_light)), light.attenuation);
+    }
     return (f * light.intensity) * reflected(N, L, V, m, kd_eff);
 }
 
@@ -183,10 +209,12 @@ fn spot_contribution(
     kd_eff: vec3<f32>
 ) -> vec3<f32> {
     let to_light = light.position - P;
-    let d = sqrt(dot(to_light, to_light));
     let L = safe_normalize(to_light);
-    let f = attenuation(d, light.attenuation)
-        * spot_factor(L, light.direction, light.cos_cutoff, light.exponent);
+    var f = 1.0;
+    if (ATTENUATION) {
+        f = attenuation(sqrt(dot(to_light, to_light)), light.attenuation);
+    }
+    f *= spot_factor(L, light.direction, light.cos_cutoff, light.exponent);
     return (f * light.intensity) * reflected(N, L, V, m, kd_eff);
 }
 

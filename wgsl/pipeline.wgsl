@@ -1,12 +1,14 @@
-// Provides the render-pipeline backend: its bindings, vertex inputs, shade_point() (the
-// light loop of gpu_shading.lighting.shade) and the vertex entry points vs_flat,
-// vs_gouraud and vs_phong.
+// Provides the render-pipeline backend: its bindings (frame, lights, materials, read by
+// lighting_loop.wgsl's shade_point()), vertex inputs and the vertex entry points
+// vs_flat, vs_gouraud and vs_phong.
 //
-// Compose with (gpu_shading/backends/pipeline.py does): lighting.wgsl, camera.wgsl, one
-// varyings file -- pipeline_perspective.wgsl, pipeline_screen.wgsl or
-// pipeline_screen_linear.wgsl, which provide the same structs and functions with
-// different interpolation -- and one fragment file, pipeline_fragment_id.wgsl (colour +
-// triangle id, needs the primitive-index feature) or pipeline_fragment.wgsl.
+// Compose with (gpu_shading/backends/pipeline.py does): lighting.wgsl,
+// lighting_loop.wgsl, camera.wgsl, one varyings file -- pipeline_perspective.wgsl,
+// pipeline_screen.wgsl or pipeline_screen_linear.wgsl, which provide the same structs
+// and functions with different interpolation -- and one fragment file,
+// pipeline_fragment_id.wgsl (colour + triangle id, needs the primitive-index feature)
+// or pipeline_fragment.wgsl. The lighting overrides specialise the shader per
+// gpu_shading.features.FeatureKey.
 //
 //   flat     de-indexed vertices: every corner carries its face's sample point, face
 //            normal and colour, so the vertex stage lights the face once per corner
@@ -37,27 +39,6 @@ struct FlatVertexIn {
     @location(2) face_normal: vec3<f32>,
     @location(3) color: vec3<f32>,
     @location(4) material: u32,
-}
-
-// Mirrors gpu_shading.lighting.shade for one point: the lights in array order, ambient
-// and the others interleaved as the scene lists them, one clamp at the end.
-// P: world position; N: unit normal or zero; color: vertex colour.
-fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
-    -> vec3<f32> {
-    let m = materials[material];
-    let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
-    let ka = vertex_colored(m.ka, m, color);
-    let kd = vertex_colored(m.kd, m, color);
-    var I = vec3<f32>(0.0);
-    for (var l = 0u; l < frame.n_lights; l++) {
-        let light = lights[l];
-        if (light.kind == LIGHT_AMBIENT) {
-            I += ambient_term(light, ka);
-        } else {
-            I += light_contribution(light, P, N, V, m, kd);
-        }
-    }
-    return shade_clamp(I);
 }
 
 fn clip_position(P: vec3<f32>) -> vec4<f32> {

@@ -36,16 +36,17 @@ at 16384 x 16384 is rasterized completely.
 
 from __future__ import annotations
 
-import functools
 import time
 from dataclasses import dataclass
 
 import numpy as np
 import wgpu
 
-from .. import camera, color, lighting
+from .. import camera, color
 from ..errors import DeviceError, SceneError
+from ..features import FeatureKey, key_for, shader_lights
 from ..gpu import packing
+from ..gpu.cache import Compilation, device_cache
 from ..gpu.device import Gpu, get_gpu
 from ..gpu.shaders import compose
 from ..mesh import DrawData, prepare
@@ -295,64 +296,118 @@ class _Programs:
         return self.layouts[1]
 
 
-def _pipeline(device, layout, module, entry: str, constants=None):
+def _pipeline(device, layout, module, entry: str, constants=None, *, key=None,
+              label: str | None = None):  # fmt: skip
+    """A compute pipeline, its creation timed into the device's PipelineCache."""
     stage = {"module": module, "entry_point": entry}
     if constants:
         stage["constants"] = constants
-    return device.create_compute_pipeline(label=entry, layout=layout, compute=stage)
+    return device_cache(device).timed(
+        "compute",
+        "pipeline",
+        label or entry,
+        key,
+        lambda: device.create_compute_pipeline(
+            label=label or entry, layout=layout, compute=stage
+        ),
+        constants,
+    )
+
+
+def _module(device, label: str, code: str, key):
+    return device_cache(device).timed(
+        "compute",
+        "module",
+        label,
+        key,
+        lambda: device.create_shader_module(label=label, code=code),
+    )
 
 
 # Compiling is the slow part of making a renderer (llvmpipe JIT-compiles every
 # pipeline), so pipelines are cached per device and specialisation, like the device
-# itself (gpu.device.get_gpu); buffers and bind groups belong to each renderer.
-@functools.lru_cache(maxsize=32)
+# itself (gpu.device.get_gpu), in gpu.cache.device_cache, which also records the
+# compile times; buffers and bind groups belong to each renderer.
 def _raster_programs(
     device, vis: str, wide: str, count_hits: bool, tile_rows: int
 ) -> _Programs:
+    key = ("raster", vis, wide, count_hits, tile_rows)
+    build = _make_raster_programs
+    return device_cache(device).get(
+        key, lambda: build(device, key, vis, wide, count_hits, tile_rows)
+    )
+
+
+def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> _Programs:
     files = _MODULE_RASTER
     code = compose(
         *(f.format(vis=_VIS_FILE[vis], wide=_WIDE_FILE[wide]) for f in files)
     )
-    module = device.create_shader_module(label="compute_raster", code=code)
+    module = _module(device, "compute_raster", code, key)
     bgl0 = _layout(device, _RASTER_BINDINGS)
     bgl1 = _layout(device, {0: "rw"})
     pl0 = device.create_pipeline_layout(bind_group_layouts=[bgl0])
     pl01 = device.create_pipeline_layout(bind_group_layouts=[bgl0, bgl1])
     hits = {"COUNT_HITS": 1} if count_hits else {}
     rows = {"TILE_ROWS": tile_rows}
-    p = {"transform": _pipeline(device, pl0, module, "transform")}
+
+    def pipe(layout, entry, constants=None, label=None):
+        return _pipeline(device, layout, module, entry, constants, key=key, label=label)
+
+    p = {"transform": pipe(pl0, "transform")}
     for name in ("args_clip", "args_bins", "args_tiles"):
-        p[name] = _pipeline(device, pl01, module, name)
+        p[name] = pipe(pl01, name)
     # These rasterize (small triangles inline, or tiles): depth / one-pass key.
     for name in ("setup", "clip", "classify", "bin_large"):
-        p[name] = _pipeline(device, pl0, module, name, {"VIS_PASS": 0, **hits})
-    p["raster_tiles"] = _pipeline(
-        device, pl0, module, "raster_tiles", {"VIS_PASS": 0, **hits, **rows}
-    )
+        p[name] = pipe(pl0, name, {"VIS_PASS": 0, **hits})
+    p["raster_tiles"] = pipe(pl0, "raster_tiles", {"VIS_PASS": 0, **hits, **rows})
     if vis == "two-pass":
-        p["raster_small_id"] = _pipeline(
-            device, pl0, module, "raster_small", {"VIS_PASS": 1}
+        p["raster_small_id"] = pipe(
+            pl0, "raster_small", {"VIS_PASS": 1}, "raster_small_id"
         )
-        p["raster_tiles_id"] = _pipeline(
-            device, pl0, module, "raster_tiles", {"VIS_PASS": 1, **rows}
+        p["raster_tiles_id"] = pipe(
+            pl0, "raster_tiles", {"VIS_PASS": 1, **rows}, "raster_tiles_id"
         )
     return _Programs((bgl0, bgl1), p)
 
 
-@functools.lru_cache(maxsize=64)
-def _shade_programs(device, wide: str, constants: tuple) -> _Programs:
-    """Shading pipelines for one specialisation (``constants``: sorted items)."""
+def shade_constants(key: FeatureKey, extras: bool) -> dict[str, int]:
+    """Every override constant of the shading module for ``key``: the lighting ones
+    (:meth:`FeatureKey.constants`) and compute_shade.wgsl's own."""
+    return {
+        **key.constants(),
+        "MODE": _MODE[key.shading],
+        "PERSPECTIVE": int(key.interpolation == "perspective"),
+        "FLAT_CENTROID": int(key.flat_sample != "first_vertex"),
+        "GAMMA_LUT": int(key.needs_gamma_pass),
+        "EXTRAS": int(extras),
+    }
+
+
+def _shade_programs(device, wide: str, key: FeatureKey) -> _Programs:
+    """Shading pipelines for one feature key (cached per device)."""
+    ckey = ("shade", wide, key)
+    return device_cache(device).get(
+        ckey, lambda: _make_shade_programs(device, wide, key, ckey)
+    )
+
+
+def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> _Programs:
     code = compose(*_MODULE_SHADE, _WIDE_FILE[wide])
-    module = device.create_shader_module(label="compute_shade", code=code)
+    module = _module(device, "compute_shade", code, ckey)
     bgl = _layout(device, _SHADE_BINDINGS)
     layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
-    c = dict(constants)
+
+    def pipe(entry, extras, label):
+        c = shade_constants(key, extras)
+        return _pipeline(device, layout, module, entry, c, key=ckey, label=label)
+
     p = {
-        "shade": _pipeline(device, layout, module, "shade", dict(c, EXTRAS=0)),
-        "shade_extras": _pipeline(device, layout, module, "shade", dict(c, EXTRAS=1)),
+        "shade": pipe("shade", False, "shade"),
+        "shade_extras": pipe("shade", True, "shade_extras"),
     }
-    if c["MODE"] == _MODE["gouraud"]:
-        p["light_vertices"] = _pipeline(device, layout, module, "light_vertices", c)
+    if key.needs_vertex_lighting:
+        p["light_vertices"] = pipe("light_vertices", False, "light_vertices")
     return _Programs((bgl,), p)
 
 
@@ -389,6 +444,7 @@ class _RasterStage:
             tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
         if tile_rows not in (1, 2, 4, 8, 16):
             raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
+        self.tile_rows = tile_rows
         prog = _raster_programs(self.device, self.vis, self.wide, count_hits, tile_rows)
         self.bgl0, self.bgl1 = prog.bgl0, prog.bgl1
         self.pipelines = prog.pipelines
@@ -760,6 +816,7 @@ SHADE_PARAMS_DTYPE = np.dtype(
 )
 _MODULE_SHADE = (
     "lighting.wgsl",
+    "lighting_loop.wgsl",
     "camera.wgsl",
     "color.wgsl",
     "compute_common.wgsl",
@@ -768,15 +825,6 @@ _MODULE_SHADE = (
 _SHADE_BINDINGS = {0: "uniform", 1: "uniform"} | {b: "read" for b in range(2, 17)}
 _SHADE_BINDINGS |= {15: "rw", 17: "rw", 18: "rw", 19: "rw"}
 _MODE = {"flat": 0, "gouraud": 1, "phong": 2}
-
-
-#: The order in which compute_shade.wgsl sums the light kinds.
-LIGHT_ORDER = ("ambient", "directional", "point", "spot")
-
-
-def _by_kind(lights) -> tuple:
-    """The lights grouped by kind in LIGHT_ORDER, scene order within a kind."""
-    return tuple(sorted(lights, key=lambda light: LIGHT_ORDER.index(light.kind)))
 
 
 def _vec4(a: np.ndarray, n: int) -> np.ndarray:
@@ -798,7 +846,10 @@ class ComputeRenderer:
     (0, 0) sends every triangle through the tiles); ``wide``: ``"auto"``, ``"i64"``
     or ``"i32"`` (exact edge functions in pairs of i32, for adapters without
     ``shader-int64``; forces vis ``two-pass``);
-    ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings.
+    ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings;
+    ``specialize``: build the shading passes from the scene's
+    :func:`~gpu_shading.features.feature_key` (default) or, False, the general path
+    (:func:`~gpu_shading.features.general_key`: every effect compiled in).
     """
 
     def __init__(
@@ -813,6 +864,7 @@ class ComputeRenderer:
         small: tuple[int, int] | None = None,
         wide: str = "auto",
         gpu: Gpu | None = None,
+        specialize: bool = True,
     ):
         self.gpu = gpu or get_gpu()
         self.device = d = self.gpu.device
@@ -834,44 +886,67 @@ class ComputeRenderer:
         self.clip_from_gpu = camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
         n, m = len(draw.positions), draw.n_faces
         S = _STORAGE
-        self.frame = res.buffer_with(packing.pack_frame(scene, origin), _U.UNIFORM)
+        # The shaders are built from the feature key (features.py); the general key
+        # compiles every effect in and lets the uniforms decide.
+        self.key = key = key_for(scene, specialize)
+        lights = shader_lights(scene.lights, key)
+        self.frame = res.buffer_with(
+            packing.pack_frame(scene, origin, n_lights=len(lights)), _U.UNIFORM
+        )
         sp = np.zeros(1, SHADE_PARAMS_DTYPE)
         sp["width"], sp["height"], sp["n_faces"], sp["n_vertices"] = W, H, m, n
         sp["background"] = np.clip(scene.output.background, 0.0, 1.0)
         self.shade_params = res.buffer_with(sp, _U.UNIFORM)
-        self.inputs = {
-            8: res.buffer_with(_vec4(draw.normals, n), S, "normals"),
-            9: res.buffer_with(_vec4(draw.colors, n), S, "colors"),
-            10: res.buffer_with(
+        # Only the inputs the key's shader reads are made; a binding it never reads
+        # (a branch on an override that folded to false) gets one shared 16-byte
+        # placeholder, as WGSL counts a binding used wherever it is named.
+        placeholder = res.buffer(16, S, "unused")
+        mode = key.shading
+        need = {
+            8: mode != "flat",  # normals
+            9: key.vertex_colors,  # colors
+            10: mode == "gouraud",  # vertex_material (light_vertices)
+            11: mode == "flat",  # face_normals
+            12: mode != "gouraud",  # face_material
+            16: key.needs_gamma_pass,  # lut
+        }
+        make = {
+            8: lambda: res.buffer_with(_vec4(draw.normals, n), S, "normals"),
+            9: lambda: res.buffer_with(_vec4(draw.colors, n), S, "colors"),
+            10: lambda: res.buffer_with(
                 np.asarray(draw.vertex_material, np.uint32), S, "vertex_material"
             ),
-            11: res.buffer_with(_vec4(draw.face_normals, m), S, "face_normals"),
-            12: res.buffer_with(
+            11: lambda: res.buffer_with(_vec4(draw.face_normals, m), S, "face_normals"),
+            12: lambda: res.buffer_with(
                 np.asarray(draw.face_material, np.uint32), S, "face_material"
             ),
-            13: res.buffer_with(packing.pack_materials(draw.materials), S),
-            14: res.buffer_with(packing.pack_lights(_by_kind(scene.lights), origin), S),
-            15: res.buffer(16 * max(n, 1), S, "vertex_color"),
-            16: res.buffer_with(
+            16: lambda: res.buffer_with(
                 color.gamma_lut(scene.output.gamma).astype(np.uint32), S, "lut"
             ),
         }
+        self.inputs = {b: make[b]() if need[b] else placeholder for b in make}
+        self.inputs[13] = res.buffer_with(packing.pack_materials(draw.materials), S)
+        self.inputs[14] = res.buffer_with(packing.pack_lights(lights, origin), S)
+        # Read-write bindings may not share a buffer: each gets its own.
+        self.inputs[15] = res.buffer(
+            16 * max(n, 1) if mode == "gouraud" else 16, S, "vertex_color"
+        )
         npx = W * H
         self.image = res.buffer(4 * npx, S, "image")
         self.image_staging = res.buffer(4 * npx, _U.MAP_READ | _U.COPY_DST)
         self.linear = self.bary = None  # allocated on the first render that needs them
-        sh = scene.shading
-        constants = {
-            "MODE": _MODE[sh.mode],
-            "PERSPECTIVE": int(sh.interpolation == "perspective"),
-            "FLAT_CENTROID": int(sh.flat_sample == "centroid"),
-        }
-        for kind, n_kind in lighting.light_kinds(scene.lights).items():
-            constants[f"N_{kind.upper()}"] = n_kind
-        prog = _shade_programs(d, self.stage.wide, tuple(sorted(constants.items())))
+        prog = _shade_programs(d, self.stage.wide, key)
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
         self._shade_groups: dict = {}
+
+    def compilations(self) -> list[Compilation]:
+        """The pipelines (and modules) compiled for this renderer's shading key and
+        raster stage on this device -- now or by an earlier renderer (cached)."""
+        st = self.stage
+        raster = ("raster", st.vis, st.wide, st.count_hits, st.tile_rows)
+        keys = {raster, ("shade", st.wide, self.key)}
+        return [c for c in device_cache(self.device).compilations if c.key in keys]
 
     @property
     def created(self) -> dict[str, int]:
@@ -1023,11 +1098,25 @@ class ComputeRenderer:
         )
 
 
-def render(scene: Scene, draw: DrawData | None = None, **options) -> RenderResult:
+def render(
+    scene: Scene, draw: DrawData | None = None, *, specialize: bool = True, **options
+) -> RenderResult:
     """Render a scene with the compute backend (``backend="compute"``).
 
-    Options: ``vis``, ``count_hits``, ``timestamps`` (see :class:`ComputeRenderer`),
-    ``linear`` and ``gbuffer`` (see :meth:`ComputeRenderer.render`). Creates a
-    renderer for this one frame; keep a :class:`ComputeRenderer` to render again."""
+    ``specialize``: shaders built from the scene's feature key (default) or the
+    general path (False). Options: ``vis``, ``count_hits``, ``timestamps`` (see
+    :class:`ComputeRenderer`), ``linear`` and ``gbuffer`` (see
+    :meth:`ComputeRenderer.render`). Creates a renderer for this one frame (the
+    pipelines are cached per device); keep a :class:`ComputeRenderer` to render
+    again."""
     frame_opts = {k: options.pop(k) for k in ("linear", "gbuffer") if k in options}
-    return ComputeRenderer(scene, draw, **options).render(**frame_opts)
+    r = ComputeRenderer(scene, draw, specialize=specialize, **options)
+    return r.render(**frame_opts)
+
+
+def compilations() -> list[Compilation]:
+    """Every pipeline and module the compute backend compiled on the default device
+    in this process, in order (:class:`~gpu_shading.gpu.cache.Compilation`)."""
+    return [
+        c for c in device_cache(get_gpu().device).compilations if c.backend == "compute"
+    ]

@@ -75,7 +75,9 @@ import wgpu
 
 from .. import color
 from ..errors import SceneError
+from ..features import FeatureKey, key_for, shader_lights
 from ..gpu import packing, readback
+from ..gpu.cache import Compilation, PipelineCache
 from ..gpu.device import Gpu, adapter_choice, get_gpu
 from ..gpu.shaders import compose
 from ..mesh import DrawData, prepare
@@ -105,10 +107,10 @@ def shader_files(varyings: str, triangle_id: bool) -> tuple[str, ...]:
     (``@interpolate(linear)``).
     """
     if triangle_id:
-        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "camera.wgsl",
-                _VARYINGS[varyings], "pipeline.wgsl")  # fmt: skip
-    return ("lighting.wgsl", "camera.wgsl", _VARYINGS[varyings], "pipeline.wgsl",
-            "pipeline_fragment.wgsl")  # fmt: skip
+        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "lighting_loop.wgsl",
+                "camera.wgsl", _VARYINGS[varyings], "pipeline.wgsl")  # fmt: skip
+    return ("lighting.wgsl", "lighting_loop.wgsl", "camera.wgsl", _VARYINGS[varyings],
+            "pipeline.wgsl", "pipeline_fragment.wgsl")  # fmt: skip
 
 
 class PipelineRenderer:
@@ -116,8 +118,15 @@ class PipelineRenderer:
     reuses them across frames: rendering the same scene again allocates nothing on the
     GPU (``allocations`` counts every buffer and texture this renderer created).
 
-    Pipelines are cached on what changes the shader or the pipeline state:
-    ``(mode, varyings file, cull_backfaces, triangle_id)``.
+    Pipelines are cached on what changes the shader or the pipeline state: the
+    scene's :class:`~gpu_shading.features.FeatureKey` (which holds the shading mode,
+    interpolation and culling; :func:`~gpu_shading.features.general_key` with
+    ``specialize=False``), the varyings file and ``triangle_id``. Every shader module
+    and pipeline created is recorded, with its compile time, in :attr:`cache`
+    (:class:`~gpu_shading.gpu.cache.PipelineCache`).
+
+    ``timestamps``: also measure the render pass on the GPU (``timestamp-query``),
+    reported as ``timings["render_pass"]`` in seconds.
 
     ``screen_varyings`` picks how ``interpolation = "screen"`` is done:
     ``"homogeneous"`` (default: perspective interpolation of ``a w`` and ``w``, then a
@@ -126,7 +135,12 @@ class PipelineRenderer:
     triangles its guard-band clipper cuts; see ``wgsl/pipeline_screen.wgsl``).
     """
 
-    def __init__(self, gpu: Gpu | None = None, screen_varyings: str = "homogeneous"):
+    def __init__(
+        self,
+        gpu: Gpu | None = None,
+        screen_varyings: str = "homogeneous",
+        timestamps: bool = False,
+    ):
         if screen_varyings not in SCREEN_VARYINGS:
             raise ValueError(
                 f"screen_varyings = {screen_varyings!r}: must be one of "
@@ -137,8 +151,14 @@ class PipelineRenderer:
         self.device = self.gpu.device
         self.triangle_id = self.gpu.has("primitive-index")
         self.allocations = 0
-        self._modules: dict = {}
-        self._pipelines: dict = {}
+        self.cache = PipelineCache()
+        self.timestamps = timestamps and self.gpu.has("timestamp-query")
+        if self.timestamps:
+            self._query_set = self.device.create_query_set(type="timestamp", count=2)
+            self._query_buf = self.device.create_buffer(
+                size=16, usage=wgpu.BufferUsage.QUERY_RESOLVE | _COPY_SRC
+            )
+            self._query_staging = self.device.create_buffer(size=16, usage=_MAP_READ)
         self._buffers: dict[str, wgpu.GPUBuffer] = {}
         self._targets = None  # (size, colour, id, depth textures and views)
         self._bind_group = None
@@ -216,42 +236,57 @@ class PipelineRenderer:
         self._targets = (size, col, tid, dep)
         return self._targets
 
-    def _pipeline(self, mode: str, interpolation: str, cull: bool):
-        if mode == "flat":
-            varyings = "perspective"  # flat varyings are the same in every file
-        elif interpolation == "screen" and self.screen_varyings == "linear":
-            varyings = "screen-linear"
-        else:
-            varyings = interpolation
-        key = (mode, varyings, cull, self.triangle_id)
-        pipe = self._pipelines.get(key)
-        if pipe is not None:
-            return pipe
-        mkey = (varyings, self.triangle_id)
-        module = self._modules.get(mkey)
-        if module is None:
-            module = self.device.create_shader_module(
-                label=f"pipeline-{varyings}",
-                code=compose(*shader_files(varyings, self.triangle_id)),
-            )
-            self._modules[mkey] = module
+    def _varyings(self, key: FeatureKey) -> str:
+        if key.shading == "flat":
+            return "perspective"  # flat varyings are the same in every file
+        if key.interpolation == "screen" and self.screen_varyings == "linear":
+            return "screen-linear"
+        return key.interpolation
+
+    def _module(self, varyings: str):
+        mkey = ("module", varyings, self.triangle_id)
+        label = f"pipeline-{varyings}"
+        return self.cache.get(
+            mkey,
+            lambda: self.cache.timed(
+                "pipeline",
+                "module",
+                label,
+                mkey,
+                lambda: self.device.create_shader_module(
+                    label=label, code=compose(*shader_files(varyings, self.triangle_id))
+                ),
+            ),
+        )
+
+    def _pipeline(self, key: FeatureKey):
+        varyings = self._varyings(key)
+        pkey = (key, varyings, self.triangle_id)
+        return self.cache.get(pkey, lambda: self._make_pipeline(key, varyings, pkey))
+
+    def _make_pipeline(self, key: FeatureKey, varyings: str, pkey):
+        mode = key.shading
+        module = self._module(varyings)
+        constants = key.constants()
         dtype = packing.FLAT_VERTEX_DTYPE if mode == "flat" else packing.VERTEX_DTYPE
         targets = [{"format": COLOR_FORMAT}]
         if self.triangle_id:
             targets.append({"format": ID_FORMAT})
-        pipe = self.device.create_render_pipeline(
-            label=f"pipeline-{mode}-{varyings}",
+        label = f"pipeline-{mode}-{varyings}" + ("-general" if key.general else "")
+        descriptor = dict(
+            label=label,
             layout=self._layout,
             vertex={
                 "module": module,
                 "entry_point": f"vs_{mode}",
                 "buffers": [packing.vertex_buffer_layout(dtype)],
+                "constants": constants,
             },
             primitive={
                 "topology": "triangle-list",
                 # Front faces are counter-clockwise in NDC (reference.py, rule 5).
                 "front_face": "ccw",
-                "cull_mode": "back" if cull else "none",
+                "cull_mode": "back" if key.cull_backfaces else "none",
             },
             depth_stencil={
                 "format": DEPTH_FORMAT,
@@ -263,10 +298,26 @@ class PipelineRenderer:
                 "module": module,
                 "entry_point": f"fs_{mode}",
                 "targets": targets,
+                "constants": constants,
             },
         )
-        self._pipelines[key] = pipe
-        return pipe
+        return self.cache.timed(
+            "pipeline",
+            "pipeline",
+            label,
+            pkey,
+            lambda: self.device.create_render_pipeline(**descriptor),
+            constants,
+        )
+
+    def compilations(self, scene: Scene, specialize: bool = True) -> list:
+        """The compilations (module and pipeline) behind rendering ``scene`` with
+        this renderer (made now or by an earlier frame; cached)."""
+        key = key_for(scene, specialize)
+        varyings = self._varyings(key)
+        tid = self.triangle_id
+        keys = {(key, varyings, tid), ("module", varyings, tid)}
+        return [c for c in self.cache.compilations if c.key in keys]
 
     # ------------------------------------------------------------------ frame
 
@@ -312,12 +363,19 @@ class PipelineRenderer:
             )
 
     def render(
-        self, scene: Scene, draw: DrawData | None = None, gbuffer: bool = True
+        self,
+        scene: Scene,
+        draw: DrawData | None = None,
+        gbuffer: bool = True,
+        specialize: bool = True,
     ) -> RenderResult:
         """Render ``scene`` (``draw``: its prepared DrawData, or None to prepare it
         here, cached while ``scene.objects`` stays the same). ``gbuffer``: also read
-        back coverage, depth and (with primitive-index) the triangle id."""
+        back coverage, depth and (with primitive-index) the triangle id.
+        ``specialize``: shaders built from the scene's feature key (default), or the
+        general path (False: every effect compiled in, uniforms decide)."""
         self.check_size(scene)
+        key = key_for(scene, specialize)
         t0 = time.perf_counter()
         if draw is None:
             draw = self._draw_data(scene)
@@ -327,8 +385,12 @@ class PipelineRenderer:
         U, S = wgpu.BufferUsage.UNIFORM, wgpu.BufferUsage.STORAGE
         # Camera-relative coordinates keep float32 precise near the viewer.
         origin = np.asarray(scene.camera.eye, np.float64)
-        frame = self._upload("frame", packing.pack_frame(scene, origin), U)
-        lights = self._upload("lights", packing.pack_lights(scene.lights, origin), S)
+        # Grouped by kind, as both the general and the specialised loop sum them.
+        shade_lights = shader_lights(scene.lights, key)
+        frame = self._upload(
+            "frame", packing.pack_frame(scene, origin, n_lights=len(shade_lights)), U
+        )
+        lights = self._upload("lights", packing.pack_lights(shade_lights, origin), S)
         mats = self._upload("materials", packing.pack_materials(draw.materials), S)
         self._upload_geometry(draw, mode, scene.shading.flat_sample, origin)
         bind_key = (id(frame), id(lights), id(mats))
@@ -342,9 +404,7 @@ class PipelineRenderer:
                 ],
             )  # fmt: skip
             self._bind_key = bind_key
-        pipe = self._pipeline(
-            mode, scene.shading.interpolation, scene.shading.cull_backfaces
-        )
+        pipe = self._pipeline(key)
         _, col, tid, dep = self._ensure_targets(W, H)
         read_ids = gbuffer and tid is not None
         col_pitch = readback.texture_rows(W, 16)
@@ -378,6 +438,13 @@ class PipelineRenderer:
                 }
             )
         encoder = self.device.create_command_encoder()
+        timestamp_writes = {}
+        if self.timestamps:
+            timestamp_writes["timestamp_writes"] = {
+                "query_set": self._query_set,
+                "beginning_of_pass_write_index": 0,
+                "end_of_pass_write_index": 1,
+            }
         rpass = encoder.begin_render_pass(
             color_attachments=attachments,
             depth_stencil_attachment={
@@ -386,6 +453,7 @@ class PipelineRenderer:
                 "depth_load_op": "clear",
                 "depth_store_op": "store",
             },
+            **timestamp_writes,
         )
         if self._geometry_count:
             rpass.set_pipeline(pipe)
@@ -403,15 +471,29 @@ class PipelineRenderer:
             readback.copy_texture(encoder, dep, stage_dep, W, H, 4, aspect="depth-only")
         if read_ids:
             readback.copy_texture(encoder, tid, stage_tid, W, H, 4)
+        if self.timestamps:
+            encoder.resolve_query_set(self._query_set, 0, 2, self._query_buf, 0)
+            encoder.copy_buffer_to_buffer(
+                self._query_buf, 0, self._query_staging, 0, 16
+            )
         self.device.queue.submit([encoder.finish()])
         rgba = readback.unpad_rows(
             readback.map_read(stage_col, col_pitch * H), W, H, np.float32, 4
         )
         t3 = time.perf_counter()
 
+        pass_times = {}
+        if self.timestamps:
+            t = np.frombuffer(readback.map_read(self._query_staging, 16), np.uint64)
+            pass_times["render_pass"] = max(0, int(t[1]) - int(t[0])) * 1e-9
+
         linear = np.ascontiguousarray(rgba[..., :3])
         coverage = rgba[..., 3] > 0.5
-        image = color.apply_lut(linear, color.gamma_lut(scene.output.gamma))
+        if key.needs_gamma_pass:
+            image = color.apply_lut(linear, color.gamma_lut(scene.output.gamma))
+        else:
+            # gamma = "none": the LUT is the identity; quantising is all there is.
+            image = color.quantize(linear)
         gb = None
         if gbuffer:
             depth = readback.unpad_rows(
@@ -445,11 +527,13 @@ class PipelineRenderer:
                 "upload": t2 - t1,
                 "gpu": t3 - t2,
                 "readback": t4 - t3,
+                **pass_times,
             },
         )
 
 
 _MAP_READ = wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST
+_COPY_SRC = wgpu.BufferUsage.COPY_SRC
 
 
 @functools.cache
@@ -470,14 +554,23 @@ def render(
     *,
     renderer: PipelineRenderer | None = None,
     gbuffer: bool = True,
+    specialize: bool = True,
 ) -> RenderResult:
     """Render a scene with the render-pipeline backend (``backend="pipeline"``).
 
     ``draw``: the scene's prepared :class:`~gpu_shading.mesh.DrawData` (prepared here
     when None); ``renderer``: a :class:`PipelineRenderer` (the device's default one
-    when None); ``gbuffer``: read back coverage, depth and triangle id as well.
+    when None); ``gbuffer``: read back coverage, depth and triangle id as well;
+    ``specialize``: shaders built from the scene's feature key (default) or the
+    general path (False).
     Returns linear float32 ``[H, W, 3]``, the 8-bit image and the G-buffer
     (``bary`` is None: the pipeline has no barycentrics to report).
     """
     renderer = renderer or default_renderer()
-    return renderer.render(scene, draw, gbuffer=gbuffer)
+    return renderer.render(scene, draw, gbuffer=gbuffer, specialize=specialize)
+
+
+def compilations() -> list[Compilation]:
+    """Every module and pipeline the default renderer compiled in this process, in
+    order (:class:`~gpu_shading.gpu.cache.Compilation`)."""
+    return list(default_renderer().cache.compilations)

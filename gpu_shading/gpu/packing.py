@@ -186,12 +186,13 @@ def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
     return out
 
 
-def pack_frame(scene: Scene, origin=None) -> np.ndarray:
+def pack_frame(scene: Scene, origin=None, n_lights: int | None = None) -> np.ndarray:
     """``FRAME_DTYPE [1]``: the camera matrix ``clip_from_gpu = clip_from_world @
     translate(origin)`` (float64 product, then cast; the field keeps the name
     ``clip_from_world``), the eye relative to ``origin``, the orthographic flag with
-    its constant view direction, the light count, the viewport size in pixels and
-    the inverse matrix ``gpu_from_clip`` (inverted in float64)."""
+    its constant view direction, the light count (``n_lights``: the length of the
+    packed light array, default ``len(scene.lights)``), the viewport size in pixels
+    and the inverse matrix ``gpu_from_clip`` (inverted in float64)."""
     W, H = scene.output.width, scene.output.height
     out = np.zeros(1, FRAME_DTYPE)
     world_from_gpu = np.eye(4)
@@ -202,7 +203,7 @@ def pack_frame(scene: Scene, origin=None) -> np.ndarray:
     out["eye"] = np.asarray(scene.camera.eye) - _origin(origin)
     out["orthographic"] = int(scene.camera.projection == "orthographic")
     out["view_dir"] = camera.view_direction(scene.camera)
-    out["n_lights"] = len(scene.lights)
+    out["n_lights"] = len(scene.lights) if n_lights is None else n_lights
     out["viewport"] = (W, H)
     return out
 

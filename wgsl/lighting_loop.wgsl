@@ -1,0 +1,69 @@
+// Provides shade_point(): the light loop of gpu_shading.lighting.shade for one surface
+// point, shared by both GPU backends, and its specialisation overrides GENERAL,
+// N_AMBIENT, N_DIRECTIONAL, N_POINT and N_SPOT (gpu_shading.features.FeatureKey).
+//
+// Composed with lighting.wgsl (Light, Material and the terms), camera.wgsl (Frame) and
+// a backend file that declares the module-scope bindings this loop reads by name:
+// `frame: Frame`, `lights: array<Light>` and `materials: array<Material>`
+// (pipeline.wgsl, compute_shade.wgsl).
+//
+// The host packs the lights grouped by kind -- ambient, directional, point, spot, scene
+// order within a kind (features.shader_lights) -- for both paths, so both sum the same
+// terms in the same order:
+//
+//   GENERAL = true   (the default) one loop over frame.n_lights lights with a switch on
+//                    Light.kind (light_contribution): any number of lights of any kind,
+//                    every term compiled in, the uniforms decide.
+//   GENERAL = false  one loop per kind with its count fixed when the pipeline is made:
+//                    a kind the scene lacks is a loop of zero iterations, compiled out,
+//                    and the switch is gone. This matters most on llvmpipe, which runs
+//                    every branch of a SIMD group, taken or not: the general loop pays
+//                    for all three kinds at every light.
+
+override GENERAL: bool = true;
+override N_AMBIENT: u32 = 0u;
+override N_DIRECTIONAL: u32 = 0u;
+override N_POINT: u32 = 0u;
+override N_SPOT: u32 = 0u;
+
+// Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by
+// kind, which changes only the float32 rounding of the sum), one clamp at the end.
+// P: position (camera-relative, like the lights); N: unit normal or zero; color: the
+// vertex colour; material: index into materials.
+fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
+    -> vec3<f32> {
+    let m = materials[material];
+    let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
+    let ka = vertex_colored(m.ka, m, color);
+    let kd = vertex_colored(m.kd, m, color);
+    var I = vec3<f32>(0.0);
+    if (GENERAL) {
+        for (var l = 0u; l < frame.n_lights; l++) {
+            let light = lights[l];
+            if (light.kind == LIGHT_AMBIENT) {
+                I += ambient_term(light, ka);
+            } else {
+                I += light_contribution(light, P, N, V, m, kd);
+            }
+        }
+        return shade_clamp(I);
+    }
+    var l = 0u;
+    for (var i = 0u; i < N_AMBIENT; i++) {
+        I += ambient_term(lights[l], ka);
+        l++;
+    }
+    for (var i = 0u; i < N_DIRECTIONAL; i++) {
+        I += directional_contribution(lights[l], N, V, m, kd);
+        l++;
+    }
+    for (var i = 0u; i < N_POINT; i++) {
+        I += point_contribution(lights[l], P, N, V, m, kd);
+        l++;
+    }
+    for (var i = 0u; i < N_SPOT; i++) {
+        I += spot_contribution(lights[l], P, N, V, m, kd);
+        l++;
+    }
+    return shade_clamp(I);
+}
