@@ -7,7 +7,13 @@ frames, readback of the 8-bit image included, and the ratio pipeline / compute i
 same run (so machine load affects both alike). With ``timestamp-query`` the compute
 backend's per-pass GPU times are listed too (median over the timed frames).
 
-Scenes:
+``--specialization``: the shaders built from each scene's feature key
+(:mod:`gpu_shading.features`) against the general path (every effect compiled in,
+uniforms decide), in both backends: frame time and the GPU time of the shading pass,
+medians after warm-up, specialised and general interleaved (see
+:func:`specialization_study`).
+
+Scenes of ``--backends``:
 
 * ``dense``  -- icosphere, 7 subdivisions (327,680 triangles, ~1 px each), 512 x 512,
   Phong: vertex and triangle throughput.
@@ -41,6 +47,7 @@ from .scene import (
     PointLight,
     Scene,
     Shading,
+    SpotLight,
     make_transform,
 )
 
@@ -150,10 +157,13 @@ def time_backends(
 
 
 def backends_study(
-    scenes=SCENES, frames: int = 10, warmup: int = 3, out=sys.stdout
+    scenes=SCENES, frames: int = 10, warmup: int = 3, out=None
 ) -> list[dict]:
-    """Time every scene with both backends; print a table; return its rows."""
+    """Time every scene with both backends; print a table (to ``out``, default
+    sys.stdout at call time); return its rows."""
     from .gpu.device import get_gpu
+
+    out = out or sys.stdout
 
     gpu = get_gpu()
     print(
@@ -212,6 +222,237 @@ def _print_table(rows: list[dict], out) -> None:
             print(f"  {r['scene']} compute passes (GPU ms): {parts}", file=out)
 
 
+# ------------------------------------------------------------ --specialization
+
+#: Scenes of ``--specialization``: name -> what it shows.
+SPEC_SCENES = {
+    "one_directional": "one directional light, k_s = 0, Phong shading",
+    "eight_points": "eight point lights with attenuation, specular, Phong",
+    "spots": "ambient + three spot lights, specular, Phong",
+    "flat": "ambient + point + directional, specular, flat shading",
+    "gouraud": "ambient + point + directional, specular, Gouraud shading",
+    "phong": "ambient + point + directional, specular, Phong shading",
+}
+
+
+def specialization_scene(name: str, size: int = 512) -> Scene:
+    """One of :data:`SPEC_SCENES`: an icosphere (5 subdivisions, 20,480 triangles)
+    in front of a floor-to-ceiling plane, so every pixel is shaded."""
+    if name not in SPEC_SCENES:
+        raise ValueError(f"scene {name!r}: must be one of {', '.join(SPEC_SCENES)}")
+    shiny = name != "one_directional"
+    ks = (0.3, 0.3, 0.3) if shiny else (0.0, 0.0, 0.0)
+    plane = Object(
+        mesh=MeshSpec("plane", (("size", (9.0, 9.0)), ("subdivisions", 8))),
+        material=Material(ka=(0.1,) * 3, kd=(0.3, 0.5, 0.4), ks=ks, shininess=20.0),
+        transform=make_transform(translate=(0.0, 0.0, -1.5)),
+    )
+    ball = _sphere(5, Material(ka=(0.1,) * 3, kd=(0.6, 0.3, 0.2), ks=ks))
+    mode = name if name in ("flat", "gouraud") else "phong"
+    if name == "one_directional":
+        lights = (DirectionalLight((-1.0, 0.5, 0.8), (1.0, 1.0, 1.0)),)
+    elif name == "eight_points":
+        angles = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+        lights = tuple(
+            PointLight(
+                (2.5 * np.cos(a), 2.5 * np.sin(a), 2.0),
+                (0.25, 0.22, 0.2),
+                (1.0, 0.1, 0.05),
+            )
+            for a in angles
+        )
+    elif name == "spots":
+        lights = (AmbientLight((0.05,) * 3),) + tuple(
+            SpotLight((x, 2.5, 3.0), (-0.3 * x, -0.6, -1.0), 25.0, 4.0, (0.6, 0.6, 0.6))
+            for x in (-2.0, 0.0, 2.0)
+        )
+    else:
+        lights = _lights()
+    return Scene(
+        camera=Camera(eye=(0.0, 0.0, 3.5), fov_deg=60.0),
+        lights=lights,
+        objects=(plane, ball),
+        shading=Shading(mode=mode),
+        output=Output(width=size, height=size),
+    )
+
+
+def _median_ms(values) -> float:
+    return 1e3 * float(np.median(values))
+
+
+def _compute_shading_times(scene, draw, frames: int, warmup: int) -> dict:
+    """Median GPU ms of the compute backend's shading passes (``shade`` plus
+    ``light_vertices`` where Gouraud has it) and of all its passes, specialised and
+    general interleaved frame by frame; {} without timestamp queries."""
+    from .backends.compute import ComputeRenderer
+
+    rs = {
+        spec: ComputeRenderer(scene, draw, timestamps=True, specialize=spec)
+        for spec in (True, False)
+    }
+    if not rs[True].stage.timestamps:
+        return {}
+    samples: dict = {True: [], False: []}
+    for i in range(warmup + frames):
+        for spec, r in rs.items():
+            t = r.render(linear=False, gbuffer=False).timings
+            if i >= warmup:
+                samples[spec].append(t)
+    out = {}
+    for spec, ts in samples.items():
+        shading = [t.get("shade", 0.0) + t.get("light_vertices", 0.0) for t in ts]
+        total = [sum(v for k, v in t.items() if k not in ("frame", "frames"))
+                 for t in ts]  # fmt: skip
+        out[spec] = (_median_ms(shading), _median_ms(total))
+    return out
+
+
+def _pipeline_pass_times(scene, draw, frames: int, warmup: int) -> dict:
+    """Median GPU ms of the pipeline backend's render pass (rasterization and
+    shading together), specialised and general interleaved; {} without timestamps."""
+    from .backends.pipeline import PipelineRenderer
+
+    r = PipelineRenderer(timestamps=True)
+    if not r.timestamps:
+        return {}
+    samples: dict = {True: [], False: []}
+    for i in range(warmup + frames):
+        for spec in (True, False):
+            t = r.render(scene, draw, gbuffer=False, specialize=spec).timings
+            if i >= warmup:
+                samples[spec].append(t["render_pass"])
+    return {spec: (_median_ms(v), _median_ms(v)) for spec, v in samples.items()}
+
+
+def _frame_times(scene, draw, frames: int, warmup: int) -> dict:
+    """Median frame ms (8-bit readback included) per (backend, specialise),
+    everything interleaved frame by frame."""
+    from .backends.compute import ComputeRenderer
+    from .backends.pipeline import PipelineRenderer
+
+    fns = {}
+    p = PipelineRenderer()
+    for spec in (True, False):
+        c = ComputeRenderer(scene, draw, specialize=spec)
+        fns[("compute", spec)] = lambda c=c: c.render(linear=False, gbuffer=False)
+        fns[("pipeline", spec)] = lambda spec=spec: p.render(
+            scene, draw, gbuffer=False, specialize=spec
+        )
+    times = _interleaved(fns, frames, warmup)
+    return {k: _median_ms(v) for k, v in times.items()}
+
+
+def specialization_study(
+    scenes=tuple(SPEC_SCENES),
+    frames: int = 10,
+    warmup: int = 3,
+    size: int = 512,
+    out=None,
+) -> list[dict]:
+    """Specialised vs general shaders, both backends, every scene; prints a table and
+    returns its rows.
+
+    Per row: the frame time (8-bit readback included) and the GPU time of the shading
+    pass (timestamp queries) -- the compute backend's ``shade`` (+ ``light_vertices``)
+    pass, the pipeline backend's whole render pass (rasterization and shading are one
+    pass there) -- as medians of ``frames`` frames after ``warmup``, specialised and
+    general interleaved frame by frame so that machine load affects both alike.
+    Compute timestamps are taken first for every scene, before any render pass runs:
+    lavapipe (Mesa 22.3) reads compute-pass timestamps as ~0 once a render pass has
+    run in the process (see :func:`backends_study`). ``out``: where the table goes
+    (default sys.stdout at call time).
+    """
+    from .gpu.device import get_gpu
+
+    out = out or sys.stdout
+
+    gpu = get_gpu()
+    print(
+        f"adapter: {gpu.info.get('device', '?')} ({gpu.info.get('adapter_type', '?')})"
+        f"; {size} x {size}; median of {frames} frames after {warmup} warm-up, "
+        "specialised and general interleaved",
+        file=out,
+    )
+    prepared = {}
+    for name in scenes:
+        scene = specialization_scene(name, size)
+        prepared[name] = (scene, prepare(scene))
+    compute_gpu = {
+        name: _compute_shading_times(s, d, frames, warmup)
+        for name, (s, d) in prepared.items()
+    }
+    rows = []
+    for name in scenes:
+        scene, draw = prepared[name]
+        frame = _frame_times(scene, draw, frames, warmup)
+        passes = {
+            "compute": compute_gpu[name],
+            "pipeline": _pipeline_pass_times(scene, draw, frames, warmup),
+        }
+        for backend in ("compute", "pipeline"):
+            g = passes[backend]
+            row = {
+                "scene": name,
+                "backend": backend,
+                "triangles": draw.n_faces,
+                "frame_ms": frame[(backend, True)],
+                "frame_general_ms": frame[(backend, False)],
+                "shading_ms": g[True][0] if g else None,
+                "shading_general_ms": g[False][0] if g else None,
+                "gpu_total_ms": g[True][1] if g else None,
+                "gpu_total_general_ms": g[False][1] if g else None,
+            }
+            rows.append(row)
+    _print_specialization(rows, out)
+    return rows
+
+
+def _ratio(a, b) -> str:
+    return "-" if not a or b is None else f"{b / a:.2f}x"
+
+
+def _print_specialization(rows: list[dict], out) -> None:
+    head = (
+        f"{'scene':16s} {'backend':8s} {'frame spec':>11s} {'general':>9s} "
+        f"{'speed-up':>8s} {'shading pass spec':>18s} {'general':>9s} {'speed-up':>8s}"
+    )
+    print(head, file=out)
+    print("-" * len(head), file=out)
+    for r in rows:
+
+        def ms(v):
+            return "-" if v is None else f"{v:.2f} ms"
+
+        print(
+            f"{r['scene']:16s} {r['backend']:8s} {ms(r['frame_ms']):>11s} "
+            f"{ms(r['frame_general_ms']):>9s} "
+            f"{_ratio(r['frame_ms'], r['frame_general_ms']):>8s} "
+            f"{ms(r['shading_ms']):>18s} {ms(r['shading_general_ms']):>9s} "
+            f"{_ratio(r['shading_ms'], r['shading_general_ms']):>8s}",
+            file=out,
+        )
+    print(
+        "shading pass: compute = shade (+ light_vertices) pass; pipeline = the render "
+        "pass (rasterization + shading)",
+        file=out,
+    )
+
+
+def _run_specialization(args, ap) -> int:
+    names = [s for s in args.specialization.split(",") if s]
+    if names == ["all"]:
+        names = list(SPEC_SCENES)
+    bad = [s for s in names if s not in SPEC_SCENES]
+    if bad:
+        ap.error(f"unknown scene {bad[0]!r}: choose from {', '.join(SPEC_SCENES)}")
+    rows = specialization_study(names, args.frames, args.warmup, args.size)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=2)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="gpu-shading bench", description=__doc__.split("\n\n")[0]
@@ -221,11 +462,24 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="compute vs pipeline backend per frame (the only study so far)",
     )
+    ap.add_argument(
+        "--specialization",
+        nargs="?",
+        const="all",
+        metavar="SCENES",
+        help="specialised vs general shaders in both backends (comma-separated "
+        f"scenes from {', '.join(SPEC_SCENES)}; default all)",
+    )
+    ap.add_argument(
+        "--size", type=int, default=512, help="--specialization: image side (px)"
+    )
     ap.add_argument("--scenes", default=",".join(SCENES), help="comma-separated")
     ap.add_argument("--frames", type=int, default=10, help="timed frames (>= 10)")
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--json", help="also write the rows to this file")
     args = ap.parse_args(argv)
+    if args.specialization:
+        return _run_specialization(args, ap)
     if not args.backends:
         ap.error("choose a study: --backends")
     if args.frames < 1 or args.warmup < 0:

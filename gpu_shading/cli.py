@@ -74,23 +74,49 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _effective_scene(scene, args):
+    """The scene as rendered: the file's, with --shading, --interpolation, --size."""
+    if args.shading:
+        scene = scene.with_shading(mode=args.shading)
+    if args.interpolation:
+        scene = scene.with_shading(interpolation=args.interpolation)
+    if args.size:
+        scene = scene.with_output(width=args.size[0], height=args.size[1])
+    return scene
+
+
+def _compilations(backend: str, scene=None, specialize: bool = True) -> list:
+    """A GPU backend's compile log on the default device ([] for the reference
+    backend, which compiles nothing); with ``scene``, only what rendering it uses."""
+    if backend == "reference":
+        return []
+    mod = importlib.import_module(BACKENDS[backend])
+    if scene is None:
+        return mod.compilations()
+    return mod.compilations_for(scene, specialize)
+
+
 def cmd_render(args) -> int:
-    scene = load_scene(args.scene)
-    if args.explain:
-        explain(scene, args)
-    t0 = time.perf_counter()
+    scene = _effective_scene(load_scene(args.scene), args)
     options = {}
     if args.no_specialize:
+        if args.backend == "reference":
+            raise SceneError(
+                "--no-specialize selects the general shader of a GPU backend: use it "
+                "with --backend pipeline or --backend compute"
+            )
         options["specialize"] = False
-    result = render(
-        scene,
-        backend=args.backend,
-        shading=args.shading,
-        size=args.size,
-        interpolation=args.interpolation,
-        **options,
-    )
+    if args.explain:
+        explain(scene, args)
+    before = len(_compilations(args.backend)) if args.explain else 0
+    t0 = time.perf_counter()
+    result = render(scene, backend=args.backend, **options)
     dt = time.perf_counter() - t0
+    if args.explain and args.backend != "reference":
+        new = _compilations(args.backend)[before:]
+        explain_compiled(
+            _compilations(args.backend, scene, not args.no_specialize), new
+        )
     save_result(result, Path(args.output))
     h, w = result.image.shape[:2]
     print(f"{args.output}: {w}x{h}, backend {result.backend}, {dt * 1000:.1f} ms")
@@ -99,12 +125,11 @@ def cmd_render(args) -> int:
 
 def explain(scene, args) -> None:
     """Print what the scene calls for (``--explain``)."""
-    mode = args.shading or scene.shading.mode
-    interp = args.interpolation or scene.shading.interpolation
     print(f"scene:    {scene.source}")
+    sh = scene.shading
     print(
-        f"shading:  {mode}, interpolation {interp}, "
-        f"cull_backfaces={scene.shading.cull_backfaces}"
+        f"shading:  {sh.mode}, interpolation {sh.interpolation}, "
+        f"cull_backfaces={sh.cull_backfaces}"
     )
     kinds: dict[str, int] = {}
     for light in scene.lights:
@@ -112,14 +137,29 @@ def explain(scene, args) -> None:
     print("lights:   " + (", ".join(f"{n} {k}" for k, n in kinds.items()) or "none"))
     print(f"objects:  {len(scene.objects)}")
     print(f"gamma:    {scene.output.gamma}")
-    try:
-        features = importlib.import_module("gpu_shading.features")
-        for line in features.explain(scene, backend=args.backend):
-            print(line)
-    except ModuleNotFoundError:
-        pass
+    from .features import explain as feature_lines
+
+    for line in feature_lines(
+        scene, backend=args.backend, specialize=not args.no_specialize
+    ):
+        print(line)
     for note in scene.explain():
         print(f"note:     {note}")
+
+
+def explain_compiled(used: list, new: list) -> None:
+    """Print the modules and pipelines this render used, with their compile times
+    (``new``: those it compiled; the others came from the cache)."""
+    from .gpu.cache import describe
+
+    fresh = {id(c) for c in new}
+    total = sum(c.seconds for c in new)
+    print(
+        f"pipelines: {len(used)} modules and pipelines used, {len(new)} compiled now "
+        f"in {1e3 * total:.1f} ms (create time; llvmpipe adds its JIT at first use)"
+    )
+    for c, line in zip(used, describe(used), strict=True):
+        print(f"  {line}" + ("" if id(c) in fresh else "  (cached)"))
 
 
 def cmd_compare(args) -> int:

@@ -1120,3 +1120,15 @@ def compilations() -> list[Compilation]:
     return [
         c for c in device_cache(get_gpu().device).compilations if c.backend == "compute"
     ]
+
+
+def compilations_for(scene: Scene, specialize: bool = True) -> list[Compilation]:
+    """The compilations :func:`render` uses for ``scene`` on the default device: the
+    raster stage's (every configuration made in this process) and the shading
+    passes' for the scene's key."""
+    key = key_for(scene, specialize)
+    return [
+        c
+        for c in compilations()
+        if c.key[0] == "raster" or (c.key[0] == "shade" and c.key[2] == key)
+    ]

@@ -574,3 +574,8 @@ def compilations() -> list[Compilation]:
     """Every module and pipeline the default renderer compiled in this process, in
     order (:class:`~gpu_shading.gpu.cache.Compilation`)."""
     return list(default_renderer().cache.compilations)
+
+
+def compilations_for(scene: Scene, specialize: bool = True) -> list[Compilation]:
+    """The default renderer's module and pipeline for rendering ``scene``."""
+    return default_renderer().compilations(scene, specialize)
