@@ -13,12 +13,18 @@ constants of ``wgsl/lighting.wgsl`` and ``wgsl/lighting_loop.wgsl`` (the backend
 their own: shading mode, interpolation, gamma LUT). A term whose constant is false sits
 behind an ``if`` on that constant, which folds when the pipeline is created; Mesa's
 compiler then removes the dead branch, and a loop over ``N_SPOT = 0`` spot lights
-disappears with it. Measured on lavapipe (the compute backend's shading pass, 512 x 512
-sphere, one directional light, k_s = 0, frames interleaved): an override-false
-specular term costs the same as a module with the specular code deleted (9.6 vs 9.0 ms,
-within the run's noise; the general shader 14.7 ms), so overrides were kept over
-composing alternative whole WGSL files, which would duplicate every function a term
-touches for the same machine code.
+disappears with it.
+
+Overrides or composed files: ``scripts/overrides_vs_composition.py`` builds, for the
+bench's one-directional-light scene (k_s = 0), the module that composing per-term WGSL
+files would give (the unused code cut out) and compares it with the override-specialised
+one on lavapipe (512 x 512, 40 frames alternating, medians): the images are bit-
+identical and the GPU times the same within the noise (compute shading pass 12.9 vs 12.9
+ms, render pass 17.4 vs 16.6 ms; across runs either one came out ahead), so the dead
+code costs nothing at run time. Composition compiles faster -- 11 vs 27 ms for the
+compute shading pipelines, 3 vs 7 ms for the render pipeline, once per key -- but would
+need a file per variant of every term (specular by model, attenuation, vertex colours, a
+loop per combination of light kinds) for the same machine code. Overrides were kept.
 
 :func:`general_key` is the key of the general path (every effect compiled in, driven by
 uniforms) that ``render(scene, specialize=False)`` / ``--no-specialize`` selects.

@@ -17,8 +17,13 @@ Passes per frame (WGSL in ``wgsl/compute_*.wgsl``)::
 
 (plus three one-invocation passes writing indirect dispatch sizes). llvmpipe runs
 both sides of every branch for a whole SIMD group, taken or not, so rare work (the
-clipping) has its own pass over a compact list, and the light loop is specialised
-per scene by override constants.
+clipping) has its own pass over a compact list, and the shading passes are built from
+the scene's :class:`~gpu_shading.features.FeatureKey` (override constants: light kinds
+and counts, specular term and model, attenuation, vertex colours, shading mode,
+interpolation, gamma LUT), cached per device and key; inputs the key's shader never
+reads are not created (a 16-byte placeholder is bound), ``light_vertices`` runs for
+Gouraud only and the LUT only when gamma is not ``none``. ``specialize=False`` takes
+the general path (every effect compiled in, uniforms decide), bit-identical in output.
 
 The raster rules are those of :mod:`gpu_shading.reference` (its module docstring), the
 float64 oracle; given the same snapped vertices the coverage and triangle ids are

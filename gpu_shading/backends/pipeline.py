@@ -23,6 +23,18 @@ What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
 * All positions are camera-relative on the GPU (``packing``'s ``origin`` = the eye),
   so float32 stays precise near the viewer wherever the scene lies.
 
+Specialisation (:mod:`gpu_shading.features`): the pipeline is built from the scene's
+:class:`~gpu_shading.features.FeatureKey` -- the override constants of
+``lighting.wgsl`` / ``lighting_loop.wgsl`` leave out the light kinds, the specular term
+and model branch, attenuation and vertex colours the scene does not use -- and cached on
+that key; ``render(scene, specialize=False)`` takes the general path (one loop over any
+lights, every term compiled in) for comparison: the two give bit-identical images
+(``tests/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize`` alone).
+The Phong colour varying stays declared without vertex colours: the fragment stage then
+never reads it and lavapipe drops it when it links the stages (render pass 12.17 vs
+12.20 ms with and without it in the WGSL, 512 x 512, one light, medians of 25), so a
+second set of varyings files would buy nothing.
+
 ``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
 (``pipeline_perspective.wgsl``); ``screen`` -> screen-space interpolation, composed
 from one of two whole files (WGSL fixes interpolation per struct member):
