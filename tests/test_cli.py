@@ -71,3 +71,20 @@ def test_console_script_runs_as_a_module():
         check=True,
     )
     assert "render" in r.stdout and "compare" in r.stdout
+
+
+def test_info_reports_adapter_features_and_limits(capsys, gpu):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    for word in (
+        "adapter:",
+        "backend:",
+        "driver:",
+        "shader-int64-atomic-min-max",
+        "shader-f64",
+        "timestamp-query",
+        "max-storage-buffer-binding-size",
+        "wgsl:",
+    ):
+        assert word in out
+    assert "llvmpipe" in out or gpu.info.get("device", "") in out

@@ -124,3 +124,17 @@ def test_primitives(kind, params, faces):
     assert np.isfinite(m.positions).all() and len(m.faces) > 0
     if faces is not None:
         assert len(m.faces) == faces
+
+
+@pytest.mark.parametrize("suffix", ["obj", "ply", "stl", "off", "glb"])
+def test_every_trimesh_format_loads_the_same_triangles(tmp_path, suffix):
+    src = trimesh.creation.icosphere(subdivisions=1)
+    path = tmp_path / f"ico.{suffix}"
+    src.export(path)
+    m = load_mesh(spec("file", file=path.name), base_dir=str(tmp_path))
+    assert m.faces.shape == (80, 3)
+    # Same surface: every loaded vertex lies on the unit sphere, and the area matches.
+    np.testing.assert_allclose(np.linalg.norm(m.positions, axis=1), 1.0, atol=1e-6)
+    p = m.positions[m.faces]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    assert area.sum() == pytest.approx(src.area, rel=1e-6)
