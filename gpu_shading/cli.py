@@ -26,7 +26,8 @@ from .scene import INTERPOLATIONS, SHADING_MODES, load_scene
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
 
 
-def _size(text: str) -> tuple[int, int]:
+def parse_size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (width, height), for ``--size`` options."""
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -194,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--shading", choices=SHADING_MODES)
     r.add_argument("--interpolation", choices=INTERPOLATIONS)
-    r.add_argument("--size", type=_size, help="WxH")
+    r.add_argument("--size", type=parse_size, help="WxH")
     r.add_argument("--backend", choices=list(BACKENDS), default="reference")
     r.add_argument(
         "--explain", action="store_true", help="print what the scene calls for"

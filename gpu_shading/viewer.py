@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .api import BACKENDS, available_backends, render
+from .cli import parse_size
 from .errors import DeviceError, MeshError, SceneError
 from .gpu.device import get_gpu
 from .reference import RenderResult
@@ -544,18 +545,6 @@ class Viewer:
 # --------------------------------------------------------------------------- command
 
 
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--size {text!r}: expected WxH, e.g. 640x480"
-        ) from None
-    if w < 1 or h < 1:
-        raise argparse.ArgumentTypeError(f"--size {text!r}: must be >= 1x1")
-    return w, h
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="gpu-shading view",
@@ -565,7 +554,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("--backend", choices=list(BACKENDS), default="reference")
-    p.add_argument("--size", type=_size, help="initial window size WxH")
+    p.add_argument("--size", type=parse_size, help="initial window size WxH")
     p.add_argument(
         "--screenshot-dir",
         default=".",

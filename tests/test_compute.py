@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scenes import ortho_pixels
 from test_compute_raster import assert_faces_same_or_depth_tie
 from tolerances import TOLERANCES
 
@@ -54,22 +55,6 @@ def triangles(positions, indices, colors=None) -> MeshSpec:
     if colors is not None:
         p["colors"] = tuple(map(tuple, np.asarray(colors, float).tolist()))
     return MeshSpec("triangles", tuple(sorted(p.items())))
-
-
-def ortho_pixels(width: int, height: int) -> Camera:
-    """Orthographic camera whose world (x, y, 0) lands at window (x, y), y down.
-    With power-of-two sizes every matrix entry is dyadic, so float32 transforms of
-    dyadic positions are exact."""
-    cx, cy = width / 2.0, height / 2.0
-    return Camera(
-        eye=(cx, cy, -10.0),
-        target=(cx, cy, 0.0),
-        up=(0.0, -1.0, 0.0),
-        projection="orthographic",
-        height=float(height),
-        near=1.0,
-        far=100.0,
-    )
 
 
 def unlit(meshes, camera, width, height, **shading) -> Scene:

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scenes import ortho_pixels
 
 from gpu_shading.scene import (
     AmbientLight,
@@ -41,16 +42,7 @@ def tri_mesh(positions, indices, **extra) -> MeshSpec:
 
 def pixel_camera(width=W, height=H) -> Camera:
     """Orthographic camera: world (x, y, 0) -> window (x, y), y down."""
-    cx, cy = width / 2, height / 2
-    return Camera(
-        eye=(cx, cy, -10.0),
-        target=(cx, cy, 0.0),
-        up=(0.0, -1.0, 0.0),
-        projection="orthographic",
-        height=float(height),
-        near=1.0,
-        far=100.0,
-    )
+    return ortho_pixels(width, height)
 
 
 def persp_camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), **kw) -> Camera:
