@@ -31,10 +31,15 @@ demo: setup
 test: setup x11
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
 
+# The slow studies: thorough property tests, slow-marked tests, and the benchmarks
+# (compute vs pipeline, specialised vs general, the accuracy-vs-time study with peers).
 bench: setup
+	$(PY) -m pip install --quiet -e '.[bench]'
 	GPU_SHADING_ADAPTER=cpu HYPOTHESIS_PROFILE=thorough $(PY) -m pytest -m 'slow or not slow' tests/hard_cases
-	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m pytest -m slow
-	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.cli bench --out out/bench
+	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest -m slow
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.bench --backends
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.bench --specialization
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.bench --study --out out/study
 
 lint: setup
 	$(PY) -m ruff check gpu_shading tests demos

@@ -465,7 +465,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--backends",
         action="store_true",
-        help="compute vs pipeline backend per frame (the only study so far)",
+        help="compute vs pipeline backend per frame",
     )
     ap.add_argument(
         "--study",
