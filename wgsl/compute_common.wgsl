@@ -31,6 +31,9 @@ const C_ITEMS: u32 = 3u;    // (triangle, tile) work items
 const C_TO_CLIP: u32 = 4u;  // faces listed for the clip pass
 const N_COUNTERS: u32 = 8u;
 
+// One chunk of the mesh (compute.py splits a mesh whose buffers exceed the device's
+// storage-binding limit): faces [face_base, face_base + n_faces), indexed locally in
+// every buffer of compute_raster.wgsl, with global keys.
 struct Raster {
     width: u32,
     height: u32,
@@ -45,7 +48,8 @@ struct Raster {
     small_side: u32,      // ... pixels and neither side exceeds this
     n_slots: u32,         // raster-only mode: the number of triangles given
     raster_only: u32,
-    _pad: vec2<u32>,
+    face_base: u32,       // global index of face 0 of this chunk (keys are global)
+    _pad: u32,
 }
 
 // One triangle after clipping, snapping and orientation (positive signed area).

@@ -13,6 +13,9 @@
 //   args_tiles      indirect dispatch size for raster_tiles
 //   raster_tiles    one workgroup per (triangle, tile) item, TILE_ROWS pixels per
 //                   invocation
+// All passes work on one chunk of the mesh (P.r: its faces and vertices, indexed
+// locally; keys carry the global face index P.r.face_base + f), so a mesh too large
+// for one storage binding is rasterized chunk by chunk into the same visibility buffer.
 // llvmpipe ends an invocation after 65,535 loop iterations in total, so no loop here
 // runs longer than that: a small triangle has at most small_max (<= 16384, host
 // checked) pixels, bin_large does ceil(tiles / 64) <= 16,384 iterations even for a
@@ -236,7 +239,7 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
     let o0 = outcode(c0);
     let o1 = outcode(c1);
     let o2 = outcode(c2);
-    let key = f << FAN_BITS;
+    let key = (P.r.face_base + f) << FAN_BITS;
     if ((o0 & o1 & o2) != 0u) {
         cls[f] = CLASS_NONE;  // entirely outside one plane: dropped
         return;
@@ -275,7 +278,7 @@ fn clip(@builtin(local_invocation_index) lid: u32,
     let c0 = clip_pos[faces[3u * f]];
     let c1 = clip_pos[faces[3u * f + 1u]];
     let c2 = clip_pos[faces[3u * f + 2u]];
-    let key = f << FAN_BITS;
+    let key = (P.r.face_base + f) << FAN_BITS;
     let e0 = vec3<f32>(1.0, 0.0, 0.0);
     let e1 = vec3<f32>(0.0, 1.0, 0.0);
     let e2 = vec3<f32>(0.0, 0.0, 1.0);

@@ -1,6 +1,7 @@
 // Provides the shading passes of the compute backend (gpu_shading/backends/compute.py):
 //   light_vertices  Gouraud: the illumination model at every vertex (clamped)
-//   shade           per pixel from the visibility buffer: the winning triangle's
+//   shade           per pixel from the visibility buffer (per chunk of the mesh: the
+//                   pixels won by the chunk's faces): the winning triangle's
 //                   barycentrics recomputed from its snapped vertices with the exact
 //                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
 //                   then quantize + the gamma LUT into a packed RGBA8 buffer
@@ -14,13 +15,17 @@
 // camera.wgsl (Frame), color.wgsl (quantize), compute_common.wgsl and
 // compute_wide64.wgsl or compute_wide32.wgsl.
 
+// One chunk of the mesh (compute.py): faces [face_base, face_base + n_faces) and the
+// vertices they use, indexed locally in every per-face and per-vertex binding below.
+// Each chunk shades the pixels its faces won; the first chunk (face_base 0) also the
+// background. An unsplit mesh is one chunk with face_base 0.
 struct Shade {
     width: u32,
     height: u32,
     n_faces: u32,
     n_vertices: u32,
     background: vec3<f32>,   // linear, clamped to [0, 1] on the host
-    _pad: u32,
+    face_base: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -142,12 +147,16 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let v = vis[pix];
+    let hit = (v.x | v.y) != 0u;
+    let key = ~v.x;
+    // The winning face in this chunk's numbering (wraps around below face_base).
+    let face = (key >> FAN_BITS) - S.face_base;
+    if (select(S.face_base != 0u, face >= S.n_faces, hit)) {
+        return;  // another chunk's pixel
+    }
     var c = S.background;
     var B = vec3<f32>(0.0);
-    let hit = (v.x | v.y) != 0u;
     if (hit) {
-        let key = ~v.x;
-        let face = key >> FAN_BITS;
         let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
         let x = i32(pix % S.width);
         let y = i32(pix / S.width);

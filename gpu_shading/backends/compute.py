@@ -104,9 +104,10 @@ RASTER_PARAMS_DTYPE = np.dtype(
             "small_side",
             "n_slots",
             "raster_only",
+            "face_base",
         ],
-        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 4,
-        "offsets": [0, 64, 68, 72, 76, 80, 84, 88, 92, 96, 104, 108, 112, 116],
+        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 5,
+        "offsets": [0, 64, 68, 72, 76, 80, 84, 88, 92, 96, 104, 108, 112, 116, 120],
         "itemsize": 128,
     }
 )
@@ -416,10 +417,77 @@ def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> _Programs:
     return _Programs((bgl,), p)
 
 
+#: Bytes per vertex of the largest per-vertex buffers (positions, clip-space positions,
+#: normals, colours, Gouraud colours: vec4<f32>).
+VERTEX_BYTES = 16
+#: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
+SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize
+#: Bytes per (triangle, tile) work item.
+ITEM_BYTES = 8
+
+
+def binding_limit(gpu: Gpu) -> int:
+    """The device's ``max-storage-buffer-binding-size`` in bytes (as ``gpu.limits``
+    reports it; :meth:`~gpu_shading.gpu.device.Gpu.with_limits` lowers it for tests)."""
+    return int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+
+
+def faces_per_chunk(limit: int) -> int:
+    """The most faces one chunk takes: its screen triangles (SLOT_BYTES each) with a
+    sixteenth of the slots left for clipped fans fit one storage binding of ``limit``
+    bytes; its vertices (at most three per face) then fit too."""
+    return max(1, (limit // SLOT_BYTES) * 15 // 16)
+
+
+def plan_chunks(
+    n_faces: int, n_vertices: int, limit: int
+) -> tuple[list[tuple[int, int]], bool]:
+    """How the compute backend splits a mesh for a storage-binding limit of ``limit``
+    bytes: face ranges ``[start, stop)`` of near-equal size, and whether each chunk
+    gets its own vertices (re-indexed, so that its per-vertex buffers fit too). A
+    mesh that fits is one chunk with all its vertices: ``([(0, n_faces)], False)``."""
+    k = faces_per_chunk(limit)
+    if n_faces <= k and VERTEX_BYTES * max(n_vertices, 1) <= limit:
+        return [(0, n_faces)], False
+    n = max(1, -(-n_faces // k))
+    bounds = [i * n_faces // n for i in range(n + 1)]
+    return list(zip(bounds[:-1], bounds[1:], strict=True)), True
+
+
+class _Chunk:
+    """Faces ``[face_base, face_base + n_faces)`` of the mesh -- or, in raster-only
+    mode, slots ``[face_base, ...)`` of the given triangles -- with the buffers the
+    geometry passes bind for them, each within the storage-binding limit.
+
+    ``vertex_ids``: the global index of each of the chunk's vertices, which its faces
+    index locally (None: all vertices in order, an unsplit mesh). ``owner``: what the
+    renderer keeps per chunk (shading inputs and bind groups)."""
+
+    def __init__(self, face_base: int, n_faces: int, vertex_ids, n_vertices: int):
+        self.face_base, self.n_faces = face_base, n_faces
+        self.vertex_ids, self.n_vertices = vertex_ids, n_vertices
+        self.clip_capacity = self.item_capacity = self.slot_capacity = 0
+        self.bg0 = None
+        self.owner: dict = {}
+
+    @property
+    def face_range(self) -> slice:
+        return slice(self.face_base, self.face_base + self.n_faces)
+
+
 class _RasterStage:
     """The geometry passes (transform, setup, binning, raster) and their buffers for
     one output size. Buffers grow when a frame overflows them (then the frame is
-    rendered again) and are otherwise reused frame after frame."""
+    rendered again) and are otherwise reused frame after frame.
+
+    A mesh whose per-face or per-vertex buffers would exceed the device's
+    ``max-storage-buffer-binding-size`` is split into chunks (:func:`plan_chunks`):
+    each chunk has its own faces, vertices (re-indexed), screen triangles, lists,
+    counters and indirect arguments, and every chunk rasterizes into the one
+    visibility buffer with global keys, so ties still go to the lowest face. With the
+    two-pass visibility scheme every chunk's depth pass runs before any id pass. A
+    chunk whose clipped fans or tile items outgrow the limit is halved (and the frame
+    rendered again)."""
 
     def __init__(
         self,
@@ -453,115 +521,191 @@ class _RasterStage:
         prog = _raster_programs(self.device, self.vis, self.wide, count_hits, tile_rows)
         self.bgl0, self.bgl1 = prog.bgl0, prog.bgl1
         self.pipelines = prog.pipelines
+        self.limit = binding_limit(gpu)
+        self.slot_limit = self.limit // SLOT_BYTES
+        self.item_limit = self.limit // ITEM_BYTES
         npx = width * height
-        self.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
-        self.counters = res.buffer(4 * N_COUNTERS, _STORAGE, "counters")
-        self.args = res.buffer(4 * 16, _U.STORAGE | _U.INDIRECT, "args")
         self.vis_buf = res.buffer(8 * npx, _STORAGE, "vis")
         self.hits = res.buffer(4 * npx if count_hits else 4, _STORAGE, "hits")
-        self.counters_staging = res.buffer(4 * N_COUNTERS, _U.MAP_READ | _U.COPY_DST)
         self.vis_staging = None
         self.hits_staging = None
-        self.bg1 = res.bind_group(self.bgl1, {0: self.args})
-        self.bg0 = None
-        self.generation = 0  # bumped whenever buffers are reallocated
+        self.counters_staging = None
+        self.chunks: list[_Chunk] = []
+        self.generation = 0  # bumped whenever buffers or chunks change
         self._params_generation = -1
         self.n_vertices = self.n_faces = 0
-        self.clip_capacity = self.item_capacity = self.slot_capacity = 0
-        self.positions = self.faces = None
-        self.n_slots = 0
+        self._mesh = None  # (positions float32 [N, 4], faces uint32 [M, 3]) on the host
+        self._rec = None  # raster-only: the given triangles, SCREEN_TRI_DTYPE
         self.raster_only = False
         self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
-        if self.timestamps:
-            self.n_queries = 2 * 16  # at most 12 passes a frame
-            self.query_set = self.device.create_query_set(
-                type="timestamp", count=self.n_queries
-            )
-            self.query_buf = res.buffer(
-                8 * self.n_queries, _U.QUERY_RESOLVE | _U.COPY_SRC
-            )
-            self.query_staging = res.buffer(
-                8 * self.n_queries, _U.MAP_READ | _U.COPY_DST
-            )
+        self.n_queries = 0
         self.pass_names: list[str] = []
+
+    @property
+    def clip_capacity(self) -> int:
+        """Clipped-fan slots, summed over the chunks."""
+        return sum(ch.clip_capacity for ch in self.chunks)
+
+    @property
+    def item_capacity(self) -> int:
+        """(Triangle, tile) work items, summed over the chunks."""
+        return sum(ch.item_capacity for ch in self.chunks)
 
     # ------------------------------------------------------------------ buffers
 
     def set_mesh(self, positions: np.ndarray, faces: np.ndarray) -> None:
         """Upload the world-space mesh: positions float [N, 3], faces int [M, 3]."""
-        res = self.res
         n, m = len(positions), len(faces)
         if m >= 1 << (32 - FAN_BITS):
             raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
         p4 = np.zeros((max(n, 1), 4), np.float32)
         p4[:n, :3] = positions
         p4[:n, 3] = 1.0
-        self.positions = res.buffer_with(p4, _STORAGE, "positions")
-        self.faces = res.buffer_with(
-            np.ascontiguousarray(faces, np.uint32).ravel(), _STORAGE, "faces"
-        )
-        self.clip_pos = res.buffer(16 * max(n, 1), _STORAGE, "clip_pos")
-        self.slot0 = res.buffer(4 * max(m, 1), _STORAGE, "slot0")
-        self.clip_list = res.buffer(4 * max(m, 1), _STORAGE, "clip_list")
+        f = np.ascontiguousarray(faces, np.uint32).reshape(m, 3)
+        self._mesh = (p4, f)
         self.n_vertices, self.n_faces = n, m
         self.raster_only = False
-        self._ensure(max(256, m // 16), self._default_items())
+        ranges, own_vertices = plan_chunks(m, n, self.limit)
+        self._set_chunks([self._mesh_chunk(a, b, own_vertices) for a, b in ranges])
+
+    def _mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> _Chunk:
+        """A chunk of faces [start, stop) with its buffers; ``own_vertices``: with
+        only the vertices they use (re-indexed), else all of them."""
+        p4, f = self._mesh
+        faces = f[start:stop]
+        if own_vertices:
+            used = np.zeros(len(p4), bool)
+            used[faces.ravel()] = True
+            ids = np.flatnonzero(used)
+            local = np.zeros(len(p4), np.uint32)
+            local[ids] = np.arange(len(ids), dtype=np.uint32)
+            faces, pos, n = local[faces], p4[ids], len(ids)
+        else:
+            ids, pos, n = None, p4, self.n_vertices
+        k, res = stop - start, self.res
+        ch = _Chunk(start, k, ids, n)
+        ch.positions = res.buffer_with(pos, _STORAGE, "positions")
+        ch.faces = res.buffer_with(faces.ravel(), _STORAGE, "faces")
+        ch.clip_pos = res.buffer(VERTEX_BYTES * max(n, 1), _STORAGE, "clip_pos")
+        ch.slot0 = res.buffer(4 * max(k, 1), _STORAGE, "slot0")
+        ch.clip_list = res.buffer(4 * max(k, 1), _STORAGE, "clip_list")
+        self._chunk_common(ch)
+        self._ensure(ch, min(max(256, k // 16), self.slot_limit - k), None)
+        return ch
+
+    def _slots_chunk(self, start: int, stop: int) -> _Chunk:
+        """Raster-only: a chunk of the given triangles' slots [start, stop)."""
+        res = self.res
+        ch = _Chunk(start, stop - start, None, 0)
+        for name in ("positions", "faces", "clip_pos", "slot0", "clip_list"):
+            setattr(ch, name, res.buffer(16, _STORAGE, name))
+        self._chunk_common(ch)
+        self._ensure(ch, 1, None)
+        return ch
+
+    def _chunk_common(self, ch: _Chunk) -> None:
+        res = self.res
+        ch.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, _U.UNIFORM | _U.COPY_DST)
+        ch.counters = res.buffer(4 * N_COUNTERS, _STORAGE, "counters")
+        ch.args = res.buffer(4 * 16, _U.STORAGE | _U.INDIRECT, "args")
+        ch.bg1 = res.bind_group(self.bgl1, {0: ch.args})
+
+    def _set_chunks(self, chunks: list[_Chunk]) -> None:
+        """Use these chunks from the next frame on (staging and queries sized)."""
+        res = self.res
+        if len(chunks) != len(self.chunks) or self.counters_staging is None:
+            self.counters_staging = res.buffer(
+                4 * N_COUNTERS * len(chunks), _U.MAP_READ | _U.COPY_DST
+            )
+        self.chunks = chunks
+        self.generation += 1
+        if self.timestamps:
+            # At most 10 raster and 2 shading passes per chunk; 4096 queries per set.
+            need = min(4096, max(32, 2 * 12 * len(chunks)))
+            if need > self.n_queries:
+                self.n_queries = need
+                self.query_set = self.device.create_query_set(
+                    type="timestamp", count=need
+                )
+                self.query_buf = res.buffer(8 * need, _U.QUERY_RESOLVE | _U.COPY_SRC)
+                self.query_staging = res.buffer(8 * need, _U.MAP_READ | _U.COPY_DST)
 
     def _default_items(self) -> int:
         tiles = -(-self.width // TILE) * -(-self.height // TILE)
-        return max(4096, 2 * tiles)
+        return min(max(4096, 2 * tiles), self.item_limit)
 
-    def _ensure(self, clip_capacity: int, item_capacity: int) -> None:
-        """(Re)allocate the slot-sized and item buffers for these capacities."""
+    def _ensure(
+        self, ch: _Chunk, clip_capacity: int, item_capacity: int | None
+    ) -> None:
+        """(Re)allocate a chunk's slot-sized and item buffers for these capacities
+        (``item_capacity`` None: the default) and its bind group."""
         res = self.res
         changed = False
-        slots = self.n_faces + clip_capacity
-        if clip_capacity > self.clip_capacity or slots > self.slot_capacity:
-            self.clip_capacity = clip_capacity
-            self.slot_capacity = slots
-            self.tris = res.buffer(SCREEN_TRI_DTYPE.itemsize * slots, _STORAGE, "tris")
-            self.clip_bary = res.buffer(
+        if item_capacity is None:
+            item_capacity = ch.item_capacity or self._default_items()
+        slots = ch.n_faces + clip_capacity
+        if clip_capacity > ch.clip_capacity or slots > ch.slot_capacity:
+            ch.clip_capacity = clip_capacity
+            ch.slot_capacity = slots
+            ch.tris = res.buffer(SLOT_BYTES * slots, _STORAGE, "tris")
+            ch.clip_bary = res.buffer(
                 CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), _STORAGE, "clip_bary"
             )
-            self.cls = res.buffer(4 * slots, _STORAGE, "cls")
-            self.large = res.buffer(4 * slots, _STORAGE, "large")
+            ch.cls = res.buffer(4 * slots, _STORAGE, "cls")
+            ch.large = res.buffer(4 * slots, _STORAGE, "large")
             changed = True
-        if item_capacity > self.item_capacity:
-            self.item_capacity = item_capacity
-            self.items = res.buffer(8 * item_capacity, _STORAGE, "items")
+        if item_capacity > ch.item_capacity:
+            ch.item_capacity = item_capacity
+            ch.items = res.buffer(ITEM_BYTES * item_capacity, _STORAGE, "items")
             changed = True
-        if changed or self.bg0 is None:
-            self.bg0 = res.bind_group(
+        if changed or ch.bg0 is None:
+            ch.bg0 = res.bind_group(
                 self.bgl0,
                 {
-                    0: self.params,
-                    2: self.positions,
-                    3: self.faces,
-                    4: self.clip_pos,
-                    5: self.tris,
-                    6: self.clip_bary,
-                    7: self.slot0,
-                    8: self.cls,
-                    9: self.large,
-                    10: self.items,
-                    11: self.counters,
-                    12: self.clip_list,
+                    0: ch.params,
+                    2: ch.positions,
+                    3: ch.faces,
+                    4: ch.clip_pos,
+                    5: ch.tris,
+                    6: ch.clip_bary,
+                    7: ch.slot0,
+                    8: ch.cls,
+                    9: ch.large,
+                    10: ch.items,
+                    11: ch.counters,
+                    12: ch.clip_list,
                     13: self.vis_buf,
                     14: self.hits,
                 },
             )
             self.generation += 1
 
+    def _split(self, ch: _Chunk) -> list[_Chunk]:
+        """Two chunks in place of one whose clipped fans or items outgrow the limit."""
+        if ch.n_faces <= 1:
+            what = "triangle" if self.raster_only else "face"
+            raise DeviceError(
+                f"{what} {ch.face_base}: its clipped triangles or 16 x 16 tiles need "
+                f"more than this device's max-storage-buffer-binding-size "
+                f"({self.limit} bytes)"
+            )
+        a, half, b = ch.face_base, ch.n_faces // 2, ch.face_base + ch.n_faces
+        if self.raster_only:
+            parts = [self._slots_chunk(a, a + half), self._slots_chunk(a + half, b)]
+            for part in parts:
+                self._upload_slots(part)
+            return parts
+        return [
+            self._mesh_chunk(a, a + half, True),
+            self._mesh_chunk(a + half, b, True),
+        ]
+
     def write_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> None:
-        """Upload the parameters; ``clip_from_gpu`` float64 [4, 4] maps the uploaded
-        positions to clip space."""
+        """Upload every chunk's parameters; ``clip_from_gpu`` float64 [4, 4] maps the
+        uploaded positions to clip space."""
         h = self.params_host
         h["clip_from_gpu"][0] = np.asarray(clip_from_gpu, np.float64).T
         h["width"], h["height"] = self.width, self.height
-        h["n_faces"], h["n_vertices"] = self.n_faces, self.n_vertices
-        h["clip_capacity"] = 0 if self.raster_only else self.clip_capacity
-        h["item_capacity"] = self.item_capacity
-        h["large_capacity"] = self.slot_capacity
         h["cull_backfaces"] = int(cull_backfaces)
         # reference._planes: G = 1 + 2 GUARD_PX / size (float64, then cast).
         h["guard"] = (
@@ -569,9 +713,15 @@ class _RasterStage:
             1.0 + 2.0 * GUARD_PX / self.height,
         )
         h["small_max"], h["small_side"] = self.small
-        h["n_slots"] = self.n_slots
         h["raster_only"] = int(self.raster_only)
-        self.device.queue.write_buffer(self.params, 0, h.tobytes())
+        for ch in self.chunks:
+            h["n_faces"], h["n_vertices"] = ch.n_faces, ch.n_vertices
+            h["clip_capacity"] = 0 if self.raster_only else ch.clip_capacity
+            h["item_capacity"] = ch.item_capacity
+            h["large_capacity"] = ch.slot_capacity
+            h["n_slots"] = ch.n_faces if self.raster_only else 0
+            h["face_base"] = 0 if self.raster_only else ch.face_base
+            self.device.queue.write_buffer(ch.params, 0, h.tobytes())
 
     # ------------------------------------------------------------------ passes
 
@@ -587,13 +737,14 @@ class _RasterStage:
             self.pass_names.append(name)
         return encoder.begin_compute_pass(**desc)
 
-    def _run(self, encoder, name, groups, n=None, indirect=None):
+    def _run(self, encoder, ch: _Chunk, name: str, n=None, indirect=None):
         cp = self._pass(encoder, name)
         cp.set_pipeline(self.pipelines[name])
-        for i, g in enumerate(groups):
-            cp.set_bind_group(i, g)
+        cp.set_bind_group(0, ch.bg0)
+        if name.startswith("args_"):
+            cp.set_bind_group(1, ch.bg1)
         if indirect is not None:
-            cp.dispatch_workgroups_indirect(self.args, indirect)
+            cp.dispatch_workgroups_indirect(ch.args, indirect)
         else:
             cp.dispatch_workgroups(*n)
         cp.end()
@@ -608,32 +759,38 @@ class _RasterStage:
         cp.end()
 
     def encode(self, encoder) -> None:
-        """Record clear + geometry + raster passes into ``encoder``."""
+        """Record clear + geometry + raster passes of every chunk into ``encoder``."""
         self.pass_names = []
-        encoder.clear_buffer(self.counters)
         encoder.clear_buffer(self.vis_buf)
         if self.count_hits:
             encoder.clear_buffer(self.hits)
-        g0, g01 = [self.bg0], [self.bg0, self.bg1]
-        if self.raster_only:
-            self._run(encoder, "classify", g0, _dispatch_2d(-(-self.n_slots // WG)))
-        else:
-            self._run(encoder, "transform", g0, _dispatch_2d(-(-self.n_vertices // WG)))
-            self._run(encoder, "setup", g0, _dispatch_2d(-(-self.n_faces // WG)))
-            self._run(encoder, "args_clip", g01, (1, 1, 1))
-            self._run(encoder, "clip", g0, indirect=48)
-        self._run(encoder, "args_bins", g01, (1, 1, 1))
-        self._run(encoder, "bin_large", g0, indirect=16)
-        self._run(encoder, "args_tiles", g01, (1, 1, 1))
-        self._run(encoder, "raster_tiles", g0, indirect=32)
+        one = (1, 1, 1)
+        for ch in self.chunks:
+            encoder.clear_buffer(ch.counters)
+            if self.raster_only:
+                self._run(encoder, ch, "classify", _dispatch_2d(-(-ch.n_faces // WG)))
+            else:
+                nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
+                self._run(encoder, ch, "transform", _dispatch_2d(nv))
+                self._run(encoder, ch, "setup", _dispatch_2d(nf))
+                self._run(encoder, ch, "args_clip", one)
+                self._run(encoder, ch, "clip", indirect=48)
+            self._run(encoder, ch, "args_bins", one)
+            self._run(encoder, ch, "bin_large", indirect=16)
+            self._run(encoder, ch, "args_tiles", one)
+            self._run(encoder, ch, "raster_tiles", indirect=32)
         if self.vis == "two-pass":
-            self._run(encoder, "raster_small_id", g0, indirect=0)
-            self._run(encoder, "raster_tiles_id", g0, indirect=32)
+            # Every chunk's nearest depth is in before any chunk picks its keys.
+            for ch in self.chunks:
+                self._run(encoder, ch, "raster_small_id", indirect=0)
+                self._run(encoder, ch, "raster_tiles_id", indirect=32)
 
     def encode_readback(self, encoder, vis: bool = False) -> None:
-        encoder.copy_buffer_to_buffer(
-            self.counters, 0, self.counters_staging, 0, 4 * N_COUNTERS
-        )
+        for i, ch in enumerate(self.chunks):
+            size = 4 * N_COUNTERS
+            encoder.copy_buffer_to_buffer(
+                ch.counters, 0, self.counters_staging, i * size, size
+            )
         if vis:
             if self.vis_staging is None:
                 npx = self.width * self.height
@@ -665,19 +822,37 @@ class _RasterStage:
         self._params_generation = self.generation
         return True
 
+    def read_counters(self) -> np.ndarray:
+        """The last frame's counters, uint32 [chunks, N_COUNTERS]."""
+        n = len(self.chunks)
+        c = _map(self.counters_staging, 4 * N_COUNTERS * n, np.uint32)
+        return c.reshape(n, N_COUNTERS)
+
     def overflowed(self) -> bool:
-        """Read the counters of the frame just submitted; grow what overflowed."""
-        c = _map(self.counters_staging, 4 * N_COUNTERS, np.uint32)
-        clips, items = int(c[C_CLIP]), int(c[C_ITEMS])
-        grow_clip = not self.raster_only and clips > self.clip_capacity
-        grow_items = items > self.item_capacity
-        if grow_clip or grow_items:
-            self._ensure(
-                _ceil_pow2(clips) if grow_clip else self.clip_capacity,
-                _ceil_pow2(items) if grow_items else self.item_capacity,
-            )
-            return True
-        return False
+        """Read the counters of the frame just submitted; grow what overflowed (or
+        halve a chunk that cannot grow within the binding limit)."""
+        chunks, changed = [], False
+        for ch, c in zip(self.chunks, self.read_counters(), strict=True):
+            clips, items = int(c[C_CLIP]), int(c[C_ITEMS])
+            grow_clip = not self.raster_only and clips > ch.clip_capacity
+            grow_items = items > ch.item_capacity
+            if not (grow_clip or grow_items):
+                chunks.append(ch)
+                continue
+            changed = True
+            clip_cap, item_cap = ch.clip_capacity, ch.item_capacity
+            if grow_clip:
+                clip_cap = min(_ceil_pow2(clips), self.slot_limit - ch.n_faces)
+            if grow_items:
+                item_cap = min(_ceil_pow2(items), self.item_limit)
+            if clips > clip_cap and grow_clip or items > item_cap:
+                chunks.extend(self._split(ch))
+            else:
+                self._ensure(ch, clip_cap, item_cap)
+                chunks.append(ch)
+        if len(chunks) != len(self.chunks):
+            self._set_chunks(chunks)
+        return changed
 
     def pass_times(self) -> dict[str, float]:
         """Seconds per pass of the last frame (timestamp queries), summed by name."""
@@ -729,19 +904,29 @@ class _RasterStage:
         rec["z"][:T] = np.asarray(tris.z)[order]
         rec["w"][:T] = np.asarray(tris.w)[order]
         rec["key"][:T] = np.arange(T, dtype=np.uint32) << FAN_BITS
-        self.raster_only = True
-        if self.positions is None:
-            self.positions = self.res.buffer(16, _STORAGE, "positions")
-            self.faces = self.res.buffer(16, _STORAGE, "faces")
-            self.clip_pos = self.res.buffer(16, _STORAGE, "clip_pos")
-            self.slot0 = self.res.buffer(16, _STORAGE, "slot0")
-            self.clip_list = self.res.buffer(16, _STORAGE, "clip_list")
-        self.n_faces = self.n_slots = T
-        self._ensure(
-            max(self.clip_capacity, 1), self.item_capacity or self._default_items()
-        )
-        self.device.queue.write_buffer(self.tris, 0, rec.tobytes())
+        self._rec = rec
+        self.n_faces = T
+        per = max(1, self.slot_limit - 1)  # one (unused) clip slot per chunk
+        if self.raster_only and len(self.chunks) == 1 and T <= per:
+            # The same stage rasterizing again: keep its (grown) capacities.
+            ch = self.chunks[0]
+            ch.n_faces = T
+            self._ensure(ch, max(ch.clip_capacity, 1), None)
+            self.generation += 1  # the slot count is a parameter
+        else:
+            self.raster_only = True
+            n = max(1, -(-T // per))
+            bounds = [i * T // n for i in range(n + 1)]
+            ranges = zip(bounds[:-1], bounds[1:], strict=True)
+            self._set_chunks([self._slots_chunk(a, b) for a, b in ranges])
+        for ch in self.chunks:
+            self._upload_slots(ch)
         return order
+
+    def _upload_slots(self, ch: _Chunk) -> None:
+        if ch.n_faces:
+            part = self._rec[ch.face_range]
+            self.device.queue.write_buffer(ch.tris, 0, part.tobytes())
 
 
 def _map(staging: wgpu.GPUBuffer, size: int, dtype) -> np.ndarray:
@@ -813,9 +998,16 @@ def rasterize(
 #: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
 SHADE_PARAMS_DTYPE = np.dtype(
     {
-        "names": ["width", "height", "n_faces", "n_vertices", "background"],
-        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4"],
-        "offsets": [0, 4, 8, 12, 16],
+        "names": [
+            "width",
+            "height",
+            "n_faces",
+            "n_vertices",
+            "background",
+            "face_base",
+        ],
+        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4", "<u4"],
+        "offsets": [0, 4, 8, 12, 16, 28],
         "itemsize": 32,
     }
 )
@@ -876,6 +1068,21 @@ class ComputeRenderer:
         self.scene = scene
         check_size(self.gpu, scene)
         self.draw = draw = draw if draw is not None else prepare(scene)
+        # The shaders are built from the feature key (features.py); the general key
+        # compiles every effect in and lets the uniforms decide.
+        self.key = key = key_for(scene, specialize)
+        origin = np.asarray(scene.camera.eye, np.float64)
+        lights = shader_lights(scene.lights, key)
+        materials = packing.pack_materials(draw.materials)
+        lights_packed = packing.pack_lights(lights, origin)
+        limit = binding_limit(self.gpu)
+        for what, data in (("materials", materials), ("lights", lights_packed)):
+            if data.nbytes > limit:
+                raise SceneError(
+                    f"{scene.source}: {len(data)} {what} need {data.nbytes} bytes, "
+                    "more than this device's max-storage-buffer-binding-size "
+                    f"({limit})"
+                )
         self.res = res = _Resources(d)
         W, H = self.width, self.height = scene.output.width, scene.output.height
         self.stage = _RasterStage(
@@ -884,66 +1091,88 @@ class ComputeRenderer:
         # Camera-relative coordinates on the GPU (gpu_from_world = translate(-eye), in
         # float64 before the cast, as packing does for both backends): float32 stays
         # precise near the viewer however far from the world origin the scene lies.
-        origin = np.asarray(scene.camera.eye, np.float64)
         self.stage.set_mesh(draw.positions - origin, draw.faces)
         world_from_gpu = np.eye(4)
         world_from_gpu[:3, 3] = origin
         self.clip_from_gpu = camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
-        n, m = len(draw.positions), draw.n_faces
         S = _STORAGE
-        # The shaders are built from the feature key (features.py); the general key
-        # compiles every effect in and lets the uniforms decide.
-        self.key = key = key_for(scene, specialize)
-        lights = shader_lights(scene.lights, key)
         self.frame = res.buffer_with(
             packing.pack_frame(scene, origin, n_lights=len(lights)), _U.UNIFORM
         )
-        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
-        sp["width"], sp["height"], sp["n_faces"], sp["n_vertices"] = W, H, m, n
-        sp["background"] = np.clip(scene.output.background, 0.0, 1.0)
-        self.shade_params = res.buffer_with(sp, _U.UNIFORM)
         # Only the inputs the key's shader reads are made; a binding it never reads
         # (a branch on an override that folded to false) gets one shared 16-byte
         # placeholder, as WGSL counts a binding used wherever it is named.
-        placeholder = res.buffer(16, S, "unused")
-        mode = key.shading
-        need = {
-            8: mode != "flat",  # normals
-            9: key.vertex_colors,  # colors
-            10: mode == "gouraud",  # vertex_material (light_vertices)
-            11: mode == "flat",  # face_normals
-            12: mode != "gouraud",  # face_material
-            16: key.needs_gamma_pass,  # lut
-        }
-        make = {
-            8: lambda: res.buffer_with(_vec4(draw.normals, n), S, "normals"),
-            9: lambda: res.buffer_with(_vec4(draw.colors, n), S, "colors"),
-            10: lambda: res.buffer_with(
-                np.asarray(draw.vertex_material, np.uint32), S, "vertex_material"
-            ),
-            11: lambda: res.buffer_with(_vec4(draw.face_normals, m), S, "face_normals"),
-            12: lambda: res.buffer_with(
-                np.asarray(draw.face_material, np.uint32), S, "face_material"
-            ),
-            16: lambda: res.buffer_with(
+        self._placeholder = placeholder = res.buffer(16, S, "unused")
+        self.shared_inputs = {
+            13: res.buffer_with(materials, S),
+            14: res.buffer_with(lights_packed, S),
+            16: res.buffer_with(
                 color.gamma_lut(scene.output.gamma).astype(np.uint32), S, "lut"
-            ),
+            )
+            if key.needs_gamma_pass
+            else placeholder,
         }
-        self.inputs = {b: make[b]() if need[b] else placeholder for b in make}
-        self.inputs[13] = res.buffer_with(packing.pack_materials(draw.materials), S)
-        self.inputs[14] = res.buffer_with(packing.pack_lights(lights, origin), S)
-        # Read-write bindings may not share a buffer: each gets its own.
-        self.inputs[15] = res.buffer(
-            16 * max(n, 1) if mode == "gouraud" else 16, S, "vertex_color"
-        )
         npx = W * H
         self.image = res.buffer(4 * npx, S, "image")
         self.image_staging = res.buffer(4 * npx, _U.MAP_READ | _U.COPY_DST)
         self.linear = self.bary = None  # allocated on the first render that needs them
         prog = _shade_programs(d, self.stage.wide, key)
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
-        self._dummies = [res.buffer(16, S, "unused") for _ in range(2)]
-        self._shade_groups: dict = {}
+        # Read-write bindings may not share a buffer: each gets its own.
+        self._dummies = [res.buffer(16, S, "unused") for _ in range(3)]
+        for ch in self.stage.chunks:
+            self._chunk_inputs(ch)
+
+    def _chunk_inputs(self, ch: _Chunk) -> dict:
+        """The shading inputs of one chunk of the mesh (made once per chunk): its
+        per-vertex and per-face data, indexed as its faces index them, and its
+        ``Shade`` parameters."""
+        if "inputs" in ch.owner:
+            return ch.owner["inputs"]
+        draw, res, S, mode = self.draw, self.res, _STORAGE, self.key.shading
+        ids, faces = ch.vertex_ids, ch.face_range
+        n, m = ch.n_vertices, ch.n_faces
+
+        def per_vertex(a):
+            return a if ids is None else a[ids]
+
+        need = {
+            8: mode != "flat",  # normals
+            9: self.key.vertex_colors,  # colors
+            10: mode == "gouraud",  # vertex_material (light_vertices)
+            11: mode == "flat",  # face_normals
+            12: mode != "gouraud",  # face_material
+        }
+        make = {
+            8: lambda: res.buffer_with(
+                _vec4(per_vertex(draw.normals), n), S, "normals"
+            ),
+            9: lambda: res.buffer_with(_vec4(per_vertex(draw.colors), n), S, "colors"),
+            10: lambda: res.buffer_with(
+                np.asarray(per_vertex(draw.vertex_material), np.uint32),
+                S,
+                "vertex_material",
+            ),
+            11: lambda: res.buffer_with(
+                _vec4(draw.face_normals[faces], m), S, "face_normals"
+            ),
+            12: lambda: res.buffer_with(
+                np.asarray(draw.face_material[faces], np.uint32), S, "face_material"
+            ),
+        }
+        inputs = {b: make[b]() if need[b] else self._placeholder for b in make}
+        inputs[15] = (
+            res.buffer(VERTEX_BYTES * max(n, 1), S, "vertex_color")
+            if mode == "gouraud"
+            else self._dummies[2]
+        )
+        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
+        sp["width"], sp["height"] = self.width, self.height
+        sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
+        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
+        inputs[1] = res.buffer_with(sp, _U.UNIFORM)
+        ch.owner["inputs"] = inputs
+        return inputs
 
     def compilations(self) -> list[Compilation]:
         """The pipelines (and modules) compiled for this renderer's shading key and
@@ -959,31 +1188,48 @@ class ComputeRenderer:
         (pipelines come from a per-device cache, made once per specialisation)."""
         return dict(self.res.created)
 
-    def _bind_groups(self, extras: bool):
-        """The shading bind group (with or without the extra outputs), made once per
-        buffer generation of the raster stage."""
+    def _bind_groups(self, extras: bool) -> list[tuple[_Chunk, wgpu.GPUBindGroup]]:
+        """Each chunk's shading bind group (with or without the extra outputs), made
+        once per buffer generation of the raster stage."""
         st = self.stage
         if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
-            self._shade_groups = {}
-        if extras not in self._shade_groups:
-            buffers = {
-                0: self.frame,
-                1: self.shade_params,
-                2: st.vis_buf,
-                3: st.tris,
-                4: st.clip_bary,
-                5: st.slot0,
-                6: st.faces,
-                7: st.positions,
-                17: self.image,
-                # Without extras the shader never writes these; two small buffers
-                # stand in (a buffer may not be bound twice as read_write).
-                18: self.linear if extras else self._dummies[0],
-                19: self.bary if extras else self._dummies[1],
-            }
-            buffers |= self.inputs
-            self._shade_groups[extras] = self.res.bind_group(self.bgl, buffers)
-        return self._shade_groups[extras]
+            for ch in st.chunks:
+                ch.owner.pop("groups", None)
+        out = []
+        for ch in st.chunks:
+            groups = ch.owner.setdefault("groups", {})
+            if extras not in groups:
+                buffers = {
+                    0: self.frame,
+                    2: st.vis_buf,
+                    3: ch.tris,
+                    4: ch.clip_bary,
+                    5: ch.slot0,
+                    6: ch.faces,
+                    7: ch.positions,
+                    17: self.image,
+                    # Without extras the shader never writes these; two small buffers
+                    # stand in (a buffer may not be bound twice as read_write).
+                    18: self.linear if extras else self._dummies[0],
+                    19: self.bary if extras else self._dummies[1],
+                }
+                buffers |= self.shared_inputs | self._chunk_inputs(ch)
+                groups[extras] = self.res.bind_group(self.bgl, buffers)
+            out.append((ch, groups[extras]))
+        return out
+
+    def _check_extras(self) -> None:
+        """Refuse (SceneError naming ``output.size``) linear colour and barycentrics
+        that cannot be bound: 16 bytes per pixel each."""
+        W, H = self.width, self.height
+        if 16 * W * H > self.stage.limit:
+            raise SceneError(
+                f"{self.scene.source}: output.size = [{W}, {H}]: the linear colour "
+                f"and barycentric outputs need {16 * W * H} bytes each, more than "
+                "this device's max-storage-buffer-binding-size "
+                f"({self.stage.limit}); render(linear=False, gbuffer=False) gives "
+                "the 8-bit image alone"
+            )
 
     def _ensure_extras(self):
         if self.linear is None:
@@ -996,18 +1242,19 @@ class ComputeRenderer:
 
     def _encode_frame(self, extras: bool, gbuffer: bool):
         st = self.stage
-        bg = self._bind_groups(extras)
+        chunk_groups = self._bind_groups(extras)
         enc = self.device.create_command_encoder()
         st.encode(enc)
-        groups = [bg]
-        nv, npx = len(self.draw.positions), self.width * self.height
-        if "light_vertices" in self.pipelines:
-            st._dispatch_with(
-                enc, self.pipelines["light_vertices"], groups, -(-nv // WG),
-                "light_vertices",
-            )  # fmt: skip
+        npx = self.width * self.height
         shade = self.pipelines["shade_extras" if extras else "shade"]
-        st._dispatch_with(enc, shade, groups, -(-npx // WG), "shade")
+        # Each chunk shades the pixels its faces won (the first also the background).
+        for ch, bg in chunk_groups:
+            if "light_vertices" in self.pipelines:
+                st._dispatch_with(
+                    enc, self.pipelines["light_vertices"], [bg],
+                    -(-ch.n_vertices // WG), "light_vertices",
+                )  # fmt: skip
+            st._dispatch_with(enc, shade, [bg], -(-npx // WG), "shade")
         enc.copy_buffer_to_buffer(self.image, 0, self.image_staging, 0, 4 * npx)
         if extras:
             enc.copy_buffer_to_buffer(self.linear, 0, self.linear_staging, 0, 16 * npx)
@@ -1023,6 +1270,7 @@ class ComputeRenderer:
         t0 = time.perf_counter()
         extras = linear or gbuffer
         if extras:
+            self._check_extras()
             self._ensure_extras()
         frames = 0
         while True:
@@ -1072,27 +1320,35 @@ class ComputeRenderer:
             self.device.queue.submit([enc.finish()])
             if not st.overflowed():
                 break
-        c = _map(st.counters_staging, 4 * N_COUNTERS, np.uint32)
-        n_slots = st.n_faces + int(c[C_CLIP])
         dev = self.device
-        rec = np.frombuffer(
-            dev.queue.read_buffer(st.tris, 0, SCREEN_TRI_DTYPE.itemsize * n_slots),
-            SCREEN_TRI_DTYPE,
-        )
-        cls = np.frombuffer(dev.queue.read_buffer(st.cls, 0, 4 * n_slots), np.uint32)
-        n_clip = n_slots - st.n_faces
-        cb = np.frombuffer(
-            dev.queue.read_buffer(st.clip_bary, 0, max(16, 48 * n_clip)), np.float32
-        )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
-        live = np.nonzero(cls != 0)[0]
-        r = rec[live]
+        recs, barys = [], []
+        for ch, c in zip(st.chunks, st.read_counters(), strict=True):
+            n_slots = ch.n_faces + min(int(c[C_CLIP]), ch.clip_capacity)
+            if n_slots == 0:
+                continue
+            rec = np.frombuffer(
+                dev.queue.read_buffer(ch.tris, 0, SLOT_BYTES * n_slots),
+                SCREEN_TRI_DTYPE,
+            )
+            cls = np.frombuffer(
+                dev.queue.read_buffer(ch.cls, 0, 4 * n_slots), np.uint32
+            )
+            n_clip = n_slots - ch.n_faces
+            cb = np.frombuffer(
+                dev.queue.read_buffer(ch.clip_bary, 0, max(16, 48 * n_clip)), np.float32
+            )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
+            live = np.nonzero(cls != 0)[0]
+            bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
+            flipped = (rec["flags"][live] & 1) != 0
+            bary[flipped] = bary[flipped][:, [0, 2, 1]]
+            clipped = live >= ch.n_faces
+            bary[clipped] = cb[live[clipped] - ch.n_faces]
+            recs.append(rec[live])
+            barys.append(bary)
+        r = np.concatenate(recs) if recs else np.zeros(0, SCREEN_TRI_DTYPE)
+        bary = np.concatenate(barys) if barys else np.zeros((0, 3, 3))
         order = np.argsort(r["key"], kind="stable")
-        live, r = live[order], r[order]
-        bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
-        flipped = (r["flags"] & 1) != 0
-        bary[flipped] = bary[flipped][:, [0, 2, 1]]
-        clipped = live >= st.n_faces
-        bary[clipped] = cb[live[clipped] - st.n_faces]
+        r, bary = r[order], bary[order]
         return ScreenTriangles(
             X=r["X"].astype(np.int64),
             Y=r["Y"].astype(np.int64),

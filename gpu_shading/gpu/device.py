@@ -13,6 +13,7 @@ pipelines and buffers cached against it stay valid.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import tempfile
@@ -70,6 +71,22 @@ class Gpu:
     @property
     def is_software(self) -> bool:
         return self.info.get("adapter_type") == "CPU"
+
+    def with_limits(self, limits: dict) -> Gpu:
+        """Test hook: the same adapter and device, reporting ``limits`` (each at most
+        the device's own, e.g. ``{"max-storage-buffer-binding-size": 65536}``) in
+        place of its own. The backends plan their buffers against :attr:`limits`, so
+        a small binding limit makes the compute backend split a small mesh into
+        chunks as it splits a huge one on any device."""
+        for name, value in limits.items():
+            if name not in self.limits:
+                raise ValueError(f"with_limits: {name!r} is not a limit of this device")
+            if not 0 < int(value) <= int(self.limits[name]):
+                raise ValueError(
+                    f"with_limits: {name} = {value!r}: must be in "
+                    f"(0, {self.limits[name]}] (the device's own)"
+                )
+        return dataclasses.replace(self, limits={**self.limits, **limits})
 
 
 def adapter_choice() -> str:
