@@ -2,6 +2,7 @@
 
     GPU_SHADING_ADAPTER=cpu .venv/bin/python scripts/mesh_scaling.py \
         [--subdivisions 7 8 9] [--size 512] [--frames 7] [--warmup 2] [--json OUT]
+        [--limits BYTES ...]
 
 One directional light and an ambient one, Phong, a unit icosphere seen from (0, 0, 3),
 ``size`` x ``size`` pixels. Per mesh: the renderer is built once (upload, chunk plan,
@@ -10,6 +11,10 @@ frames (``ComputeRenderer.render(linear=False, gbuffer=False)``: the packed RGBA
 image read back, timings["frame"]). Prints triangles, chunks, the median and min frame
 time, the time per million triangles, and the growth exponent
 ``log(t_b / t_a) / log(n_b / n_a)`` between consecutive sizes (1 = linear).
+
+``--limits``: also render each mesh with the device's storage-binding limit lowered to
+each of these byte counts (``Gpu.with_limits``), i.e. split into more chunks -- the
+cost of splitting on the same mesh.
 
 Icosphere subdivisions 9 (5,242,880 triangles) needs about 3 GB of host memory and
 builds in about a minute on lavapipe.
@@ -26,6 +31,7 @@ import time
 import numpy as np
 
 from gpu_shading.backends import compute
+from gpu_shading.gpu.device import get_gpu
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
     AmbientLight,
@@ -50,12 +56,17 @@ def sphere_scene(subdivisions: int, size: int) -> Scene:
     )
 
 
-def measure(subdivisions: int, size: int, frames: int, warmup: int) -> dict:
+def measure(
+    subdivisions: int, size: int, frames: int, warmup: int, limit: int | None = None
+) -> dict:
     scene = sphere_scene(subdivisions, size)
     t0 = time.perf_counter()
     draw = prepare(scene)
     t1 = time.perf_counter()
-    r = compute.ComputeRenderer(scene, draw)
+    gpu = get_gpu()
+    if limit is not None:
+        gpu = gpu.with_limits({"max-storage-buffer-binding-size": limit})
+    r = compute.ComputeRenderer(scene, draw, gpu=gpu)
     for _ in range(warmup):
         r.render(linear=False, gbuffer=False)
     t2 = time.perf_counter()
@@ -68,6 +79,7 @@ def measure(subdivisions: int, size: int, frames: int, warmup: int) -> dict:
         "triangles": draw.n_faces,
         "vertices": len(draw.positions),
         "chunks": len(getattr(r.stage, "chunks", [r.stage])),
+        "limit": int(gpu.limits["max-storage-buffer-binding-size"]),
         "size": size,
         "prepare_s": t1 - t0,
         "build_and_warmup_s": t2 - t1,
@@ -85,6 +97,7 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=7)
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--json")
+    ap.add_argument("--limits", type=int, nargs="*", default=[])
     a = ap.parse_args(argv)
     rows = []
     print(f"{'subdiv':>6} {'triangles':>10} {'chunks':>6} {'median':>10} {'min':>10} "
@@ -104,8 +117,19 @@ def main(argv=None) -> int:
             f"{row['frame_median_ms'] / (row['triangles'] / 1e6):10.1f} {exp}",
             flush=True,
         )
-    if len(rows) > 2:
-        a0, b0 = rows[1], rows[-1]
+    for s in a.subdivisions:
+        for limit in a.limits:
+            row = measure(s, a.size, a.frames, a.warmup, limit)
+            rows.append(row)
+            print(
+                f"{s:6d} {row['triangles']:10d} {row['chunks']:6d} "
+                f"{row['frame_median_ms']:8.1f}ms {row['frame_min_ms']:8.1f}ms "
+                f"{row['frame_median_ms'] / (row['triangles'] / 1e6):10.1f} "
+                f"  limit {limit}",
+                flush=True,
+            )
+    if len(a.subdivisions) >= 2:
+        a0, b0 = rows[len(a.subdivisions) - 2], rows[len(a.subdivisions) - 1]
         e = math.log(b0["frame_median_ms"] / a0["frame_median_ms"]) / math.log(
             b0["triangles"] / a0["triangles"]
         )

@@ -330,11 +330,12 @@ def test_compute_creates_only_the_inputs_the_key_reads(gpu):
     scene = stripped(_no_spot_scene("flat"))
     r = compute.ComputeRenderer(scene)
     n = len(r.draw.positions)
+    inputs = r.bound_inputs()
     for binding in (8, 9, 10, 15, 16):  # normals, colors, vertex_material, ..., lut
-        assert r.inputs[binding].size == 16, binding
-    assert r.inputs[11].size >= 16 * r.draw.n_faces  # face normals
-    g = compute.ComputeRenderer(scene, specialize=False)
-    assert g.inputs[9].size >= 16 * n and g.inputs[16].size >= 4 * 768
+        assert inputs[binding].size == 16, binding
+    assert inputs[11].size >= 16 * r.draw.n_faces  # face normals
+    g = compute.ComputeRenderer(scene, specialize=False).bound_inputs()
+    assert g[9].size >= 16 * n and g[16].size >= 4 * 768
     assert "light_vertices" not in r.pipelines
 
 

@@ -1103,7 +1103,7 @@ class ComputeRenderer:
         # (a branch on an override that folded to false) gets one shared 16-byte
         # placeholder, as WGSL counts a binding used wherever it is named.
         self._placeholder = placeholder = res.buffer(16, S, "unused")
-        self.shared_inputs = {
+        self.inputs = {
             13: res.buffer_with(materials, S),
             14: res.buffer_with(lights_packed, S),
             16: res.buffer_with(
@@ -1122,6 +1122,12 @@ class ComputeRenderer:
         self._dummies = [res.buffer(16, S, "unused") for _ in range(3)]
         for ch in self.stage.chunks:
             self._chunk_inputs(ch)
+        self._shade_groups: dict = {}  # (chunk, extras) -> bind group
+
+    def bound_inputs(self, chunk: int = 0) -> dict:
+        """The shading inputs bound for one chunk of the mesh ({binding: buffer}): the
+        shared ones (materials, lights, LUT: :attr:`inputs`) and the chunk's own."""
+        return self.inputs | self._chunk_inputs(self.stage.chunks[chunk])
 
     def _chunk_inputs(self, ch: _Chunk) -> dict:
         """The shading inputs of one chunk of the mesh (made once per chunk): its
@@ -1193,12 +1199,10 @@ class ComputeRenderer:
         once per buffer generation of the raster stage."""
         st = self.stage
         if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
-            for ch in st.chunks:
-                ch.owner.pop("groups", None)
+            self._shade_groups = {}
         out = []
         for ch in st.chunks:
-            groups = ch.owner.setdefault("groups", {})
-            if extras not in groups:
+            if (ch, extras) not in self._shade_groups:
                 buffers = {
                     0: self.frame,
                     2: st.vis_buf,
@@ -1213,9 +1217,9 @@ class ComputeRenderer:
                     18: self.linear if extras else self._dummies[0],
                     19: self.bary if extras else self._dummies[1],
                 }
-                buffers |= self.shared_inputs | self._chunk_inputs(ch)
-                groups[extras] = self.res.bind_group(self.bgl, buffers)
-            out.append((ch, groups[extras]))
+                buffers |= self.inputs | self._chunk_inputs(ch)
+                self._shade_groups[ch, extras] = self.res.bind_group(self.bgl, buffers)
+            out.append((ch, self._shade_groups[ch, extras]))
         return out
 
     def _check_extras(self) -> None:

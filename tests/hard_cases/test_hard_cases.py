@@ -161,6 +161,49 @@ def test_resolution_above_the_device_limit_is_refused(backend):
         render(scene, backend=backend)
 
 
+@pytest.mark.parametrize(
+    "backend", [b for b in ALL_BACKENDS if b.values[0] != "reference"]
+)
+def test_mesh_larger_than_the_binding_limit(gpu, backend):
+    """A mesh whose buffers exceed the device's max-storage-buffer-binding-size. The
+    real case (5.2M triangles against lavapipe's 128 MiB) takes a minute, so the
+    limit is lowered to 32 KiB (Gpu.with_limits, a test hook): 5,120 triangles need
+    64 bytes each as screen triangles. The compute backend splits them into chunks;
+    the pipeline backend keeps its mesh in vertex and index buffers, which that limit
+    does not bound. Either way the render agrees with the oracle."""
+    from gpu_shading.mesh import prepare
+    from gpu_shading.scene import MeshSpec
+
+    limit = 32 << 10
+    small_gpu = gpu.with_limits({"max-storage-buffer-binding-size": limit})
+    sphere = MeshSpec("icosphere", (("radius", 1.0), ("subdivisions", 4)))
+    scene = make([obj(sphere)], mode="gouraud")
+    draw = prepare(scene)
+    assert 64 * draw.n_faces > 8 * limit
+    if backend == "compute":
+        from gpu_shading.backends.compute import ComputeRenderer
+
+        r = ComputeRenderer(scene, draw, gpu=small_gpu)
+        assert len(r.stage.chunks) >= 8
+        out = r.render()
+    else:
+        from gpu_shading.backends.pipeline import PipelineRenderer
+
+        out = render(scene, backend=backend, renderer=PipelineRenderer(gpu=small_gpu))
+    assert_finite(out)
+    oracle = reference.render(scene, draw)
+    cov, ref_cov = out.gbuffer.coverage, oracle.gbuffer.coverage
+    assert ref_cov.sum() > 500
+    # Coverage differs only where float32 and float64 snap an edge differently.
+    assert (cov != ref_cov).sum() <= 0.02 * ref_cov.sum()
+    both = cov & ref_cov
+    diff = np.abs(
+        color.quantize(out.linear).astype(int)
+        - color.quantize(oracle.linear).astype(int)
+    )
+    assert diff[both].max() <= 3
+
+
 # ----------------------------------------------------------------- properties
 
 finite = st.floats(-50, 50, allow_nan=False, allow_infinity=False)
