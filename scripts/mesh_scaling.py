@@ -14,7 +14,8 @@ time, the time per million triangles, and the growth exponent
 
 ``--limits``: also render each mesh with the device's storage-binding limit lowered to
 each of these byte counts (``Gpu.with_limits``), i.e. split into more chunks -- the
-cost of splitting on the same mesh.
+cost of splitting on the same mesh. The renderers of one mesh are built first and
+their frames then alternate, so that load from other processes falls on all alike.
 
 Icosphere subdivisions 9 (5,242,880 triangles) needs about 3 GB of host memory and
 builds in about a minute on lavapipe.
@@ -57,37 +58,58 @@ def sphere_scene(subdivisions: int, size: int) -> Scene:
 
 
 def measure(
-    subdivisions: int, size: int, frames: int, warmup: int, limit: int | None = None
-) -> dict:
+    subdivisions: int, size: int, frames: int, warmup: int, limits=(None,)
+) -> list[dict]:
+    """One row per limit (None: the device's own) for one mesh; the renderers are
+    built first, then their frames alternate (so that load on a shared machine falls
+    on all of them alike)."""
     scene = sphere_scene(subdivisions, size)
     t0 = time.perf_counter()
     draw = prepare(scene)
-    t1 = time.perf_counter()
-    gpu = get_gpu()
-    if limit is not None:
-        gpu = gpu.with_limits({"max-storage-buffer-binding-size": limit})
-    r = compute.ComputeRenderer(scene, draw, gpu=gpu)
-    for _ in range(warmup):
-        r.render(linear=False, gbuffer=False)
-    t2 = time.perf_counter()
-    times = [
-        r.render(linear=False, gbuffer=False).timings["frame"] for _ in range(frames)
-    ]
-    image = r.render(linear=False, gbuffer=False).image
-    return {
-        "subdivisions": subdivisions,
-        "triangles": draw.n_faces,
-        "vertices": len(draw.positions),
-        "chunks": len(getattr(r.stage, "chunks", [r.stage])),
-        "limit": int(gpu.limits["max-storage-buffer-binding-size"]),
-        "size": size,
-        "prepare_s": t1 - t0,
-        "build_and_warmup_s": t2 - t1,
-        "frame_median_ms": 1e3 * float(np.median(times)),
-        "frame_min_ms": 1e3 * float(np.min(times)),
-        "frames_ms": [1e3 * t for t in times],
-        "image_mean": float(image.mean()),
-    }
+    prepare_s = time.perf_counter() - t0
+    renderers, build_s = [], []
+    for limit in limits:
+        gpu = get_gpu()
+        if limit is not None:
+            gpu = gpu.with_limits({"max-storage-buffer-binding-size": limit})
+        t0 = time.perf_counter()
+        r = compute.ComputeRenderer(scene, draw, gpu=gpu)
+        for _ in range(warmup):
+            r.render(linear=False, gbuffer=False)
+        build_s.append(time.perf_counter() - t0)
+        renderers.append((gpu, r))
+    times = [[] for _ in renderers]
+    for _ in range(frames):
+        for k, (_, r) in enumerate(renderers):
+            times[k].append(r.render(linear=False, gbuffer=False).timings["frame"])
+    rows = []
+    for (gpu, r), t, b in zip(renderers, times, build_s, strict=True):
+        image = r.render(linear=False, gbuffer=False).image
+        rows.append(
+            {
+                "subdivisions": subdivisions,
+                "triangles": draw.n_faces,
+                "vertices": len(draw.positions),
+                "chunks": len(getattr(r.stage, "chunks", [r.stage])),
+                "limit": int(gpu.limits["max-storage-buffer-binding-size"]),
+                "size": size,
+                "prepare_s": prepare_s,
+                "build_and_warmup_s": b,
+                "frame_median_ms": 1e3 * float(np.median(t)),
+                "frame_min_ms": 1e3 * float(np.min(t)),
+                "frames_ms": [1e3 * x for x in t],
+                "image_mean": float(image.mean()),
+            }
+        )
+    return rows
+
+
+def _line(row: dict, note: str = "") -> str:
+    return (
+        f"{row['subdivisions']:6d} {row['triangles']:10d} {row['chunks']:6d} "
+        f"{row['frame_median_ms']:8.1f}ms {row['frame_min_ms']:8.1f}ms "
+        f"{row['frame_median_ms'] / (row['triangles'] / 1e6):10.1f} {note}"
+    )
 
 
 def main(argv=None) -> int:
@@ -99,37 +121,24 @@ def main(argv=None) -> int:
     ap.add_argument("--json")
     ap.add_argument("--limits", type=int, nargs="*", default=[])
     a = ap.parse_args(argv)
-    rows = []
+    rows, main_rows = [], []
     print(f"{'subdiv':>6} {'triangles':>10} {'chunks':>6} {'median':>10} {'min':>10} "
-          f"{'ms / M tri':>10} {'exponent':>8}")  # fmt: skip
+          f"{'ms / M tri':>10} exponent / limit")  # fmt: skip
     for s in a.subdivisions:
-        row = measure(s, a.size, a.frames, a.warmup)
-        if rows:
-            p = rows[-1]
+        got = measure(s, a.size, a.frames, a.warmup, [None, *a.limits])
+        row = got[0]
+        if main_rows:
+            p = main_rows[-1]
             row["exponent"] = math.log(
                 row["frame_median_ms"] / p["frame_median_ms"]
             ) / math.log(row["triangles"] / p["triangles"])
-        rows.append(row)
-        exp = f"{row['exponent']:8.3f}" if "exponent" in row else " " * 8
-        print(
-            f"{s:6d} {row['triangles']:10d} {row['chunks']:6d} "
-            f"{row['frame_median_ms']:8.1f}ms {row['frame_min_ms']:8.1f}ms "
-            f"{row['frame_median_ms'] / (row['triangles'] / 1e6):10.1f} {exp}",
-            flush=True,
-        )
-    for s in a.subdivisions:
-        for limit in a.limits:
-            row = measure(s, a.size, a.frames, a.warmup, limit)
-            rows.append(row)
-            print(
-                f"{s:6d} {row['triangles']:10d} {row['chunks']:6d} "
-                f"{row['frame_median_ms']:8.1f}ms {row['frame_min_ms']:8.1f}ms "
-                f"{row['frame_median_ms'] / (row['triangles'] / 1e6):10.1f} "
-                f"  limit {limit}",
-                flush=True,
-            )
-    if len(a.subdivisions) >= 2:
-        a0, b0 = rows[len(a.subdivisions) - 2], rows[len(a.subdivisions) - 1]
+        main_rows.append(row)
+        rows.extend(got)
+        print(_line(row, f"{row['exponent']:8.3f}" if "exponent" in row else ""))
+        for other in got[1:]:
+            print(_line(other, f"  limit {other['limit']}"), flush=True)
+    if len(main_rows) >= 2:
+        a0, b0 = main_rows[-2], main_rows[-1]
         e = math.log(b0["frame_median_ms"] / a0["frame_median_ms"]) / math.log(
             b0["triangles"] / a0["triangles"]
         )

@@ -34,6 +34,24 @@ fan index``) per covered pixel where the adapter has ``shader-int64-atomic-min-m
 otherwise a 32-bit two-pass scheme (nearest depth, then the lowest key at that depth);
 either way ties go to the lowest triangle, so every run gives the same image.
 
+Meshes larger than one storage binding: every per-face and per-vertex buffer must fit
+the device's ``max-storage-buffer-binding-size`` (128 MiB on lavapipe; the screen
+triangles take 64 bytes a face, so about 2 million faces). A mesh that does not fit is
+split into chunks of consecutive faces (:func:`plan_chunks`), each with its own copy
+of the vertices it uses (re-indexed; a spatially coherent mesh such as an icosphere
+duplicates about 3 % of them at 3-8 chunks) and its own screen triangles, lists,
+counters and indirect arguments. The geometry passes run chunk by chunk into the one
+visibility buffer, with global keys (``face_base + f``), so ties still go to the lowest
+face; the two-pass scheme finishes every chunk's depth pass before any id pass. Then
+each chunk shades the pixels its faces won (the first chunk also the background), so
+every pixel is written once, from the same data an unsplit render reads: the image and
+G-buffer are bit-identical (tests/test_compute_chunks.py). A chunk whose clipped fans
+or tile items outgrow the limit is halved and the frame rendered again. What cannot be
+split is refused before any GPU work with a SceneError naming the limit: an output
+whose visibility buffer (8 bytes a pixel) or, when requested, linear colour and
+barycentrics (16 bytes a pixel each) exceed it, or more materials or lights than one
+binding holds.
+
 llvmpipe (lavapipe) silently ends an invocation after 65,535 loop iterations in total;
 no pass here loops that long (see compute_raster.wgsl), so even a full-screen triangle
 at 16384 x 16384 is rasterized completely.
@@ -1043,7 +1061,10 @@ class ComputeRenderer:
     (0, 0) sends every triangle through the tiles); ``wide``: ``"auto"``, ``"i64"``
     or ``"i32"`` (exact edge functions in pairs of i32, for adapters without
     ``shader-int64``; forces vis ``two-pass``);
-    ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings;
+    ``timestamps``: per-pass GPU times (``timestamp-query``) in the result's timings
+    (summed over the chunks of a split mesh; at most 4096 queries a frame);
+    ``gpu``: the adapter and device (default :func:`~gpu_shading.gpu.device.get_gpu`;
+    ``get_gpu().with_limits(...)`` lowers the binding limit the mesh is split for);
     ``specialize``: build the shading passes from the scene's
     :func:`~gpu_shading.features.feature_key` (default) or, False, the general path
     (:func:`~gpu_shading.features.general_key`: every effect compiled in).
