@@ -37,17 +37,17 @@ either way ties go to the lowest triangle, so every run gives the same image.
 Meshes larger than one storage binding: every per-face and per-vertex buffer must fit
 the device's ``max-storage-buffer-binding-size`` (128 MiB on lavapipe; the screen
 triangles take 64 bytes a face, so about 2 million faces). A mesh that does not fit is
-split into chunks of consecutive faces (:func:`plan_chunks`), each with its own copy
-of the vertices it uses (re-indexed; a spatially coherent mesh such as an icosphere
-duplicates about 3 % of them at 3-8 chunks) and its own screen triangles, lists,
-counters and indirect arguments. The geometry passes run chunk by chunk into the one
-visibility buffer, with global keys (``face_base + f``), so ties still go to the lowest
-face; the two-pass scheme finishes every chunk's depth pass before any id pass. Then
-each chunk shades the pixels its faces won (the first chunk also the background), so
-every pixel is written once, from the same data an unsplit render reads: the image and
-G-buffer are bit-identical (tests/test_compute_chunks.py). A chunk whose clipped fans
-or tile items outgrow the limit is halved and the frame rendered again. What cannot be
-split is refused before any GPU work with a SceneError naming the limit: an output
+split into chunks of consecutive faces (:func:`plan_chunks`), each with its own copy of
+the vertices it uses (re-indexed; an icosphere's consecutive faces are neighbours, so
+few are duplicated: 0.4 % at 5.2M triangles in 3 chunks) and its own screen triangles,
+lists, counters and indirect arguments. The geometry passes run chunk by chunk into the
+one visibility buffer, with global keys (``face_base + f``), so ties still go to the
+lowest face; the two-pass scheme finishes every chunk's depth pass before any id pass.
+Then each chunk shades the pixels its faces won (the first chunk also the background),
+so every pixel is written once, from the same data an unsplit render reads: the image
+and G-buffer are bit-identical (tests/test_compute_chunks.py). A chunk whose clipped
+fans or tile items outgrow the limit is halved and the frame rendered again. What cannot
+be split is refused before any GPU work with a SceneError naming the limit: an output
 whose visibility buffer (8 bytes a pixel) or, when requested, linear colour and
 barycentrics (16 bytes a pixel each) exceed it, or more materials or lights than one
 binding holds.
