@@ -25,6 +25,28 @@
 @group(0) @binding(2) var<storage, read> materials: array<Material>;
 
 // packing.VERTEX_DTYPE
+// The flat colour is not interpolated at all, so flat shading needs no varyings file.
+struct FlatVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) @interpolate(flat) color: vec3<f32>,
+}
+
+fn flat_varyings(clip: vec4<f32>, color: vec3<f32>) -> FlatVaryings {
+    return FlatVaryings(clip, color);
+}
+
+fn flat_color(in: FlatVaryings) -> vec3<f32> {
+    return in.color;
+}
+
+// What the Phong fragment stage lights: world position, interpolated normal (not yet
+// renormalised) and vertex colour; every varyings file's phong_inputs() returns it.
+struct PhongInputs {
+    world: vec3<f32>,
+    normal: vec3<f32>,
+    color: vec3<f32>,
+}
+
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,

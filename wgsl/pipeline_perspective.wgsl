@@ -2,16 +2,11 @@
 // (attribute / w and 1 / w interpolated linearly on screen): @interpolate(perspective).
 //
 // Every varyings file (this one, pipeline_screen.wgsl, pipeline_screen_linear.wgsl)
-// defines the same three structs and the same six functions, so pipeline.wgsl composes
-// with any of them: *_varyings() builds the struct in the vertex stage, *_color() /
-// phong_inputs() read it back in the fragment stage. WGSL fixes interpolation per
+// defines the same two varyings structs and the same four functions, so pipeline.wgsl composes
+// with any of them: *_varyings() builds the struct in the vertex stage, gouraud_color() /
+// phong_inputs() read it back in the fragment stage (flat shading, whose colour is
+// not interpolated, lives in pipeline.wgsl). WGSL fixes interpolation per
 // struct member, hence whole files rather than templating.
-
-// The flat colour is not interpolated at all (same in every varyings file).
-struct FlatVaryings {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) @interpolate(flat) color: vec3<f32>,
-}
 
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,
@@ -27,22 +22,6 @@ struct PhongVaryings {
     @location(1) @interpolate(perspective) color: vec3<f32>,
     // All corners of a face belong to one object: any provoking vertex is right.
     @location(2) @interpolate(flat) material: u32,
-}
-
-// What the Phong fragment stage lights: world position, interpolated normal (not yet
-// renormalised) and vertex colour.
-struct PhongInputs {
-    world: vec3<f32>,
-    normal: vec3<f32>,
-    color: vec3<f32>,
-}
-
-fn flat_varyings(clip: vec4<f32>, color: vec3<f32>) -> FlatVaryings {
-    return FlatVaryings(clip, color);
-}
-
-fn flat_color(in: FlatVaryings) -> vec3<f32> {
-    return in.color;
 }
 
 fn gouraud_varyings(clip: vec4<f32>, color: vec3<f32>) -> GouraudVaryings {

@@ -12,12 +12,6 @@
 //
 // Same structs' names and functions as pipeline_perspective.wgsl (see there).
 
-// The flat colour is not interpolated at all (same in every varyings file).
-struct FlatVaryings {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) @interpolate(flat) color: vec3<f32>,
-}
-
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(perspective) color_w: vec3<f32>,
@@ -32,20 +26,6 @@ struct PhongVaryings {
     @location(3) @interpolate(perspective) w: f32,
     // All corners of a face belong to one object: any provoking vertex is right.
     @location(4) @interpolate(flat) material: u32,
-}
-
-struct PhongInputs {
-    world: vec3<f32>,
-    normal: vec3<f32>,
-    color: vec3<f32>,
-}
-
-fn flat_varyings(clip: vec4<f32>, color: vec3<f32>) -> FlatVaryings {
-    return FlatVaryings(clip, color);
-}
-
-fn flat_color(in: FlatVaryings) -> vec3<f32> {
-    return in.color;
 }
 
 fn gouraud_varyings(clip: vec4<f32>, color: vec3<f32>) -> GouraudVaryings {

@@ -9,12 +9,6 @@
 //
 // Same structs' names and functions as pipeline_perspective.wgsl (see there).
 
-// The flat colour is not interpolated at all (same in every varyings file).
-struct FlatVaryings {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) @interpolate(flat) color: vec3<f32>,
-}
-
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(linear) color: vec3<f32>,
@@ -27,22 +21,6 @@ struct PhongVaryings {
     @location(2) @interpolate(linear) color: vec3<f32>,
     // All corners of a face belong to one object: any provoking vertex is right.
     @location(3) @interpolate(flat) material: u32,
-}
-
-// What the Phong fragment stage lights: interpolated world position, normal (not yet
-// renormalised) and vertex colour.
-struct PhongInputs {
-    world: vec3<f32>,
-    normal: vec3<f32>,
-    color: vec3<f32>,
-}
-
-fn flat_varyings(clip: vec4<f32>, color: vec3<f32>) -> FlatVaryings {
-    return FlatVaryings(clip, color);
-}
-
-fn flat_color(in: FlatVaryings) -> vec3<f32> {
-    return in.color;
 }
 
 fn gouraud_varyings(clip: vec4<f32>, color: vec3<f32>) -> GouraudVaryings {
