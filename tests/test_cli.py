@@ -88,3 +88,13 @@ def test_info_reports_adapter_features_and_limits(capsys, gpu):
     ):
         assert word in out
     assert "llvmpipe" in out or gpu.info.get("device", "") in out
+
+
+def test_linear_tiff_round_trips_float32(tmp_path):
+    tif = tmp_path / "a.tiff"
+    npy = tmp_path / "a.npy"
+    for out in (tif, npy):
+        assert main(["render", str(SCENE), "-o", str(out), "--size", "40x30"]) == 0
+    a = iio.imread(tif)
+    assert a.dtype == np.float32 and a.shape == (30, 40, 3)
+    np.testing.assert_array_equal(a, np.load(npy))
