@@ -69,6 +69,11 @@ def obj(mesh, **mat) -> Object:
     return Object(mesh=mesh, material=m, normals=normals)
 
 
+def one_triangle(positions) -> Scene:
+    """A lit scene of one triangle (vertices 0, 1, 2) under the default camera."""
+    return make([obj(tri_mesh(positions, [[0, 1, 2]]))])
+
+
 QUAD = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]]
 QUAD_IDX = [[0, 1, 2], [0, 2, 3]]
 
@@ -176,76 +181,31 @@ CASES: list[Case] = [
     Case(
         "triangle_far_larger_than_viewport",
         "geometry",
-        lambda: make(
-            [
-                obj(
-                    tri_mesh(
-                        [[-1e6, -1e6, 0.0], [1e6, -1e6, 0.0], [0.0, 1e6, 0.0]],
-                        [[0, 1, 2]],
-                    )
-                )
-            ]
-        ),
+        lambda: one_triangle([[-1e6, -1e6, 0.0], [1e6, -1e6, 0.0], [0.0, 1e6, 0.0]]),
         _expect_covered(W * H),
     ),
     Case(
         "one_vertex_behind_eye",
         "geometry",
-        lambda: make(
-            [
-                obj(
-                    tri_mesh(
-                        [[-1.0, -0.5, 0.0], [1.0, -0.5, 0.0], [0.0, 0.3, 6.0]],
-                        [[0, 1, 2]],
-                    )
-                )
-            ]
-        ),
+        lambda: one_triangle([[-1.0, -0.5, 0.0], [1.0, -0.5, 0.0], [0.0, 0.3, 6.0]]),
         _expect_covered(50),
     ),
     Case(
         "two_vertices_behind_eye",
         "geometry",
-        lambda: make(
-            [
-                obj(
-                    tri_mesh(
-                        [[-1.0, -0.5, 0.0], [1.0, -0.5, 5.0], [0.0, 0.3, 6.0]],
-                        [[0, 1, 2]],
-                    )
-                )
-            ]
-        ),
+        lambda: one_triangle([[-1.0, -0.5, 0.0], [1.0, -0.5, 5.0], [0.0, 0.3, 6.0]]),
         _expect_covered(20),
     ),
     Case(
         "entirely_behind_eye",
         "geometry",
-        lambda: make(
-            [
-                obj(
-                    tri_mesh(
-                        [[-1.0, -0.5, 4.0], [1.0, -0.5, 5.0], [0.0, 0.3, 6.0]],
-                        [[0, 1, 2]],
-                    )
-                )
-            ]
-        ),
+        lambda: one_triangle([[-1.0, -0.5, 4.0], [1.0, -0.5, 5.0], [0.0, 0.3, 6.0]]),
         _expect_background,
     ),
     Case(
         "vertex_on_eye_plane_w0",
         "geometry",
-        lambda: make(
-            [
-                obj(
-                    tri_mesh(
-                        [[-1.0, -0.5, 0.0], [1.0, -0.5, 0.0], [0.0, 0.5, 3.0]],
-                        [[0, 1, 2]],
-                    )
-                )
-            ]
-        ),
+        lambda: one_triangle([[-1.0, -0.5, 0.0], [1.0, -0.5, 0.0], [0.0, 0.5, 3.0]]),
         _expect_covered(50),
         "vertex 2 has w = 0 exactly (it lies in the eye plane)",
     ),
