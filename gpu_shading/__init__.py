@@ -5,10 +5,14 @@
 >>> result = gpu_shading.render(scene, backend="reference")       # doctest: +SKIP
 >>> result.image.shape, result.image.dtype                         # doctest: +SKIP
 ((512, 512, 3), dtype('uint8'))
+>>> renderer = gpu_shading.Renderer(backend="compute")            # doctest: +SKIP
+>>> renderer.render(scene, outputs=("image", "gbuffer"))          # doctest: +SKIP
+RenderResult(compute, 512x512)
 """
 
-from .api import available_backends, render
+from .api import Renderer, available_backends, render
 from .errors import DeviceError, MeshError, SceneError
+from .frame import OUTPUTS, GBuffer, RenderResult
 from .scene import (
     AmbientLight,
     Camera,
@@ -25,6 +29,7 @@ from .scene import (
     make_transform,
     scene_from_dict,
 )
+from .shading import ShadingMode
 
 __version__ = "0.1.0"
 
@@ -33,15 +38,20 @@ __all__ = [
     "Camera",
     "DeviceError",
     "DirectionalLight",
+    "GBuffer",
+    "OUTPUTS",
     "Material",
     "MeshError",
     "MeshSpec",
     "Object",
     "Output",
     "PointLight",
+    "RenderResult",
+    "Renderer",
     "Scene",
     "SceneError",
     "Shading",
+    "ShadingMode",
     "SpotLight",
     "available_backends",
     "load_scene",

@@ -1,44 +1,69 @@
-"""The public entry points: ``load_scene`` and ``render``."""
+"""The public entry points: :class:`Renderer`, :func:`render` and :func:`load_scene`.
+
+A :class:`Renderer` keeps one backend -- its device, compiled pipelines, GPU buffers
+and prepared meshes -- across frames of any scene, and reads back only the outputs a
+call asks for. :func:`render` uses one default renderer per backend (and options) and
+process, so repeated calls cost what a kept renderer costs.
+
+>>> r = Renderer(backend="compute")                        # doctest: +SKIP
+>>> img = r.render(scene).image                            # 8-bit image only
+>>> full = r.render(scene, outputs=("linear", "gbuffer"))  # doctest: +SKIP
+"""
 
 from __future__ import annotations
 
+import functools
 import importlib
+import importlib.util
+from collections.abc import Iterable
+from typing import Protocol
 
 from .errors import SceneError
-from .reference import RenderResult
-from .scene import SHADING_MODES, Scene, load_scene
+from .frame import OUTPUTS, RenderResult, parse_outputs
+from .scene import INTERPOLATIONS, Scene, load_scene
+from .shading import SHADING_MODES
 
-#: backend name -> module implementing ``render(scene, draw=None) -> RenderResult``
+#: backend name -> the module whose ``Backend`` class implements it
 BACKENDS = {
-    "reference": "gpu_shading.reference",
+    "reference": "gpu_shading.backends.reference",
     "pipeline": "gpu_shading.backends.pipeline",
     "compute": "gpu_shading.backends.compute",
 }
 
 
+class Backend(Protocol):
+    """What every backend provides. ``render`` reads back at least ``outputs``
+    (a frozenset of :data:`~gpu_shading.frame.OUTPUTS` names, ``image`` always among
+    them) and fills the :class:`~gpu_shading.frame.GBuffer` contract."""
+
+    name: str
+
+    def render(self, scene: Scene, outputs: frozenset[str]) -> RenderResult: ...
+
+    def compilations(self, scene: Scene | None = None) -> list: ...
+
+
 def available_backends() -> list[str]:
     """Backends whose module exists in this installation."""
-    out = []
-    for name, mod in BACKENDS.items():
-        if importlib.util.find_spec(mod) is not None:
-            out.append(name)
-    return out
+    return [n for n, mod in BACKENDS.items() if importlib.util.find_spec(mod)]
 
 
-def render(
+def _backend_class(name: str):
+    if name not in BACKENDS:
+        raise SceneError(f"backend = {name!r}: must be one of {', '.join(BACKENDS)}")
+    if name not in available_backends():
+        raise SceneError(f"backend = {name!r}: not available in this installation")
+    return importlib.import_module(BACKENDS[name]).Backend
+
+
+def effective_scene(
     scene: Scene | str,
-    backend: str = "reference",
     shading: str | None = None,
     size: tuple[int, int] | None = None,
     interpolation: str | None = None,
-    **options,
-) -> RenderResult:
-    """Render a scene (a :class:`Scene` or a path to a TOML file).
-
-    ``shading`` (flat|gouraud|phong), ``size`` (width, height) and ``interpolation``
-    (perspective|screen) override the scene's settings. Extra ``options`` go to the
-    backend. Returns a :class:`~gpu_shading.reference.RenderResult`.
-    """
+) -> Scene:
+    """The scene as rendered: loaded if a path, with ``shading`` (flat|gouraud|phong),
+    ``size`` (width, height) and ``interpolation`` (perspective|screen) applied."""
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
         scene = load_scene(scene)
     if shading is not None:
@@ -46,7 +71,7 @@ def render(
             raise SceneError(f"shading = {shading!r}: must be one of {SHADING_MODES}")
         scene = scene.with_shading(mode=shading)
     if interpolation is not None:
-        if interpolation not in ("perspective", "screen"):
+        if interpolation not in INTERPOLATIONS:
             raise SceneError(
                 f"interpolation = {interpolation!r}: must be 'perspective' or 'screen'"
             )
@@ -56,9 +81,86 @@ def render(
         if not (isinstance(w, int) and isinstance(h, int) and w >= 1 and h >= 1):
             raise SceneError(f"size = {size!r}: must be two positive integers")
         scene = scene.with_output(width=w, height=h)
-    if backend not in BACKENDS:
-        raise SceneError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
-    if backend not in available_backends():
-        raise SceneError(f"backend = {backend!r}: not available in this installation")
-    mod = importlib.import_module(BACKENDS[backend])
-    return mod.render(scene, **options)
+    return scene
+
+
+class Renderer:
+    """A backend kept across frames.
+
+    ``backend``: ``reference``, ``pipeline`` or ``compute``; ``options`` go to the
+    backend (GPU backends: ``specialize``, ``gpu``, ``timestamps``; compute also
+    ``vis``, ``wide``, ``tile_rows``, ``small``; pipeline ``screen_varyings``).
+    """
+
+    def __init__(self, backend: str = "reference", **options):
+        self.backend = backend
+        self.options = dict(options)
+        try:
+            self._impl = _backend_class(backend)(**options)
+        except TypeError as exc:
+            raise SceneError(f"backend {backend!r}: {exc}") from None
+
+    def render(
+        self,
+        scene: Scene | str,
+        outputs: str | Iterable[str] = ("image",),
+        *,
+        shading: str | None = None,
+        size: tuple[int, int] | None = None,
+        interpolation: str | None = None,
+    ) -> RenderResult:
+        """Render ``scene`` (a :class:`Scene` or a TOML path) and read back
+        ``outputs`` (``image``, ``linear``, ``gbuffer``; the image always).
+        ``shading``, ``size`` and ``interpolation`` override the scene's."""
+        scene = effective_scene(scene, shading, size, interpolation)
+        return self._impl.render(scene, parse_outputs(outputs))
+
+    def compilations(self, scene: Scene | None = None) -> list:
+        """The modules and pipelines compiled for this renderer (with ``scene``: those
+        rendering it uses); [] for the reference backend."""
+        return self._impl.compilations(scene)
+
+    def __repr__(self) -> str:
+        return f"Renderer({self.backend!r})"
+
+
+@functools.cache
+def _default_renderer(backend: str, options: tuple) -> Renderer:
+    return Renderer(backend, **dict(options))
+
+
+def default_renderer(backend: str = "reference", **options) -> Renderer:
+    """The process's renderer for this backend and options (made on first use)."""
+    _backend_class(backend)  # a clear error for a bad name, before caching
+    try:
+        key = tuple(sorted(options.items()))
+        hash(key)
+    except TypeError:  # an unhashable option (a Gpu): a renderer of its own
+        return Renderer(backend, **options)
+    return _default_renderer(backend, key)
+
+
+def render(
+    scene: Scene | str,
+    backend: str = "reference",
+    shading: str | None = None,
+    size: tuple[int, int] | None = None,
+    interpolation: str | None = None,
+    outputs: str | Iterable[str] = ("image",),
+    **options,
+) -> RenderResult:
+    """Render a scene (a :class:`Scene` or a path to a TOML file) with the process's
+    default :class:`Renderer` for ``backend`` and ``options``.
+
+    Reads back ``outputs`` (default the 8-bit image); ``result.linear`` and
+    ``result.gbuffer`` not asked for are rendered on first access. ``shading``
+    (flat|gouraud|phong), ``size`` (width, height) and ``interpolation``
+    (perspective|screen) override the scene's settings.
+    """
+    renderer = default_renderer(backend, **options)
+    scene = effective_scene(scene, shading, size, interpolation)
+    wanted = parse_outputs(outputs)
+    result = renderer._impl.render(scene, wanted)
+    if wanted != frozenset(OUTPUTS) and result._fetch is None:
+        result._fetch = lambda: renderer._impl.render(scene, frozenset(OUTPUTS))
+    return result

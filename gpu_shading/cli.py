@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import BACKENDS, render
+from .api import BACKENDS, default_renderer
 from .errors import DeviceError, MeshError, SceneError
 from .scene import INTERPOLATIONS, SHADING_MODES, load_scene
 
@@ -86,17 +86,6 @@ def _effective_scene(scene, args):
     return scene
 
 
-def _compilations(backend: str, scene=None, specialize: bool = True) -> list:
-    """A GPU backend's compile log on the default device ([] for the reference
-    backend, which compiles nothing); with ``scene``, only what rendering it uses."""
-    if backend == "reference":
-        return []
-    mod = importlib.import_module(BACKENDS[backend])
-    if scene is None:
-        return mod.compilations()
-    return mod.compilations_for(scene, specialize)
-
-
 def cmd_render(args) -> int:
     scene = _effective_scene(load_scene(args.scene), args)
     options = {}
@@ -109,15 +98,16 @@ def cmd_render(args) -> int:
         options["specialize"] = False
     if args.explain:
         explain(scene, args)
-    before = len(_compilations(args.backend)) if args.explain else 0
+    renderer = default_renderer(args.backend, **options)
+    before = len(renderer.compilations()) if args.explain else 0
+    # Read back only what the output file needs: the 8-bit image for a PNG.
+    linear = Path(args.output).suffix.lower() in LINEAR_SUFFIXES
     t0 = time.perf_counter()
-    result = render(scene, backend=args.backend, **options)
+    result = renderer.render(scene, outputs=("linear",) if linear else ("image",))
     dt = time.perf_counter() - t0
     if args.explain and args.backend != "reference":
-        new = _compilations(args.backend)[before:]
-        explain_compiled(
-            _compilations(args.backend, scene, not args.no_specialize), new
-        )
+        new = renderer.compilations()[before:]
+        explain_compiled(renderer.compilations(scene), new)
     save_result(result, Path(args.output))
     h, w = result.image.shape[:2]
     print(f"{args.output}: {w}x{h}, backend {result.backend}, {dt * 1000:.1f} ms")

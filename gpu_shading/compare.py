@@ -13,7 +13,7 @@ Two renders of the same scene can differ in two unrelated ways:
 
 Levels are counted in one of two spaces:
 
-* ``"linear8"`` (default for :class:`~gpu_shading.reference.RenderResult` inputs):
+* ``"linear8"`` (default for :class:`~gpu_shading.frame.RenderResult` inputs):
   ``color.quantize(linear)``, the 8-bit index that goes into the gamma LUT. This is
   where a float difference becomes an 8-bit difference; the sRGB LUT then stretches
   one index step into up to 13 output levels at the dark end (entry 1 -> 13), so a
@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from . import color
-from .reference import SUBPIXEL, RenderResult, ScreenTriangles
+from .frame import SUBPIXEL, RenderResult, ScreenTriangles
 
 #: Default knife-edge distance: one step of the oracle's 1/256 px sub-pixel grid.
 EDGE_DISTANCE_PX = 1.0 / SUBPIXEL
@@ -124,8 +124,8 @@ def edge_proximity_mask(
 def oracle_edge_mask(scene, draw=None, distance_px: float = EDGE_DISTANCE_PX):
     """:func:`edge_proximity_mask` for a scene, set up the oracle's way
     (``reference.setup``): ``bool [H, W]``."""
+    from .backends.reference import setup
     from .mesh import prepare
-    from .reference import setup
 
     draw = draw if draw is not None else prepare(scene)
     tris = setup(draw, scene)
@@ -295,7 +295,7 @@ def compare_images(
 ) -> CompareReport:
     """Compare two renders or images pixel by pixel.
 
-    ``a``, ``b``: :class:`~gpu_shading.reference.RenderResult` or arrays ``uint8
+    ``a``, ``b``: :class:`~gpu_shading.frame.RenderResult` or arrays ``uint8
     [H, W, 3|4]`` (8-bit images) or float ``[H, W, 3]`` (linear). ``space``:
     ``"linear8"`` or ``"image"`` (default: linear8 when both are RenderResults).
     ``edge_mask``: bool ``[H, W]`` of knife-edge pixels (:func:`oracle_edge_mask`);

@@ -42,6 +42,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from .scene import Scene
+from .shading import ShadingMode
 
 #: Light counts of the general key: the general shader loops over ``Frame.n_lights``
 #: lights of any kind, so its pipeline does not depend on how many there are.
@@ -65,7 +66,7 @@ class FeatureKey:
     the backends read back (float32 everywhere; the 8-bit image is quantised from it).
     """
 
-    shading: str  # flat | gouraud | phong
+    shading: ShadingMode
     flat_sample: str  # centroid | first_vertex (flat only; "" otherwise)
     interpolation: str  # perspective | screen
     n_ambient: int
@@ -82,6 +83,9 @@ class FeatureKey:
     precision: str = "f32"
     general: bool = False  # True: every effect compiled in, uniforms decide
 
+    def __post_init__(self):
+        object.__setattr__(self, "shading", ShadingMode(self.shading))
+
     @property
     def ambient(self) -> bool:
         return self.n_ambient != 0
@@ -96,11 +100,11 @@ class FeatureKey:
     @property
     def needs_normals(self) -> bool:
         """Per-vertex normals are needed by Gouraud and Phong, not by flat shading."""
-        return self.shading != "flat"
+        return self.shading.uses_vertex_normals
 
     @property
     def needs_vertex_lighting(self) -> bool:
-        return self.shading == "gouraud"
+        return self.shading.per_vertex
 
     @property
     def needs_gamma_pass(self) -> bool:
@@ -237,7 +241,7 @@ def feature_key(scene: Scene) -> FeatureKey:
     shiny = [m for m in mats if any(v != 0 for v in m.ks)] if direct else []
     return FeatureKey(
         shading=scene.shading.mode,
-        flat_sample=scene.shading.flat_sample if scene.shading.mode == "flat" else "",
+        flat_sample=scene.shading.flat_sample if scene.shading.mode.per_face else "",
         interpolation=scene.shading.interpolation,
         n_ambient=kinds["ambient"],
         n_directional=kinds["directional"],

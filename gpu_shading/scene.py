@@ -26,11 +26,10 @@ from typing import Any
 import numpy as np
 
 from .errors import SceneError
+from .shading import FLAT_SAMPLES, SHADING_MODES, ShadingMode
 
 Vec3 = tuple[float, float, float]
 
-SHADING_MODES = ("flat", "gouraud", "phong")
-FLAT_SAMPLES = ("centroid", "first_vertex")
 INTERPOLATIONS = ("perspective", "screen")
 REFLECTION_MODELS = ("phong", "blinn")
 NORMAL_WEIGHTS = ("uniform", "area", "angle")
@@ -192,10 +191,14 @@ class Object:
 
 @dataclass(frozen=True)
 class Shading:
-    mode: str = "phong"
+    mode: ShadingMode = ShadingMode.PHONG
     flat_sample: str = "centroid"
     interpolation: str = "perspective"
     cull_backfaces: bool = False
+
+    def __post_init__(self):
+        # The one place a mode name becomes a ShadingMode (ValueError if unknown).
+        object.__setattr__(self, "mode", ShadingMode(self.mode))
 
 
 @dataclass(frozen=True)

@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import BACKENDS, available_backends, render
+from .api import BACKENDS, Renderer, available_backends
 from .cli import parse_size
 from .errors import DeviceError, MeshError, SceneError
+from .frame import RenderResult
 from .gpu.device import get_gpu
-from .reference import RenderResult
 from .scene import INTERPOLATIONS, REFLECTION_MODELS, SHADING_MODES, Scene, load_scene
 
 __all__ = [
@@ -387,6 +387,7 @@ class Viewer:
         self.result_state: ViewState | None = None
         self.frame_ms = 0.0
         self.frames = 0
+        self.renderers: dict[str, Renderer] = {}
         #: backend -> why it cannot be used here (missing or failed)
         self.unusable: dict[str, str] = {
             b: "not installed" for b in BACKENDS if b not in available_backends()
@@ -402,7 +403,10 @@ class Viewer:
         """The render of ``state``: the cached one, or a fresh headless render."""
         if state != self.result_state:
             t0 = time.perf_counter()
-            result = render(scene_for(state, self.base), backend=state.backend)
+            if state.backend not in self.renderers:  # one per backend, kept for life
+                self.renderers[state.backend] = Renderer(state.backend)
+            renderer = self.renderers[state.backend]
+            result = renderer.render(scene_for(state, self.base))
             self.frame_ms = (time.perf_counter() - t0) * 1000.0
             self.result, self.result_state = result, state
             self.frames += 1

@@ -12,7 +12,7 @@ import numpy as np
 from tolerances import TOLERANCES as TOL
 
 from gpu_shading.compare import CompareReport, compare_images, difference_image
-from gpu_shading.reference import RenderResult
+from gpu_shading.frame import RenderResult
 
 #: Each pixel of the difference image becomes a MAGNIFY x MAGNIFY block.
 MAGNIFY = 4

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gpu_shading import SceneError, analytic, reference
+from gpu_shading import SceneError, analytic
+from gpu_shading.backends import reference
 from gpu_shading.scene import (
     Camera,
     DirectionalLight,

@@ -11,7 +11,7 @@ import pytest
 from imagecheck import check_against_oracle
 
 from gpu_shading import color, compare
-from gpu_shading.reference import SUBPIXEL, GBuffer, RenderResult, ScreenTriangles
+from gpu_shading.frame import SUBPIXEL, GBuffer, RenderResult, ScreenTriangles
 
 
 def _result(linear, coverage=None, tri=None) -> RenderResult:

@@ -18,7 +18,8 @@ from scenes import ortho_pixels
 from test_compute_raster import assert_faces_same_or_depth_tie
 from tolerances import TOLERANCES
 
-from gpu_shading import api, reference
+from gpu_shading import api, verify
+from gpu_shading.backends import reference
 from gpu_shading.compare import compare_images
 from gpu_shading.errors import DeviceError
 from gpu_shading.gpu.device import Gpu
@@ -167,7 +168,7 @@ def end_to_end(scene: Scene, **options):
     """Render with the GPU and the oracle; returns (gpu result, oracle result, the
     GPU's snapped triangles, the oracle's)."""
     draw = prepare(scene)
-    r = compute.ComputeRenderer(scene, draw, **options)
+    r = verify.ComputeProbe(scene, draw, **options)
     out = r.render()
     g_tris = r.screen_triangles()
     o_tris = reference.setup(draw, scene)
@@ -209,10 +210,10 @@ def test_demo_scene_end_to_end(gpu, path, cull):
         draw = prepare(scene)
         unculled = load_scene(path)
         differ, _ = snap_differences(
-            compute.ComputeRenderer(unculled, draw).screen_triangles(),
+            verify.ComputeProbe(unculled, draw).screen_triangles(),
             reference.setup(draw, unculled),
         )
-        kept_gpu = set(compute.ComputeRenderer(scene, draw).screen_triangles().face)
+        kept_gpu = set(verify.ComputeProbe(scene, draw).screen_triangles().face)
         kept_ref = set(reference.setup(draw, scene).face)
         assert (kept_gpu ^ kept_ref) <= differ
 
@@ -298,7 +299,7 @@ def test_triangle_entirely_behind_the_eye(gpu):
         32,
     )
     draw = prepare(scene)
-    r = compute.ComputeRenderer(scene, draw)
+    r = verify.ComputeProbe(scene, draw)
     out = r.render()
     assert len(r.screen_triangles().X) == 0
     assert not out.gbuffer.coverage.any()
@@ -314,7 +315,7 @@ def test_degenerate_triangles_produce_nothing(gpu):
     W, H = 40, 40
     scene = unlit([triangles(pos, idx)], ortho_pixels(W, H), W, H)
     scene = replace(scene, shading=replace(scene.shading, mode="phong"))
-    r = compute.ComputeRenderer(scene)
+    r = verify.ComputeProbe(scene)
     out = r.render()
     assert set(np.unique(out.gbuffer.triangle_id)) == {-1, 0}
     assert out.gbuffer.coverage.sum() > 100
@@ -335,7 +336,7 @@ def test_shading_against_oracle(gpu, mode, interpolation):
     ]
     for scene in scenes:
         draw = prepare(scene)
-        renderer = compute.ComputeRenderer(scene, draw)
+        renderer = verify.ComputeProbe(scene, draw)
         out = renderer.render()
         ref = reference.render(scene, draw)
         r = compare_images(out, ref)
@@ -362,7 +363,7 @@ def test_gouraud_and_phong_differ_where_the_lecture_says(gpu):
     peaks = {}
     for mode in ("gouraud", "phong"):
         scene = lights_scene(mode, "perspective")
-        peaks[mode] = compute.ComputeRenderer(scene).render().linear.max()
+        peaks[mode] = verify.ComputeProbe(scene).render().linear.max()
     assert peaks["phong"] > peaks["gouraud"]
 
 
@@ -394,7 +395,7 @@ def zfight_scene(size=64) -> Scene:
 
 def test_zfighting_100_renders_bit_identical(gpu):
     scene = zfight_scene()
-    r = compute.ComputeRenderer(scene)
+    r = verify.ComputeProbe(scene)
     first = r.render()
     ids = first.gbuffer.triangle_id
     # A real fight: in the tilted pair's overlap both quads win pixels.
@@ -415,7 +416,7 @@ def test_exact_depth_ties_go_to_the_lowest_face(gpu):
     b = [[20, 20, 5], [60, 20, 5], [20, 60, 5], [60, 60, 5]]
     quad = [[0, 1, 3], [0, 3, 2]]
     scene = unlit([triangles(b, quad), triangles(a, quad)], ortho_pixels(W, H), W, H)
-    ids = compute.ComputeRenderer(scene).render().gbuffer.triangle_id
+    ids = verify.ComputeProbe(scene).render().gbuffer.triangle_id
     overlap = ids[21:40, 21:40]  # inside both quads
     assert overlap.max() <= 1, "faces 0, 1 (the first quad) win every tie"
 
@@ -426,8 +427,8 @@ def test_visibility_schemes_identical(gpu, scene_name):
         zfight_scene() if scene_name == "zfight" else lights_scene("phong", "screen")
     )
     draw = prepare(scene)
-    a = compute.ComputeRenderer(scene, draw, vis="atomic64").render()
-    b = compute.ComputeRenderer(scene, draw, vis="two-pass").render()
+    a = verify.ComputeProbe(scene, draw, vis="atomic64").render()
+    b = verify.ComputeProbe(scene, draw, vis="two-pass").render()
     assert np.array_equal(a.image, b.image)
     assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
     assert np.array_equal(a.gbuffer.depth, b.gbuffer.depth)
@@ -449,7 +450,7 @@ def test_watertight_mesh_end_to_end(gpu):
         shading=Shading(mode="flat"),
         output=Output(width=128, height=96),
     )
-    r = compute.ComputeRenderer(scene, count_hits=True)
+    r = verify.ComputeProbe(scene, count_hits=True)
     out = r.render()
     hits = r.hits()
     assert out.gbuffer.coverage.sum() > 3000
@@ -462,7 +463,7 @@ def test_watertight_mesh_end_to_end(gpu):
 
 def test_second_frame_allocates_nothing(gpu):
     scene = lights_scene("gouraud", "perspective")
-    r = compute.ComputeRenderer(scene)
+    r = verify.ComputeProbe(scene)
     r.render(linear=False, gbuffer=False)
     before = r.created
     for _ in range(3):
@@ -496,7 +497,7 @@ def test_clip_capacity_grows_then_stays(gpu):
         48,
     )
     draw = prepare(scene)
-    r = compute.ComputeRenderer(scene, draw)
+    r = verify.ComputeProbe(scene, draw)
     assert r.stage.clip_capacity < n
     first = r.render()
     assert first.timings["frames"] > 1
@@ -507,7 +508,7 @@ def test_clip_capacity_grows_then_stays(gpu):
     bad, explained, _ = check_raster_explained(scene)
     assert bad == explained
     # Exporting the snapped triangles may be what grows the buffers, too.
-    fresh = compute.ComputeRenderer(scene, draw).screen_triangles()
+    fresh = verify.ComputeProbe(scene, draw).screen_triangles()
     assert per_face(fresh) == per_face(r.screen_triangles())
     assert (fresh.face >= 0).all() and len(fresh.face) > n
 
@@ -515,7 +516,7 @@ def test_clip_capacity_grows_then_stays(gpu):
 def test_timestamps_per_pass(gpu):
     if not gpu.has("timestamp-query"):
         pytest.skip("adapter has no timestamp-query")
-    out = compute.ComputeRenderer(lights_scene("phong", "perspective"),
+    out = verify.ComputeProbe(lights_scene("phong", "perspective"),
                                   timestamps=True).render()  # fmt: skip
     for name in ("transform", "setup", "raster_tiles", "shade"):
         assert out.timings[name] >= 0.0
@@ -541,22 +542,22 @@ def _fake_gpu(features, limits=None) -> Gpu:
 
 def test_adapter_capabilities_resolved_or_refused_clearly():
     no64 = _fake_gpu([])
-    assert compute._check_device(no64, "auto", 64, 64) == ("two-pass", "i32")
+    assert compute.check_device(no64, "auto", 64, 64) == ("two-pass", "i32")
     with pytest.raises(DeviceError, match="shader-int64"):
-        compute._check_device(no64, "auto", 64, 64, wide="i64")
+        compute.check_device(no64, "auto", 64, 64, wide="i64")
     with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
-        compute._check_device(no64, "atomic64", 64, 64)
+        compute.check_device(no64, "atomic64", 64, 64)
     int64 = _fake_gpu(["shader-int64"])
-    assert compute._check_device(int64, "auto", 8, 8) == ("two-pass", "i64")
+    assert compute.check_device(int64, "auto", 8, 8) == ("two-pass", "i64")
     with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
-        compute._check_device(int64, "atomic64", 64, 64)
+        compute.check_device(int64, "atomic64", 64, 64)
     full = _fake_gpu(["shader-int64", "shader-int64-atomic-min-max"])
-    assert compute._check_device(full, "auto", 8, 8) == ("atomic64", "i64")
-    assert compute._check_device(full, "auto", 8, 8, "i32") == ("two-pass", "i32")
+    assert compute.check_device(full, "auto", 8, 8) == ("atomic64", "i64")
+    assert compute.check_device(full, "auto", 8, 8, "i32") == ("two-pass", "i32")
     with pytest.raises(DeviceError, match="visibility buffer"):
-        compute._check_device(full, "auto", 8192, 8192)
+        compute.check_device(full, "auto", 8192, 8192)
     with pytest.raises(ValueError, match="vis"):
-        compute._check_device(full, "fast", 8, 8)
+        compute.check_device(full, "fast", 8, 8)
 
 
 def _code_tokens(src: str) -> set[str]:
@@ -572,7 +573,7 @@ def test_i32_modules_use_no_64_bit_types():
 
     raster = compose("compute_common.wgsl", "compute_wide32.wgsl",
                      "compute_vis32.wgsl", "compute_raster.wgsl")  # fmt: skip
-    shade = compose(*compute._MODULE_SHADE, "compute_wide32.wgsl")
+    shade = compose(*compute.programs._MODULE_SHADE, "compute_wide32.wgsl")
     for src in (raster, shade):
         assert not {"i64", "u64"} & _code_tokens(src)
     assert "i64" in _code_tokens(compose("compute_wide64.wgsl"))
@@ -584,8 +585,8 @@ def test_wide_i32_identical_to_i64(gpu, mode):
     path's images and G-buffers bit for bit, clipped triangles included."""
     for scene in (lights_scene(mode, "perspective"), zfight_scene()):
         draw = prepare(scene)
-        a = compute.ComputeRenderer(scene, draw, vis="two-pass").render()
-        b = compute.ComputeRenderer(scene, draw, wide="i32").render()
+        a = verify.ComputeProbe(scene, draw, vis="two-pass").render()
+        b = verify.ComputeProbe(scene, draw, wide="i32").render()
         assert np.array_equal(a.image, b.image)
         assert np.array_equal(a.linear, b.linear)
         assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)

@@ -16,9 +16,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tolerances import TOLERANCES
 
-from gpu_shading import reference
+from gpu_shading import verify
+from gpu_shading.backends import reference
+from gpu_shading.frame import SUBPIXEL, ScreenTriangles
 from gpu_shading.mesh import prepare
-from gpu_shading.reference import SUBPIXEL, ScreenTriangles
 from gpu_shading.scene import load_scene
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
@@ -48,7 +49,7 @@ def raster(gpu):
     def get(width, height, **options):
         key = (width, height, tuple(sorted(options.items())))
         if key not in cache:
-            cache[key] = compute.ComputeRaster(width, height, gpu=gpu, **options)
+            cache[key] = verify.ComputeRaster(width, height, gpu=gpu, **options)
         return cache[key]
 
     return get

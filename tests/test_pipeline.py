@@ -18,9 +18,10 @@ from tolerances import TOLERANCES as TOL
 from wgsl_compute import requires_gpu
 
 import gpu_shading
-from gpu_shading import color, compare, lighting, reference
-from gpu_shading.backends import pipeline
+from gpu_shading import color, compare, lighting, verify
+from gpu_shading.backends import pipeline, reference
 from gpu_shading.errors import SceneError
+from gpu_shading.frame import RenderResult
 from gpu_shading.gpu.shaders import compose, wgsl_source
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
@@ -45,7 +46,7 @@ MATRIX_SIZE = (160, 120)
 
 @pytest.fixture(scope="module")
 def renderer():
-    return pipeline.PipelineRenderer()
+    return pipeline.Backend()
 
 
 @functools.cache
@@ -57,7 +58,7 @@ def _scene_and_draw(path: Path, size: tuple[int, int] | None):
 
 
 def _render_both(renderer, scene, draw):
-    return renderer.render(scene, draw), reference.render(scene, draw)
+    return renderer.render(scene, draw=draw), reference.render(scene, draw)
 
 
 def _check(name, renderer, scene, draw):
@@ -108,18 +109,18 @@ def test_odd_size_readback_333x217(renderer):
 
 
 def test_same_scene_again_allocates_nothing(renderer):
-    fresh = pipeline.PipelineRenderer()
+    fresh = pipeline.Backend()
     scene, draw = _scene_and_draw(SCENES / "spheres.toml", MATRIX_SIZE)
     modes = [("flat", "perspective"), ("gouraud", "screen"), ("phong", "perspective")]
     for mode, interp in modes:
-        fresh.render(scene.with_shading(mode=mode, interpolation=interp), draw)
-    first = fresh.allocations
+        fresh.render(scene.with_shading(mode=mode, interpolation=interp), draw=draw)
+    first = sum(verify.created(fresh).values())
     assert first > 0
     for mode, interp in modes:
-        fresh.render(scene.with_shading(mode=mode, interpolation=interp), draw)
-    fresh.render(scene, prepare(scene))  # new DrawData, same sizes: buffers reused
+        fresh.render(scene.with_shading(mode=mode, interpolation=interp), draw=draw)
+    fresh.render(scene, draw=prepare(scene))  # new DrawData, same sizes: buffers reused
     fresh.render(scene)  # prepared (and cached) by the renderer
-    assert fresh.allocations == first
+    assert sum(verify.created(fresh).values()) == first
 
 
 def test_size_beyond_the_device_limit_names_output_size(renderer):
@@ -179,7 +180,7 @@ def test_api_render_uses_this_backend():
 # ----------------------------------------------------------------- named effects
 
 
-def _peak(result: reference.RenderResult) -> float:
+def _peak(result: RenderResult) -> float:
     """Largest linear red value over the covered pixels (the scene is grey)."""
     return float(result.linear[..., 0][result.gbuffer.coverage].max())
 
@@ -273,12 +274,12 @@ def test_every_composition_compiles(renderer, varyings, triangle_id):
 def test_linear_varyings_match_where_nothing_is_clipped(mode):
     """``@interpolate(linear)`` (opt-in) gives the oracle's screen-space image where
     lavapipe's clipper stays out of the way: spheres well inside the view."""
-    linear = pipeline.PipelineRenderer(screen_varyings="linear")
+    linear = pipeline.Backend(screen_varyings="linear")
     base, draw = _scene_and_draw(SCENES / "spheres.toml", MATRIX_SIZE)
     scene = base.with_shading(mode=mode, interpolation="screen")
     _check(f"spheres-{mode}-screen-linear", linear, scene, draw)
     with pytest.raises(ValueError, match="screen_varyings"):
-        pipeline.PipelineRenderer(screen_varyings="noperspective")
+        pipeline.Backend(screen_varyings="noperspective")
 
 
 def test_gouraud_vs_phong_demo_writes_three_panels(tmp_path):

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 from scenes import flat_scene, lit_scene, ortho_pixels, triangles
 
-from gpu_shading import reference
+from gpu_shading.backends import reference
+from gpu_shading.backends.reference import rasterize
+from gpu_shading.frame import SUBPIXEL, ScreenTriangles
 from gpu_shading.mesh import prepare
-from gpu_shading.reference import SUBPIXEL, ScreenTriangles, rasterize
 from gpu_shading.scene import (
+    AmbientLight,
     Camera,
     DirectionalLight,
     Material,
@@ -152,7 +154,7 @@ def _near_scene(zs):
                 material=Material(ka=1.0, kd=0.0, ks=0.0),
             ),
         ),
-        lights=(reference.lighting.AmbientLight((1.0, 1.0, 1.0)),),
+        lights=(AmbientLight((1.0, 1.0, 1.0)),),
         shading=Shading(mode="gouraud"),
         output=Output(width=64, height=64, gamma="none"),
     )
@@ -234,7 +236,7 @@ def test_barycentrics_interpolate_vertex_attributes_exactly():
     mesh = triangles(pos, [[0, 1, 2]], colors=tuple(map(tuple, cols)))
     scene = Scene(
         camera=ortho_pixels(W, H),
-        lights=(reference.lighting.AmbientLight((1.0, 1.0, 1.0)),),
+        lights=(AmbientLight((1.0, 1.0, 1.0)),),
         objects=(
             Object(
                 mesh=mesh, material=Material(ka=1.0, kd=0.0, ks=0.0, vertex_colors=True)
@@ -351,7 +353,7 @@ def test_perspective_interpolation_matches_ray_casting_and_screen_does_not():
     cam = Camera(eye=(0.0, 0.6, 3.0), target=(0.0, 0.0, -10.0), fov_deg=60)
     base = Scene(
         camera=cam,
-        lights=(reference.lighting.AmbientLight((1.0, 1.0, 1.0)),),
+        lights=(AmbientLight((1.0, 1.0, 1.0)),),
         objects=(
             Object(
                 mesh=mesh, material=Material(ka=1.0, kd=0.0, ks=0.0, vertex_colors=True)

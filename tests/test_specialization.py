@@ -29,9 +29,11 @@ import numpy as np
 import pytest
 from wgsl_compute import requires_gpu
 
-from gpu_shading import features
+from gpu_shading import features, verify
 from gpu_shading.backends import compute, pipeline
+from gpu_shading.gpu import packing
 from gpu_shading.gpu.cache import device_cache
+from gpu_shading.gpu.resources import STORAGE
 from gpu_shading.gpu.shaders import compose
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
@@ -61,7 +63,7 @@ INTERPOLATIONS = ("perspective", "screen")
 
 @pytest.fixture(scope="module")
 def renderer():
-    return pipeline.PipelineRenderer()
+    return pipeline.Backend()
 
 
 def stripped(scene: Scene) -> Scene:
@@ -84,8 +86,8 @@ def stripped(scene: Scene) -> Scene:
 
 def _render(backend: str, renderer, scene, draw, specialize: bool):
     if backend == "pipeline":
-        return renderer.render(scene, draw, specialize=specialize)
-    return compute.ComputeRenderer(scene, draw, specialize=specialize).render()
+        return renderer.render(scene, draw=draw, specialize=specialize)
+    return verify.ComputeProbe(scene, draw, specialize=specialize).render()
 
 
 def _assert_bit_identical(name: str, a, b) -> None:
@@ -214,7 +216,7 @@ def test_no_spot_code_without_spot_lights_pipeline(renderer, mode):
 @pytest.mark.parametrize("mode", MODES)
 def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     scene = _no_spot_scene(mode)
-    r = compute.ComputeRenderer(scene)
+    r = verify.ComputeProbe(scene)
     shade = [c for c in r.compilations() if c.key[0] == "shade"]
     pipes = [c for c in shade if c.kind == "pipeline"]
     assert {c.label for c in pipes} >= {"shade", "shade_extras"}
@@ -222,8 +224,8 @@ def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     for c in pipes:
         assert c.constants["N_SPOT"] == 0 and c.constants["GENERAL"] == 0
         assert c.constants["N_DIRECTIONAL"] == 1
-    wide = compute._WIDE_FILE[r.stage.wide]
-    code = _code(compose(*compute._MODULE_SHADE, wide))
+    wide = compute.programs._WIDE_FILE[r.stage.wide]
+    code = _code(compose(*compute.programs._MODULE_SHADE, wide))
     assert_spot_code_only_behind(code)
 
 
@@ -233,17 +235,15 @@ def test_a_spot_light_the_key_does_not_count_is_not_evaluated(gpu):
     scene = _no_spot_scene()
     spot = SpotLight((0.0, 0.0, 3.0), (0.0, 0.0, -1.0), 30.0, 1.0, (1.0, 1.0, 1.0))
     with_spot = dataclasses.replace(scene, lights=scene.lights + (spot,))
-    plain = compute.ComputeRenderer(scene).render()
-    r = compute.ComputeRenderer(scene)
+    plain = verify.ComputeProbe(scene).render()
+    r = verify.ComputeProbe(scene)
     origin = np.asarray(scene.camera.eye)
     lights = features.shader_lights(with_spot.lights, features.general_key(with_spot))
     assert [li.kind for li in lights][-1] == "spot"
-    r.inputs[14] = r.res.buffer_with(
-        compute.packing.pack_lights(lights, origin), compute._STORAGE
-    )
-    r._shade_groups = {}  # bind the new light buffer
+    r.inputs[14] = r.res.buffer_with(packing.pack_lights(lights, origin), STORAGE)
+    r.frame._groups = {}  # bind the new light buffer
     np.testing.assert_array_equal(r.render().linear, plain.linear)
-    lit = compute.ComputeRenderer(with_spot, specialize=False).render()
+    lit = verify.ComputeProbe(with_spot, specialize=False).render()
     assert (lit.linear > plain.linear + 0.05).any()
 
 
@@ -273,7 +273,7 @@ def _kinds_changed(scene: Scene) -> Scene:
 
 
 def test_light_colour_reuses_the_pipeline_kinds_recompile_pipeline():
-    r = pipeline.PipelineRenderer()
+    r = pipeline.Backend()
     scene = _no_spot_scene()
     first = r.render(scene)
     n = r.cache.count()
@@ -293,13 +293,13 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_pipeline():
 def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     cache = device_cache(gpu.device)
     scene = _no_spot_scene("gouraud")
-    first = compute.ComputeRenderer(scene).render()
+    first = verify.ComputeProbe(scene).render()
     n = cache.count("compute")
-    again = compute.ComputeRenderer(_recoloured(scene)).render()
-    compute.ComputeRenderer(_moved(scene)).render()
+    again = verify.ComputeProbe(_recoloured(scene)).render()
+    verify.ComputeProbe(_moved(scene)).render()
     assert cache.count("compute") == n, "a light's colour or position recompiled"
     assert not np.array_equal(first.linear, again.linear)
-    compute.ComputeRenderer(_kinds_changed(scene)).render()
+    verify.ComputeProbe(_kinds_changed(scene)).render()
     made = cache.compilations[-3:]
     assert cache.count("compute") == n + 3  # shade, shade_extras, light_vertices
     assert {c.label for c in made} == {"shade", "shade_extras", "light_vertices"}
@@ -307,7 +307,7 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
 
 
 def test_general_path_compiles_once_per_shape(gpu):
-    r = pipeline.PipelineRenderer()
+    r = pipeline.Backend()
     scenes = [
         _no_spot_scene(),
         _kinds_changed(_no_spot_scene()),
@@ -317,10 +317,10 @@ def test_general_path_compiles_once_per_shape(gpu):
         r.render(s, specialize=False)
     assert r.cache.count() == 1
     cache = device_cache(gpu.device)
-    compute.ComputeRenderer(scenes[0], specialize=False).render()
+    verify.ComputeProbe(scenes[0], specialize=False).render()
     n = cache.count("compute")
     for s in scenes[1:]:
-        compute.ComputeRenderer(s, specialize=False).render()
+        verify.ComputeProbe(s, specialize=False).render()
     assert cache.count("compute") == n
 
 
@@ -328,13 +328,13 @@ def test_compute_creates_only_the_inputs_the_key_reads(gpu):
     """Flat shading without vertex colours or gamma: no normals, vertex colours,
     vertex materials, per-vertex colour buffer or LUT; the general path binds them."""
     scene = stripped(_no_spot_scene("flat"))
-    r = compute.ComputeRenderer(scene)
+    r = verify.ComputeProbe(scene)
     n = len(r.draw.positions)
     inputs = r.bound_inputs()
     for binding in (8, 9, 10, 15, 16):  # normals, colors, vertex_material, ..., lut
         assert inputs[binding].size == 16, binding
     assert inputs[11].size >= 16 * r.draw.n_faces  # face normals
-    g = compute.ComputeRenderer(scene, specialize=False).bound_inputs()
+    g = verify.ComputeProbe(scene, specialize=False).bound_inputs()
     assert g[9].size >= 16 * n and g[16].size >= 4 * 768
     assert "light_vertices" not in r.pipelines
 

@@ -79,7 +79,6 @@ demo scenes do not cross the near plane).
 
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
@@ -88,13 +87,15 @@ import wgpu
 from .. import color
 from ..errors import SceneError
 from ..features import FeatureKey, key_for, shader_lights
+from ..frame import OUTPUTS, GBuffer, RenderResult
 from ..gpu import packing, readback
 from ..gpu.cache import Compilation, PipelineCache
-from ..gpu.device import Gpu, adapter_choice, get_gpu
+from ..gpu.device import Gpu, get_gpu
+from ..gpu.resources import MAP_READ, Resources
 from ..gpu.shaders import compose
-from ..mesh import DrawData, prepare
-from ..reference import GBuffer, RenderResult
+from ..mesh import DrawData
 from ..scene import Scene
+from .prepared import PreparedMeshes
 
 COLOR_FORMAT = "rgba32float"
 ID_FORMAT = "r32uint"
@@ -125,10 +126,10 @@ def shader_files(varyings: str, triangle_id: bool) -> tuple[str, ...]:
             "pipeline.wgsl", "pipeline_fragment.wgsl")  # fmt: skip
 
 
-class PipelineRenderer:
+class Backend:
     """Keeps the device, the compiled pipelines and the GPU buffers and textures, and
-    reuses them across frames: rendering the same scene again allocates nothing on the
-    GPU (``allocations`` counts every buffer and texture this renderer created).
+    reuses them across frames of any scene: rendering the same scene again allocates
+    nothing on the GPU.
 
     Pipelines are cached on what changes the shader or the pipeline state: the
     scene's :class:`~gpu_shading.features.FeatureKey` (which holds the shading mode,
@@ -147,11 +148,16 @@ class PipelineRenderer:
     triangles its guard-band clipper cuts; see ``wgsl/pipeline_screen.wgsl``).
     """
 
+    name = "pipeline"
+    outputs = OUTPUTS
+
     def __init__(
         self,
         gpu: Gpu | None = None,
+        *,
         screen_varyings: str = "homogeneous",
         timestamps: bool = False,
+        specialize: bool = True,
     ):
         if screen_varyings not in SCREEN_VARYINGS:
             raise ValueError(
@@ -159,10 +165,11 @@ class PipelineRenderer:
                 f"{', '.join(SCREEN_VARYINGS)}"
             )
         self.screen_varyings = screen_varyings
+        self.specialize = specialize
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
+        self.res = Resources(self.device)
         self.triangle_id = self.gpu.has("primitive-index")
-        self.allocations = 0
         self.cache = PipelineCache()
         self.timestamps = timestamps and self.gpu.has("timestamp-query")
         if self.timestamps:
@@ -170,15 +177,14 @@ class PipelineRenderer:
             self._query_buf = self.device.create_buffer(
                 size=16, usage=wgpu.BufferUsage.QUERY_RESOLVE | _COPY_SRC
             )
-            self._query_staging = self.device.create_buffer(size=16, usage=_MAP_READ)
-        self._buffers: dict[str, wgpu.GPUBuffer] = {}
+            self._query_staging = self.device.create_buffer(size=16, usage=MAP_READ)
         self._targets = None  # (size, colour, id, depth textures and views)
         self._bind_group = None
         self._bind_key = None
         self._geometry_key = None
         self._geometry_key_ref = None  # the DrawData the key was made for
         self._geometry_count = 0
-        self._draw_cache = None  # (key, DrawData) of the last scene prepared here
+        self._meshes = PreparedMeshes()
         self._bind_layout = self.device.create_bind_group_layout(
             entries=[
                 {
@@ -203,32 +209,6 @@ class PipelineRenderer:
 
     # ------------------------------------------------------------------ resources
 
-    def _buffer(self, name: str, size: int, usage) -> wgpu.GPUBuffer:
-        """The named buffer, grown (re-created) only when ``size`` exceeds it."""
-        size = max(16, -(-size // 16) * 16)
-        buf = self._buffers.get(name)
-        if buf is None or buf.size < size:
-            if buf is not None:
-                buf.destroy()
-            buf = self.device.create_buffer(label=name, size=size, usage=usage)
-            self.allocations += 1
-            self._buffers[name] = buf
-        return buf
-
-    def _upload(self, name: str, data: np.ndarray, usage) -> wgpu.GPUBuffer:
-        data = np.ascontiguousarray(data)
-        buf = self._buffer(name, data.nbytes, usage | wgpu.BufferUsage.COPY_DST)
-        if data.nbytes:
-            self.device.queue.write_buffer(buf, 0, data.tobytes())
-        return buf
-
-    def _texture(self, label: str, size, fmt: str, usage):
-        tex = self.device.create_texture(
-            label=label, size=(size[0], size[1], 1), format=fmt, usage=usage
-        )
-        self.allocations += 1
-        return tex
-
     def _ensure_targets(self, width: int, height: int):
         if self._targets is not None and self._targets[0] == (width, height):
             return self._targets
@@ -238,18 +218,18 @@ class PipelineRenderer:
                     tex.destroy()
         use = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
         size = (width, height)
-        col = self._texture("colour", size, COLOR_FORMAT, use)
+        col = self.res.texture("colour", size, COLOR_FORMAT, use)
         tid = (
-            self._texture("triangle", size, ID_FORMAT, use)
+            self.res.texture("triangle", size, ID_FORMAT, use)
             if self.triangle_id
             else None
         )
-        dep = self._texture("depth", size, DEPTH_FORMAT, use)
+        dep = self.res.texture("depth", size, DEPTH_FORMAT, use)
         self._targets = (size, col, tid, dep)
         return self._targets
 
     def _varyings(self, key: FeatureKey) -> str:
-        if key.shading == "flat":
+        if key.shading.per_face:
             return "perspective"  # flat varyings are the same in every file
         if key.interpolation == "screen" and self.screen_varyings == "linear":
             return "screen-linear"
@@ -280,7 +260,7 @@ class PipelineRenderer:
         mode = key.shading
         module = self._module(varyings)
         constants = key.constants()
-        dtype = packing.FLAT_VERTEX_DTYPE if mode == "flat" else packing.VERTEX_DTYPE
+        dtype = packing.FLAT_VERTEX_DTYPE if mode.per_face else packing.VERTEX_DTYPE
         targets = [{"format": COLOR_FORMAT}]
         if self.triangle_id:
             targets.append({"format": ID_FORMAT})
@@ -322,10 +302,14 @@ class PipelineRenderer:
             constants,
         )
 
-    def compilations(self, scene: Scene, specialize: bool = True) -> list:
-        """The compilations (module and pipeline) behind rendering ``scene`` with
-        this renderer (made now or by an earlier frame; cached)."""
-        key = key_for(scene, specialize)
+    def compilations(
+        self, scene: Scene | None = None, specialize: bool | None = None
+    ) -> list[Compilation]:
+        """The compilations (module and pipeline) of this renderer; with ``scene``,
+        those behind rendering it (made now or by an earlier frame; cached)."""
+        if scene is None:
+            return list(self.cache.compilations)
+        key = key_for(scene, self.specialize if specialize is None else specialize)
         varyings = self._varyings(key)
         tid = self.triangle_id
         keys = {(key, varyings, tid), ("module", varyings, tid)}
@@ -333,27 +317,23 @@ class PipelineRenderer:
 
     # ------------------------------------------------------------------ frame
 
-    def _draw_data(self, scene: Scene) -> DrawData:
-        key = (scene.objects, scene.base_dir)
-        if self._draw_cache is None or self._draw_cache[0] != key:
-            self._draw_cache = (key, prepare(scene))
-        return self._draw_cache[1]
-
-    def _upload_geometry(self, draw: DrawData, mode: str, flat_sample: str, origin):
+    def _upload_geometry(self, draw: DrawData, mode, flat_sample: str, origin):
         """Vertex (and index) buffers; re-packed only when the geometry (or the
         camera-relative origin) changes."""
-        flat = mode == "flat"
+        flat = mode.per_face
         key = (id(draw), flat, flat_sample if flat else None, tuple(origin))
         V = wgpu.BufferUsage.VERTEX
         if self._geometry_key == key and self._geometry_key_ref is draw:
             return
         if flat:
             flat_vertices = packing.pack_flat_vertices(draw, flat_sample, origin)
-            self._upload("flat_vertices", flat_vertices, V)
+            self.res.upload("flat_vertices", flat_vertices, V)
             self._geometry_count = 3 * draw.n_faces
         else:
-            self._upload("vertices", packing.pack_vertices(draw, origin), V)
-            self._upload("indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX)
+            self.res.upload("vertices", packing.pack_vertices(draw, origin), V)
+            self.res.upload(
+                "indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX
+            )
             self._geometry_count = 3 * draw.n_faces
         self._geometry_key, self._geometry_key_ref = key, draw
 
@@ -377,20 +357,22 @@ class PipelineRenderer:
     def render(
         self,
         scene: Scene,
+        outputs=OUTPUTS,
+        *,
         draw: DrawData | None = None,
-        gbuffer: bool = True,
-        specialize: bool = True,
+        specialize: bool | None = None,
     ) -> RenderResult:
         """Render ``scene`` (``draw``: its prepared DrawData, or None to prepare it
-        here, cached while ``scene.objects`` stays the same). ``gbuffer``: also read
-        back coverage, depth and (with primitive-index) the triangle id.
-        ``specialize``: shaders built from the scene's feature key (default), or the
-        general path (False: every effect compiled in, uniforms decide)."""
+        here, kept while ``scene.objects`` stay the same). The linear colour is always
+        read back (the 8-bit image is made from it); ``"gbuffer"`` in ``outputs``
+        also reads back coverage, depth and (with primitive-index) the triangle id.
+        ``specialize`` overrides the renderer's choice for this frame."""
         self.check_size(scene)
-        key = key_for(scene, specialize)
+        gbuffer = "gbuffer" in outputs
+        key = key_for(scene, self.specialize if specialize is None else specialize)
         t0 = time.perf_counter()
         if draw is None:
-            draw = self._draw_data(scene)
+            draw = self._meshes.get(scene)
         t1 = time.perf_counter()
         W, H = scene.output.width, scene.output.height
         mode = scene.shading.mode
@@ -399,11 +381,11 @@ class PipelineRenderer:
         origin = np.asarray(scene.camera.eye, np.float64)
         # Grouped by kind, as both the general and the specialised loop sum them.
         shade_lights = shader_lights(scene.lights, key)
-        frame = self._upload(
+        frame = self.res.upload(
             "frame", packing.pack_frame(scene, origin, n_lights=len(shade_lights)), U
         )
-        lights = self._upload("lights", packing.pack_lights(shade_lights, origin), S)
-        mats = self._upload("materials", packing.pack_materials(draw.materials), S)
+        lights = self.res.upload("lights", packing.pack_lights(shade_lights, origin), S)
+        mats = self.res.upload("materials", packing.pack_materials(draw.materials), S)
         self._upload_geometry(draw, mode, scene.shading.flat_sample, origin)
         bind_key = (id(frame), id(lights), id(mats))
         if self._bind_key != bind_key:
@@ -420,14 +402,14 @@ class PipelineRenderer:
         _, col, tid, dep = self._ensure_targets(W, H)
         read_ids = gbuffer and tid is not None
         col_pitch = readback.texture_rows(W, 16)
-        stage_col = self._buffer("stage_colour", col_pitch * H, _MAP_READ)
+        stage_col = self.res.named("stage_colour", col_pitch * H, MAP_READ)
         if gbuffer:
-            stage_dep = self._buffer(
-                "stage_depth", readback.texture_rows(W, 4) * H, _MAP_READ
+            stage_dep = self.res.named(
+                "stage_depth", readback.texture_rows(W, 4) * H, MAP_READ
             )
         if read_ids:
-            stage_tid = self._buffer(
-                "stage_triangle", readback.texture_rows(W, 4) * H, _MAP_READ
+            stage_tid = self.res.named(
+                "stage_triangle", readback.texture_rows(W, 4) * H, MAP_READ
             )
         t2 = time.perf_counter()
 
@@ -470,12 +452,12 @@ class PipelineRenderer:
         if self._geometry_count:
             rpass.set_pipeline(pipe)
             rpass.set_bind_group(0, self._bind_group)
-            if mode == "flat":
-                rpass.set_vertex_buffer(0, self._buffers["flat_vertices"])
+            if mode.per_face:
+                rpass.set_vertex_buffer(0, self.res._named["flat_vertices"])
                 rpass.draw(self._geometry_count)
             else:
-                rpass.set_vertex_buffer(0, self._buffers["vertices"])
-                rpass.set_index_buffer(self._buffers["indices"], "uint32")
+                rpass.set_vertex_buffer(0, self.res._named["vertices"])
+                rpass.set_index_buffer(self.res._named["indices"], "uint32")
                 rpass.draw_indexed(self._geometry_count)
         rpass.end()
         readback.copy_texture(encoder, col, stage_col, W, H, 16)
@@ -544,50 +526,4 @@ class PipelineRenderer:
         )
 
 
-_MAP_READ = wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST
 _COPY_SRC = wgpu.BufferUsage.COPY_SRC
-
-
-@functools.cache
-def _renderer_for(choice: str) -> PipelineRenderer:
-    # Keyed like device._gpu_for (the Gpu itself holds dicts, so it is not hashable).
-    return PipelineRenderer(get_gpu())
-
-
-def default_renderer() -> PipelineRenderer:
-    """One renderer per device (like :func:`~gpu_shading.gpu.device.get_gpu`), so that
-    repeated :func:`render` calls reuse its pipelines and buffers."""
-    return _renderer_for(adapter_choice())
-
-
-def render(
-    scene: Scene,
-    draw: DrawData | None = None,
-    *,
-    renderer: PipelineRenderer | None = None,
-    gbuffer: bool = True,
-    specialize: bool = True,
-) -> RenderResult:
-    """Render a scene with the render-pipeline backend (``backend="pipeline"``).
-
-    ``draw``: the scene's prepared :class:`~gpu_shading.mesh.DrawData` (prepared here
-    when None); ``renderer``: a :class:`PipelineRenderer` (the device's default one
-    when None); ``gbuffer``: read back coverage, depth and triangle id as well;
-    ``specialize``: shaders built from the scene's feature key (default) or the
-    general path (False).
-    Returns linear float32 ``[H, W, 3]``, the 8-bit image and the G-buffer
-    (``bary`` is None: the pipeline has no barycentrics to report).
-    """
-    renderer = renderer or default_renderer()
-    return renderer.render(scene, draw, gbuffer=gbuffer, specialize=specialize)
-
-
-def compilations() -> list[Compilation]:
-    """Every module and pipeline the default renderer compiled in this process, in
-    order (:class:`~gpu_shading.gpu.cache.Compilation`)."""
-    return list(default_renderer().cache.compilations)
-
-
-def compilations_for(scene: Scene, specialize: bool = True) -> list[Compilation]:
-    """The default renderer's module and pipeline for rendering ``scene``."""
-    return default_renderer().compilations(scene, specialize)

@@ -33,6 +33,7 @@ from ..scene import (
     Scene,
     SpotLight,
 )
+from ..shading import flat_samples
 
 #: ``Light.kind`` values; mirror the LIGHT_* constants in ``wgsl/lighting.wgsl``.
 LIGHT_KIND = {"ambient": 0, "directional": 1, "point": 2, "spot": 3}
@@ -186,6 +187,15 @@ def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
     return out
 
 
+def clip_from_gpu(scene: Scene, origin=None) -> np.ndarray:
+    """``clip_from_world @ translate(origin)`` in float64 [4, 4]: the camera matrix
+    for positions uploaded relative to ``origin`` (both GPU backends)."""
+    W, H = scene.output.width, scene.output.height
+    world_from_gpu = np.eye(4)
+    world_from_gpu[:3, 3] = _origin(origin)
+    return camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
+
+
 def pack_frame(scene: Scene, origin=None, n_lights: int | None = None) -> np.ndarray:
     """``FRAME_DTYPE [1]``: the camera matrix ``clip_from_gpu = clip_from_world @
     translate(origin)`` (float64 product, then cast; the field keeps the name
@@ -195,11 +205,9 @@ def pack_frame(scene: Scene, origin=None, n_lights: int | None = None) -> np.nda
     and the inverse matrix ``gpu_from_clip`` (inverted in float64)."""
     W, H = scene.output.width, scene.output.height
     out = np.zeros(1, FRAME_DTYPE)
-    world_from_gpu = np.eye(4)
-    world_from_gpu[:3, 3] = _origin(origin)
-    clip_from_gpu = camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
-    out["clip_from_world"][0] = clip_from_gpu.T  # row c of the transpose = column c
-    out["gpu_from_clip"][0] = np.linalg.inv(clip_from_gpu).T
+    m = clip_from_gpu(scene, origin)
+    out["clip_from_world"][0] = m.T  # row c of the transpose = column c
+    out["gpu_from_clip"][0] = np.linalg.inv(m).T
     out["eye"] = np.asarray(scene.camera.eye) - _origin(origin)
     out["orthographic"] = int(scene.camera.projection == "orthographic")
     out["view_dir"] = camera.view_direction(scene.camera)
@@ -235,12 +243,7 @@ def pack_flat_vertices(
     out = np.zeros(3 * len(fv), FLAT_VERTEX_DTYPE)
     if len(fv) == 0:
         return out
-    if flat_sample == "centroid":
-        P = draw.positions[fv].mean(axis=1)
-        C = draw.colors[fv].mean(axis=1)
-    else:
-        P = draw.positions[fv[:, 0]]
-        C = draw.colors[fv[:, 0]]
+    P, C = flat_samples(draw.positions, draw.colors, fv, flat_sample)
     o = _origin(origin)
     out["position"] = draw.positions[fv.ravel()] - o
     out["sample_point"] = np.repeat(P - o, 3, axis=0)
@@ -258,6 +261,7 @@ __all__ = [
     "MATERIAL_DTYPE",
     "MODEL",
     "VERTEX_DTYPE",
+    "clip_from_gpu",
     "pack_flat_vertices",
     "pack_frame",
     "pack_indices",

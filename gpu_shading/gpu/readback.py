@@ -63,6 +63,11 @@ def map_read(staging: wgpu.GPUBuffer, size: int | None = None) -> memoryview:
         staging.unmap()
 
 
+def map_array(staging: wgpu.GPUBuffer, size: int, dtype) -> np.ndarray:
+    """:func:`map_read` as a flat numpy array of ``dtype``."""
+    return np.frombuffer(map_read(staging, size), dtype=dtype)
+
+
 def unpad_rows(
     data, width: int, height: int, dtype: np.dtype, channels: int
 ) -> np.ndarray:

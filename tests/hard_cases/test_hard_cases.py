@@ -14,7 +14,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gpu_shading import MeshError, SceneError, color, reference, render, scene_from_dict
+from gpu_shading import MeshError, SceneError, color, render, scene_from_dict
+from gpu_shading.backends import reference
+from gpu_shading.frame import ScreenTriangles
+from gpu_shading.mesh import prepare
 from gpu_shading.scene import Output, Scene
 
 from .cases import CASES, QUAD, QUAD_IDX, make, obj, pixel_camera, tri_mesh
@@ -181,15 +184,15 @@ def test_mesh_larger_than_the_binding_limit(gpu, backend):
     draw = prepare(scene)
     assert 64 * draw.n_faces > 8 * limit
     if backend == "compute":
-        from gpu_shading.backends.compute import ComputeRenderer
+        from gpu_shading.verify import ComputeProbe
 
-        r = ComputeRenderer(scene, draw, gpu=small_gpu)
+        r = ComputeProbe(scene, draw, gpu=small_gpu)
         assert len(r.stage.chunks) >= 8
         out = r.render()
     else:
-        from gpu_shading.backends.pipeline import PipelineRenderer
+        from gpu_shading import Renderer
 
-        out = render(scene, backend=backend, renderer=PipelineRenderer(gpu=small_gpu))
+        out = Renderer(backend, gpu=small_gpu).render(scene, outputs=("gbuffer",))
     assert_finite(out)
     oracle = reference.render(scene, draw)
     cov, ref_cov = out.gbuffer.coverage, oracle.gbuffer.coverage
@@ -266,12 +269,12 @@ def test_random_triangulated_regions_are_covered_exactly_once(seed, n):
     scene = make(
         [obj(tri_mesh(pos, faces))], camera=pixel_camera(48, 48), width=48, height=48
     )
-    draw = reference.prepare(scene)
+    draw = prepare(scene)
     tris = reference.setup(draw, scene)
     count = np.zeros((48, 48), int)
     for t in range(len(tris.X)):
         sl = slice(t, t + 1)
-        one = reference.ScreenTriangles(
+        one = ScreenTriangles(
             tris.X[sl], tris.Y[sl], tris.z[sl], tris.w[sl], tris.face[sl], tris.bary[sl]
         )
         count += reference.rasterize(one, 48, 48)[0] >= 0

@@ -1,98 +1,17 @@
-"""The oracle: a float64 numpy rasterizer and shader.
-
-Raster rules (shared with the compute backend, which implements them independently):
-
-1. ``clip = clip_from_world @ (P, 1)`` in float64.
-2. Triangles entirely outside one frustum plane are dropped. Triangles crossing the near
-   plane (``z >= 0``), the far plane (``z <= w``) or the guard band (``|x| <= G_x w``,
-   ``|y| <= G_y w``, :data:`GUARD_PX` pixels beyond the viewport) are clipped in clip
-   space (Sutherland-Hodgman), so no division by ``w <= 0`` ever happens, and the
-   polygon is fanned into triangles from its first vertex. Each new vertex carries its
-   barycentric coordinates in the original triangle.
-3. Viewport: ``x_win = (x/w + 1) W / 2``, ``y_win = (1 - y/w) H / 2`` (row 0 on top);
-   pixel ``(i, j)`` has its centre at ``(i + 0.5, j + 0.5)``.
-4. Snapping: ``X = floor(x_win * 256 + 0.5)`` -- an 8-bit sub-pixel grid
-   (:data:`SUBPIXEL_BITS`), int64.
-5. Edge functions ``E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a)``,
-   exact in int64 (|coordinates| < 2^23, products < 2^48). Front faces are
-   counter-clockwise in NDC, i.e. have a negative signed area in window coordinates;
-   triangles are reordered to positive area before the inside test. Zero-area
-   triangles produce nothing.
-6. Top-left rule: a pixel centre with ``E = 0`` belongs to the triangle only if that
-   edge is a top edge (``dy == 0 and dx > 0``) or a left edge (``dy < 0``).
-7. Depth ``z_ndc`` is interpolated linearly in screen space as
-   ``z0 + b1 (z1 - z0) + b2 (z2 - z0)`` (exact for constant depth); the smaller depth
-   wins, ties go to the lower triangle index.
-
-Shading (lecture 6.4): flat (face normal at the centroid or first vertex), Gouraud
-(lighting at the vertices, colours interpolated) or Phong (position and normal
-interpolated, normal renormalised, lighting per pixel), with perspective-correct or
-screen-space (the lecture's scanline) interpolation.
-"""
+"""The oracle's raster stage (rules 1-7 of :mod:`gpu_shading.backends.reference`):
+clip, snap, orient, rasterize exactly in int64, and the G-buffer."""
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from . import camera, color, lighting
-from .mesh import DrawData, prepare
-from .scene import Scene
+from ... import camera
+from ...frame import GUARD_PX, SUBPIXEL, GBuffer, ScreenTriangles
+from ...mesh import DrawData
+from ...scene import Scene
 
-SUBPIXEL_BITS = 8
-SUBPIXEL = 1 << SUBPIXEL_BITS
-#: The guard band extends this many pixels beyond each side of the viewport.
-GUARD_PX = 8192
 #: Pixels expanded per raster batch (bounds peak memory).
 BATCH_PIXELS = 1 << 21
-
-
-@dataclass(frozen=True)
-class GBuffer:
-    """Per-pixel raster output.
-
-    coverage: bool [H, W]; depth: float64 [H, W] (z_ndc, inf where empty);
-    triangle_id: int64 [H, W] (global face index, -1 where empty);
-    bary: float64 [H, W, 3] (barycentrics in the original triangle, as interpolated:
-    perspective-correct or screen-space per the scene).
-    """
-
-    coverage: np.ndarray
-    depth: np.ndarray
-    triangle_id: np.ndarray
-    bary: np.ndarray
-
-
-@dataclass(frozen=True)
-class RenderResult:
-    """linear: float [H, W, 3] linear RGB in [0, 1]; image: uint8 [H, W, 3] after the
-    gamma LUT; gbuffer: a GBuffer or None; timings: seconds per stage."""
-
-    linear: np.ndarray
-    image: np.ndarray
-    gbuffer: GBuffer | None
-    backend: str
-    timings: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class ScreenTriangles:
-    """Triangles after clipping, snapping and orientation, ready for the raster stage.
-
-    X, Y: int64 [T, 3] snapped window coordinates (1/256 px); z: float64 [T, 3] z_ndc;
-    w: float64 [T, 3] clip w; face: int64 [T] original triangle index;
-    bary: float64 [T, 3, 3] barycentrics of each vertex in the original triangle.
-    Every triangle has positive signed area (degenerate ones are removed).
-    """
-
-    X: np.ndarray
-    Y: np.ndarray
-    z: np.ndarray
-    w: np.ndarray
-    face: np.ndarray
-    bary: np.ndarray
 
 
 # --------------------------------------------------------------------------- geometry
@@ -360,94 +279,3 @@ def gbuffer(
     bary = np.zeros((H, W, 3))
     bary[cov] = B
     return GBuffer(coverage=cov, depth=depth, triangle_id=tri_id, bary=bary)
-
-
-# --------------------------------------------------------------------------- shading
-
-
-def view_vectors(scene: Scene, P: np.ndarray) -> np.ndarray:
-    """Unit vectors towards the viewer at points P [..., 3]."""
-    if scene.camera.projection == "orthographic":
-        return np.broadcast_to(camera.view_direction(scene.camera), P.shape)
-    return lighting.safe_normalize(np.asarray(scene.camera.eye) - P)
-
-
-def shade_gbuffer(draw: DrawData, scene: Scene, gb: GBuffer) -> np.ndarray:
-    """Linear RGB float64 [H, W, 3] for a G-buffer, shaded as the scene says."""
-    H, W = gb.coverage.shape
-    out = np.empty((H, W, 3))
-    out[:] = np.clip(scene.output.background, 0.0, 1.0)
-    if not gb.coverage.any():
-        return out
-    mats = lighting.MaterialArrays.table(draw.materials)
-    use_vc = np.array([m.vertex_colors for m in draw.materials] or [False])
-    face = gb.triangle_id[gb.coverage]
-    B = gb.bary[gb.coverage]
-    vidx = draw.faces[face]  # [p, 3]
-    mode = scene.shading.mode
-
-    def interp(a):
-        return np.einsum("pk,pkj->pj", B, a[vidx])
-
-    if mode == "flat":
-        # One colour per face: lighting at the sample point with the face normal.
-        faces_used, inv = np.unique(face, return_inverse=True)
-        fv = draw.faces[faces_used]
-        if scene.shading.flat_sample == "centroid":
-            P = draw.positions[fv].mean(axis=1)
-            C = draw.colors[fv].mean(axis=1)
-        else:
-            P = draw.positions[fv[:, 0]]
-            C = draw.colors[fv[:, 0]]
-        m = draw.face_material[faces_used]
-        col = lighting.shade(
-            P,
-            draw.face_normals[faces_used],
-            view_vectors(scene, P),
-            mats.take(m),
-            scene.lights,
-            C,
-            use_vc[m],
-        )
-        out[gb.coverage] = col[inv.ravel()]
-    elif mode == "gouraud":
-        # Lighting at the vertices, colours interpolated.
-        vm = draw.vertex_material
-        vcol = lighting.shade(
-            draw.positions,
-            draw.normals,
-            view_vectors(scene, draw.positions),
-            mats.take(vm),
-            scene.lights,
-            draw.colors,
-            use_vc[vm],
-        )
-        out[gb.coverage] = interp(vcol)
-    else:
-        # Phong: position, normal (renormalised), colour interpolated; light per pixel.
-        P = interp(draw.positions)
-        N = lighting.safe_normalize(interp(draw.normals))
-        C = interp(draw.colors)
-        m = draw.face_material[face]
-        out[gb.coverage] = lighting.shade(
-            P, N, view_vectors(scene, P), mats.take(m), scene.lights, C, use_vc[m]
-        )
-    return out
-
-
-def render(scene: Scene, draw: DrawData | None = None) -> RenderResult:
-    """Render a scene with the float64 oracle."""
-    timings = {}
-    t0 = time.perf_counter()
-    if draw is None:
-        draw = prepare(scene)
-    t1 = time.perf_counter()
-    gb = gbuffer(draw, scene)
-    t2 = time.perf_counter()
-    linear = shade_gbuffer(draw, scene, gb)
-    image = color.apply_lut(linear, color.gamma_lut(scene.output.gamma))
-    t3 = time.perf_counter()
-    timings.update(prepare=t1 - t0, raster=t2 - t1, shade=t3 - t2)
-    return RenderResult(
-        linear=linear, image=image, gbuffer=gb, backend="reference", timings=timings
-    )

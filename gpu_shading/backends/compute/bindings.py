@@ -1,0 +1,147 @@
+"""The compute backend's bindings and buffer layouts, named once.
+
+Each table maps a binding name to its number and kind (``uniform``, ``read``,
+``rw``) as the WGSL declares it: :class:`Raster` for compute_raster.wgsl (group 0),
+:class:`Shade` for compute_shade.wgsl. The structured dtypes follow the WGSL structs
+(tests/test_packing.py checks their sizes against the shaders).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+
+class Raster(IntEnum):
+    """Group 0 of compute_raster.wgsl."""
+
+    PARAMS = 0
+    POSITIONS = 2
+    FACES = 3
+    CLIP_POS = 4
+    TRIS = 5
+    CLIP_BARY = 6
+    SLOT0 = 7
+    CLS = 8
+    LARGE = 9
+    ITEMS = 10
+    COUNTERS = 11
+    CLIP_LIST = 12
+    VIS = 13
+    HITS = 14
+
+
+RASTER_KINDS = {b: "rw" for b in Raster} | {
+    Raster.PARAMS: "uniform",
+    Raster.POSITIONS: "read",
+    Raster.FACES: "read",
+}
+#: Group 1 of the ``args_*`` passes: the indirect dispatch arguments.
+ARGS_KINDS = {0: "rw"}
+
+
+class Shade(IntEnum):
+    """Group 0 of compute_shade.wgsl."""
+
+    FRAME = 0
+    PARAMS = 1
+    VIS = 2
+    TRIS = 3
+    CLIP_BARY = 4
+    SLOT0 = 5
+    FACES = 6
+    POSITIONS = 7
+    NORMALS = 8
+    COLORS = 9
+    VERTEX_MATERIAL = 10
+    FACE_NORMALS = 11
+    FACE_MATERIAL = 12
+    MATERIALS = 13
+    LIGHTS = 14
+    VERTEX_COLOR = 15
+    LUT = 16
+    IMAGE = 17
+    LINEAR = 18
+    BARY = 19
+
+
+SHADE_KINDS = {b: "read" for b in Shade} | {
+    Shade.FRAME: "uniform",
+    Shade.PARAMS: "uniform",
+    Shade.VERTEX_COLOR: "rw",
+    Shade.IMAGE: "rw",
+    Shade.LINEAR: "rw",
+    Shade.BARY: "rw",
+}
+
+#: Counter words (mirror C_* in compute_common.wgsl; word 0 is unused).
+C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
+N_COUNTERS = 8
+#: Byte offsets of the indirect dispatch arguments in the ``args`` buffer.
+ARGS_SMALL_ID, ARGS_BINS, ARGS_TILES, ARGS_CLIP = 0, 16, 32, 48
+
+#: ``struct Params`` (compute_raster.wgsl) = clip_from_gpu + ``struct Raster``
+#: (compute_common.wgsl); 128 bytes.
+RASTER_PARAMS_DTYPE = np.dtype(
+    {
+        "names": [
+            "clip_from_gpu",
+            "width",
+            "height",
+            "n_faces",
+            "n_vertices",
+            "clip_capacity",
+            "item_capacity",
+            "large_capacity",
+            "cull_backfaces",
+            "guard",
+            "small_max",
+            "small_side",
+            "n_slots",
+            "raster_only",
+            "face_base",
+        ],
+        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 5,
+        "offsets": [0, 64, 68, 72, 76, 80, 84, 88, 92, 96, 104, 108, 112, 116, 120],
+        "itemsize": 128,
+    }
+)
+
+#: ``struct ScreenTri`` (compute_common.wgsl), 64 bytes.
+SCREEN_TRI_DTYPE = np.dtype(
+    {
+        "names": ["X", "flags", "Y", "key", "z", "inv_area", "w"],
+        "formats": ["3<i4", "<u4", "3<i4", "<u4", "3<f4", "<f4", "3<f4"],
+        "offsets": [0, 12, 16, 28, 32, 44, 48],
+        "itemsize": 64,
+    }
+)
+
+#: ``struct ClipBary`` (compute_common.wgsl), 48 bytes.
+CLIP_BARY_DTYPE = np.dtype({"names": ["b"], "formats": ["(3,4)<f4"], "itemsize": 48})
+
+#: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
+SHADE_PARAMS_DTYPE = np.dtype(
+    {
+        "names": [
+            "width",
+            "height",
+            "n_faces",
+            "n_vertices",
+            "background",
+            "face_base",
+        ],
+        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4", "<u4"],
+        "offsets": [0, 4, 8, 12, 16, 28],
+        "itemsize": 32,
+    }
+)
+
+#: Bytes per vertex of the largest per-vertex buffers (positions, clip-space positions,
+#: normals, colours, Gouraud colours: vec4<f32>).
+VERTEX_BYTES = 16
+#: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
+SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize
+#: Bytes per (triangle, tile) work item.
+ITEM_BYTES = 8

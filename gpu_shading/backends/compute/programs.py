@@ -1,0 +1,223 @@
+"""The compute backend's compiled work: shader modules and pipelines, cached per
+device and specialisation in :func:`~gpu_shading.gpu.cache.device_cache` (which records
+compile times), and the adapter checks that choose the visibility scheme and the
+wide-integer arithmetic."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...errors import DeviceError, SceneError
+from ...features import FeatureKey
+from ...gpu.cache import device_cache
+from ...gpu.device import Gpu
+from ...gpu.resources import compute_layout
+from ...gpu.shaders import compose
+from ...scene import Scene
+from .bindings import ARGS_KINDS, RASTER_KINDS, SHADE_KINDS
+
+#: Visibility-buffer schemes: ``auto`` picks ``atomic64`` where the adapter offers
+#: ``shader-int64-atomic-min-max``, else ``two-pass``.
+VIS_MODES = ("auto", "atomic64", "two-pass")
+#: Exact wide integers for the edge functions: ``auto`` picks ``i64`` where the
+#: adapter has ``shader-int64``, else ``i32`` (pairs of i32; identical results).
+WIDE_MODES = ("auto", "i64", "i32")
+
+_MODULE_RASTER = ("compute_common.wgsl", "{wide}", "{vis}", "compute_raster.wgsl")
+_VIS_FILE = {"atomic64": "compute_vis64.wgsl", "two-pass": "compute_vis32.wgsl"}
+_WIDE_FILE = {"i64": "compute_wide64.wgsl", "i32": "compute_wide32.wgsl"}
+_MODULE_SHADE = (
+    "lighting.wgsl",
+    "lighting_loop.wgsl",
+    "camera.wgsl",
+    "color.wgsl",
+    "compute_common.wgsl",
+    "compute_shade.wgsl",
+)
+
+
+def check_size(gpu: Gpu, scene: Scene) -> None:
+    """Raise SceneError naming ``output.size`` when the device cannot hold it (like
+    the pipeline backend: its max-texture-dimension-2d, and here the visibility
+    buffer's storage binding)."""
+    W, H = scene.output.width, scene.output.height
+    limit = int(gpu.limits.get("max-texture-dimension-2d", 8192))
+    if W > limit or H > limit:
+        raise SceneError(
+            f"{scene.source}: output.size = [{W}, {H}]: exceeds this device's "
+            f"max-texture-dimension-2d ({limit})"
+        )
+    binding = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+    if 8 * W * H > binding:
+        raise SceneError(
+            f"{scene.source}: output.size = [{W}, {H}]: the visibility buffer needs "
+            f"{8 * W * H} bytes, more than this device's "
+            f"max-storage-buffer-binding-size ({binding})"
+        )
+
+
+def check_device(
+    gpu: Gpu, vis: str, width: int = 1, height: int = 1, wide: str = "auto"
+) -> tuple[str, str]:
+    """Resolve the visibility scheme and the wide-integer kind (``"i64"`` or
+    ``"i32"``) for this adapter and output size; refuse clearly what it cannot do."""
+    if vis not in VIS_MODES:
+        raise ValueError(f"vis = {vis!r}: must be one of {', '.join(VIS_MODES)}")
+    if wide not in WIDE_MODES:
+        raise ValueError(f"wide = {wide!r}: must be one of {', '.join(WIDE_MODES)}")
+    name = gpu.info.get("device", "?")
+    has_i64 = gpu.has("shader-int64")
+    if wide == "auto":
+        wide = "i64" if has_i64 else "i32"
+    if wide == "i64" and not has_i64:
+        raise DeviceError(
+            f"wide = 'i64' needs the adapter feature 'shader-int64'; adapter {name!r} "
+            "lacks it (use wide='i32' or 'auto': exact edge functions in i32 pairs)"
+        )
+    has64 = gpu.has("shader-int64-atomic-min-max") and wide == "i64"
+    if vis == "auto":
+        vis = "atomic64" if has64 else "two-pass"
+    if vis == "atomic64" and not has64:
+        raise DeviceError(
+            f"vis = 'atomic64' needs 'shader-int64' and 'shader-int64-atomic-min-max' "
+            f"(and wide='i64'); adapter {name!r} lacks them (use vis='two-pass' or "
+            "'auto')"
+        )
+    limit = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
+    if width * height * 8 > limit:
+        raise DeviceError(
+            f"output {width}x{height} needs a {width * height * 8} byte visibility "
+            f"buffer; the device allows storage bindings up to {limit} bytes"
+        )
+    return vis, wide
+
+
+@dataclass(frozen=True)
+class Programs:
+    """Compiled pipelines and the bind group layouts they were made with."""
+
+    layouts: tuple
+    pipelines: dict
+    module: object = None
+    #: Pipeline layouts by name (raster: ``"g0"`` group 0, ``"g01"`` groups 0 and 1).
+    pipeline_layouts: dict | None = None
+    key: tuple = ()
+
+
+def pipeline(device, layout, module, entry: str, constants=None, *, key=None,
+              label: str | None = None):  # fmt: skip
+    """A compute pipeline, its creation timed into the device's PipelineCache."""
+    stage = {"module": module, "entry_point": entry}
+    if constants:
+        stage["constants"] = constants
+    return device_cache(device).timed(
+        "compute",
+        "pipeline",
+        label or entry,
+        key,
+        lambda: device.create_compute_pipeline(
+            label=label or entry, layout=layout, compute=stage
+        ),
+        constants,
+    )
+
+
+def _module(device, label: str, code: str, key):
+    return device_cache(device).timed(
+        "compute",
+        "module",
+        label,
+        key,
+        lambda: device.create_shader_module(label=label, code=code),
+    )
+
+
+def raster_key(vis: str, wide: str, count_hits: bool, tile_rows: int) -> tuple:
+    return ("raster", vis, wide, count_hits, tile_rows)
+
+
+def raster_programs(
+    device, vis: str, wide: str, count_hits: bool, tile_rows: int
+) -> Programs:
+    """The geometry and raster pipelines for one configuration (cached per device)."""
+    key = raster_key(vis, wide, count_hits, tile_rows)
+    return device_cache(device).get(
+        key,
+        lambda: _make_raster_programs(device, key, vis, wide, count_hits, tile_rows),
+    )
+
+
+def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> Programs:
+    code = compose(
+        *(f.format(vis=_VIS_FILE[vis], wide=_WIDE_FILE[wide]) for f in _MODULE_RASTER)
+    )
+    module = _module(device, "compute_raster", code, key)
+    bgl0 = compute_layout(device, RASTER_KINDS)
+    bgl1 = compute_layout(device, ARGS_KINDS)
+    pl0 = device.create_pipeline_layout(bind_group_layouts=[bgl0])
+    pl01 = device.create_pipeline_layout(bind_group_layouts=[bgl0, bgl1])
+    hits = {"COUNT_HITS": 1} if count_hits else {}
+    rows = {"TILE_ROWS": tile_rows}
+
+    def pipe(layout, entry, constants=None, label=None):
+        return pipeline(device, layout, module, entry, constants, key=key, label=label)
+
+    p = {"transform": pipe(pl0, "transform")}
+    for name in ("args_clip", "args_bins", "args_tiles"):
+        p[name] = pipe(pl01, name)
+    # These rasterize (small triangles inline, or tiles): depth / one-pass key.
+    for name in ("setup", "clip", "bin_large"):
+        p[name] = pipe(pl0, name, {"VIS_PASS": 0, **hits})
+    p["raster_tiles"] = pipe(pl0, "raster_tiles", {"VIS_PASS": 0, **hits, **rows})
+    if vis == "two-pass":
+        p["raster_small_id"] = pipe(
+            pl0, "raster_small", {"VIS_PASS": 1}, "raster_small_id"
+        )
+        p["raster_tiles_id"] = pipe(
+            pl0, "raster_tiles", {"VIS_PASS": 1, **rows}, "raster_tiles_id"
+        )
+    return Programs((bgl0, bgl1), p, module, {"g0": pl0, "g01": pl01}, key)
+
+
+def shade_constants(key: FeatureKey, extras: bool) -> dict[str, int]:
+    """Every override constant of the shading module for ``key``: the lighting ones
+    (:meth:`FeatureKey.constants`) and compute_shade.wgsl's own."""
+    return {
+        **key.constants(),
+        "MODE": key.shading.index,
+        "PERSPECTIVE": int(key.interpolation == "perspective"),
+        "FLAT_CENTROID": int(key.flat_sample != "first_vertex"),
+        "GAMMA_LUT": int(key.needs_gamma_pass),
+        "EXTRAS": int(extras),
+    }
+
+
+def shade_key(wide: str, key: FeatureKey) -> tuple:
+    return ("shade", wide, key)
+
+
+def shade_programs(device, wide: str, key: FeatureKey) -> Programs:
+    """Shading pipelines for one feature key (cached per device)."""
+    ckey = shade_key(wide, key)
+    return device_cache(device).get(
+        ckey, lambda: _make_shade_programs(device, wide, key, ckey)
+    )
+
+
+def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> Programs:
+    code = compose(*_MODULE_SHADE, _WIDE_FILE[wide])
+    module = _module(device, "compute_shade", code, ckey)
+    bgl = compute_layout(device, SHADE_KINDS)
+    layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
+
+    def pipe(entry, extras, label):
+        c = shade_constants(key, extras)
+        return pipeline(device, layout, module, entry, c, key=ckey, label=label)
+
+    p = {
+        "shade": pipe("shade", False, "shade"),
+        "shade_extras": pipe("shade", True, "shade_extras"),
+    }
+    if key.needs_vertex_lighting:
+        p["light_vertices"] = pipe("light_vertices", False, "light_vertices")
+    return Programs((bgl,), p)

@@ -1,0 +1,471 @@
+"""The compute backend's geometry and raster passes and their buffers.
+
+Passes per chunk of the mesh (WGSL in ``wgsl/compute_raster.wgsl``)::
+
+    transform      clip-space vertices (float32)
+    setup          per face: cull faces outside one plane; snap, orient and classify
+                   the faces inside every plane, and rasterize the small ones at once
+                   (one invocation, a loop over the pixel box); list the others
+    clip           per listed face: Sutherland-Hodgman against near/far/guard band,
+                   fan from vertex 0, then as setup
+    bin_large      one workgroup per large triangle: the 16 x 16 tiles it touches
+    raster_tiles   one workgroup per (triangle, tile), TILE_ROWS pixels per invocation
+
+(plus one-invocation passes writing indirect dispatch sizes). The raster rules are
+the oracle's (:mod:`gpu_shading.backends.reference`); visibility is a 64-bit
+``atomicMax`` on ``~depth << 32 | ~key`` (``key = face << 3 | fan index``) where the
+adapter has ``shader-int64-atomic-min-max``, else a 32-bit two-pass scheme (nearest
+depth, then the lowest key at that depth): either way ties go to the lowest triangle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import DeviceError
+from ...frame import GUARD_PX
+from ...gpu.device import Gpu
+from ...gpu.readback import map_array
+from ...gpu.resources import MAP_READ, STORAGE, Resources, U
+from .bindings import (
+    ARGS_BINS,
+    ARGS_CLIP,
+    ARGS_SMALL_ID,
+    ARGS_TILES,
+    C_CLIP,
+    C_ITEMS,
+    CLIP_BARY_DTYPE,
+    ITEM_BYTES,
+    N_COUNTERS,
+    RASTER_PARAMS_DTYPE,
+    SLOT_BYTES,
+    VERTEX_BYTES,
+    Raster,
+)
+from .chunks import Chunk, binding_limit, plan_chunks
+from .programs import check_device, raster_programs
+
+#: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
+#: SMALL_SIDE, is rasterized by one invocation (a loop over its box); larger ones go
+#: through 16 x 16 tiles, so no invocation loops over more than 2048 pixels (llvmpipe
+#: ends an invocation after 65,535 loop iterations). Measurements: docs/decisions.md.
+SMALL_MAX = 2048
+SMALL_SIDE = 64
+TILE = 16
+#: Pixels per invocation (a column of the tile) in raster_tiles on a CPU adapter
+#: (llvmpipe repeats a workgroup's per-item set-up per SIMD group of 8 invocations);
+#: hardware adapters use one pixel per invocation.
+TILE_ROWS_SOFTWARE = 16
+FAN_BITS = 3
+WG = 64
+DISPATCH_X = 32768
+
+
+def dispatch_2d(n: int) -> tuple[int, int, int]:
+    """Workgroup counts (x, y, 1) for n workgroups; shaders index ``x + y * nx``."""
+    if n <= 0:
+        return (0, 1, 1)
+    return (min(n, DISPATCH_X), -(-n // DISPATCH_X), 1)
+
+
+def ceil_pow2(n: int) -> int:
+    return 1 << max(0, int(n - 1).bit_length())
+
+
+class RasterStage:
+    """The geometry passes (transform, setup, binning, raster) and their buffers for
+    one output size. Buffers grow when a frame overflows them (then the frame is
+    rendered again) and are otherwise reused frame after frame.
+
+    A mesh whose per-face or per-vertex buffers would exceed the device's
+    ``max-storage-buffer-binding-size`` is split into chunks (:func:`plan_chunks`):
+    each chunk has its own faces, vertices (re-indexed), screen triangles, lists,
+    counters and indirect arguments, and every chunk rasterizes into the one
+    visibility buffer with global keys, so ties still go to the lowest face. With the
+    two-pass visibility scheme every chunk's depth pass runs before any id pass. A
+    chunk whose clipped fans or tile items outgrow the limit is halved (and the frame
+    rendered again)."""
+
+    def __init__(
+        self,
+        gpu: Gpu,
+        res: Resources,
+        width: int,
+        height: int,
+        vis: str,
+        count_hits: bool,
+        timestamps: bool,
+        tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
+        wide: str = "auto",
+    ):
+        self.gpu, self.res, self.device = gpu, res, gpu.device
+        self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
+        if not (0 <= self.small[0] <= 16384 and 0 <= self.small[1] <= 16384):
+            raise ValueError(
+                f"small = {small!r}: (max pixels, max side) must be in [0, 16384] "
+                "(llvmpipe ends an invocation after 65,535 loop iterations)"
+            )
+        self.width, self.height = width, height
+        self.vis, self.wide = check_device(gpu, vis, width, height, wide)
+        self.count_hits = count_hits
+        self.timestamps = timestamps and gpu.has("timestamp-query")
+        if tile_rows is None:
+            tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
+        if tile_rows not in (1, 2, 4, 8, 16):
+            raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
+        self.tile_rows = tile_rows
+        prog = raster_programs(self.device, self.vis, self.wide, count_hits, tile_rows)
+        self.programs = prog
+        self.bgl0, self.bgl1 = prog.layouts
+        self.pipelines = prog.pipelines
+        self.limit = binding_limit(gpu)
+        self.slot_limit = self.limit // SLOT_BYTES
+        self.item_limit = self.limit // ITEM_BYTES
+        npx = width * height
+        self.vis_buf = res.buffer(8 * npx, STORAGE, "vis")
+        self.hits = res.buffer(4 * npx if count_hits else 4, STORAGE, "hits")
+        self.vis_staging = None
+        self.hits_staging = None
+        self.counters_staging = None
+        self.chunks: list[Chunk] = []
+        self.generation = 0  # bumped whenever buffers or chunks change
+        self._params_generation = -1
+        self._params_for = None  # (clip_from_gpu bytes, cull) last written
+        self.n_vertices = self.n_faces = 0
+        self._mesh = None  # (positions float32 [N, 4], faces uint32 [M, 3]) on the host
+        self.mesh_key = None  # what the renderer uploaded (its mesh and origin)
+        self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
+        self.n_queries = 0
+        self.pass_names: list[str] = []
+
+    @property
+    def clip_capacity(self) -> int:
+        """Clipped-fan slots, summed over the chunks."""
+        return sum(ch.clip_capacity for ch in self.chunks)
+
+    @property
+    def item_capacity(self) -> int:
+        """(Triangle, tile) work items, summed over the chunks."""
+        return sum(ch.item_capacity for ch in self.chunks)
+
+    # ------------------------------------------------------------------ buffers
+
+    def set_mesh(self, positions: np.ndarray, faces: np.ndarray) -> None:
+        """Upload the world-space mesh: positions float [N, 3], faces int [M, 3]."""
+        n, m = len(positions), len(faces)
+        if m >= 1 << (32 - FAN_BITS):
+            raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
+        p4 = np.zeros((max(n, 1), 4), np.float32)
+        p4[:n, :3] = positions
+        p4[:n, 3] = 1.0
+        f = np.ascontiguousarray(faces, np.uint32).reshape(m, 3)
+        self._mesh = (p4, f)
+        self.n_vertices, self.n_faces = n, m
+        ranges, own_vertices = plan_chunks(m, n, self.limit)
+        self._set_chunks([self._mesh_chunk(a, b, own_vertices) for a, b in ranges])
+
+    def _mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
+        """A chunk of faces [start, stop) with its buffers; ``own_vertices``: with
+        only the vertices they use (re-indexed), else all of them."""
+        p4, f = self._mesh
+        faces = f[start:stop]
+        if own_vertices:
+            used = np.zeros(len(p4), bool)
+            used[faces.ravel()] = True
+            ids = np.flatnonzero(used)
+            local = np.zeros(len(p4), np.uint32)
+            local[ids] = np.arange(len(ids), dtype=np.uint32)
+            faces, pos, n = local[faces], p4[ids], len(ids)
+        else:
+            ids, pos, n = None, p4, self.n_vertices
+        k, res = stop - start, self.res
+        ch = Chunk(start, k, ids, n)
+        ch.positions = res.buffer_with(pos, STORAGE, "positions")
+        ch.faces = res.buffer_with(faces.ravel(), STORAGE, "faces")
+        ch.clip_pos = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "clip_pos")
+        ch.slot0 = res.buffer(4 * max(k, 1), STORAGE, "slot0")
+        ch.clip_list = res.buffer(4 * max(k, 1), STORAGE, "clip_list")
+        self._chunk_common(ch)
+        self._ensure(ch, min(max(256, k // 16), self.slot_limit - k), None)
+        return ch
+
+    def _chunk_common(self, ch: Chunk) -> None:
+        res = self.res
+        ch.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, U.UNIFORM | U.COPY_DST)
+        ch.counters = res.buffer(4 * N_COUNTERS, STORAGE, "counters")
+        ch.args = res.buffer(4 * 16, U.STORAGE | U.INDIRECT, "args")
+        ch.bg1 = res.bind_group(self.bgl1, {0: ch.args})
+
+    def _set_chunks(self, chunks: list[Chunk]) -> None:
+        """Use these chunks from the next frame on (staging and queries sized)."""
+        res = self.res
+        if len(chunks) != len(self.chunks) or self.counters_staging is None:
+            self.counters_staging = res.buffer(4 * N_COUNTERS * len(chunks), MAP_READ)
+        self.chunks = chunks
+        self.generation += 1
+        if self.timestamps:
+            # At most 10 raster and 2 shading passes per chunk; 4096 queries per set.
+            need = min(4096, max(32, 2 * 12 * len(chunks)))
+            if need > self.n_queries:
+                self.n_queries = need
+                self.query_set = self.device.create_query_set(
+                    type="timestamp", count=need
+                )
+                self.query_buf = res.buffer(8 * need, U.QUERY_RESOLVE | U.COPY_SRC)
+                self.query_staging = res.buffer(8 * need, MAP_READ)
+
+    def _default_items(self) -> int:
+        tiles = -(-self.width // TILE) * -(-self.height // TILE)
+        return min(max(4096, 2 * tiles), self.item_limit)
+
+    def _ensure(self, ch: Chunk, clip_capacity: int, item_capacity: int | None) -> None:
+        """(Re)allocate a chunk's slot-sized and item buffers for these capacities
+        (``item_capacity`` None: the default) and its bind group."""
+        res = self.res
+        changed = False
+        if item_capacity is None:
+            item_capacity = ch.item_capacity or self._default_items()
+        slots = ch.n_faces + clip_capacity
+        if clip_capacity > ch.clip_capacity or slots > ch.slot_capacity:
+            ch.clip_capacity = clip_capacity
+            ch.slot_capacity = slots
+            ch.tris = res.buffer(SLOT_BYTES * slots, STORAGE, "tris")
+            ch.clip_bary = res.buffer(
+                CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), STORAGE, "clip_bary"
+            )
+            ch.cls = res.buffer(4 * slots, STORAGE, "cls")
+            ch.large = res.buffer(4 * slots, STORAGE, "large")
+            changed = True
+        if item_capacity > ch.item_capacity:
+            ch.item_capacity = item_capacity
+            ch.items = res.buffer(ITEM_BYTES * item_capacity, STORAGE, "items")
+            changed = True
+        if changed or ch.bg0 is None:
+            ch.bg0 = res.bind_group(
+                self.bgl0,
+                {
+                    Raster.PARAMS: ch.params,
+                    Raster.POSITIONS: ch.positions,
+                    Raster.FACES: ch.faces,
+                    Raster.CLIP_POS: ch.clip_pos,
+                    Raster.TRIS: ch.tris,
+                    Raster.CLIP_BARY: ch.clip_bary,
+                    Raster.SLOT0: ch.slot0,
+                    Raster.CLS: ch.cls,
+                    Raster.LARGE: ch.large,
+                    Raster.ITEMS: ch.items,
+                    Raster.COUNTERS: ch.counters,
+                    Raster.CLIP_LIST: ch.clip_list,
+                    Raster.VIS: self.vis_buf,
+                    Raster.HITS: self.hits,
+                },
+            )
+            self.generation += 1
+
+    def _split(self, ch: Chunk) -> list[Chunk]:
+        """Two chunks in place of one whose clipped fans or items outgrow the limit."""
+        if ch.n_faces <= 1:
+            raise DeviceError(
+                f"{self.unit} {ch.face_base}: its clipped triangles or 16 x 16 tiles "
+                f"need more than this device's max-storage-buffer-binding-size "
+                f"({self.limit} bytes)"
+            )
+        a, half, b = ch.face_base, ch.n_faces // 2, ch.face_base + ch.n_faces
+        return [self._half_chunk(a, a + half), self._half_chunk(a + half, b)]
+
+    # What a stage rasterizes: a mesh's faces. gpu_shading.verify overrides these
+    # four to rasterize given screen triangles instead (the raster stage alone).
+    unit = "face"
+    clips = True  # faces are clipped (given triangles are not)
+
+    def _half_chunk(self, start: int, stop: int) -> Chunk:
+        return self._mesh_chunk(start, stop, True)
+
+    def _chunk_params(self, h: np.ndarray, ch: Chunk) -> None:
+        h["clip_capacity"] = ch.clip_capacity
+        h["n_slots"] = 0
+        h["face_base"] = ch.face_base
+        h["raster_only"] = 0
+
+    def _encode_geometry(self, encoder, ch: Chunk) -> None:
+        """transform, setup and clip: the faces' screen triangles, small ones
+        rasterized at once."""
+        nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
+        self._run(encoder, ch, "transform", dispatch_2d(nv))
+        self._run(encoder, ch, "setup", dispatch_2d(nf))
+        self._run(encoder, ch, "args_clip", (1, 1, 1))
+        self._run(encoder, ch, "clip", indirect=ARGS_CLIP)
+
+    def write_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> None:
+        """Upload every chunk's parameters; ``clip_from_gpu`` float64 [4, 4] maps the
+        uploaded positions to clip space."""
+        h = self.params_host
+        h["clip_from_gpu"][0] = np.asarray(clip_from_gpu, np.float64).T
+        h["width"], h["height"] = self.width, self.height
+        h["cull_backfaces"] = int(cull_backfaces)
+        # reference._planes: G = 1 + 2 GUARD_PX / size (float64, then cast).
+        h["guard"] = (
+            1.0 + 2.0 * GUARD_PX / self.width,
+            1.0 + 2.0 * GUARD_PX / self.height,
+        )
+        h["small_max"], h["small_side"] = self.small
+        for ch in self.chunks:
+            h["n_faces"], h["n_vertices"] = ch.n_faces, ch.n_vertices
+            h["item_capacity"] = ch.item_capacity
+            h["large_capacity"] = ch.slot_capacity
+            self._chunk_params(h, ch)
+            self.device.queue.write_buffer(ch.params, 0, h.tobytes())
+
+    # ------------------------------------------------------------------ passes
+
+    def _pass(self, encoder, name: str):
+        desc = {"label": name}
+        if self.timestamps and len(self.pass_names) < self.n_queries // 2:
+            i = len(self.pass_names)
+            desc["timestamp_writes"] = {
+                "query_set": self.query_set,
+                "beginning_of_pass_write_index": 2 * i,
+                "end_of_pass_write_index": 2 * i + 1,
+            }
+            self.pass_names.append(name)
+        return encoder.begin_compute_pass(**desc)
+
+    def _run(self, encoder, ch: Chunk, name: str, n=None, indirect=None):
+        cp = self._pass(encoder, name)
+        cp.set_pipeline(self.pipelines[name])
+        cp.set_bind_group(0, ch.bg0)
+        if name.startswith("args_"):
+            cp.set_bind_group(1, ch.bg1)
+        if indirect is not None:
+            cp.dispatch_workgroups_indirect(ch.args, indirect)
+        else:
+            cp.dispatch_workgroups(*n)
+        cp.end()
+
+    def _dispatch_with(self, encoder, pipeline, groups, n: int, name: str) -> None:
+        """A pass of another module (shading), timed like the raster passes."""
+        cp = self._pass(encoder, name)
+        cp.set_pipeline(pipeline)
+        for i, g in enumerate(groups):
+            cp.set_bind_group(i, g)
+        cp.dispatch_workgroups(*dispatch_2d(n))
+        cp.end()
+
+    def encode(self, encoder) -> None:
+        """Record clear + geometry + raster passes of every chunk into ``encoder``."""
+        self.pass_names = []
+        encoder.clear_buffer(self.vis_buf)
+        if self.count_hits:
+            encoder.clear_buffer(self.hits)
+        one = (1, 1, 1)
+        for ch in self.chunks:
+            encoder.clear_buffer(ch.counters)
+            self._encode_geometry(encoder, ch)
+            self._run(encoder, ch, "args_bins", one)
+            self._run(encoder, ch, "bin_large", indirect=ARGS_BINS)
+            self._run(encoder, ch, "args_tiles", one)
+            self._run(encoder, ch, "raster_tiles", indirect=ARGS_TILES)
+        if self.vis == "two-pass":
+            # Every chunk's nearest depth is in before any chunk picks its keys.
+            for ch in self.chunks:
+                self._run(encoder, ch, "raster_small_id", indirect=ARGS_SMALL_ID)
+                self._run(encoder, ch, "raster_tiles_id", indirect=ARGS_TILES)
+
+    def encode_readback(self, encoder, vis: bool = False) -> None:
+        for i, ch in enumerate(self.chunks):
+            size = 4 * N_COUNTERS
+            encoder.copy_buffer_to_buffer(
+                ch.counters, 0, self.counters_staging, i * size, size
+            )
+        if vis:
+            if self.vis_staging is None:
+                npx = self.width * self.height
+                self.vis_staging = self.res.buffer(8 * npx, MAP_READ)
+                if self.count_hits:
+                    self.hits_staging = self.res.buffer(4 * npx, MAP_READ)
+            encoder.copy_buffer_to_buffer(
+                self.vis_buf, 0, self.vis_staging, 0, 8 * self.width * self.height
+            )
+            if self.count_hits:
+                encoder.copy_buffer_to_buffer(
+                    self.hits, 0, self.hits_staging, 0, 4 * self.width * self.height
+                )
+        if self.timestamps and self.pass_names:
+            n = 2 * len(self.pass_names)
+            encoder.resolve_query_set(self.query_set, 0, n, self.query_buf, 0)
+            encoder.copy_buffer_to_buffer(
+                self.query_buf, 0, self.query_staging, 0, 8 * n
+            )
+
+    def sync_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> bool:
+        """Write the parameters if they or the buffers changed since they were last
+        written (capacities are parameters); True if the buffers (and so the bind
+        groups) changed."""
+        want = (np.asarray(clip_from_gpu, np.float64).tobytes(), bool(cull_backfaces))
+        changed = self._params_generation != self.generation
+        if changed or self._params_for != want:
+            self.write_params(clip_from_gpu, cull_backfaces)
+            self._params_for = want
+        self._params_generation = self.generation
+        return changed
+
+    def read_counters(self) -> np.ndarray:
+        """The last frame's counters, uint32 [chunks, N_COUNTERS]."""
+        n = len(self.chunks)
+        c = map_array(self.counters_staging, 4 * N_COUNTERS * n, np.uint32)
+        return c.reshape(n, N_COUNTERS)
+
+    def overflowed(self) -> bool:
+        """Read the counters of the frame just submitted; grow what overflowed (or
+        halve a chunk that cannot grow within the binding limit)."""
+        chunks, changed = [], False
+        for ch, c in zip(self.chunks, self.read_counters(), strict=True):
+            clips, items = int(c[C_CLIP]), int(c[C_ITEMS])
+            grow_clip = self.clips and clips > ch.clip_capacity
+            grow_items = items > ch.item_capacity
+            if not (grow_clip or grow_items):
+                chunks.append(ch)
+                continue
+            changed = True
+            clip_cap, item_cap = ch.clip_capacity, ch.item_capacity
+            if grow_clip:
+                clip_cap = min(ceil_pow2(clips), self.slot_limit - ch.n_faces)
+            if grow_items:
+                item_cap = min(ceil_pow2(items), self.item_limit)
+            if clips > clip_cap and grow_clip or items > item_cap:
+                chunks.extend(self._split(ch))
+            else:
+                self._ensure(ch, clip_cap, item_cap)
+                chunks.append(ch)
+        if len(chunks) != len(self.chunks):
+            self._set_chunks(chunks)
+        return changed
+
+    def pass_times(self) -> dict[str, float]:
+        """Seconds per pass of the last frame (timestamp queries), summed by name."""
+        if not (self.timestamps and self.pass_names):
+            return {}
+        n = 2 * len(self.pass_names)
+        t = map_array(self.query_staging, 8 * n, np.uint64).astype(np.int64)
+        out: dict[str, float] = {}
+        for i, name in enumerate(self.pass_names):
+            out[name] = out.get(name, 0.0) + max(0, t[2 * i + 1] - t[2 * i]) * 1e-9
+        return out
+
+    def read_vis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(covered bool [H, W], key uint32 [H, W], depth float32 [H, W])."""
+        H, W = self.height, self.width
+        v = map_array(self.vis_staging, 8 * H * W, np.uint32).reshape(H, W, 2)
+        covered = (v[..., 0] != 0) | (v[..., 1] != 0)
+        key = ~v[..., 0]
+        order = ~v[..., 1]
+        bits = np.where(order & 0x80000000, order & 0x7FFFFFFF, ~order)
+        depth = bits.astype(np.uint32).view(np.float32)
+        return covered, key, depth
+
+    def read_hits(self) -> np.ndarray | None:
+        if not self.count_hits:
+            return None
+        H, W = self.height, self.width
+        return map_array(self.hits_staging, 4 * H * W, np.uint32).reshape(H, W).copy()

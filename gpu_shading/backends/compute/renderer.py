@@ -1,0 +1,405 @@
+"""The compute backend's renderer: the raster stage, then shading per pixel.
+
+After the raster stage (:mod:`.raster`) two passes remain::
+
+    light_vertices Gouraud only: the illumination model at every vertex
+    shade          per pixel from the visibility buffer: barycentrics recomputed from
+                   the snapped vertices, flat / Gouraud / Phong, quantize + gamma LUT
+                   into a packed RGBA8 buffer (read back without row padding)
+
+The shading passes are built from the scene's
+:class:`~gpu_shading.features.FeatureKey` (override constants), cached per device and
+key; inputs the key's shader never reads are not created (a 16-byte placeholder is
+bound). ``specialize=False`` takes the general path (every effect compiled in,
+uniforms decide), bit-identical in output. Each chunk of a split mesh shades the
+pixels its faces won (the first chunk also the background), so every pixel is written
+once, from the same data an unsplit render reads.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ... import color
+from ...errors import SceneError
+from ...features import key_for, shader_lights
+from ...frame import OUTPUTS, GBuffer, RenderResult
+from ...gpu import packing
+from ...gpu.cache import Compilation, device_cache
+from ...gpu.device import Gpu, get_gpu
+from ...gpu.readback import map_array
+from ...gpu.resources import MAP_READ, STORAGE, Resources, U
+from ...mesh import DrawData
+from ...scene import Scene
+from ..prepared import PreparedMeshes
+from .bindings import SHADE_PARAMS_DTYPE, VERTEX_BYTES, Shade
+from .chunks import Chunk, binding_limit
+from .programs import check_device, check_size, raster_key, shade_key, shade_programs
+from .raster import FAN_BITS, WG, RasterStage
+
+
+def _vec4(a: np.ndarray, n: int) -> np.ndarray:
+    out = np.zeros((max(n, 1), 4), np.float32)
+    out[:n, :3] = a
+    return out
+
+
+class Backend:
+    """The compute backend kept across frames of any scene.
+
+    Keeps the device, the pipelines (cached per device and specialisation), one raster
+    stage per output size with the mesh uploaded (re-uploaded only when the mesh or
+    the camera origin changes), the output buffers, and the shading state of the last
+    few scenes, so rendering a scene again allocates nothing.
+
+    ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
+    ``wide``: ``"auto"``, ``"i64"`` or ``"i32"`` (exact edge functions in pairs of i32,
+    for adapters without ``shader-int64``; forces vis ``two-pass``);
+    ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
+    adapter, 1 on a GPU); ``small``: (max pixels, max side) of a triangle rasterized
+    by one invocation ((0, 0) sends every triangle through the tiles);
+    ``timestamps``: per-pass GPU times in the result's timings;
+    ``gpu``: the adapter and device (default :func:`~gpu_shading.gpu.device.get_gpu`);
+    ``specialize``: shading passes built from the scene's feature key (default) or
+    the general path (False).
+    """
+
+    name = "compute"
+    outputs = OUTPUTS
+    #: Shading states kept (one per recently rendered scene).
+    KEEP_FRAMES = 4
+
+    def __init__(
+        self,
+        gpu: Gpu | None = None,
+        *,
+        vis: str = "auto",
+        wide: str = "auto",
+        tile_rows: int | None = None,
+        small: tuple[int, int] | None = None,
+        timestamps: bool = False,
+        specialize: bool = True,
+        count_hits: bool = False,
+    ):
+        self.gpu = gpu or get_gpu()
+        self.device = self.gpu.device
+        self.vis, self.wide = check_device(self.gpu, vis, wide=wide)
+        self.tile_rows, self.small = tile_rows, small
+        self.timestamps, self.specialize = timestamps, specialize
+        self.count_hits = count_hits  # gpu_shading.verify: covering triangles per pixel
+        self.res = Resources(self.device)
+        self._meshes = PreparedMeshes()
+        self._stages: dict[tuple[int, int], RasterStage] = {}
+        self._frames: list[tuple[tuple, _Frame]] = []
+        self._placeholder = self.res.buffer(16, STORAGE, "unused")
+        # Read-write bindings may not share a buffer: each unused one gets its own.
+        self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
+
+    def stage(self, width: int, height: int) -> RasterStage:
+        """The raster stage for one output size (made once)."""
+        st = self._stages.get((width, height))
+        if st is None:
+            if len(self._stages) >= 2:  # keep the memory of two sizes at most
+                self._stages.pop(next(iter(self._stages)))
+            st = RasterStage(
+                self.gpu, self.res, width, height, self.vis, self.count_hits,
+                self.timestamps, self.tile_rows, self.small, self.wide,
+            )  # fmt: skip
+            self._stages[width, height] = st
+        return st
+
+    def frame(self, scene: Scene, draw: DrawData | None = None) -> _Frame:
+        """The shading state for ``scene`` (kept for the last few scenes)."""
+        key = (scene, None if draw is None else id(draw))
+        for i, (k, f) in enumerate(self._frames):
+            if k == key:
+                self._frames.insert(0, self._frames.pop(i))
+                return f
+        check_size(self.gpu, scene)
+        if draw is None:
+            draw = self._meshes.get(scene)
+        f = _Frame(self, scene, draw)
+        self._frames.insert(0, (key, f))
+        del self._frames[self.KEEP_FRAMES :]
+        return f
+
+    def render(
+        self, scene: Scene, outputs=OUTPUTS, *, draw: DrawData | None = None
+    ) -> RenderResult:
+        """One frame of ``scene``, reading back ``outputs`` (the image always)."""
+        f = self.frame(scene, draw)
+        return f.render(linear="linear" in outputs, gbuffer="gbuffer" in outputs)
+
+    def compilations(self, scene: Scene | None = None) -> list[Compilation]:
+        """The compute modules and pipelines compiled on this device (with
+        ``scene``: the raster stage's and the shading passes' for its key)."""
+        log = device_cache(self.device).compilations
+        if scene is None:
+            return [c for c in log if c.backend == "compute"]
+        key = key_for(scene, self.specialize)
+        keys = {shade_key(self.wide, key)}
+        rkeys = {st.programs.key for st in self._stages.values()}
+        rkeys.add(raster_key(self.vis, self.wide, self.count_hits, self._rows()))
+        return [c for c in log if c.key in keys or c.key in rkeys]
+
+    def _rows(self) -> int:
+        from .raster import TILE_ROWS_SOFTWARE
+
+        if self.tile_rows is not None:
+            return self.tile_rows
+        return TILE_ROWS_SOFTWARE if self.gpu.is_software else 1
+
+    # Output buffers, shared by every frame (grown to the largest size rendered).
+    def target(self, name: str, bytes_per_pixel: int, npx: int):
+        return self.res.named(name, bytes_per_pixel * npx, STORAGE)
+
+    def staging(self, name: str, size: int):
+        return self.res.named(name + "_staging", size, MAP_READ)
+
+
+class _Frame:
+    """One scene's shading state on a kept :class:`Backend`: its uniforms, lights,
+    materials, LUT and per-chunk shading inputs, and the bind groups over them."""
+
+    def __init__(self, backend: Backend, scene: Scene, draw: DrawData):
+        self.backend, self.scene, self.draw = backend, scene, draw
+        self.res = res = backend.res
+        self.device = backend.device
+        self.width, self.height = W, H = scene.output.width, scene.output.height
+        self.key = key = key_for(scene, backend.specialize)
+        # Camera-relative coordinates on the GPU (gpu_from_world = translate(-eye), in
+        # float64 before the cast, as packing does for both backends): float32 stays
+        # precise near the viewer however far from the world origin the scene lies.
+        self.origin = origin = np.asarray(scene.camera.eye, np.float64)
+        lights = shader_lights(scene.lights, key)
+        materials = packing.pack_materials(draw.materials)
+        lights_packed = packing.pack_lights(lights, origin)
+        limit = binding_limit(backend.gpu)
+        for what, data in (("materials", materials), ("lights", lights_packed)):
+            if data.nbytes > limit:
+                raise SceneError(
+                    f"{scene.source}: {len(data)} {what} need {data.nbytes} bytes, "
+                    "more than this device's max-storage-buffer-binding-size "
+                    f"({limit})"
+                )
+        self.stage = backend.stage(W, H)
+        self.clip_from_gpu = packing.clip_from_gpu(scene, origin)
+        self.frame_uniform = res.buffer_with(
+            packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
+        )
+        placeholder = backend._placeholder
+        lut = color.gamma_lut(scene.output.gamma).astype(np.uint32)
+        self.inputs = {
+            Shade.MATERIALS: res.buffer_with(materials, STORAGE),
+            Shade.LIGHTS: res.buffer_with(lights_packed, STORAGE),
+            Shade.LUT: res.buffer_with(lut, STORAGE, "lut")
+            if key.needs_gamma_pass
+            else placeholder,
+        }
+        prog = shade_programs(self.device, self.stage.wide, key)
+        self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
+        self._chunk_inputs_cache: dict[Chunk, dict] = {}
+        self._groups: dict = {}  # (chunk, extras, targets) -> bind group
+        self._mesh_key = (id(draw), origin.tobytes())
+
+    def _ensure_mesh(self) -> None:
+        """The stage holds this frame's mesh at this frame's origin."""
+        st = self.stage
+        if st.mesh_key != self._mesh_key:
+            st.set_mesh(self.draw.positions - self.origin, self.draw.faces)
+            st.mesh_key = self._mesh_key
+
+    def chunk_inputs(self, ch: Chunk) -> dict:
+        """The shading inputs of one chunk of the mesh (made once per chunk): its
+        per-vertex and per-face data, indexed as its faces index them, and its
+        ``Shade`` parameters."""
+        if ch in self._chunk_inputs_cache:
+            return self._chunk_inputs_cache[ch]
+        draw, res, S, mode = self.draw, self.res, STORAGE, self.key.shading
+        ids, faces = ch.vertex_ids, ch.face_range
+        n, m = ch.n_vertices, ch.n_faces
+
+        def per_vertex(a):
+            return a if ids is None else a[ids]
+
+        make = {
+            Shade.NORMALS: (
+                mode.uses_vertex_normals,
+                lambda: _vec4(per_vertex(draw.normals), n),
+            ),
+            Shade.COLORS: (
+                self.key.vertex_colors,
+                lambda: _vec4(per_vertex(draw.colors), n),
+            ),
+            Shade.VERTEX_MATERIAL: (
+                mode.per_vertex,  # light_vertices
+                lambda: np.asarray(per_vertex(draw.vertex_material), np.uint32),
+            ),
+            Shade.FACE_NORMALS: (
+                mode.per_face,
+                lambda: _vec4(draw.face_normals[faces], m),
+            ),
+            Shade.FACE_MATERIAL: (
+                not mode.per_vertex,
+                lambda: np.asarray(draw.face_material[faces], np.uint32),
+            ),
+        }
+        placeholder = self.backend._placeholder
+        inputs = {
+            b: res.buffer_with(data(), S, b.name.lower()) if needed else placeholder
+            for b, (needed, data) in make.items()
+        }
+        inputs[Shade.VERTEX_COLOR] = (
+            res.buffer(VERTEX_BYTES * max(n, 1), S, "vertex_color")
+            if mode.per_vertex
+            else self.backend._dummies[2]
+        )
+        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
+        sp["width"], sp["height"] = self.width, self.height
+        sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
+        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
+        inputs[Shade.PARAMS] = res.buffer_with(sp, U.UNIFORM)
+        self._chunk_inputs_cache[ch] = inputs
+        return inputs
+
+    def _targets(self, extras: bool) -> dict:
+        npx = self.width * self.height
+        b = self.backend
+        out = {Shade.IMAGE: b.target("image", 4, npx)}
+        if extras:
+            out[Shade.LINEAR] = b.target("linear", 16, npx)
+            out[Shade.BARY] = b.target("bary", 16, npx)
+        else:
+            # Without extras the shader never writes these; two small buffers stand
+            # in (a buffer may not be bound twice as read_write).
+            out[Shade.LINEAR], out[Shade.BARY] = b._dummies[0], b._dummies[1]
+        return out
+
+    def _bind_groups(self, extras: bool) -> list[tuple[Chunk, object]]:
+        """Each chunk's shading bind group, made once per buffer generation of the
+        raster stage and set of output buffers."""
+        st = self.stage
+        self._ensure_mesh()
+        if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
+            self._groups = {}
+            live = set(st.chunks)
+            for ch in [ch for ch in self._chunk_inputs_cache if ch not in live]:
+                del self._chunk_inputs_cache[ch]
+        targets = self._targets(extras)
+        tkey = tuple(id(t) for t in targets.values())
+        out = []
+        for ch in st.chunks:
+            gkey = (ch, extras, tkey)
+            if gkey not in self._groups:
+                buffers = {
+                    Shade.FRAME: self.frame_uniform,
+                    Shade.VIS: st.vis_buf,
+                    Shade.TRIS: ch.tris,
+                    Shade.CLIP_BARY: ch.clip_bary,
+                    Shade.SLOT0: ch.slot0,
+                    Shade.FACES: ch.faces,
+                    Shade.POSITIONS: ch.positions,
+                    **targets,
+                    **self.inputs,
+                    **self.chunk_inputs(ch),
+                }
+                self._groups[gkey] = self.res.bind_group(self.bgl, buffers)
+            out.append((ch, self._groups[gkey]))
+        return out
+
+    def _check_extras(self) -> None:
+        """Refuse (SceneError naming ``output.size``) linear colour and barycentrics
+        that cannot be bound: 16 bytes per pixel each."""
+        W, H = self.width, self.height
+        if 16 * W * H > self.stage.limit:
+            raise SceneError(
+                f"{self.scene.source}: output.size = [{W}, {H}]: the linear colour "
+                f"and barycentric outputs need {16 * W * H} bytes each, more than "
+                "this device's max-storage-buffer-binding-size "
+                f"({self.stage.limit}); outputs=('image',) gives the 8-bit image alone"
+            )
+
+    def encode(self, extras: bool, gbuffer: bool):
+        """The command buffer of one frame: raster stage, shading, copies."""
+        st = self.stage
+        chunk_groups = self._bind_groups(extras)
+        enc = self.device.create_command_encoder()
+        st.encode(enc)
+        npx = self.width * self.height
+        shade = self.pipelines["shade_extras" if extras else "shade"]
+        # Each chunk shades the pixels its faces won (the first also the background).
+        for ch, bg in chunk_groups:
+            if "light_vertices" in self.pipelines:
+                st._dispatch_with(
+                    enc, self.pipelines["light_vertices"], [bg],
+                    -(-ch.n_vertices // WG), "light_vertices",
+                )  # fmt: skip
+            st._dispatch_with(enc, shade, [bg], -(-npx // WG), "shade")
+        b = self.backend
+        for name, bpp in (("image", 4), ("linear", 16), ("bary", 16))[
+            : 3 if extras else 1
+        ]:
+            src, size = b.target(name, bpp, npx), bpp * npx
+            enc.copy_buffer_to_buffer(src, 0, b.staging(name, size), 0, size)
+        st.encode_readback(enc, vis=gbuffer)
+        return enc.finish()
+
+    def render(self, *, linear: bool = True, gbuffer: bool = True) -> RenderResult:
+        """One frame. ``linear``: also read back the linear float colour (float32
+        [H, W, 3]); ``gbuffer``: also coverage, depth, triangle id and barycentrics.
+        With both off only the packed RGBA8 image is read back."""
+        t0 = time.perf_counter()
+        extras = linear or gbuffer
+        if extras:
+            self._check_extras()
+        frames = 0
+        while True:
+            frames += 1
+            self.device.queue.submit([self.encode(extras, gbuffer)])
+            if not self.stage.overflowed():
+                break
+        H, W = self.height, self.width
+        b = self.backend
+        rgba = map_array(b.staging("image", 4 * H * W), 4 * H * W, np.uint8)
+        t1 = time.perf_counter()
+        image = np.ascontiguousarray(rgba.reshape(H, W, 4)[..., :3])
+        lin = gb = None
+        if extras:
+            lin4 = map_array(b.staging("linear", 16 * H * W), 16 * H * W, np.float32)
+            lin = np.ascontiguousarray(lin4.reshape(H, W, 4)[..., :3])
+        if gbuffer:
+            covered, key, depth = self.stage.read_vis()
+            b4 = map_array(b.staging("bary", 16 * H * W), 16 * H * W, np.float32)
+            b4 = b4.reshape(H, W, 4)
+            tri = np.where(covered, (key >> FAN_BITS).astype(np.int64), -1)
+            gb = GBuffer(
+                coverage=covered,
+                depth=np.where(covered, depth.astype(np.float64), np.inf),
+                triangle_id=tri,
+                bary=np.where(covered[..., None], b4[..., :3], 0.0).astype(np.float64),
+            )
+        timings = {"frame": t1 - t0, "frames": frames}
+        timings.update(self.stage.pass_times())
+        return RenderResult(
+            linear=lin,
+            image=image,
+            gbuffer=gb,
+            backend="compute",
+            timings=timings,
+        )
+
+    def compilations(self) -> list[Compilation]:
+        """The pipelines (and modules) this frame's raster stage and shading key use
+        on this device -- compiled now or by an earlier renderer (cached)."""
+        keys = {self.stage.programs.key, shade_key(self.stage.wide, self.key)}
+        return [c for c in device_cache(self.device).compilations if c.key in keys]
+
+
+def render(
+    scene: Scene, draw: DrawData | None = None, *, outputs=OUTPUTS, **options
+) -> RenderResult:
+    """A one-off render with a new :class:`Backend` (pipelines are cached per device;
+    keep a :class:`gpu_shading.Renderer` to render again)."""
+    return Backend(**options).render(scene, outputs, draw=draw)

@@ -1,0 +1,103 @@
+"""The oracle (``backend="reference"``): a float64 numpy rasterizer and shader.
+
+Raster rules (shared with the compute backend, which implements them independently):
+
+1. ``clip = clip_from_world @ (P, 1)`` in float64.
+2. Triangles entirely outside one frustum plane are dropped. Triangles crossing the near
+   plane (``z >= 0``), the far plane (``z <= w``) or the guard band (``|x| <= G_x w``,
+   ``|y| <= G_y w``, :data:`GUARD_PX` pixels beyond the viewport) are clipped in clip
+   space (Sutherland-Hodgman), so no division by ``w <= 0`` ever happens, and the
+   polygon is fanned into triangles from its first vertex. Each new vertex carries its
+   barycentric coordinates in the original triangle.
+3. Viewport: ``x_win = (x/w + 1) W / 2``, ``y_win = (1 - y/w) H / 2`` (row 0 on top);
+   pixel ``(i, j)`` has its centre at ``(i + 0.5, j + 0.5)``.
+4. Snapping: ``X = floor(x_win * 256 + 0.5)`` -- an 8-bit sub-pixel grid
+   (:data:`SUBPIXEL_BITS`), int64.
+5. Edge functions ``E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a)``,
+   exact in int64 (|coordinates| < 2^23, products < 2^48). Front faces are
+   counter-clockwise in NDC, i.e. have a negative signed area in window coordinates;
+   triangles are reordered to positive area before the inside test. Zero-area
+   triangles produce nothing.
+6. Top-left rule: a pixel centre with ``E = 0`` belongs to the triangle only if that
+   edge is a top edge (``dy == 0 and dx > 0``) or a left edge (``dy < 0``).
+7. Depth ``z_ndc`` is interpolated linearly in screen space as
+   ``z0 + b1 (z1 - z0) + b2 (z2 - z0)`` (exact for constant depth); the smaller depth
+   wins, ties go to the lower triangle index.
+
+Shading (lecture 6.4): flat (face normal at the centroid or first vertex), Gouraud
+(lighting at the vertices, colours interpolated) or Phong (position and normal
+interpolated, normal renormalised, lighting per pixel), with perspective-correct or
+screen-space (the lecture's scanline) interpolation.
+"""
+
+from __future__ import annotations
+
+import time
+
+from ... import color
+from ...frame import OUTPUTS, RenderResult
+from ...mesh import DrawData, prepare
+from ...scene import Scene
+from ..prepared import PreparedMeshes
+from .raster import (
+    BATCH_PIXELS,
+    clip_triangles,
+    gbuffer,
+    orient,
+    rasterize,
+    setup,
+    signed_area,
+    snap,
+)
+from .shade import shade_gbuffer, view_vectors
+
+
+def render(scene: Scene, draw: DrawData | None = None) -> RenderResult:
+    """Render a scene with the float64 oracle (every output: the G-buffer and the
+    linear colour come with the rasterization at no extra cost)."""
+    timings = {}
+    t0 = time.perf_counter()
+    if draw is None:
+        draw = prepare(scene)
+    t1 = time.perf_counter()
+    gb = gbuffer(draw, scene)
+    t2 = time.perf_counter()
+    linear = shade_gbuffer(draw, scene, gb)
+    image = color.apply_lut(linear, color.gamma_lut(scene.output.gamma))
+    t3 = time.perf_counter()
+    timings.update(prepare=t1 - t0, raster=t2 - t1, shade=t3 - t2)
+    return RenderResult(
+        linear=linear, image=image, gbuffer=gb, backend="reference", timings=timings
+    )
+
+
+class Backend:
+    """The oracle behind :class:`gpu_shading.Renderer`: keeps prepared meshes."""
+
+    name = "reference"
+    outputs = OUTPUTS
+
+    def __init__(self) -> None:
+        self._meshes = PreparedMeshes()
+
+    def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
+        return render(scene, self._meshes.get(scene))
+
+    def compilations(self, scene: Scene | None = None) -> list:
+        return []  # compiles nothing
+
+
+__all__ = [
+    "BATCH_PIXELS",
+    "Backend",
+    "clip_triangles",
+    "gbuffer",
+    "orient",
+    "rasterize",
+    "render",
+    "setup",
+    "shade_gbuffer",
+    "signed_area",
+    "snap",
+    "view_vectors",
+]

@@ -1,0 +1,126 @@
+"""What a frame is: the raster constants every backend shares and the results it
+returns (:class:`RenderResult`, :class:`GBuffer`, :class:`ScreenTriangles`).
+
+Every backend fills the same types; where a backend cannot give a field the type says
+so (``GBuffer.bary`` is None for the pipeline backend, which has no barycentrics
+builtin; ``GBuffer.triangle_id`` is -1 everywhere where the adapter lacks
+``primitive-index``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SceneError
+
+#: Fractional bits of the snapped window coordinates (raster rule 4).
+SUBPIXEL_BITS = 8
+SUBPIXEL = 1 << SUBPIXEL_BITS
+#: The guard band extends this many pixels beyond each side of the viewport.
+GUARD_PX = 8192
+
+#: What a render can read back: the 8-bit image, the linear float colour, the G-buffer.
+OUTPUTS = ("image", "linear", "gbuffer")
+
+
+def parse_outputs(outputs: str | Iterable[str]) -> frozenset[str]:
+    """``"image"`` or an iterable of :data:`OUTPUTS` names -> a frozenset (the image
+    is always included: every backend produces it)."""
+    names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    for name in names:
+        if name not in OUTPUTS:
+            raise SceneError(
+                f"outputs = {name!r}: must be one of {', '.join(map(repr, OUTPUTS))}"
+            )
+    return frozenset(names) | {"image"}
+
+
+@dataclass(frozen=True)
+class GBuffer:
+    """Per-pixel raster output.
+
+    coverage: bool [H, W]; depth: float64 [H, W] (z_ndc, inf where empty);
+    triangle_id: int64 [H, W] (global face index, -1 where empty -- and everywhere on a
+    pipeline adapter without ``primitive-index``);
+    bary: float64 [H, W, 3] barycentrics in the original triangle, as interpolated
+    (perspective-correct or screen-space per the scene), or None (pipeline backend).
+    """
+
+    coverage: np.ndarray
+    depth: np.ndarray
+    triangle_id: np.ndarray
+    bary: np.ndarray | None
+
+
+class RenderResult:
+    """One rendered frame.
+
+    image: uint8 [H, W, 3] after the gamma LUT; linear: float [H, W, 3] linear RGB in
+    [0, 1]; gbuffer: a :class:`GBuffer`; backend: its name; timings: seconds per stage.
+
+    A backend reads back only the outputs asked for. ``linear`` and ``gbuffer`` left
+    out are fetched on first access by ``fetch`` (rendering the same scene again with
+    every output, so only the code that uses them pays), or are None without one.
+    """
+
+    __slots__ = ("image", "backend", "timings", "_linear", "_gbuffer", "_fetch")
+
+    def __init__(
+        self,
+        linear: np.ndarray | None,
+        image: np.ndarray,
+        gbuffer: GBuffer | None,
+        backend: str,
+        timings: dict | None = None,
+        *,
+        fetch: Callable[[], RenderResult] | None = None,
+    ):
+        self.image = image
+        self.backend = backend
+        self.timings = {} if timings is None else timings
+        self._linear, self._gbuffer, self._fetch = linear, gbuffer, fetch
+
+    def _complete(self) -> None:
+        fetch, self._fetch = self._fetch, None
+        full = fetch()
+        if self._linear is None:
+            self._linear = full.linear
+        if self._gbuffer is None:
+            self._gbuffer = full.gbuffer
+
+    @property
+    def linear(self) -> np.ndarray | None:
+        if self._linear is None and self._fetch is not None:
+            self._complete()
+        return self._linear
+
+    @property
+    def gbuffer(self) -> GBuffer | None:
+        if self._gbuffer is None and self._fetch is not None:
+            self._complete()
+        return self._gbuffer
+
+    def __repr__(self) -> str:
+        h, w = self.image.shape[:2]
+        return f"RenderResult({self.backend}, {w}x{h})"
+
+
+@dataclass(frozen=True)
+class ScreenTriangles:
+    """Triangles after clipping, snapping and orientation, ready for the raster stage.
+
+    X, Y: int64 [T, 3] snapped window coordinates (1/256 px); z: float64 [T, 3] z_ndc;
+    w: float64 [T, 3] clip w; face: int64 [T] original triangle index;
+    bary: float64 [T, 3, 3] barycentrics of each vertex in the original triangle.
+    Every triangle has positive signed area (degenerate ones are removed).
+    """
+
+    X: np.ndarray
+    Y: np.ndarray
+    z: np.ndarray
+    w: np.ndarray
+    face: np.ndarray
+    bary: np.ndarray

@@ -1,0 +1,97 @@
+"""Buffers, textures and bind groups of one renderer, made through one helper that
+both GPU backends use. It pads storage sizes as WGSL needs, grows named buffers only
+when they must, and counts what it creates (a kept renderer that renders the same
+scene again creates nothing: :mod:`gpu_shading.verify` reads the counts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import wgpu
+
+U = wgpu.BufferUsage
+#: Storage buffers a pass reads and writes, cleared and copied by the encoder.
+STORAGE = U.STORAGE | U.COPY_DST | U.COPY_SRC
+#: Staging buffers the CPU maps for reading.
+MAP_READ = U.MAP_READ | U.COPY_DST
+
+_BINDING_TYPE = {
+    "uniform": wgpu.BufferBindingType.uniform,
+    "read": wgpu.BufferBindingType.read_only_storage,
+    "rw": wgpu.BufferBindingType.storage,
+}
+
+
+def padded(size: int) -> int:
+    """Bindings must be non-empty and a multiple of 4 bytes: 16-byte steps, >= 16."""
+    return max(16, -(-int(size) // 16) * 16)
+
+
+class Resources:
+    """Creates (and counts) a renderer's GPU objects on ``device``."""
+
+    def __init__(self, device):
+        self.device = device
+        self.created = {"buffers": 0, "bind_groups": 0, "textures": 0}
+        self._named: dict[str, wgpu.GPUBuffer] = {}
+
+    def buffer(self, size: int, usage, label: str = "") -> wgpu.GPUBuffer:
+        """A new buffer of at least ``size`` bytes (padded)."""
+        self.created["buffers"] += 1
+        return self.device.create_buffer(label=label, size=padded(size), usage=usage)
+
+    def buffer_with(self, data: np.ndarray, usage, label: str = "") -> wgpu.GPUBuffer:
+        """A new buffer holding ``data``."""
+        raw = np.ascontiguousarray(data).tobytes()
+        buf = self.buffer(len(raw), usage | U.COPY_DST, label)
+        if raw:
+            self.device.queue.write_buffer(buf, 0, raw)
+        return buf
+
+    def named(self, name: str, size: int, usage) -> wgpu.GPUBuffer:
+        """The buffer kept under ``name``, re-created only when ``size`` exceeds it."""
+        buf = self._named.get(name)
+        if buf is None or buf.size < padded(size) or buf.usage != usage:
+            if buf is not None:
+                buf.destroy()
+            buf = self._named[name] = self.buffer(size, usage, name)
+        return buf
+
+    def upload(self, name: str, data: np.ndarray, usage) -> wgpu.GPUBuffer:
+        """:meth:`named` holding ``data`` (written every call)."""
+        data = np.ascontiguousarray(data)
+        buf = self.named(name, data.nbytes, usage | U.COPY_DST)
+        if data.nbytes:
+            self.device.queue.write_buffer(buf, 0, data.tobytes())
+        return buf
+
+    def texture(self, label: str, size: tuple[int, int], fmt: str, usage):
+        self.created["textures"] += 1
+        return self.device.create_texture(
+            label=label, size=(size[0], size[1], 1), format=fmt, usage=usage
+        )
+
+    def bind_group(self, layout, buffers: dict) -> wgpu.GPUBindGroup:
+        """A bind group of whole buffers, {binding: buffer}."""
+        self.created["bind_groups"] += 1
+        return self.device.create_bind_group(
+            layout=layout,
+            entries=[
+                {"binding": b, "resource": {"buffer": buf, "offset": 0,
+                                            "size": buf.size}}
+                for b, buf in sorted(buffers.items())
+            ],
+        )  # fmt: skip
+
+
+def compute_layout(device, kinds: dict[int, str]):
+    """A bind group layout from {binding: 'uniform' | 'read' | 'rw'} (compute only)."""
+    return device.create_bind_group_layout(
+        entries=[
+            {
+                "binding": b,
+                "visibility": wgpu.ShaderStage.COMPUTE,
+                "buffer": {"type": _BINDING_TYPE[k]},
+            }
+            for b, k in sorted(kinds.items())
+        ]
+    )
