@@ -11,10 +11,10 @@ import warnings
 
 import numpy as np
 import pytest
+from support.twin import run_twin
 
 from gpu_shading import color
 from gpu_shading.gpu.shaders import wgsl_source
-from gpu_shading.gpu.twin import run_twin
 
 # --------------------------------------------------------------------------------------
 # Tolerances, in one place.

@@ -1,10 +1,9 @@
-"""Tests for gpu_shading/gpu/twin.py: the harness running WGSL functions per element."""
+"""Tests for tests/support/twin.py: the harness running WGSL functions per element."""
 
 import numpy as np
 import pytest
-
-from gpu_shading.gpu import twin
-from gpu_shading.gpu.twin import WGSL_TYPES, Dispatch, dispatch_plan, run_twin
+from support import twin
+from support.twin import WGSL_TYPES, Dispatch, dispatch_plan, run_twin
 
 LIMITS = {
     "max-storage-buffer-binding-size": 128 << 20,

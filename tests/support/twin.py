@@ -32,7 +32,7 @@ from types import MappingProxyType
 import numpy as np
 import wgpu
 
-from .device import Gpu, get_gpu
+from gpu_shading.gpu.device import Gpu, get_gpu
 
 #: Invocations per workgroup of the generated entry point.
 WORKGROUP_SIZE = 64

@@ -1,0 +1,1 @@
+"""Shared test harnesses: verification-only code the renderer never imports."""
