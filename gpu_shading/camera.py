@@ -51,3 +51,27 @@ def view_direction(cam: Camera) -> np.ndarray:
     whose viewer is at infinity."""
     v = np.subtract(cam.eye, cam.target).astype(np.float64)
     return v / np.linalg.norm(v)
+
+
+def pixel_rays(
+    cam: Camera, width: int, height: int, x: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World-space rays through window points: the inverse of ``clip_from_world``.
+
+    ``x``, ``y``: float64 [...] window coordinates in pixels (x right, y down; the
+    centre of pixel (i, j) is (i + 0.5, j + 0.5)). Returns (origins, directions),
+    float64 [..., 3] each: the origin on the near plane (NDC z = 0), the direction
+    unit length towards the far plane.
+    """
+    world_from_clip = np.linalg.inv(clip_from_world(cam, width, height))
+    ndc_x = np.asarray(x, np.float64) / width * 2.0 - 1.0
+    ndc_y = 1.0 - np.asarray(y, np.float64) / height * 2.0
+
+    def unproject(z: float) -> np.ndarray:
+        p = np.stack([ndc_x, ndc_y, np.full_like(ndc_x, z), np.ones_like(ndc_x)], -1)
+        q = p @ world_from_clip.T
+        return q[..., :3] / q[..., 3:]
+
+    o = unproject(0.0)
+    d = unproject(1.0) - o
+    return o, d / np.linalg.norm(d, axis=-1, keepdims=True)
