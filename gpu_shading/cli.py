@@ -225,7 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("bench", "view"):
-        module = {"bench": "gpu_shading.bench", "view": "gpu_shading.viewer"}[argv[0]]
+        forward = {"bench": "gpu_shading.studies.bench", "view": "gpu_shading.viewer"}
+        module = forward[argv[0]]
         runner = lambda: cmd_forward(module, argv[1:])  # noqa: E731
     else:
         args = build_parser().parse_args(argv)

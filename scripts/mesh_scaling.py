@@ -4,7 +4,8 @@
         [--subdivisions 7 8 9] [--size 512] [--frames 7] [--warmup 2] [--json OUT]
         [--limits BYTES ...]
 
-One directional light and an ambient one, Phong, a unit icosphere seen from (0, 0, 3),
+The studies' sphere scene (:func:`gpu_shading.studies.scenes.sphere_scene`: a unit
+icosphere seen from (0, 0, 3.2), ambient + point + directional light), Phong,
 ``size`` x ``size`` pixels. Per mesh: the renderer is built once (upload, chunk plan,
 pipelines), ``warmup`` frames are rendered and dropped, then the median of ``frames``
 frames (``ComputeRenderer.render(linear=False, gbuffer=False)``: the packed RGBA8
@@ -34,27 +35,8 @@ import numpy as np
 from gpu_shading.backends import compute
 from gpu_shading.gpu.device import get_gpu
 from gpu_shading.mesh import prepare
-from gpu_shading.scene import (
-    AmbientLight,
-    Camera,
-    DirectionalLight,
-    MeshSpec,
-    Object,
-    Output,
-    Scene,
-    Shading,
-)
-
-
-def sphere_scene(subdivisions: int, size: int) -> Scene:
-    mesh = MeshSpec("icosphere", (("radius", 1.0), ("subdivisions", subdivisions)))
-    return Scene(
-        camera=Camera(eye=(0.0, 0.0, 3.0)),
-        lights=(AmbientLight(), DirectionalLight()),
-        objects=(Object(mesh),),
-        shading=Shading(mode="phong"),
-        output=Output(width=size, height=size),
-    )
+from gpu_shading.studies import machine
+from gpu_shading.studies.scenes import sphere_scene
 
 
 def measure(
@@ -122,6 +104,7 @@ def main(argv=None) -> int:
     ap.add_argument("--limits", type=int, nargs="*", default=[])
     a = ap.parse_args(argv)
     rows, main_rows = [], []
+    print(machine.describe(get_gpu()))
     print(f"{'subdiv':>6} {'triangles':>10} {'chunks':>6} {'median':>10} {'min':>10} "
           f"{'ms / M tri':>10} exponent / limit")  # fmt: skip
     for s in a.subdivisions:

@@ -25,10 +25,11 @@ import time
 
 import numpy as np
 
-from gpu_shading import bench, features
+from gpu_shading import features
 from gpu_shading.backends import compute, pipeline
 from gpu_shading.gpu import shaders
 from gpu_shading.mesh import prepare
+from gpu_shading.studies import bench, machine
 
 VARIANTS = ("override", "composed")
 COMPILES = 5
@@ -139,8 +140,9 @@ def main(argv: list[str]) -> int:
     def ms(values) -> float:
         return 1e3 * float(np.median(values))
 
+    print(machine.describe(gpu))
     print(
-        f"one_directional {size}x{size}, {gpu.info.get('device', '?')}: medians of "
+        f"one_directional {size}x{size}: medians of "
         f"{frames} frames and {COMPILES} compiles; identical images: compute "
         f"{same_c}, pipeline {same_p}"
     )

@@ -1,11 +1,11 @@
-"""The analytic ground truth (ray-cast spheres and tori)."""
+"""The analytic ground truth (studies/analytic.py): ray-cast spheres and tori."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gpu_shading import SceneError, analytic, reference
+from gpu_shading import SceneError, reference
 from gpu_shading.scene import (
     Camera,
     DirectionalLight,
@@ -17,6 +17,7 @@ from gpu_shading.scene import (
     Shading,
     make_transform,
 )
+from gpu_shading.studies import analytic
 
 
 def torus_spec(R=1.0, r=0.35, major=48, minor=24):

@@ -622,9 +622,9 @@ def test_wgsl_compiles(gpu, name):
 
 
 def test_bench_backends_table(gpu, capsys, tmp_path):
-    """``python -m gpu_shading.bench --backends`` (the compute backend's part of the
-    bench module): one frame of one scene, a table and the JSON rows."""
-    from gpu_shading import bench
+    """``python -m gpu_shading.studies.bench --backends`` (the compute backend's part of
+    the bench module): one frame of one scene, a table and the JSON rows."""
+    from gpu_shading.studies import bench
 
     assert [prepare(bench.bench_scene(s)).n_faces for s in bench.SCENES] == [
         327680,

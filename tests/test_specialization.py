@@ -363,7 +363,7 @@ def test_cli_explain_lists_features_and_compiled_pipelines(tmp_path, capsys):
 
 
 def test_bench_specialization_table(gpu, capsys, tmp_path):
-    from gpu_shading import bench
+    from gpu_shading.studies import bench
 
     out = tmp_path / "rows.json"
     argv = ["--specialization", "one_directional", "--size", "48"]

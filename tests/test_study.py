@@ -1,5 +1,5 @@
-"""The accuracy-vs-time study (gpu_shading/study.py), its timing helpers
-(gpu_shading/timing.py) and the peers (gpu_shading/peers.py), on tiny configurations.
+"""The accuracy-vs-time study (gpu_shading/studies/), its timing helpers
+(studies/timing.py) and the peers (studies/peers.py), on tiny configurations.
 
 The full study is `gpu-shading bench --study` (minutes); here the machinery runs on
 32-64 px images with few frames, so the numbers are not meaningful, the shapes are.
@@ -13,11 +13,22 @@ import math
 import numpy as np
 import pytest
 
-from gpu_shading import peers, study, timing
 from gpu_shading.mesh import prepare
+from gpu_shading.studies import (
+    design,
+    metrics,
+    peers,
+    precision,
+    runners,
+    scenes,
+    study,
+    sweeps,
+    targets,
+    timing,
+)
 
 #: A configuration that exercises every slice in seconds.
-TINY = study.QUICK.replace(
+TINY = design.QUICK.replace(
     name="tiny",
     size=48,
     subdivisions=(1, 3),
@@ -58,7 +69,7 @@ def _gpu_or_none():
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
-    backends = ("reference",) + (study.GPU_BACKENDS if _gpu_or_none() else ())
+    backends = ("reference",) + (design.GPU_BACKENDS if _gpu_or_none() else ())
     results = study.run_study(TINY.replace(backends=backends), out, progress=False)
     return results, out
 
@@ -157,14 +168,14 @@ def test_report_rebuilds_from_json(tiny_run, tmp_path):
 def test_phong_error_falls_with_tessellation(backend):
     if backend == "pipeline" and _gpu_or_none() is None:
         pytest.skip("no wgpu adapter")
-    runners, absent = study.make_runners((backend,))
-    runner = runners[backend]
+    made, absent = runners.make_runners((backend,))
+    runner = made[backend]
     cfg = TINY.replace(frames=1, warmup=0)
-    truth, draws = study.Truth(), study._Draws()
+    truth, draws = metrics.Truth(), study._Draws()
     de, rmse, cov = [], [], []
     for s in (0, 1, 2, 3, 4):
         rec = study.measure_point(
-            study.Point("sphere", s, "phong", backend, 64), runner, draws, truth, cfg
+            design.Point("sphere", s, "phong", backend, 64), runner, draws, truth, cfg
         )
         assert "error" not in rec, rec
         de.append(rec["shading"]["delta_e_mean"])
@@ -176,13 +187,13 @@ def test_phong_error_falls_with_tessellation(backend):
 
 
 def test_supersampling_lowers_silhouette_error():
-    runner = study.make_runners(("reference",))[0]["reference"]
+    runner = runners.make_runners(("reference",))[0]["reference"]
     cfg = TINY.replace(frames=1, warmup=0)
-    truth, draws = study.Truth(), study._Draws()
+    truth, draws = metrics.Truth(), study._Draws()
     errs = []
     for spp in (1, 4, 16):
         rec = study.measure_point(
-            study.Point("sphere", 5, "phong", "reference", 32, spp=spp),
+            design.Point("sphere", 5, "phong", "reference", 32, spp=spp),
             runner,
             draws,
             truth,
@@ -190,43 +201,6 @@ def test_supersampling_lowers_silhouette_error():
         )
         errs.append(rec["coverage"]["area_error_px"])
     assert errs[0] > errs[1] > errs[2], errs
-
-
-# ----------------------------------------------------------------- error measures
-
-
-def test_box_filter_and_interior_mask():
-    a = np.arange(16, dtype=float).reshape(4, 4)
-    assert study.box_filter(a, 2).tolist() == [[2.5, 4.5], [10.5, 12.5]]
-    rgb = np.ones((4, 6, 3))
-    assert study.box_filter(rgb, 2).shape == (2, 3, 3)
-    cov = np.ones((5, 5))
-    cov[0, 0] = 0.5
-    m = study.interior_mask(cov)
-    assert not m[0].any() and not m[:, 0].any()  # borders: no full 3x3 neighbourhood
-    assert not m[1, 1]  # touches the partial pixel
-    assert m[2, 2] and m[3, 3]
-
-
-def test_coverage_and_shading_errors_known_values():
-    truth = np.zeros((4, 4))
-    truth[1:3, 1:3] = 1.0
-    truth[1, 1] = 0.25
-    render = (truth > 0).astype(float)
-    e = study.coverage_errors(render, truth)
-    assert e["area_error_px"] == pytest.approx(0.75)
-    assert e["band_pixels"] == 1 and e["max"] == pytest.approx(0.75)
-    assert study.coverage_errors(truth, truth)["area_error_px"] == 0.0
-    lin = np.full((2, 2, 3), 0.5)
-    ref = lin.copy()
-    ref[0, 0, 0] += 2 / 255
-    mask = np.ones((2, 2), bool)
-    s = study.shading_errors(lin, ref, mask)
-    assert s["max"] == pytest.approx(2.0)
-    assert s["rmse"] == pytest.approx(math.sqrt(4 / 12))
-    assert s["delta_e_mean"] > 0
-    assert study.shading_errors(lin, lin, mask)["delta_e_max"] == 0.0
-    assert study.shading_errors(lin, ref, ~mask) == {"pixels": 0}
 
 
 # ----------------------------------------------------------------- growth exponent
@@ -280,7 +254,7 @@ def test_scaling_exponents_and_linearity_target():
     failed = {"backend": "reference", "triangles": 5_242_880, "size": 512}
     failed["error"] = "MemoryError: out of memory"
     sc = {"triangles": rows + [failed], "resolution": [], "floor": []}
-    e = study.scaling_exponents(sc)
+    e = sweeps.scaling_exponents(sc)
     assert e["pipeline"]["triangles_last_two"] == pytest.approx(1.0)
     assert e["compute"]["triangles_last_two"] > 1.2
     results = {
@@ -289,7 +263,7 @@ def test_scaling_exponents_and_linearity_target():
         "floor": None,
         "machine": {"backends_absent": {}},
     }
-    by = {t["id"]: t for t in study.targets(results)}
+    by = {t["id"]: t for t in targets.targets(results)}
     lin = by["linear_1m3_5m2"]
     assert lin["per_scene"]["pipeline"] == pytest.approx(1.0)
     assert lin["per_scene"]["compute"] == pytest.approx(1.5)
@@ -343,7 +317,7 @@ def test_absent_peers_make_the_targets_not_measured():
         "floor": {"median_ms": 1.0},
         "machine": {"backends_absent": {"compute": "not in this installation"}},
     }
-    by = {t["id"]: t for t in study.targets(results)}
+    by = {t["id"]: t for t in targets.targets(results)}
     assert by["vs_pygfx"]["met"] is None
     assert "pygfx is not installed" in by["vs_pygfx"]["note"]
     assert by["compute_vs_pyvista"]["met"] is None
@@ -353,7 +327,7 @@ def test_absent_peers_make_the_targets_not_measured():
 
 
 def test_peer_scene_file_round_trips(tmp_path):
-    scene = study.sphere_scene(1, 32)
+    scene = scenes.sphere_scene(1, 32)
     draw = prepare(scene)
     path = peers.write_scene(tmp_path / "s.npz", scene, draw)
     d = np.load(path)
@@ -367,7 +341,7 @@ def test_peer_scene_file_round_trips(tmp_path):
 def test_peer_renders_the_standard_scene(peer, tmp_path):
     if peers.missing(peer):
         pytest.skip(peers.missing(peer))
-    scene = study.sphere_scene(study.STANDARD_SUBDIVISIONS, 128)
+    scene = scenes.sphere_scene(scenes.STANDARD_SUBDIVISIONS, 128)
     path = peers.write_scene(tmp_path / "s.npz", scene, prepare(scene))
     rec = peers.run_peer(peer, path, frames=3, warmup=1)
     assert rec["ok"], rec.get("reason")
@@ -391,7 +365,7 @@ def test_empty_frame_and_pass_timer(gpu):
 
 
 def test_precision_kernel_f32_vs_f64(gpu):
-    recs = study.precision_study(gpu, 32, (0.0, 1e6), repeats=2)
+    recs = precision.precision_study(gpu, 32, (0.0, 1e6), repeats=2)
     by = {(r["offset"], r["variant"]): r for r in recs}
     # At the origin float32 lighting is far below one 8-bit level.
     assert by[(0.0, "f32-world")]["max_levels"] < 0.05
@@ -401,7 +375,7 @@ def test_precision_kernel_f32_vs_f64(gpu):
     assert by[(1e6, "f32-camera")]["max_levels"] < 0.05
     if gpu.has("shader-f64"):
         assert by[(1e6, "f64-world")]["max_levels"] < 1e-6
-    lines = study.precision_summary(recs)
+    lines = precision.precision_summary(recs)
     assert any("f32 in world coordinates" in s for s in lines)
 
 
@@ -424,7 +398,7 @@ def test_precision_wgsl_files_compile(gpu):
 
 
 def test_bench_dispatches_study(capsys):
-    from gpu_shading import bench
+    from gpu_shading.studies import bench
 
     assert bench.main(["--study", "--frames", "5", "--out", "unused"]) == 2
     assert "must be >= 10" in capsys.readouterr().err

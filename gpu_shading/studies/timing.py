@@ -1,17 +1,15 @@
 """Measuring what a frame costs: wall-clock frame times, GPU pass times from timestamp
 queries, the empty-frame floor, peak memory and the growth exponent of a cost curve.
 
-* :func:`time_frames` -- seconds per call of a frame function, after warm-up calls
-  (the study reports the median; the spread is kept); :func:`time_interleaved` for
-  several frame functions called in turn, for ratios between them.
-* :class:`PassTimer` -- GPU seconds per pass from ``timestamp-query``: pass
-  descriptors carry ``timestamp_writes`` (beginning and end of the pass), the query set
-  is resolved into a buffer at the end of the encoder and read back after the submit.
-  wgpu-native reports timestamps in nanoseconds.
+* :func:`time_interleaved` -- seconds per call of several frame functions called in
+  turn (a, b, a, b, ...), after warm-up calls, so that load from elsewhere on the
+  machine weighs on each alike: the basis of every ratio the studies report.
+  :func:`time_frames` is the same for one function. :func:`frame_stats` and
+  :func:`merge_frame_stats` turn the times into the records the studies keep.
+* :class:`PassTimer` -- GPU seconds per pass from ``timestamp-query``.
 * :class:`EmptyFrame` -- the floor: clear an ``rgba32float`` target (the render
   pipeline's colour format) in a render pass and read it back, nothing drawn.
-* :class:`PeakRss` -- the largest resident set size seen while a block runs (psutil
-  sampled from a thread; without psutil, ``resource``'s process-lifetime maximum).
+* :class:`PeakRss` -- the largest resident set size seen while a block runs.
 * :func:`growth_exponent` -- the log-log least-squares slope ``k`` of ``t ~ c n^k``.
 """
 
@@ -21,44 +19,30 @@ import resource
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import TypeVar
 
 import numpy as np
 import wgpu
 
-from .gpu import readback
-from .gpu.device import Gpu
+from ..gpu import readback
+from ..gpu.device import Gpu
 
 COLOR_FORMAT = "rgba32float"
 
+K = TypeVar("K")
 
-def time_frames(
-    frame: Callable[[], object], frames: int = 10, warmup: int = 2
-) -> np.ndarray:
-    """Call ``frame()`` ``warmup`` times untimed, then ``frames`` times, each timed
-    with ``time.perf_counter``. Returns float64 [frames] seconds."""
+
+def time_interleaved(
+    frames_by_name: Mapping[K, Callable[[], object]], frames: int = 10, warmup: int = 2
+) -> dict[K, np.ndarray]:
+    """Call every frame function ``warmup`` times untimed, then ``frames`` times each,
+    in turn (a, b, a, b, ...), each call timed with ``time.perf_counter``. Returns
+    name -> float64 [frames] seconds."""
     if frames < 1:
         raise ValueError(f"frames = {frames}: must be >= 1")
     if warmup < 0:
         raise ValueError(f"warmup = {warmup}: must be >= 0")
-    for _ in range(warmup):
-        frame()
-    out = np.empty(frames)
-    for i in range(frames):
-        t0 = time.perf_counter()
-        frame()
-        out[i] = time.perf_counter() - t0
-    return out
-
-
-def time_interleaved(
-    frames_by_name: dict[str, Callable[[], object]], frames: int = 10, warmup: int = 2
-) -> dict[str, np.ndarray]:
-    """Like :func:`time_frames` for several frame functions at once, called in turn
-    (a, b, a, b, ...) so that load from elsewhere on the machine weighs on each
-    alike. Returns name -> float64 [frames] seconds."""
-    if frames < 1:
-        raise ValueError(f"frames = {frames}: must be >= 1")
     for _ in range(warmup):
         for fn in frames_by_name.values():
             fn()
@@ -69,6 +53,45 @@ def time_interleaved(
             fn()
             out[k][i] = time.perf_counter() - t0
     return out
+
+
+def time_frames(
+    frame: Callable[[], object], frames: int = 10, warmup: int = 2
+) -> np.ndarray:
+    """:func:`time_interleaved` of one frame function: float64 [frames] seconds."""
+    return time_interleaved({"frame": frame}, frames, warmup)["frame"]
+
+
+def frame_stats(t_s) -> dict:
+    """Median (the reported time), min and quartiles of frame times ``t_s`` (seconds),
+    in ms, and every frame."""
+    t = 1e3 * np.asarray(t_s, np.float64)
+    return {
+        "median_ms": float(np.median(t)),
+        "min_ms": float(t.min()),
+        "p25_ms": float(np.percentile(t, 25)),
+        "p75_ms": float(np.percentile(t, 75)),
+        "frames_ms": [round(float(v), 4) for v in t],
+    }
+
+
+def merge_frame_stats(a: dict, b: dict) -> dict:
+    """One timing record from two runs of the same frame (e.g. before and after the
+    peers ran): statistics over both runs' frames, stage medians averaged."""
+    out = a | frame_stats(1e-3 * np.array(a["frames_ms"] + b["frames_ms"]))
+    out["runs"] = 2
+    for key in ("stages_ms", "gpu_passes_ms"):
+        if key in a and key in b:
+            out[key] = {k: 0.5 * (v + b[key].get(k, v)) for k, v in a[key].items()}
+    return out
+
+
+def stage_medians(log: list[dict]) -> dict:
+    """Median ms of every numeric entry of a list of per-frame timings (seconds)."""
+    if not log:
+        return {}
+    keys = [k for k in log[0] if isinstance(log[0][k], (int, float))]
+    return {k: 1e3 * float(np.median([r.get(k, 0.0) for r in log])) for k in keys}
 
 
 def growth_exponent(n: Sequence[float], t: Sequence[float]) -> float:
@@ -95,7 +118,10 @@ def growth_exponent(n: Sequence[float], t: Sequence[float]) -> float:
 
 
 class PassTimer:
-    """GPU time per pass of one submitted encoder (``timestamp-query``).
+    """GPU time per pass of one submitted encoder (``timestamp-query``): pass
+    descriptors carry ``timestamp_writes`` (beginning and end of the pass), the query
+    set is resolved into a buffer at the end of the encoder and read back after the
+    submit; wgpu-native reports nanoseconds.
 
     Use: ``desc = timer.writes("clear")`` in each ``begin_*_pass(...,
     timestamp_writes=desc)``, ``timer.resolve(encoder)`` before ``finish()``, submit,

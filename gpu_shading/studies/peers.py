@@ -5,11 +5,11 @@ OSMesa), each drawing the same triangles at the same size with its own Phong mat
 Only time is compared, not pixels: the peers have their own light models (pygfx's is
 physically based, VTK's is its own Phong), so their images are not the oracle's.
 
-Every peer runs in a child process (``python -m gpu_shading.peers NAME MESH.npz``):
-a peer that is missing, fails to create a context or crashes (a VTK segfault) costs
-the study one record with the reason, not the run. The child writes one JSON line:
-``{"ok": true, "frames_s": [...], "median_s": ..., "first_frame_s": ..., ...}`` or
-``{"ok": false, "reason": "..."}``.
+Every peer runs in a child process
+(``python -m gpu_shading.studies.peers NAME MESH.npz``): a peer that is missing, fails
+to create a context or crashes (a VTK segfault) costs the study one record with the
+reason, not the run. The child writes one JSON line: ``{"ok": true, "frames_s": [...],
+"median_s": ..., "first_frame_s": ..., ...}`` or ``{"ok": false, "reason": "..."}``.
 
 The scene handed over (:func:`write_scene`) is an ``.npz`` with ``positions`` float32
 [N, 3] (world space), ``normals`` float32 [N, 3], ``faces`` uint32 [M, 3] and the
@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import AmbientLight, DirectionalLight, PointLight, Scene
+from ..scene import AmbientLight, DirectionalLight, PointLight, Scene
 
 #: Peer name -> the module it needs.
 PEERS = {"pygfx": "pygfx", "pyvista": "pyvista"}
@@ -112,7 +112,7 @@ def run_peer(
     why = missing(peer)
     if why is not None:
         return base | {"ok": False, "reason": why}
-    cmd = [sys.executable, "-m", "gpu_shading.peers", peer, str(scene_file)]
+    cmd = [sys.executable, "-m", "gpu_shading.studies.peers", peer, str(scene_file)]
     cmd += ["--frames", str(frames), "--warmup", str(warmup)]
     if adapter:
         cmd += ["--adapter", adapter]
@@ -170,7 +170,7 @@ def _pygfx(d, frames: int, warmup: int, adapter: str | None) -> dict:
     import pygfx as gfx
     from rendercanvas.offscreen import RenderCanvas
 
-    from .gpu.device import _enumerate, _pick, adapter_choice
+    from ..gpu.device import _enumerate, _pick, adapter_choice
 
     if adapter:
         os.environ["GPU_SHADING_ADAPTER"] = adapter
@@ -277,10 +277,12 @@ def _pyvista(d, frames: int, warmup: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
-        prog="python -m gpu_shading.peers", description="time one peer renderer"
+        prog="python -m gpu_shading.studies.peers", description="time one peer renderer"
     )
     p.add_argument("peer", choices=list(PEERS))
-    p.add_argument("scene", help=".npz written by gpu_shading.peers.write_scene")
+    p.add_argument(
+        "scene", help=".npz written by gpu_shading.studies.peers.write_scene"
+    )
     p.add_argument("--frames", type=int, default=10)
     p.add_argument("--warmup", type=int, default=2)
     p.add_argument("--adapter", help="GPU_SHADING_ADAPTER for pygfx")

@@ -1,4 +1,5 @@
-"""Benchmarks: what each backend costs per frame (``python -m gpu_shading.bench``).
+"""Benchmarks: what each backend costs per frame (``gpu-shading bench``, or
+``python -m gpu_shading.studies.bench``).
 
 ``--backends``: the compute backend against the render-pipeline backend (when
 ``gpu_shading.backends.pipeline`` is importable) on scenes that stress different parts
@@ -12,6 +13,10 @@ backend's per-pass GPU times are listed too (median over the timed frames).
 uniforms decide), in both backends: frame time and the GPU time of the shading pass,
 medians after warm-up, specialised and general interleaved (see
 :func:`specialization_study`).
+
+``--study``: the accuracy-vs-time study (:mod:`.study` parses the rest).
+
+Every table opens with the CPU model and the adapter (:func:`.machine.describe`).
 
 Scenes of ``--backends``:
 
@@ -27,16 +32,14 @@ Scenes of ``--backends``:
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import sys
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import prepare
-from .scene import (
+from ..mesh import prepare
+from ..scene import (
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -50,44 +53,32 @@ from .scene import (
     SpotLight,
     make_transform,
 )
+from . import machine, runners
+from .scenes import lights as study_lights
+from .scenes import sphere_object
+from .timing import time_interleaved
 
 SCENES = ("dense", "large", "quad")
-
-
-def _lights():
-    return (
-        AmbientLight((0.05, 0.05, 0.05)),
-        PointLight((3.0, 3.0, 4.0), (1.0, 0.95, 0.9), (1.0, 0.0, 0.01)),
-        DirectionalLight((-1.0, 0.5, 0.5), (0.3, 0.3, 0.3)),
-    )
-
-
-def _sphere(subdivisions: int, material: Material | None = None, **tf) -> Object:
-    return Object(
-        mesh=MeshSpec("icosphere", (("radius", 1.0), ("subdivisions", subdivisions))),
-        material=material or Material(),
-        transform=make_transform(**tf),
-    )
 
 
 def bench_scene(name: str, mode: str = "phong") -> Scene:
     """One of :data:`SCENES` as a :class:`~gpu_shading.scene.Scene`."""
     if name == "dense":
-        objects, size, eye = (_sphere(7),), 512, (0.0, 0.0, 3.2)
+        objects, size, eye = (sphere_object(7),), 512, (0.0, 0.0, 3.2)
     elif name == "large":
-        objects, size, eye = (_sphere(3),), 1024, (0.0, 0.0, 2.6)
+        objects, size, eye = (sphere_object(3),), 1024, (0.0, 0.0, 2.6)
     elif name == "quad":
         plane = Object(
             mesh=MeshSpec("plane", (("size", (8.0, 8.0)), ("subdivisions", 1))),
             material=Material(kd=(0.2, 0.5, 0.3)),
             transform=make_transform(translate=(0.0, 0.0, -1.5)),
         )
-        objects, size, eye = (plane, _sphere(2)), 1024, (0.0, 0.0, 3.5)
+        objects, size, eye = (plane, sphere_object(2)), 1024, (0.0, 0.0, 3.5)
     else:
         raise ValueError(f"scene {name!r}: must be one of {', '.join(SCENES)}")
     return Scene(
         camera=Camera(eye=eye, fov_deg=60.0 if name == "quad" else 40.0),
-        lights=_lights(),
+        lights=study_lights(),
         objects=objects,
         shading=Shading(mode=mode),
         output=Output(width=size, height=size),
@@ -107,53 +98,24 @@ class Timing:
         return float(np.median(self.frames))
 
 
-def _interleaved(fns: dict, frames: int, warmup: int) -> dict[str, np.ndarray]:
-    """Frame times of each function, run in turn frame by frame (A B A B ...), so
-    that a change of machine load during the run affects every backend alike."""
-    for _ in range(warmup):
-        for fn in fns.values():
-            fn()
-    out: dict[str, list] = {k: [] for k in fns}
-    for _ in range(frames):
-        for k, fn in fns.items():
-            t0 = time.perf_counter()
-            fn()
-            out[k].append(time.perf_counter() - t0)
-    return {k: np.array(v) for k, v in out.items()}
-
-
-def compute_pass_times(scene: Scene, draw, frames: int, **options) -> dict:
-    """Median GPU seconds per compute pass (timestamp queries; {} without them)."""
-    from .backends.compute import ComputeRenderer
-
-    r = ComputeRenderer(scene, draw, timestamps=True, **options)
-    if not r.stage.timestamps:
-        return {}
-    r.render(linear=False, gbuffer=False)
-    samples = [r.render(linear=False, gbuffer=False).timings for _ in range(frames)]
-    names = [k for k in samples[-1] if k not in ("frame", "frames")]
-    return {k: float(np.median([s.get(k, 0.0) for s in samples])) for k in names}
-
-
 def time_backends(
     scene: Scene, draw, frames: int, warmup: int, passes: dict | None = None
 ) -> dict[str, Timing]:
     """Frame times (readback of the 8-bit image included) of the compute backend and,
-    when importable, the pipeline backend, interleaved; ``passes``: the compute
-    backend's pass times to attach (see :func:`compute_pass_times`)."""
-    from .backends.compute import ComputeRenderer
-
-    c = ComputeRenderer(scene, draw)
-    fns = {"compute": lambda: c.render(linear=False, gbuffer=False)}
-    if importlib.util.find_spec("gpu_shading.backends.pipeline") is not None:
-        from .backends.pipeline import PipelineRenderer
-
-        p = PipelineRenderer()
-        fns["pipeline"] = lambda: p.render(scene, draw, gbuffer=False)
-    times = _interleaved(fns, frames, warmup)
+    when installed, the pipeline backend, interleaved; ``passes``: the compute
+    backend's pass times to attach (see :func:`.runners.compute_pass_times`)."""
+    times = time_interleaved(runners.backend_frames(scene, draw), frames, warmup)
     out = {k: Timing(v, {}) for k, v in times.items()}
     out["compute"] = Timing(times["compute"], passes or {})
     return out
+
+
+def _print_header(out, conditions: str) -> None:
+    """The head of a table: the machine (CPU model, adapter), then ``conditions``."""
+    from ..gpu.device import get_gpu
+
+    print(machine.describe(get_gpu()), file=out)
+    print(conditions, file=out)
 
 
 def backends_study(
@@ -161,23 +123,19 @@ def backends_study(
 ) -> list[dict]:
     """Time every scene with both backends; print a table (to ``out``, default
     sys.stdout at call time); return its rows."""
-    from .gpu.device import get_gpu
-
     out = out or sys.stdout
-
-    gpu = get_gpu()
-    print(
-        f"adapter: {gpu.info.get('device', '?')} ({gpu.info.get('adapter_type', '?')})"
-        f"; median of {frames} frames (backends interleaved) after {warmup} "
-        "warm-up, readback included",
-        file=out,
+    _print_header(
+        out,
+        f"median of {frames} frames (backends interleaved) after {warmup} warm-up, "
+        "readback included",
     )
     prepared = {name: (bench_scene(name),) for name in scenes}
     prepared = {k: (v[0], prepare(v[0])) for k, v in prepared.items()}
-    # Pass timestamps first, for every scene: on lavapipe (Mesa 22.3) compute-pass
-    # timestamps read nearly zero once a render pass has run in the process
-    # (observed, not understood), and the pipeline backend runs render passes.
-    passes = {k: compute_pass_times(s, d, frames) for k, (s, d) in prepared.items()}
+    # Pass timestamps first, for every scene, before any render pass (lavapipe's
+    # timestamp fault, docs/measurements.md).
+    passes = {
+        k: runners.compute_pass_times(s, d, frames) for k, (s, d) in prepared.items()
+    }
     rows = []
     for name in scenes:
         scene, draw = prepared[name]
@@ -247,7 +205,7 @@ def specialization_scene(name: str, size: int = 512) -> Scene:
         material=Material(ka=(0.1,) * 3, kd=(0.3, 0.5, 0.4), ks=ks, shininess=20.0),
         transform=make_transform(translate=(0.0, 0.0, -1.5)),
     )
-    ball = _sphere(5, Material(ka=(0.1,) * 3, kd=(0.6, 0.3, 0.2), ks=ks))
+    ball = sphere_object(5, Material(ka=(0.1,) * 3, kd=(0.6, 0.3, 0.2), ks=ks))
     mode = name if name in ("flat", "gouraud") else "phong"
     if name == "one_directional":
         lights = (DirectionalLight((-1.0, 0.5, 0.8), (1.0, 1.0, 1.0)),)
@@ -267,7 +225,7 @@ def specialization_scene(name: str, size: int = 512) -> Scene:
             for x in (-2.0, 0.0, 2.0)
         )
     else:
-        lights = _lights()
+        lights = study_lights()
     return Scene(
         camera=Camera(eye=(0.0, 0.0, 3.5), fov_deg=60.0),
         lights=lights,
@@ -281,65 +239,22 @@ def _median_ms(values) -> float:
     return 1e3 * float(np.median(values))
 
 
-def _compute_shading_times(scene, draw, frames: int, warmup: int) -> dict:
-    """Median GPU ms of the compute backend's shading passes (``shade`` plus
-    ``light_vertices`` where Gouraud has it) and of all its passes, specialised and
-    general interleaved frame by frame; {} without timestamp queries."""
-    from .backends.compute import ComputeRenderer
-
-    rs = {
-        spec: ComputeRenderer(scene, draw, timestamps=True, specialize=spec)
-        for spec in (True, False)
-    }
-    if not rs[True].stage.timestamps:
-        return {}
-    samples: dict = {True: [], False: []}
-    for i in range(warmup + frames):
-        for spec, r in rs.items():
-            t = r.render(linear=False, gbuffer=False).timings
-            if i >= warmup:
-                samples[spec].append(t)
+def _ms_pairs(times: dict) -> dict:
+    """specialise -> (median ms of the shading pass, median ms of all passes) from
+    :func:`.runners.compute_shading_times` or :func:`.runners.pipeline_pass_times`
+    (whose render pass is both)."""
     out = {}
-    for spec, ts in samples.items():
-        shading = [t.get("shade", 0.0) + t.get("light_vertices", 0.0) for t in ts]
-        total = [sum(v for k, v in t.items() if k not in ("frame", "frames"))
-                 for t in ts]  # fmt: skip
+    for spec, t in times.items():
+        shading, total = t if isinstance(t, tuple) else (t, t)
         out[spec] = (_median_ms(shading), _median_ms(total))
     return out
-
-
-def _pipeline_pass_times(scene, draw, frames: int, warmup: int) -> dict:
-    """Median GPU ms of the pipeline backend's render pass (rasterization and
-    shading together), specialised and general interleaved; {} without timestamps."""
-    from .backends.pipeline import PipelineRenderer
-
-    r = PipelineRenderer(timestamps=True)
-    if not r.timestamps:
-        return {}
-    samples: dict = {True: [], False: []}
-    for i in range(warmup + frames):
-        for spec in (True, False):
-            t = r.render(scene, draw, gbuffer=False, specialize=spec).timings
-            if i >= warmup:
-                samples[spec].append(t["render_pass"])
-    return {spec: (_median_ms(v), _median_ms(v)) for spec, v in samples.items()}
 
 
 def _frame_times(scene, draw, frames: int, warmup: int) -> dict:
     """Median frame ms (8-bit readback included) per (backend, specialise),
     everything interleaved frame by frame."""
-    from .backends.compute import ComputeRenderer
-    from .backends.pipeline import PipelineRenderer
-
-    fns = {}
-    p = PipelineRenderer()
-    for spec in (True, False):
-        c = ComputeRenderer(scene, draw, specialize=spec)
-        fns[("compute", spec)] = lambda c=c: c.render(linear=False, gbuffer=False)
-        fns[("pipeline", spec)] = lambda spec=spec: p.render(
-            scene, draw, gbuffer=False, specialize=spec
-        )
-    times = _interleaved(fns, frames, warmup)
+    fns = runners.specialization_frames(scene, draw)
+    times = time_interleaved(fns, frames, warmup)
     return {k: _median_ms(v) for k, v in times.items()}
 
 
@@ -358,28 +273,22 @@ def specialization_study(
     pass, the pipeline backend's whole render pass (rasterization and shading are one
     pass there) -- as medians of ``frames`` frames after ``warmup``, specialised and
     general interleaved frame by frame so that machine load affects both alike.
-    Compute timestamps are taken first for every scene, before any render pass runs:
-    lavapipe (Mesa 22.3) reads compute-pass timestamps as ~0 once a render pass has
-    run in the process (see :func:`backends_study`). ``out``: where the table goes
+    Compute timestamps are taken first for every scene, before any render pass runs
+    (lavapipe's timestamp fault, docs/measurements.md). ``out``: where the table goes
     (default sys.stdout at call time).
     """
-    from .gpu.device import get_gpu
-
     out = out or sys.stdout
-
-    gpu = get_gpu()
-    print(
-        f"adapter: {gpu.info.get('device', '?')} ({gpu.info.get('adapter_type', '?')})"
-        f"; {size} x {size}; median of {frames} frames after {warmup} warm-up, "
+    _print_header(
+        out,
+        f"{size} x {size}; median of {frames} frames after {warmup} warm-up, "
         "specialised and general interleaved",
-        file=out,
     )
     prepared = {}
     for name in scenes:
         scene = specialization_scene(name, size)
         prepared[name] = (scene, prepare(scene))
     compute_gpu = {
-        name: _compute_shading_times(s, d, frames, warmup)
+        name: _ms_pairs(runners.compute_shading_times(s, d, frames, warmup))
         for name, (s, d) in prepared.items()
     }
     rows = []
@@ -388,7 +297,9 @@ def specialization_study(
         frame = _frame_times(scene, draw, frames, warmup)
         passes = {
             "compute": compute_gpu[name],
-            "pipeline": _pipeline_pass_times(scene, draw, frames, warmup),
+            "pipeline": _ms_pairs(
+                runners.pipeline_pass_times(scene, draw, frames, warmup)
+            ),
         }
         for backend in ("compute", "pipeline"):
             g = passes[backend]
@@ -455,7 +366,7 @@ def _run_specialization(args, ap) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if "--study" in argv:  # accuracy vs time: gpu_shading.study parses the rest
+    if "--study" in argv:  # accuracy vs time: .study parses the rest
         from . import study
 
         return study.main([a for a in argv if a != "--study"])
@@ -470,8 +381,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--study",
         action="store_true",
-        help="accuracy vs time against the analytic surface (gpu_shading.study; "
-        "see gpu-shading bench --study --help)",
+        help="accuracy vs time against the analytic surface "
+        "(see gpu-shading bench --study --help)",
     )
     ap.add_argument(
         "--specialization",

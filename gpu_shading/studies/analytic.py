@@ -2,8 +2,8 @@
 
 The tessellated renders approximate a smooth surface; this module renders the surface
 itself, with the same camera, lights, material and lighting formulas
-(:func:`gpu_shading.lighting.shade`), so that the accuracy study can separate the error
-of tessellation and interpolation from everything else.
+(:func:`gpu_shading.lighting.shade`), so that the accuracy study can separate the
+error of tessellation and interpolation from everything else.
 
 * Sphere (``icosphere`` / ``uv_sphere`` primitives): ``|o + t d|^2 = r^2``, the nearer
   root of the quadratic, normal ``p / r``.
@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import camera, lighting
-from .errors import SceneError
-from .reference import view_vectors
-from .scene import Scene
+from .. import camera, lighting
+from ..errors import SceneError
+from ..reference import view_vectors
+from ..scene import Scene
 
 SPHERES = ("icosphere", "uv_sphere")
 
@@ -43,23 +43,6 @@ class AnalyticResult:
     linear: np.ndarray
     coverage: np.ndarray
     center_hit: np.ndarray
-
-
-def _rays(scene: Scene, x: np.ndarray, y: np.ndarray):
-    """World-space ray origins and directions through window points (x, y) [...]."""
-    W, H = scene.output.width, scene.output.height
-    inv = np.linalg.inv(camera.clip_from_world(scene.camera, W, H))
-    ndc_x = x / W * 2.0 - 1.0
-    ndc_y = 1.0 - y / H * 2.0
-
-    def unproject(z):
-        p = np.stack([ndc_x, ndc_y, np.full_like(ndc_x, z), np.ones_like(ndc_x)], -1)
-        q = p @ inv.T
-        return q[..., :3] / q[..., 3:]
-
-    o = unproject(0.0)
-    d = unproject(1.0) - o
-    return o, d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
 def _sphere(o, d, r):
@@ -114,7 +97,8 @@ def _torus(o, d, R, r):
 
 def _trace(scene: Scene, x: np.ndarray, y: np.ndarray):
     """Nearest hit of every object: (hit, P world, N world, object index)."""
-    o_w, d_w = _rays(scene, x, y)
+    W, H = scene.output.width, scene.output.height
+    o_w, d_w = camera.pixel_rays(scene.camera, W, H, x, y)
     best_t = np.full(x.shape, np.inf)
     P = np.zeros(x.shape + (3,))
     N = np.zeros(x.shape + (3,))

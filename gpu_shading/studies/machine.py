@@ -1,0 +1,102 @@
+"""What a measurement ran on: every table the studies print or write records the CPU
+model and the adapter, because lavapipe's frame times are CPU times and differ
+between CPU vendors (approximate reciprocals included)."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import platform
+from pathlib import Path
+
+from . import peers
+
+_ADAPTER_KEYS = ("device", "adapter_type", "backend_type", "description", "vendor")
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def cores() -> int | None:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count()
+
+
+def adapter(gpu) -> dict:
+    """The adapter's identity from ``gpu.info``: device, adapter and backend type,
+    driver description, vendor."""
+    return {k: gpu.info.get(k) for k in _ADAPTER_KEYS}
+
+
+def describe(gpu=None) -> str:
+    """One line for the head of a table: CPU model, cores, adapter."""
+    line = f"CPU: {cpu_model()}, {cores()} cores"
+    if gpu is None:
+        return line + "; adapter: none"
+    a = adapter(gpu)
+    return (
+        f"{line}; adapter: {a['device'] or '?'} ({a['adapter_type'] or '?'}, "
+        f"{a['backend_type'] or '?'}, {a['description'] or '-'})"
+    )
+
+
+def _memory_bytes() -> int | None:
+    try:
+        import psutil
+
+        return int(psutil.virtual_memory().total)
+    except ImportError:
+        try:
+            return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (ValueError, OSError):
+            return None
+
+
+def machine(gpu=None, absent: dict | None = None) -> dict:
+    """What the study ran on: OS, CPU, memory, Python and package versions, load,
+    adapter (features and limits) and the backends that could not run (``absent``:
+    backend -> why)."""
+    versions = {}
+    for pkg in ("numpy", "wgpu", "trimesh", "matplotlib", "tqdm", "psutil"):
+        try:
+            versions[pkg] = importlib.metadata.version(pkg)
+        except importlib.metadata.PackageNotFoundError:
+            versions[pkg] = None
+    for p in peers.PEERS:
+        versions[p] = peers.version(p)
+    out = {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpu": cpu_model(),
+        "cores": cores(),
+        "memory_bytes": _memory_bytes(),
+        "versions": versions,
+        "adapter_choice": os.environ.get("GPU_SHADING_ADAPTER", "auto"),
+        # Other work on the machine competes for the same cores: recorded, not hidden.
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "backends_absent": absent or {},
+    }
+    if gpu is not None:
+        out["adapter"] = adapter(gpu)
+        out["features"] = sorted(gpu.features)
+        out["limits"] = {
+            k: gpu.limits[k]
+            for k in (
+                "max-texture-dimension-2d",
+                "max-storage-buffer-binding-size",
+                "max-buffer-size",
+            )
+            if k in gpu.limits
+        }
+    return out
