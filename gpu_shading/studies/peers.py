@@ -142,17 +142,20 @@ def run_peer(
 
 
 def _timed(draw, frames: int, warmup: int) -> dict:
+    """The first frame (contexts and pipelines made) timed apart, then ``warmup - 1``
+    more untimed and ``frames`` timed (:func:`.timing.time_frames`)."""
+    from .timing import time_frames
+
+    last = [None]
+
+    def frame():
+        last[0] = draw()
+
     t0 = time.perf_counter()
-    img = draw()
+    frame()
     first = time.perf_counter() - t0
-    for _ in range(max(0, warmup - 1)):
-        draw()
-    times = []
-    for _ in range(frames):
-        t0 = time.perf_counter()
-        img = draw()
-        times.append(time.perf_counter() - t0)
-    img = np.asarray(img)
+    times = time_frames(frame, frames, max(0, warmup - 1)).tolist()
+    img = np.asarray(last[0])
     return {
         "ok": True,
         "first_frame_s": first,
