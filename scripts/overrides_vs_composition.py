@@ -25,10 +25,11 @@ import time
 
 import numpy as np
 
-from gpu_shading import bench, features
+from gpu_shading import features, verify
 from gpu_shading.backends import compute, pipeline
 from gpu_shading.gpu import shaders
 from gpu_shading.mesh import prepare
+from gpu_shading.studies import bench, machine
 
 VARIANTS = ("override", "composed")
 COMPILES = 5
@@ -107,14 +108,14 @@ def main(argv: list[str]) -> int:
         for v in VARIANTS:
             use(v)
             compute.device_cache(gpu.device)._entries.pop(("shade", "i64", key), None)
-            renderers[v] = compute.ComputeRenderer(scene, draw, timestamps=True)
+            renderers[v] = verify.ComputeProbe(scene, draw, timestamps=True)
             renderers[v].render(linear=False, gbuffer=False)
         # Render pipelines: a fresh renderer (module + pipeline) each time.
         pipelines = {}
         for _ in range(COMPILES):
             for v in VARIANTS:
                 use(v)
-                r = pipeline.PipelineRenderer(timestamps=True)
+                r = pipeline.Backend(timestamps=True)
                 t0 = time.perf_counter()
                 r._pipeline(key)
                 create[("pipeline", v)].append(time.perf_counter() - t0)
@@ -128,19 +129,20 @@ def main(argv: list[str]) -> int:
         for v, r in renderers.items():
             shade[v].append(r.render(linear=False, gbuffer=False).timings["shade"])
     for r in pipelines.values():
-        r.render(scene, draw, gbuffer=False)
+        r.render(scene, ("image",), draw=draw)
     same_p = np.array_equal(*(r.render(scene, draw).linear for r in pipelines.values()))
     rpass = {v: [] for v in VARIANTS}
     for _ in range(frames):
         for v, r in pipelines.items():
-            t = r.render(scene, draw, gbuffer=False).timings
+            t = r.render(scene, ("image",), draw=draw).timings
             rpass[v].append(t["render_pass"])
 
     def ms(values) -> float:
         return 1e3 * float(np.median(values))
 
+    print(machine.describe(gpu))
     print(
-        f"one_directional {size}x{size}, {gpu.info.get('device', '?')}: medians of "
+        f"one_directional {size}x{size}: medians of "
         f"{frames} frames and {COMPILES} compiles; identical images: compute "
         f"{same_c}, pipeline {same_p}"
     )
