@@ -2,8 +2,8 @@
 test support.
 
 "Renderer" is every module under ``gpu_shading/`` except ``studies/``, ``cli.py``,
-``viewer.py`` and ``__main__.py``, discovered by walking the folder (so renames and new
-modules are covered without editing this file). Imports are read statically with
+``viewer.py``, ``verify.py`` (the verification hooks) and ``__main__.py``, discovered
+by walking the folder (so renames and new modules are covered without editing this file). Imports are read statically with
 ``ast``: ``import x``, ``from x import y``, relative ``from .x import y`` and
 ``importlib.import_module("x")`` with a literal name, anywhere in a module (inside
 functions too, where lazy imports hide), followed from module to module.
@@ -22,7 +22,7 @@ PACKAGE_DIR = Path(gpu_shading.__file__).parent
 TESTS_DIR = Path(__file__).parent
 
 #: Modules and packages of gpu_shading that are not the renderer.
-NOT_RENDERER = ("studies", "cli", "viewer", "__main__")
+NOT_RENDERER = ("studies", "cli", "viewer", "verify", "__main__")
 
 
 def module_files(package_dir: Path, package: str) -> dict[str, Path]:
