@@ -44,7 +44,7 @@ Slices (not the Cartesian product; :data:`FULL` and :data:`QUICK` give the level
 * ``model`` -- Phong (R.V)^n vs Blinn-Phong (N.H)^n reflection, same n.
 * ``resolution`` -- output sizes at two tessellations.
 * ``supersampling`` -- 1, 4, 16 samples per pixel: the accuracy axis of silhouettes.
-* ``precision`` -- one WGSL kernel (``wgsl/study_precision.wgsl``) evaluating the
+* ``precision`` -- one WGSL kernel (``wgsl/studies/precision.wgsl``) evaluating the
   same per-pixel Phong lighting in f32 and f64 (``shader-f64``) on the same inputs,
   with the whole scene moved 10^k away from the origin, against float64 numpy:
   where f64 stops paying off relative to the 8-bit output.
@@ -827,17 +827,18 @@ def _precision_params(scene: Scene, shift: np.ndarray, n_pixels: int) -> np.ndar
 
 
 class PrecisionKernel:
-    """``wgsl/study_precision.wgsl`` composed with the f32 or f64 scalar file,
-    dispatched over n pixels (inputs and outputs in that precision)."""
+    """``wgsl/studies/precision.wgsl`` with the f32 or f64 scalar file (the entry
+    ``studies/precision_f32.wgsl`` or ``precision_f64.wgsl``), dispatched over n
+    pixels (inputs and outputs in that precision)."""
 
     def __init__(self, gpu, precision: str):
         import wgpu
 
-        from .gpu.shaders import compose
+        from .gpu.shaders import load
 
         self.gpu, self.device = gpu, gpu.device
         self.dtype = np.float64 if precision == "f64" else np.float32
-        src = compose(f"study_real_{precision}.wgsl", "study_precision.wgsl")
+        src = load(f"studies/precision_{precision}.wgsl")
         module = self.device.create_shader_module(code=src)
         self.pipeline = self.device.create_compute_pipeline(
             layout="auto", compute={"module": module, "entry_point": "shade_pixels"}
@@ -1984,7 +1985,7 @@ def markdown(results: dict) -> str:
     if results["precision"]:
         L += [
             "Per-pixel Phong lighting of the standard sphere in "
-            "`wgsl/study_precision.wgsl`, the scene moved `offset` units from the "
+            "`wgsl/studies/precision.wgsl`, the scene moved `offset` units from the "
             "origin; errors against float64 numpy in linear 8-bit levels; `flips`: "
             "pixels whose 8-bit level differs from float64's.",
             "",

@@ -1,4 +1,4 @@
-"""Tests for gpu_shading/color.py and its WGSL twins in wgsl/color.wgsl.
+"""Tests for gpu_shading/color.py and its WGSL twins in wgsl/common/color.wgsl.
 
 numpy part: known values for every conversion, float64 round trips, n-dimensional
 shapes, and every combination of {-1, 0, 1, -inf, inf, nan} per channel.
@@ -631,7 +631,7 @@ def test_quantize_and_lut():
 
 
 # --------------------------------------------------------------------------------------
-# GPU twins (wgsl/color.wgsl) against numpy
+# GPU twins (wgsl/common/color.wgsl) against numpy
 # --------------------------------------------------------------------------------------
 
 #: The only functions of color.py without a twin: they build tables or pick a curve
@@ -676,7 +676,7 @@ TWIN_IDS = [t[0] for t in TWINS]
 
 @pytest.fixture(scope="module")
 def color_wgsl():
-    return wgsl_source("color.wgsl")
+    return wgsl_source("common/color.wgsl")
 
 
 def assert_twin_close(name, got, ref, hue_components=()):

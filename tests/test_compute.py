@@ -568,14 +568,13 @@ def _code_tokens(src: str) -> set[str]:
 
 def test_i32_modules_use_no_64_bit_types():
     """What an adapter without shader-int64 compiles: no i64 / u64 anywhere."""
-    from gpu_shading.gpu.shaders import compose
+    from gpu_shading.gpu.shaders import load
 
-    raster = compose("compute_common.wgsl", "compute_wide32.wgsl",
-                     "compute_vis32.wgsl", "compute_raster.wgsl")  # fmt: skip
-    shade = compose(*compute._MODULE_SHADE, "compute_wide32.wgsl")
+    raster = load(compute.raster_entry("i32", "two-pass"))
+    shade = load(compute.shade_entry("i32"))
     for src in (raster, shade):
         assert not {"i64", "u64"} & _code_tokens(src)
-    assert "i64" in _code_tokens(compose("compute_wide64.wgsl"))
+    assert "i64" in _code_tokens(load("compute/wide64.wgsl"))
 
 
 @pytest.mark.parametrize("mode", ["flat", "phong"])
@@ -591,34 +590,6 @@ def test_wide_i32_identical_to_i64(gpu, mode):
         assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
         assert np.array_equal(a.gbuffer.depth, b.gbuffer.depth)
         assert np.array_equal(a.gbuffer.bary, b.gbuffer.bary)
-
-
-# Each compute WGSL file with the files it is composed with (its header names them).
-WGSL_COMPOSITIONS = {
-    "compute_wide32.wgsl": ["compute_wide32.wgsl"],
-    "compute_wide64.wgsl": ["compute_wide64.wgsl"],
-    "compute_common.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl"],
-    "compute_vis32.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl",
-                           "compute_vis32.wgsl"],
-    "compute_vis64.wgsl": ["compute_common.wgsl", "compute_wide64.wgsl",
-                           "compute_vis64.wgsl"],
-    "compute_raster.wgsl": ["compute_common.wgsl", "compute_wide32.wgsl",
-                            "compute_vis32.wgsl", "compute_raster.wgsl"],
-    "compute_shade.wgsl": ["lighting.wgsl", "lighting_loop.wgsl", "camera.wgsl",
-                           "color.wgsl", "compute_common.wgsl",
-                           "compute_wide32.wgsl", "compute_shade.wgsl"],
-}  # fmt: skip
-
-
-@pytest.mark.parametrize("name", sorted(WGSL_COMPOSITIONS))
-def test_wgsl_compiles(gpu, name):
-    from gpu_shading.gpu.shaders import compose, wgsl_origin
-
-    assert sorted(p.name for p in Path(wgsl_origin()).glob("compute_*.wgsl")) == sorted(
-        WGSL_COMPOSITIONS
-    ), "every compute_*.wgsl file is listed"
-    module = gpu.device.create_shader_module(code=compose(*WGSL_COMPOSITIONS[name]))
-    assert module is not None
 
 
 def test_bench_backends_table(gpu, capsys, tmp_path):

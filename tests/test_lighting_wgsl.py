@@ -1,4 +1,4 @@
-"""wgsl/lighting.wgsl: compiles alone, and each twin agrees with gpu_shading.lighting.
+"""common/lighting.wgsl: compiles alone, and each twin agrees with gpu_shading.lighting.
 
 The twins run elementwise in a compute pass on float32 inputs; numpy evaluates the
 same float32 values in float64. Inputs are random plus the edge cases the formulas
@@ -18,7 +18,7 @@ from wgsl_compute import requires_gpu, run_compute
 from gpu_shading import lighting
 from gpu_shading.gpu import packing
 from gpu_shading.gpu.device import get_gpu
-from gpu_shading.gpu.shaders import compose, wgsl_source
+from gpu_shading.gpu.shaders import load, wgsl_source
 from gpu_shading.scene import (
     AmbientLight,
     DirectionalLight,
@@ -33,7 +33,7 @@ RNG_SEED = 20240613
 
 
 def test_lighting_wgsl_compiles_alone():
-    source = wgsl_source("lighting.wgsl")
+    source = wgsl_source("common/lighting.wgsl")
     assert "@group" not in source and "@binding" not in source  # no bindings
     module = get_gpu().device.create_shader_module(code=source)
     info = module.get_compilation_info()
@@ -41,11 +41,11 @@ def test_lighting_wgsl_compiles_alone():
 
 
 def test_camera_wgsl_compiles_alone():
-    get_gpu().device.create_shader_module(code=wgsl_source("camera.wgsl"))
+    get_gpu().device.create_shader_module(code=wgsl_source("common/camera.wgsl"))
 
 
 def test_every_twin_names_its_python_function():
-    source = wgsl_source("lighting.wgsl")
+    source = wgsl_source("common/lighting.wgsl")
     for name in (
         "safe_normalize",
         "spec_power",
@@ -88,7 +88,7 @@ def _twin(expr: str, rows: np.ndarray) -> np.ndarray:
     """Evaluate ``expr`` (WGSL, of a, b, c, d: vec4 rows) per case: float32 [n, 4]."""
     rows = np.ascontiguousarray(rows, np.float32)
     n = len(rows)
-    source = compose("lighting.wgsl") + _TWIN_SHADER.replace("EXPR", expr)
+    source = load("common/lighting.wgsl") + _TWIN_SHADER.replace("EXPR", expr)
     raw = run_compute(source, [rows.reshape(n * K, 4)], n * 16, n)
     return np.frombuffer(raw, np.float32)[: n * 4].reshape(n, 4).astype(np.float64)
 
@@ -324,7 +324,7 @@ def test_light_contribution_sum_matches_shade():
     )
     mid = rng.integers(0, len(mats), n)
     rows = _rows(n, np.c_[P, mid], N, V, color)
-    source = compose("lighting.wgsl") + _SHADE_SHADER
+    source = load("common/lighting.wgsl") + _SHADE_SHADER
     raw = run_compute(
         source,
         [

@@ -15,7 +15,7 @@ from wgsl_compute import requires_gpu, run_compute
 
 from gpu_shading import camera
 from gpu_shading.gpu import packing
-from gpu_shading.gpu.shaders import compose, wgsl_source
+from gpu_shading.gpu.shaders import load, wgsl_source
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
     AmbientLight,
@@ -63,7 +63,7 @@ def _roundtrip(struct: str, dtype: np.dtype, packed: np.ndarray, wgsl_file: str)
         for k in range(n):
             body.append(f"    out[base + {j}u] = {_wgsl_component(name, dtype, k)};")
             j += 1
-    source = compose(wgsl_file) + (
+    source = load(wgsl_file) + (
         f"""
 @group(0) @binding(0) var<storage, read> items: array<{struct}>;
 @group(0) @binding(1) var<storage, read_write> out: array<u32>;
@@ -112,9 +112,9 @@ def _distinct(dtype: np.dtype, n: int) -> np.ndarray:
 
 
 STRUCTS = [
-    ("Light", packing.LIGHT_DTYPE, "lighting.wgsl", 64),
-    ("Material", packing.MATERIAL_DTYPE, "lighting.wgsl", 48),
-    ("Frame", packing.FRAME_DTYPE, "camera.wgsl", 176),
+    ("Light", packing.LIGHT_DTYPE, "common/lighting.wgsl", 64),
+    ("Material", packing.MATERIAL_DTYPE, "common/lighting.wgsl", 48),
+    ("Frame", packing.FRAME_DTYPE, "common/camera.wgsl", 176),
 ]
 
 
@@ -177,7 +177,7 @@ def test_frame_matrix_is_column_major_on_the_gpu():
     frame = packing.pack_frame(scene)
     points = np.array([[0.0, 0.0, 0.0, 1.0], [1.0, -2.0, 0.5, 1.0]], np.float32)
     source = (
-        wgsl_source("camera.wgsl")
+        wgsl_source("common/camera.wgsl")
         + """
 @group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read_write> out: array<vec4<f32>>;

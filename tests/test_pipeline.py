@@ -21,7 +21,7 @@ import gpu_shading
 from gpu_shading import color, compare, lighting, reference
 from gpu_shading.backends import pipeline
 from gpu_shading.errors import SceneError
-from gpu_shading.gpu.shaders import compose, wgsl_source
+from gpu_shading.gpu.shaders import declared_includes, load, wgsl_source
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
     AmbientLight,
@@ -262,10 +262,16 @@ def test_perspective_vs_screen_interpolation_on_a_grazing_plane(renderer):
 def test_every_composition_compiles(renderer, varyings, triangle_id):
     if triangle_id and not renderer.triangle_id:
         pytest.skip("the device has no primitive-index feature")
-    files = pipeline.shader_files(varyings, triangle_id)
+    entry = pipeline.shader_file(varyings, triangle_id)
+    files, todo = set(), [entry]
+    while todo:  # the entry and every file it may include
+        name = todo.pop()
+        if name not in files:
+            files.add(name)
+            todo += [a for alts in declared_includes(wgsl_source(name)) for a in alts]
     for name in files:
         assert wgsl_source(name).startswith("// Provides"), name
-    module = renderer.device.create_shader_module(code=compose(*files))
+    module = renderer.device.create_shader_module(code=load(entry))
     assert not [m for m in module.get_compilation_info() if m.type == "error"]
 
 

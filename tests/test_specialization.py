@@ -32,7 +32,7 @@ from wgsl_compute import requires_gpu
 from gpu_shading import features
 from gpu_shading.backends import compute, pipeline
 from gpu_shading.gpu.cache import device_cache
-from gpu_shading.gpu.shaders import compose
+from gpu_shading.gpu.shaders import load
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
     AmbientLight,
@@ -203,7 +203,7 @@ def test_no_spot_code_without_spot_lights_pipeline(renderer, mode):
     c = pipes[0].constants
     assert c["N_SPOT"] == 0 and c["GENERAL"] == 0 and c["N_POINT"] == 1
     varyings = pipes[0].key[1]
-    code = _code(compose(*pipeline.shader_files(varyings, renderer.triangle_id)))
+    code = _code(load(pipeline.shader_file(varyings, renderer.triangle_id)))
     assert_spot_code_only_behind(code)
     # The general pipeline of the same shape keeps it (GENERAL = 1).
     renderer.render(scene, specialize=False)
@@ -222,8 +222,7 @@ def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     for c in pipes:
         assert c.constants["N_SPOT"] == 0 and c.constants["GENERAL"] == 0
         assert c.constants["N_DIRECTIONAL"] == 1
-    wide = compute._WIDE_FILE[r.stage.wide]
-    code = _code(compose(*compute._MODULE_SHADE, wide))
+    code = _code(load(compute.shade_entry(r.stage.wide)))
     assert_spot_code_only_behind(code)
 
 

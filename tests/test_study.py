@@ -411,16 +411,12 @@ def test_cli_refuses_fewer_than_ten_frames(capsys):
 
 
 def test_precision_wgsl_files_compile(gpu):
-    from gpu_shading.gpu.shaders import compose, wgsl_source
+    from gpu_shading.gpu.shaders import load, wgsl_source
 
-    gpu.device.create_shader_module(code=wgsl_source("study_real_f32.wgsl"))
-    gpu.device.create_shader_module(
-        code=compose("study_real_f32.wgsl", "study_precision.wgsl")
-    )
+    gpu.device.create_shader_module(code=wgsl_source("studies/real_f32.wgsl"))
+    gpu.device.create_shader_module(code=load("studies/precision_f32.wgsl"))
     if gpu.has("shader-f64"):
-        gpu.device.create_shader_module(
-            code=compose("study_real_f64.wgsl", "study_precision.wgsl")
-        )
+        gpu.device.create_shader_module(code=load("studies/precision_f64.wgsl"))
 
 
 def test_bench_dispatches_study(capsys):

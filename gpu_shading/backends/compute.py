@@ -1,6 +1,6 @@
 """The compute backend: rasterization entirely in compute passes (`--backend compute`).
 
-Passes per frame (WGSL in ``wgsl/compute_*.wgsl``)::
+Passes per frame (WGSL in ``wgsl/compute/``)::
 
     transform      clip-space vertices (float32)
     setup          per face: cull faces outside one plane; snap, orient and classify
@@ -53,7 +53,7 @@ barycentrics (16 bytes a pixel each) exceed it, or more materials or lights than
 binding holds.
 
 llvmpipe (lavapipe) silently ends an invocation after 65,535 loop iterations in total;
-no pass here loops that long (see compute_raster.wgsl), so even a full-screen triangle
+no pass here loops that long (see compute/raster.wgsl), so even a full-screen triangle
 at 16384 x 16384 is rasterized completely.
 """
 
@@ -71,7 +71,7 @@ from ..features import FeatureKey, key_for, shader_lights
 from ..gpu import packing
 from ..gpu.cache import Compilation, device_cache
 from ..gpu.device import Gpu, get_gpu
-from ..gpu.shaders import compose
+from ..gpu.shaders import load
 from ..mesh import DrawData, prepare
 from ..reference import GUARD_PX, GBuffer, RenderResult, ScreenTriangles
 from ..scene import Scene
@@ -99,12 +99,12 @@ TILE_ROWS_SOFTWARE = 16
 FAN_BITS = 3
 WG = 64
 DISPATCH_X = 32768
-# Counter words (mirror C_* in compute_common.wgsl).
+# Counter words (mirror C_* in compute/common.wgsl).
 C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
 N_COUNTERS = 8
 
-#: ``struct Params`` (compute_raster.wgsl) = clip_from_gpu + ``struct Raster``
-#: (compute_common.wgsl); 128 bytes.
+#: ``struct Params`` (compute/raster_bindings.wgsl) = clip_from_gpu + ``struct Raster``
+#: (compute/common.wgsl); 128 bytes.
 RASTER_PARAMS_DTYPE = np.dtype(
     {
         "names": [
@@ -130,7 +130,7 @@ RASTER_PARAMS_DTYPE = np.dtype(
     }
 )
 
-#: ``struct ScreenTri`` (compute_common.wgsl), 64 bytes.
+#: ``struct ScreenTri`` (compute/common.wgsl), 64 bytes.
 SCREEN_TRI_DTYPE = np.dtype(
     {
         "names": ["X", "flags", "Y", "key", "z", "inv_area", "w"],
@@ -140,15 +140,27 @@ SCREEN_TRI_DTYPE = np.dtype(
     }
 )
 
-#: ``struct ClipBary`` (compute_common.wgsl), 48 bytes.
+#: ``struct ClipBary`` (compute/common.wgsl), 48 bytes.
 CLIP_BARY_DTYPE = np.dtype({"names": ["b"], "formats": ["(3,4)<f4"], "itemsize": 48})
 
-_MODULE_RASTER = ("compute_common.wgsl", "{wide}", "{vis}", "compute_raster.wgsl")
-_VIS_FILE = {"atomic64": "compute_vis64.wgsl", "two-pass": "compute_vis32.wgsl"}
+#: Visibility-buffer variant per ``vis`` mode (``compute/vis64.wgsl``, ...).
+_VIS_FILE = {"atomic64": "vis64", "two-pass": "vis32"}
 #: Exact wide integers for the edge functions: ``auto`` picks ``i64`` where the
 #: adapter has ``shader-int64``, else ``i32`` (pairs of i32; identical results).
 WIDE_MODES = ("auto", "i64", "i32")
-_WIDE_FILE = {"i64": "compute_wide64.wgsl", "i32": "compute_wide32.wgsl"}
+_WIDE_FILE = {"i64": "wide64", "i32": "wide32"}
+
+
+def raster_entry(wide: str, vis: str) -> str:
+    """The raster module's WGSL entry file (``compute/raster_wide64_vis64.wgsl``...)."""
+    return f"compute/raster_{_WIDE_FILE[wide]}_{_VIS_FILE[vis]}.wgsl"
+
+
+def shade_entry(wide: str) -> str:
+    """The shading module's WGSL entry file, e.g. ``compute/shade_wide64.wgsl``."""
+    return f"compute/shade_{_WIDE_FILE[wide]}.wgsl"
+
+
 _U = wgpu.BufferUsage
 _STORAGE = _U.STORAGE | _U.COPY_DST | _U.COPY_SRC
 
@@ -229,7 +241,7 @@ def _layout(device, kinds: dict[int, str]):
     )
 
 
-#: Bindings of compute_raster.wgsl, group 0.
+#: Bindings of compute/raster_bindings.wgsl, group 0.
 _RASTER_BINDINGS = {
     0: "uniform",
     2: "read",
@@ -363,10 +375,7 @@ def _raster_programs(
 
 
 def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> _Programs:
-    files = _MODULE_RASTER
-    code = compose(
-        *(f.format(vis=_VIS_FILE[vis], wide=_WIDE_FILE[wide]) for f in files)
-    )
+    code = load(raster_entry(wide, vis))
     module = _module(device, "compute_raster", code, key)
     bgl0 = _layout(device, _RASTER_BINDINGS)
     bgl1 = _layout(device, {0: "rw"})
@@ -397,7 +406,7 @@ def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> _Pro
 
 def shade_constants(key: FeatureKey, extras: bool) -> dict[str, int]:
     """Every override constant of the shading module for ``key``: the lighting ones
-    (:meth:`FeatureKey.constants`) and compute_shade.wgsl's own."""
+    (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own."""
     return {
         **key.constants(),
         "MODE": _MODE[key.shading],
@@ -417,7 +426,7 @@ def _shade_programs(device, wide: str, key: FeatureKey) -> _Programs:
 
 
 def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> _Programs:
-    code = compose(*_MODULE_SHADE, _WIDE_FILE[wide])
+    code = load(shade_entry(wide))
     module = _module(device, "compute_shade", code, ckey)
     bgl = _layout(device, _SHADE_BINDINGS)
     layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
@@ -1013,7 +1022,7 @@ def rasterize(
     return ComputeRaster(width, height, **options).rasterize(tris)
 
 
-#: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
+#: ``struct Shade`` (compute/shade_bindings.wgsl), 32 bytes.
 SHADE_PARAMS_DTYPE = np.dtype(
     {
         "names": [
@@ -1028,14 +1037,6 @@ SHADE_PARAMS_DTYPE = np.dtype(
         "offsets": [0, 4, 8, 12, 16, 28],
         "itemsize": 32,
     }
-)
-_MODULE_SHADE = (
-    "lighting.wgsl",
-    "lighting_loop.wgsl",
-    "camera.wgsl",
-    "color.wgsl",
-    "compute_common.wgsl",
-    "compute_shade.wgsl",
 )
 _SHADE_BINDINGS = {0: "uniform", 1: "uniform"} | {b: "read" for b in range(2, 17)}
 _SHADE_BINDINGS |= {15: "rw", 17: "rw", 18: "rw", 19: "rw"}

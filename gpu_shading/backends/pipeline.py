@@ -1,15 +1,15 @@
 """The render-pipeline backend: the scene drawn by a wgpu vertex + fragment pipeline
 into an offscreen float target, read back and gamma-mapped exactly as the oracle does.
 
-What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
+What runs where (lecture 6.4; WGSL in ``wgsl/pipeline/``):
 
 * **Gouraud**: lighting in the vertex stage, the clamped colour interpolated.
 * **Phong**: normal and vertex colour interpolated; the fragment stage renormalises
   the normal and lights the pixel at the world position. With perspective-correct
   interpolation that position is *unprojected* from the pixel centre and the
-  fragment's depth (``world_at_fragment`` in ``pipeline.wgsl``) -- the same point as
-  the interpolated one in exact arithmetic, without the float32 cancellation that
-  interpolating corners 1e6 units away suffers; screen-space interpolation
+  fragment's depth (``world_at_fragment`` in ``pipeline/common.wgsl``) -- the same
+  point as the interpolated one in exact arithmetic, without the float32 cancellation
+  that interpolating corners 1e6 units away suffers; screen-space interpolation
   interpolates it (that is the lecture's point), like the other attributes.
 * **Flat**: the face normal at the scene's flat sample point (centroid or first
   vertex). The draw is *de-indexed*: each face gets its own three vertices carrying the
@@ -25,25 +25,25 @@ What runs where (lecture 6.4; WGSL in ``wgsl/pipeline*.wgsl``):
 
 Specialisation (:mod:`gpu_shading.features`): the pipeline is built from the scene's
 :class:`~gpu_shading.features.FeatureKey` -- the override constants of
-``lighting.wgsl`` / ``lighting_loop.wgsl`` leave out the light kinds, the specular term
-and model branch, attenuation and vertex colours the scene does not use -- and cached on
-that key; ``render(scene, specialize=False)`` takes the general path (one loop over any
-lights, every term compiled in) for comparison: the two give bit-identical images
-(``tests/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize`` alone).
-The Phong colour varying stays declared without vertex colours: the fragment stage then
-never reads it and lavapipe drops it when it links the stages (render pass 12.17 vs
-12.20 ms with and without it in the WGSL, 512 x 512, one light, medians of 25), so a
-second set of varyings files would buy nothing.
+``common/lighting.wgsl`` / ``common/lighting_loop.wgsl`` leave out the light kinds, the
+specular term and model branch, attenuation and vertex colours the scene does not use --
+and cached on that key; ``render(scene, specialize=False)`` takes the general path (one
+loop over any lights, every term compiled in) for comparison: the two give bit-identical
+images (``tests/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize``
+alone). The Phong colour varying stays declared without vertex colours: the fragment
+stage then never reads it and lavapipe drops it when it links the stages (render pass
+12.17 vs 12.20 ms with and without it in the WGSL, 512 x 512, one light, medians of 25),
+so a second set of varyings files would buy nothing.
 
 ``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
-(``pipeline_perspective.wgsl``); ``screen`` -> screen-space interpolation, composed
+(``pipeline/varyings_perspective.wgsl``); ``screen`` -> screen-space interpolation,
 from one of two whole files (WGSL fixes interpolation per struct member):
-``pipeline_screen.wgsl`` (default) passes ``a w`` and ``w`` perspective-interpolated and
-divides per fragment, which is exactly ``sum(b_i a_i)`` with screen-space barycentrics;
-``pipeline_screen_linear.wgsl`` uses ``@interpolate(linear)``, which lavapipe (Mesa
-22.3) turns into NaN on every triangle its guard-band clipper cuts (seen on the
-grazing-plane and lights demo scenes), so it is opt-in
-(``PipelineRenderer(screen_varyings="linear")``).
+``pipeline/varyings_screen.wgsl`` (default) passes ``a w`` and ``w``
+perspective-interpolated and divides per fragment, which is exactly ``sum(b_i a_i)``
+with screen-space barycentrics; ``pipeline/varyings_screen_linear.wgsl`` uses
+``@interpolate(linear)``, which lavapipe (Mesa 22.3) turns into NaN on every triangle
+its guard-band clipper cuts (seen on the grazing-plane and lights demo scenes), so it is
+opt-in (``PipelineRenderer(screen_varyings="linear")``).
 
 Targets and readback:
 
@@ -91,7 +91,7 @@ from ..features import FeatureKey, key_for, shader_lights
 from ..gpu import packing, readback
 from ..gpu.cache import Compilation, PipelineCache
 from ..gpu.device import Gpu, adapter_choice, get_gpu
-from ..gpu.shaders import compose
+from ..gpu.shaders import load
 from ..mesh import DrawData, prepare
 from ..reference import GBuffer, RenderResult
 from ..scene import Scene
@@ -102,27 +102,24 @@ DEPTH_FORMAT = "depth32float"
 #: Cleared triangle id: no triangle.
 NO_TRIANGLE = 0xFFFFFFFF
 
-#: Varyings file per (interpolation, screen_varyings choice).
+#: Entry file stem per (interpolation, screen_varyings choice): ``wgsl/pipeline/``
+#: ``<stem>.wgsl``, ``<stem>_id.wgsl`` with the triangle-id target.
 _VARYINGS = {
-    "perspective": "pipeline_perspective.wgsl",
-    "screen": "pipeline_screen.wgsl",
-    "screen-linear": "pipeline_screen_linear.wgsl",
+    "perspective": "pipeline/perspective",
+    "screen": "pipeline/screen",
+    "screen-linear": "pipeline/screen_linear",
 }
 SCREEN_VARYINGS = ("homogeneous", "linear")
 
 
-def shader_files(varyings: str, triangle_id: bool) -> tuple[str, ...]:
-    """The WGSL files composed into one module (the enable directive goes first).
+def shader_file(varyings: str, triangle_id: bool) -> str:
+    """The module's WGSL entry file (``gpu.shaders.load`` resolves its includes).
 
     ``varyings``: a key of ``_VARYINGS``: ``perspective``, ``screen`` (screen-space
     from perspective interpolation of a w and w) or ``screen-linear``
     (``@interpolate(linear)``).
     """
-    if triangle_id:
-        return ("pipeline_fragment_id.wgsl", "lighting.wgsl", "lighting_loop.wgsl",
-                "camera.wgsl", _VARYINGS[varyings], "pipeline.wgsl")  # fmt: skip
-    return ("lighting.wgsl", "lighting_loop.wgsl", "camera.wgsl", _VARYINGS[varyings],
-            "pipeline.wgsl", "pipeline_fragment.wgsl")  # fmt: skip
+    return _VARYINGS[varyings] + ("_id.wgsl" if triangle_id else ".wgsl")
 
 
 class PipelineRenderer:
@@ -144,7 +141,8 @@ class PipelineRenderer:
     ``"homogeneous"`` (default: perspective interpolation of ``a w`` and ``w``, then a
     division, exact screen-space interpolation on every driver) or ``"linear"``
     (WGSL's ``@interpolate(linear)``, which lavapipe gets wrong -- NaN -- on
-    triangles its guard-band clipper cuts; see ``wgsl/pipeline_screen.wgsl``).
+    triangles its guard-band clipper cuts; see
+    ``wgsl/pipeline/varyings_screen.wgsl``).
     """
 
     def __init__(
@@ -266,7 +264,7 @@ class PipelineRenderer:
                 label,
                 mkey,
                 lambda: self.device.create_shader_module(
-                    label=label, code=compose(*shader_files(varyings, self.triangle_id))
+                    label=label, code=load(shader_file(varyings, self.triangle_id))
                 ),
             ),
         )

@@ -1,6 +1,6 @@
 // Provides Wide / Wide3: exact signed integers of up to 49 bits for the edge functions,
 // as pairs of i32 -- value = h 2^24 + l with l in [0, 2^24) -- for adapters without
-// shader-int64. Same functions and results as compute_wide64.wgsl (the i64 version).
+// shader-int64. Same functions and results as wide64.wgsl (the i64 version).
 //
 // Operands of the products are below 2^24 in magnitude (snapped coordinates and their
 // differences, reference.py rule 5), so products stay below 2^48 and h below 2^25.

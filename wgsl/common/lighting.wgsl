@@ -6,8 +6,9 @@
 // function per light kind, light_contribution (dispatch on Light.kind), ambient_term,
 // vertex_colored and shade_clamp.
 //
-// Declares no bindings and no entry points: each backend declares its own buffers;
-// lighting_loop.wgsl's shade_point() loops over them, in array order, as
+// Declares no bindings and no entry points: each backend declares its own buffers
+// (pipeline/bindings.wgsl, compute/shade_bindings.wgsl); common/lighting_loop.wgsl's
+// shade_point() loops over them, in array order, as
 // gpu_shading.lighting.shade does:
 //
 //     var I = vec3<f32>(0.0);

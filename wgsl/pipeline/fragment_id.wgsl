@@ -2,8 +2,11 @@
 // targets: linear colour with alpha = 1 (alpha is the coverage mask, cleared to 0) and
 // the triangle id from @builtin(primitive_index) (r32uint, cleared to 0xffffffff). One
 // indexed draw covers every object, so the primitive index is DrawData's face index.
-// Needs the primitive-index feature; its enable directive must precede every
-// declaration, so this file goes first when composed.
+// Needs the primitive-index feature; gpu_shading.gpu.shaders.load moves its enable
+// directive before every declaration of the module, where WGSL wants it.
+//
+// #include pipeline/shading.wgsl
+
 enable primitive_index;
 
 struct FragmentOut {

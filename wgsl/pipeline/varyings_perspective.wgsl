@@ -1,12 +1,15 @@
-// Provides the varyings of pipeline.wgsl with perspective-correct interpolation
-// (attribute / w and 1 / w interpolated linearly on screen): @interpolate(perspective).
+// Provides the varyings of the render pipeline (pipeline/shading.wgsl) with
+// perspective-correct interpolation (attribute / w and 1 / w interpolated linearly on
+// screen): @interpolate(perspective).
 //
-// Every varyings file (this one, pipeline_screen.wgsl, pipeline_screen_linear.wgsl)
-// defines the same two varyings structs and the same four functions, so pipeline.wgsl composes
-// with any of them: *_varyings() builds the struct in the vertex stage, gouraud_color() /
-// phong_inputs() read it back in the fragment stage (flat shading, whose colour is
-// not interpolated, lives in pipeline.wgsl). WGSL fixes interpolation per
-// struct member, hence whole files rather than templating.
+// Every varyings file (this one, varyings_screen.wgsl, varyings_screen_linear.wgsl)
+// defines the same two varyings structs and the same four functions, so
+// pipeline/shading.wgsl works with any of them: *_varyings() builds the struct in the
+// vertex stage, gouraud_color() / phong_inputs() read it back in the fragment stage
+// (flat shading, whose colour is not interpolated, lives in pipeline/common.wgsl).
+// WGSL fixes interpolation per struct member, hence whole files rather than templating.
+//
+// #include pipeline/common.wgsl
 
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,
@@ -14,7 +17,7 @@ struct GouraudVaryings {
 }
 
 // No world position: the fragment stage unprojects it (world_at_fragment in
-// pipeline.wgsl), which is the perspective-correct surface point without float32
+// pipeline/common.wgsl), which is the perspective-correct surface point without float32
 // cancellation.
 struct PhongVaryings {
     @builtin(position) clip: vec4<f32>,

@@ -1,16 +1,19 @@
-// Provides the varyings of pipeline.wgsl with screen-space interpolation (the
-// lecture's scanline interpolation, linear in window coordinates), built from
-// perspective-correct interpolation: pass a w and w itself, divide per fragment.
+// Provides the varyings of the render pipeline (pipeline/shading.wgsl) with
+// screen-space interpolation (the lecture's scanline interpolation, linear in window
+// coordinates), built from perspective-correct interpolation: pass a w and w itself,
+// divide per fragment.
 //
 // With screen-space barycentrics b_i, perspective interpolation of a_i w_i gives
 // sum(b_i a_i) / sum(b_i / w_i), and of w_i gives 1 / sum(b_i / w_i); their ratio is
 // sum(b_i a_i), exactly the screen-space interpolation of the original triangle, also
 // where the driver clips it (clipping is exact for perspective attributes).
-// Why not @interpolate(linear) (pipeline_screen_linear.wgsl): lavapipe (Mesa 22.3)
+// Why not @interpolate(linear) (varyings_screen_linear.wgsl): lavapipe (Mesa 22.3)
 // returns NaN for linear varyings of triangles its guard-band clipper cuts.
 // Division: w >= near > 0 for every fragment that survives near-plane clipping.
 //
-// Same structs' names and functions as pipeline_perspective.wgsl (see there).
+// Same structs' names and functions as varyings_perspective.wgsl (see there).
+//
+// #include pipeline/common.wgsl
 
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,

@@ -1,6 +1,6 @@
 // Provides the scalar type `real` = f64 (and `real3`) of the precision study's kernel
-// (study_precision.wgsl, gpu_shading.study.precision_study): compose it first. Needs
-// the device feature `shader-f64`.
+// (precision.wgsl, gpu_shading.study.precision_study). Needs the device feature
+// `shader-f64`.
 
 alias real = f64;
 alias real3 = vec3<f64>;

@@ -3,11 +3,14 @@
 // among equal depths, the lowest triangle key. The buffer is cleared to 0 (= empty).
 // Needs the adapter feature shader-int64-atomic-min-max.
 //
-// Composed after compute_common.wgsl (depth_order); compute_raster.wgsl calls it.
+// raster.wgsl calls it. Declares binding 13 of raster_bindings.wgsl's table, whose type
+// is the variant.
+//
+// #include compute/common.wgsl
 
 @group(0) @binding(13) var<storage, read_write> vis: array<atomic<u64>>;
 
-// 0: this module writes the whole key in one pass (compute_vis32.wgsl needs two).
+// 0: this module writes the whole key in one pass (vis32.wgsl needs two).
 override VIS_PASS: u32 = 0u;
 
 fn vis_write(pix: u32, z: f32, key: u32) {

@@ -21,33 +21,13 @@
 // checked) pixels, bin_large does ceil(tiles / 64) <= 16,384 iterations even for a
 // 16384^2 box, and raster_tiles loops over at most 16 rows.
 //
-// Composed after compute_common.wgsl, one of compute_wide64.wgsl / compute_wide32.wgsl
-// (exact wide integers) and one of compute_vis64.wgsl / compute_vis32.wgsl (which
-// provide vis_write).
-
-struct Params {
-    // gpu_shading.camera.clip_from_world @ translate(eye): positions arrive relative
-    // to the eye (camera-relative, see compute.py).
-    clip_from_gpu: mat4x4<f32>,
-    r: Raster,
-}
-
-@group(0) @binding(0) var<uniform> P: Params;
-@group(0) @binding(2) var<storage, read> positions: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> faces: array<u32>;
-@group(0) @binding(4) var<storage, read_write> clip_pos: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
-@group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
-@group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
-@group(0) @binding(8) var<storage, read_write> cls: array<u32>;
-@group(0) @binding(9) var<storage, read_write> large: array<u32>;
-@group(0) @binding(10) var<storage, read_write> items: array<vec2<u32>>;
-@group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
-@group(0) @binding(12) var<storage, read_write> clip_list: array<u32>;
-@group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
-// Indirect dispatch arguments: a separate group, bound only in the args_* passes
-// (a buffer may not be both bound as storage and read as indirect arguments).
-@group(1) @binding(0) var<storage, read_write> args: array<u32>;
+// The wide-integer and visibility files below come in two versions each; a module's
+// entry file (raster_wide64_vis64.wgsl, ...) picks them.
+//
+// #include compute/raster_bindings.wgsl
+// #include compute/edges.wgsl
+// #include compute/wide32.wgsl | compute/wide64.wgsl
+// #include compute/vis32.wgsl | compute/vis64.wgsl
 
 // Test mode: count every covered pixel of every triangle (watertightness checks).
 override COUNT_HITS: bool = false;

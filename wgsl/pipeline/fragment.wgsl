@@ -1,6 +1,8 @@
 // Provides the fragment entry points fs_flat, fs_gouraud and fs_phong writing one
 // target: linear colour with alpha = 1, so alpha is the coverage mask (cleared to 0).
-// pipeline_fragment_id.wgsl adds the triangle id where primitive-index is available.
+// fragment_id.wgsl adds the triangle id where primitive-index is available.
+//
+// #include pipeline/shading.wgsl
 
 @fragment
 fn fs_flat(in: FlatVaryings) -> @location(0) vec4<f32> {

@@ -1,13 +1,15 @@
-// Provides the varyings of pipeline.wgsl with screen-space interpolation (the
-// lecture's scanline interpolation, linear in window coordinates) by the WGSL builtin:
-// @interpolate(linear).
+// Provides the varyings of the render pipeline (pipeline/shading.wgsl) with
+// screen-space interpolation (the lecture's scanline interpolation, linear in window
+// coordinates) by the WGSL builtin: @interpolate(linear).
 //
-// Not the default for shading.interpolation = "screen" (pipeline_screen.wgsl is):
+// Not the default for shading.interpolation = "screen" (varyings_screen.wgsl is):
 // lavapipe (Mesa 22.3) returns NaN for linear varyings of triangles its guard-band
 // clipper cuts (vertices a few viewports off screen); select this file with
 // PipelineRenderer(screen_varyings="linear") where the driver handles them.
 //
-// Same structs' names and functions as pipeline_perspective.wgsl (see there).
+// Same structs' names and functions as varyings_perspective.wgsl (see there).
+//
+// #include pipeline/common.wgsl
 
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,

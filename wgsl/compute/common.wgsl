@@ -1,10 +1,9 @@
 // Provides the shared vocabulary of the compute rasterizer (gpu_shading/backends/
-// compute.py): the snapped screen-triangle record, the raster parameters, exact integer
-// edge functions with the top-left rule, and the visibility-key encoding.
+// compute.py): the snapped screen-triangle record, the raster parameters, the pixel
+// box and top-left rule, and the visibility-key encoding. The exact edge functions,
+// which need a wide-integer file, are in edges.wgsl.
 //
-// Declares no bindings and no entry points; composed with one of compute_wide64.wgsl /
-// compute_wide32.wgsl (exact wide integers) and then compute_raster.wgsl or
-// compute_shade.wgsl. Raster rules: gpu_shading/reference.py
+// Declares no bindings and no entry points. Raster rules: gpu_shading/reference.py
 // (module docstring, steps 1-7), implemented here independently.
 
 // Mirrors gpu_shading.reference.SUBPIXEL_BITS: 8 fractional bits per pixel.
@@ -33,7 +32,7 @@ const N_COUNTERS: u32 = 8u;
 
 // One chunk of the mesh (compute.py splits a mesh whose buffers exceed the device's
 // storage-binding limit): faces [face_base, face_base + n_faces), indexed locally in
-// every buffer of compute_raster.wgsl, with global keys.
+// every buffer of raster.wgsl, with global keys.
 struct Raster {
     width: u32,
     height: u32,
@@ -103,36 +102,6 @@ fn tri_edges(t: ScreenTri) -> Edges {
     return e;
 }
 
-// E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a), exact (Wide: 49-bit
-// integers from compute_wide64.wgsl or compute_wide32.wgsl): every factor is below
-// 2^24 in magnitude, so each product is below 2^48. Edge k starts at vertex
-// a = (k + 1) % 3.
-fn edge_at(t: ScreenTri, e: Edges, px: i32, py: i32) -> Wide3 {
-    let ax = vec3<i32>(t.X.y, t.X.z, t.X.x);
-    let ay = vec3<i32>(t.Y.y, t.Y.z, t.Y.x);
-    return wide3_mul_sub(e.dX, vec3<i32>(py) - ay, e.dY, vec3<i32>(px) - ax);
-}
-
-// The exact change of the edge functions one pixel right (-dY 256) and one pixel down
-// (dX 256).
-fn edge_step_x(e: Edges) -> Wide3 {
-    return wide3_mul_sub(vec3<i32>(0), vec3<i32>(0), e.dY, vec3<i32>(SUBPIXEL));
-}
-
-fn edge_step_y(e: Edges) -> Wide3 {
-    return wide3_mul_sub(e.dX, vec3<i32>(SUBPIXEL), vec3<i32>(0), vec3<i32>(0));
-}
-
-fn inside(E: Wide3, e: Edges) -> bool {
-    return all(wide3_nonneg(wide3_add_small(E, e.bias)));
-}
-
-// Twice the signed area in window coordinates, exact (reference.signed_area); front
-// faces (counter-clockwise in NDC) are negative.
-fn twice_area(X: vec3<i32>, Y: vec3<i32>) -> Wide {
-    return wide_mul_sub(X.y - X.x, Y.z - Y.x, Y.y - Y.x, X.z - X.x);
-}
-
 // Window-space centre of pixel (i, j) in 1/256 px: (256 i + 128, 256 j + 128).
 fn pixel_centre(i: i32) -> i32 {
     return i * SUBPIXEL + HALF_PIXEL;
@@ -151,19 +120,6 @@ fn pixel_box(t: ScreenTri, width: u32, height: u32) -> PixelBox {
     b.y0 = max(0, -((HALF_PIXEL - ymin) >> SUBPIXEL_BITS));
     b.y1 = min(i32(height) - 1, (ymax - HALF_PIXEL) >> SUBPIXEL_BITS);
     return b;
-}
-
-// Screen-space barycentrics of the pixel centre: b_k = E_k / area, as
-// reference.rasterize computes them (there in float64).
-fn screen_bary(t: ScreenTri, E: Wide3) -> vec3<f32> {
-    return wide3_to_f32(E) * t.inv_area;
-}
-
-// z_ndc interpolated linearly in screen space (raster rule 7). Written relative to
-// vertex 0 so that a triangle of constant depth gets exactly that depth.
-fn screen_depth(t: ScreenTri, E: Wide3) -> f32 {
-    let b = screen_bary(t, E);
-    return t.z.x + (b.y * (t.z.y - t.z.x) + b.z * (t.z.z - t.z.x));
 }
 
 // A u32 whose unsigned order is the order of the f32 depth (negative values included).

@@ -6,50 +6,16 @@
 //                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
 //                   then quantize + the gamma LUT into a packed RGBA8 buffer
 // Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, GAMMA_LUT,
-// EXTRAS here, the lighting terms and light counts in lighting.wgsl and
-// lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's
-// shade_constants).
+// EXTRAS here, the lighting terms and light counts in common/lighting.wgsl and
+// common/lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's
+// shade_constants). The wide-integer file comes in two versions; a module's entry
+// file (shade_wide64.wgsl, shade_wide32.wgsl) picks one.
 //
-// Composed after lighting.wgsl (the shared formulas), lighting_loop.wgsl (shade_point:
-// the light loop over the bindings `frame`, `lights`, `materials` declared here),
-// camera.wgsl (Frame), color.wgsl (quantize), compute_common.wgsl and
-// compute_wide64.wgsl or compute_wide32.wgsl.
-
-// One chunk of the mesh (compute.py): faces [face_base, face_base + n_faces) and the
-// vertices they use, indexed locally in every per-face and per-vertex binding below.
-// Each chunk shades the pixels its faces won; the first chunk (face_base 0) also the
-// background. An unsplit mesh is one chunk with face_base 0.
-struct Shade {
-    width: u32,
-    height: u32,
-    n_faces: u32,
-    n_vertices: u32,
-    background: vec3<f32>,   // linear, clamped to [0, 1] on the host
-    face_base: u32,
-}
-
-@group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<uniform> S: Shade;
-@group(0) @binding(2) var<storage, read> vis: array<vec2<u32>>;
-@group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
-@group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
-@group(0) @binding(5) var<storage, read> slot0: array<u32>;
-@group(0) @binding(6) var<storage, read> faces: array<u32>;
-// Positions, lights and Frame.eye are relative to the eye (camera-relative).
-@group(0) @binding(7) var<storage, read> positions: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
-@group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
-@group(0) @binding(11) var<storage, read> face_normals: array<vec4<f32>>;
-@group(0) @binding(12) var<storage, read> face_material: array<u32>;
-@group(0) @binding(13) var<storage, read> materials: array<Material>;
-@group(0) @binding(14) var<storage, read> lights: array<Light>;
-@group(0) @binding(15) var<storage, read_write> vertex_color: array<vec4<f32>>;
-// color.gamma_lut, [3, 256]; a placeholder when GAMMA_LUT is false.
-@group(0) @binding(16) var<storage, read> lut: array<u32>;
-@group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
-@group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
-@group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
+// #include compute/shade_bindings.wgsl
+// #include common/lighting.wgsl
+// #include common/lighting_loop.wgsl
+// #include common/color.wgsl
+// #include compute/edges.wgsl
 
 const MODE_FLAT: u32 = 0u;
 const MODE_GOURAUD: u32 = 1u;
@@ -110,7 +76,7 @@ fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
 
 // The surface point seen at pixel (x, y) with depth z_ndc: the pixel centre's ray
 // unprojected with the float64-inverted camera matrix (Frame.gpu_from_clip), as
-// pipeline.wgsl's world_at_fragment does. Perspective-correct interpolation of the
+// pipeline/common.wgsl's world_at_fragment does. Perspective-correct interpolation of the
 // corners gives the same point in exact arithmetic, but cancels in float32 when the
 // corners lie far away (a triangle 1e6 units across seen from 3 units).
 fn surface_point(x: i32, y: i32, z_ndc: f32) -> vec3<f32> {

@@ -1,5 +1,5 @@
 // Provides Wide / Wide3: exact signed integers of up to 49 bits for the edge functions,
-// here as i64 (adapter feature shader-int64). compute_wide32.wgsl provides the same
+// here as i64 (adapter feature shader-int64). wide32.wgsl provides the same
 // functions with pairs of i32 for adapters without it; both give bit-identical
 // results, including the float conversion (split at bit 24 in both).
 //

@@ -1,11 +1,14 @@
 // Provides vis_write for the 32-bit two-pass visibility buffer (adapters without
 // 64-bit atomics). Two u32 words per pixel, laid out like the 64-bit value of
-// compute_vis64.wgsl read as vec2<u32>: word 2p + 1 = ~depth_order(z), word 2p = ~key.
+// vis64.wgsl read as vec2<u32>: word 2p + 1 = ~depth_order(z), word 2p = ~key.
 // Pass 0 (VIS_PASS = 0) keeps the nearest depth with atomicMax; pass 1 re-rasterizes
 // and, where a fragment's depth equals the stored one, keeps the lowest key. Ties go
 // to the lowest key, exactly as in the one-pass 64-bit path.
 //
-// Composed after compute_common.wgsl (depth_order); compute_raster.wgsl calls it.
+// raster.wgsl calls it. Declares binding 13 of raster_bindings.wgsl's table, whose type
+// is the variant.
+//
+// #include compute/common.wgsl
 
 @group(0) @binding(13) var<storage, read_write> vis: array<atomic<u32>>;
 

@@ -2,10 +2,14 @@
 // point, shared by both GPU backends, and its specialisation overrides GENERAL,
 // N_AMBIENT, N_DIRECTIONAL, N_POINT and N_SPOT (gpu_shading.features.FeatureKey).
 //
-// Composed with lighting.wgsl (Light, Material and the terms), camera.wgsl (Frame) and
-// a backend file that declares the module-scope bindings this loop reads by name:
-// `frame: Frame`, `lights: array<Light>` and `materials: array<Material>`
-// (pipeline.wgsl, compute_shade.wgsl).
+// It reads the module-scope bindings `frame: Frame`, `lights: array<Light>` and
+// `materials: array<Material>` from the bindings file of the backend it runs in, named
+// below as alternatives: WGSL cannot pass a storage array to a function (naga rejects
+// storage pointer arguments), and each backend numbers its bindings its own way.
+//
+// #include common/lighting.wgsl
+// #include common/camera.wgsl
+// #include pipeline/bindings.wgsl | compute/shade_bindings.wgsl
 //
 // The host packs the lights grouped by kind -- ambient, directional, point, spot, scene
 // order within a kind (features.shader_lights) -- for both paths, so both sum the same

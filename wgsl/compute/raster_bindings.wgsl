@@ -1,0 +1,29 @@
+// Provides the bindings of the compute rasterizer's geometry passes (raster.wgsl;
+// _RASTER_BINDINGS in gpu_shading/backends/compute.py) and their uniform Params.
+//
+// #include compute/common.wgsl
+
+struct Params {
+    // gpu_shading.camera.clip_from_world @ translate(eye): positions arrive relative
+    // to the eye (camera-relative, see compute.py).
+    clip_from_gpu: mat4x4<f32>,
+    r: Raster,
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(2) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> faces: array<u32>;
+@group(0) @binding(4) var<storage, read_write> clip_pos: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
+@group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
+@group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
+@group(0) @binding(8) var<storage, read_write> cls: array<u32>;
+@group(0) @binding(9) var<storage, read_write> large: array<u32>;
+@group(0) @binding(10) var<storage, read_write> items: array<vec2<u32>>;
+@group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
+@group(0) @binding(12) var<storage, read_write> clip_list: array<u32>;
+// Binding 13, the visibility buffer, is declared by vis64.wgsl or vis32.wgsl.
+@group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
+// Indirect dispatch arguments: a separate group, bound only in the args_* passes
+// (a buffer may not be both bound as storage and read as indirect arguments).
+@group(1) @binding(0) var<storage, read_write> args: array<u32>;

@@ -1,0 +1,44 @@
+// Provides the bindings of the compute backend's shading passes (shade.wgsl;
+// _SHADE_BINDINGS in gpu_shading/backends/compute.py) and their uniform Shade, among
+// them the frame, lights and materials that common/lighting_loop.wgsl's shade_point()
+// reads.
+//
+// #include common/camera.wgsl
+// #include common/lighting.wgsl
+// #include compute/common.wgsl
+
+// One chunk of the mesh (compute.py): faces [face_base, face_base + n_faces) and the
+// vertices they use, indexed locally in every per-face and per-vertex binding below.
+// Each chunk shades the pixels its faces won; the first chunk (face_base 0) also the
+// background. An unsplit mesh is one chunk with face_base 0.
+struct Shade {
+    width: u32,
+    height: u32,
+    n_faces: u32,
+    n_vertices: u32,
+    background: vec3<f32>,   // linear, clamped to [0, 1] on the host
+    face_base: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> S: Shade;
+@group(0) @binding(2) var<storage, read> vis: array<vec2<u32>>;
+@group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
+@group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
+@group(0) @binding(5) var<storage, read> slot0: array<u32>;
+@group(0) @binding(6) var<storage, read> faces: array<u32>;
+// Positions, lights and Frame.eye are relative to the eye (camera-relative).
+@group(0) @binding(7) var<storage, read> positions: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
+@group(0) @binding(11) var<storage, read> face_normals: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> face_material: array<u32>;
+@group(0) @binding(13) var<storage, read> materials: array<Material>;
+@group(0) @binding(14) var<storage, read> lights: array<Light>;
+@group(0) @binding(15) var<storage, read_write> vertex_color: array<vec4<f32>>;
+// color.gamma_lut, [3, 256]; a placeholder when GAMMA_LUT is false.
+@group(0) @binding(16) var<storage, read> lut: array<u32>;
+@group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
+@group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
+@group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
