@@ -4,7 +4,7 @@ and lookup tables, colour differences, and the CIE 1931 colour-matching function
 Pure, vectorised numpy functions on float arrays of any shape, in pairs where there is
 an inverse. Colour arrays are ``float64 [..., 3]`` (CMYK: ``[..., 4]``); the leading
 axes are free and broadcast where a function takes two arrays. Each function that runs
-on the GPU has a twin of the same name and argument order in ``wgsl/color.wgsl``.
+on the GPU has a twin of the same name and argument order in ``wgsl/common/color.wgsl``.
 
 Conventions shared by every conversion here:
 
@@ -192,7 +192,7 @@ def quantize(c: ArrayLike) -> np.ndarray:
     """Linear [0, 1] float -> 8-bit index, round half up.
 
     ``floor(clip(c, 0, 1) * 255 + 0.5)`` as uint8, any shape. NaN -> 0, -inf -> 0,
-    +inf -> 255. Same rounding as ``quantize`` in ``wgsl/color.wgsl``.
+    +inf -> 255. Same rounding as ``quantize`` in ``wgsl/common/color.wgsl``.
     """
     c = np.clip(np.nan_to_num(np.asarray(c, dtype=np.float64), nan=0.0), 0.0, 1.0)
     return np.floor(c * 255.0 + 0.5).astype(np.uint8)

@@ -9,11 +9,11 @@ cache, so changing a light's colour reuses the compiled pipelines while changing
 kinds of light recompiles them.
 
 How a key becomes a shader: :meth:`FeatureKey.constants` gives the WGSL ``override``
-constants of ``wgsl/lighting.wgsl`` and ``wgsl/lighting_loop.wgsl`` (the backends add
-their own: shading mode, interpolation, gamma LUT). A term whose constant is false sits
-behind an ``if`` on that constant, which folds when the pipeline is created; Mesa's
-compiler then removes the dead branch, and a loop over ``N_SPOT = 0`` spot lights
-disappears with it.
+constants of ``wgsl/common/lighting.wgsl`` and ``wgsl/common/lighting_loop.wgsl`` (the
+backends add their own: shading mode, interpolation, gamma LUT). A term whose constant
+is false sits behind an ``if`` on that constant, which folds when the pipeline is
+created; Mesa's compiler then removes the dead branch, and a loop over ``N_SPOT = 0``
+spot lights disappears with it.
 
 Overrides or composed files: ``scripts/overrides_vs_composition.py`` builds, for the
 bench's one-directional-light scene (k_s = 0), the module that composing per-term WGSL
@@ -49,7 +49,7 @@ ANY = -1
 
 NO_ATTENUATION = (1.0, 0.0, 0.0)
 
-#: The order in which both shaders sum the lights (``wgsl/lighting_loop.wgsl``).
+#: The order in which both shaders sum the lights (``wgsl/common/lighting_loop.wgsl``).
 LIGHT_ORDER = ("ambient", "directional", "point", "spot")
 
 
@@ -107,8 +107,9 @@ class FeatureKey:
         return self.gamma != "none"
 
     def constants(self) -> dict[str, int]:
-        """The ``override`` constants of ``lighting.wgsl`` and ``lighting_loop.wgsl``
-        for this key (0 / 1 for booleans, as wgpu passes numbers)."""
+        """The ``override`` constants of ``common/lighting.wgsl`` and
+        ``common/lighting_loop.wgsl`` for this key (0 / 1 for booleans, as wgpu passes
+        numbers)."""
         if self.general:
             # The WGSL defaults, spelled out: one loop over any lights, every term.
             return {

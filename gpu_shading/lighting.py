@@ -19,7 +19,7 @@ The sum is clamped to [0, 1] per channel, explicitly, once, at the end: the same
 in every backend. Degenerate inputs have defined results: a zero normal or L = 0 (light
 exactly at the point) gives no diffuse or specular term; ``0^0 = 1``.
 
-Each function has a twin of the same name in ``wgsl/lighting.wgsl``.
+Each function has a twin of the same name in ``wgsl/common/lighting.wgsl``.
 """
 
 from __future__ import annotations
@@ -31,7 +31,8 @@ import numpy as np
 from .scene import AmbientLight, DirectionalLight, Material, PointLight, SpotLight
 
 #: Squared length under which a vector is treated as zero by :func:`safe_normalize`.
-#: Mirrors LENGTH2_EPS in lighting.wgsl (float32 there, whose smallest normal is 1e-38).
+#: Mirrors LENGTH2_EPS in common/lighting.wgsl (float32 there, whose smallest normal
+#: is 1e-38).
 LENGTH2_EPS = 1e-30
 
 

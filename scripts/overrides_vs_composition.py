@@ -7,12 +7,13 @@ The backends specialise with ``override`` constants (gpu_shading/features.py). T
 alternative, composing per-term WGSL files, would give each scene a module that holds
 only its terms. This script builds that module for the ``one_directional`` bench scene
 (one directional light, k_s = 0, no vertex colours) by cutting the unused code out of
-``lighting.wgsl`` / ``lighting_loop.wgsl`` -- ``reflected()`` without the specular term,
-``vertex_colored()`` without its branch, the directional loop alone -- and compares it
-with the override-specialised module: same key and constants, images compared bit for
-bit, create (compile) time of the compute shading pipelines and of the render pipeline
-(fresh each time, median of 5), GPU time of the compute ``shade`` pass and of the render
-pass (timestamp queries, variants alternating frame by frame, medians).
+``common/lighting.wgsl`` / ``common/lighting_loop.wgsl`` -- ``reflected()`` without
+the specular term, ``vertex_colored()`` without its branch, the directional loop
+alone -- and compares it with the override-specialised module: same key and constants,
+images compared bit for bit, create (compile) time of the compute shading pipelines
+and of the render pipeline (fresh each time, median of 5), GPU time of the compute
+``shade`` pass and of the render pass (timestamp queries, variants alternating frame by
+frame, medians).
 
 An experiment, not part of the package: the text surgery below is what the project's
 style forbids in shipped code, and it fails loudly (assert) if the WGSL it cuts changes.
@@ -65,16 +66,16 @@ def _cut(src: str, old: str, new: str) -> str:
 
 
 def composed_sources(real) -> dict[str, str]:
-    """lighting.wgsl and lighting_loop.wgsl as per-term composition would give them
-    for one directional light, k_s = 0, no vertex colours."""
-    lighting = _cut(real("lighting.wgsl"), _SPECULAR, _DIFFUSE)
+    """common/lighting.wgsl and common/lighting_loop.wgsl as per-term composition would
+    give them for one directional light, k_s = 0, no vertex colours."""
+    lighting = _cut(real("common/lighting.wgsl"), _SPECULAR, _DIFFUSE)
     lighting = _cut(lighting, _VERTEX_COLORED, "    return k;")
-    loop = real("lighting_loop.wgsl")
+    loop = real("common/lighting_loop.wgsl")
     start = loop.index("    var I = vec3<f32>(0.0);\n    if (GENERAL) {")
     end = loop.index("    return shade_clamp(I);\n}\n", start + 100)
     return {
-        "lighting.wgsl": lighting,
-        "lighting_loop.wgsl": loop[:start] + _DIRECTIONAL_LOOP + loop[end:],
+        "common/lighting.wgsl": lighting,
+        "common/lighting_loop.wgsl": loop[:start] + _DIRECTIONAL_LOOP + loop[end:],
     }
 
 

@@ -34,12 +34,12 @@ from ..scene import (
     SpotLight,
 )
 
-#: ``Light.kind`` values; mirror the LIGHT_* constants in ``wgsl/lighting.wgsl``.
+#: ``Light.kind`` values; mirror the LIGHT_* constants in ``wgsl/common/lighting.wgsl``.
 LIGHT_KIND = {"ambient": 0, "directional": 1, "point": 2, "spot": 3}
-#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN in lighting.wgsl.
+#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN in common/lighting.wgsl.
 MODEL = {"phong": 0, "blinn": 1}
 
-#: ``struct Light`` in wgsl/lighting.wgsl (64 bytes).
+#: ``struct Light`` in wgsl/common/lighting.wgsl (64 bytes).
 LIGHT_DTYPE = np.dtype(
     {
         "names": [
@@ -58,7 +58,7 @@ LIGHT_DTYPE = np.dtype(
     }
 )
 
-#: ``struct Material`` in wgsl/lighting.wgsl (48 bytes).
+#: ``struct Material`` in wgsl/common/lighting.wgsl (48 bytes).
 MATERIAL_DTYPE = np.dtype(
     {
         "names": ["ka", "shininess", "kd", "model", "ks", "vertex_colors"],
@@ -68,7 +68,7 @@ MATERIAL_DTYPE = np.dtype(
     }
 )
 
-#: ``struct Frame`` (per-frame camera uniforms) in wgsl/camera.wgsl (176 bytes).
+#: ``struct Frame`` (per-frame camera uniforms) in wgsl/common/camera.wgsl (176 bytes).
 #: Matrices are stored column-major: ``clip_from_world[c]`` is column ``c``.
 FRAME_DTYPE = np.dtype(
     {

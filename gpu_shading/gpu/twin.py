@@ -4,7 +4,7 @@ This is the harness behind the "twin" tests: every colour and lighting formula e
 once in numpy and once in WGSL under the same name, and ``run_twin`` evaluates the WGSL
 one on the same inputs as the numpy one so that the two can be compared.
 
-    out = run_twin(wgsl_source("color.wgsl"), "rgb_to_hsv", [rgb])  # rgb: [..., 3]
+    out = run_twin(wgsl_source("common/color.wgsl"), "rgb_to_hsv", [rgb])  # [..., 3]
 
 The given module text (any valid WGSL without an entry point of its own named
 ``twin_main``) is composed with a generated entry point: one read-only storage buffer
