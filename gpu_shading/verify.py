@@ -55,7 +55,7 @@ class RasterOutput:
 
 class _GivenTriangles(RasterStage):
     """A raster stage whose chunks hold slots of given screen triangles: the
-    ``classify`` pass (compute_raster.wgsl) replaces transform, setup and clip."""
+    ``classify`` pass (compute/raster.wgsl) replaces transform, setup and clip."""
 
     unit = "triangle"
     clips = False

@@ -1,8 +1,8 @@
 """Where f64 stops paying off: one WGSL kernel, the same per-pixel Phong lighting in
 f32 and f64, against float64 numpy.
 
-``wgsl/study_precision.wgsl`` composed with ``study_real_f32.wgsl`` or
-``study_real_f64.wgsl`` (``shader-f64``) shades the hit points of pixel-centre rays on
+``wgsl/studies/precision.wgsl`` with ``studies/real_f32.wgsl`` or
+``studies/real_f64.wgsl`` (``shader-f64``) shades the hit points of pixel-centre rays on
 the standard sphere, with the whole scene moved 10^k units from the origin; errors are
 in linear 8-bit levels, the output's resolution.
 """
@@ -57,17 +57,18 @@ def _precision_params(scene: Scene, shift: np.ndarray, n_pixels: int) -> np.ndar
 
 
 class PrecisionKernel:
-    """``wgsl/study_precision.wgsl`` composed with the f32 or f64 scalar file,
+    """``wgsl/studies/precision.wgsl`` with the f32 or f64 scalar file (the entry
+    ``studies/precision_f32.wgsl`` or ``precision_f64.wgsl``),
     dispatched over n pixels (inputs and outputs in that precision)."""
 
     def __init__(self, gpu, precision: str):
         import wgpu
 
-        from ..gpu.shaders import compose
+        from ..gpu.shaders import load
 
         self.gpu, self.device = gpu, gpu.device
         self.dtype = np.float64 if precision == "f64" else np.float32
-        src = compose(f"study_real_{precision}.wgsl", "study_precision.wgsl")
+        src = load(f"studies/precision_{precision}.wgsl")
         module = self.device.create_shader_module(code=src)
         self.pipeline = self.device.create_compute_pipeline(
             layout="auto", compute={"module": module, "entry_point": "shade_pixels"}

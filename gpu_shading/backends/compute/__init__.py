@@ -31,7 +31,15 @@ from .bindings import (
     VERTEX_BYTES,
 )
 from .chunks import binding_limit, faces_per_chunk, plan_chunks
-from .programs import VIS_MODES, WIDE_MODES, check_device, check_size, shade_constants
+from .programs import (
+    VIS_MODES,
+    WIDE_MODES,
+    check_device,
+    check_size,
+    raster_entry,
+    shade_constants,
+    shade_entry,
+)
 from .raster import SMALL_MAX, SMALL_SIDE, TILE, TILE_ROWS_SOFTWARE, RasterStage
 from .renderer import Backend, render
 
@@ -56,6 +64,8 @@ __all__ = [
     "check_size",
     "faces_per_chunk",
     "plan_chunks",
+    "raster_entry",
     "render",
     "shade_constants",
+    "shade_entry",
 ]

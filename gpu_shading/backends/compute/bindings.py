@@ -1,8 +1,8 @@
 """The compute backend's bindings and buffer layouts, named once.
 
 Each table maps a binding name to its number and kind (``uniform``, ``read``,
-``rw``) as the WGSL declares it: :class:`Raster` for compute_raster.wgsl (group 0),
-:class:`Shade` for compute_shade.wgsl. The structured dtypes follow the WGSL structs
+``rw``) as the WGSL declares it: :class:`Raster` for compute/raster.wgsl (group 0),
+:class:`Shade` for compute/shade.wgsl. The structured dtypes follow the WGSL structs
 (tests/test_packing.py checks their sizes against the shaders).
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 
 
 class Raster(IntEnum):
-    """Group 0 of compute_raster.wgsl."""
+    """Group 0 of compute/raster.wgsl."""
 
     PARAMS = 0
     POSITIONS = 2
@@ -42,7 +42,7 @@ ARGS_KINDS = {0: "rw"}
 
 
 class Shade(IntEnum):
-    """Group 0 of compute_shade.wgsl."""
+    """Group 0 of compute/shade.wgsl."""
 
     FRAME = 0
     PARAMS = 1
@@ -75,14 +75,14 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.BARY: "rw",
 }
 
-#: Counter words (mirror C_* in compute_common.wgsl; word 0 is unused).
+#: Counter words (mirror C_* in compute/common.wgsl; word 0 is unused).
 C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
 N_COUNTERS = 8
 #: Byte offsets of the indirect dispatch arguments in the ``args`` buffer.
 ARGS_SMALL_ID, ARGS_BINS, ARGS_TILES, ARGS_CLIP = 0, 16, 32, 48
 
-#: ``struct Params`` (compute_raster.wgsl) = clip_from_gpu + ``struct Raster``
-#: (compute_common.wgsl); 128 bytes.
+#: ``struct Params`` (compute/raster.wgsl) = clip_from_gpu + ``struct Raster``
+#: (compute/common.wgsl); 128 bytes.
 RASTER_PARAMS_DTYPE = np.dtype(
     {
         "names": [
@@ -108,7 +108,7 @@ RASTER_PARAMS_DTYPE = np.dtype(
     }
 )
 
-#: ``struct ScreenTri`` (compute_common.wgsl), 64 bytes.
+#: ``struct ScreenTri`` (compute/common.wgsl), 64 bytes.
 SCREEN_TRI_DTYPE = np.dtype(
     {
         "names": ["X", "flags", "Y", "key", "z", "inv_area", "w"],
@@ -118,10 +118,10 @@ SCREEN_TRI_DTYPE = np.dtype(
     }
 )
 
-#: ``struct ClipBary`` (compute_common.wgsl), 48 bytes.
+#: ``struct ClipBary`` (compute/common.wgsl), 48 bytes.
 CLIP_BARY_DTYPE = np.dtype({"names": ["b"], "formats": ["(3,4)<f4"], "itemsize": 48})
 
-#: ``struct Shade`` (compute_shade.wgsl), 32 bytes.
+#: ``struct Shade`` (compute/shade.wgsl), 32 bytes.
 SHADE_PARAMS_DTYPE = np.dtype(
     {
         "names": [

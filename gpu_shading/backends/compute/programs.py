@@ -12,7 +12,7 @@ from ...features import FeatureKey
 from ...gpu.cache import device_cache
 from ...gpu.device import Gpu
 from ...gpu.resources import compute_layout
-from ...gpu.shaders import compose
+from ...gpu.shaders import load
 from ...scene import Scene
 from .bindings import ARGS_KINDS, RASTER_KINDS, SHADE_KINDS
 
@@ -23,17 +23,18 @@ VIS_MODES = ("auto", "atomic64", "two-pass")
 #: adapter has ``shader-int64``, else ``i32`` (pairs of i32; identical results).
 WIDE_MODES = ("auto", "i64", "i32")
 
-_MODULE_RASTER = ("compute_common.wgsl", "{wide}", "{vis}", "compute_raster.wgsl")
-_VIS_FILE = {"atomic64": "compute_vis64.wgsl", "two-pass": "compute_vis32.wgsl"}
-_WIDE_FILE = {"i64": "compute_wide64.wgsl", "i32": "compute_wide32.wgsl"}
-_MODULE_SHADE = (
-    "lighting.wgsl",
-    "lighting_loop.wgsl",
-    "camera.wgsl",
-    "color.wgsl",
-    "compute_common.wgsl",
-    "compute_shade.wgsl",
-)
+_VIS_FILE = {"atomic64": "vis64", "two-pass": "vis32"}
+_WIDE_FILE = {"i64": "wide64", "i32": "wide32"}
+
+
+def raster_entry(wide: str, vis: str) -> str:
+    """The raster module's WGSL entry file (``compute/raster_wide64_vis64.wgsl``...)."""
+    return f"compute/raster_{_WIDE_FILE[wide]}_{_VIS_FILE[vis]}.wgsl"
+
+
+def shade_entry(wide: str) -> str:
+    """The shading module's WGSL entry file, e.g. ``compute/shade_wide64.wgsl``."""
+    return f"compute/shade_{_WIDE_FILE[wide]}.wgsl"
 
 
 def check_size(gpu: Gpu, scene: Scene) -> None:
@@ -148,9 +149,7 @@ def raster_programs(
 
 
 def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> Programs:
-    code = compose(
-        *(f.format(vis=_VIS_FILE[vis], wide=_WIDE_FILE[wide]) for f in _MODULE_RASTER)
-    )
+    code = load(raster_entry(wide, vis))
     module = _module(device, "compute_raster", code, key)
     bgl0 = compute_layout(device, RASTER_KINDS)
     bgl1 = compute_layout(device, ARGS_KINDS)
@@ -181,7 +180,7 @@ def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> Prog
 
 def shade_constants(key: FeatureKey, extras: bool) -> dict[str, int]:
     """Every override constant of the shading module for ``key``: the lighting ones
-    (:meth:`FeatureKey.constants`) and compute_shade.wgsl's own."""
+    (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own."""
     return {
         **key.constants(),
         "MODE": key.shading.index,
@@ -205,7 +204,7 @@ def shade_programs(device, wide: str, key: FeatureKey) -> Programs:
 
 
 def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> Programs:
-    code = compose(*_MODULE_SHADE, _WIDE_FILE[wide])
+    code = load(shade_entry(wide))
     module = _module(device, "compute_shade", code, ckey)
     bgl = compute_layout(device, SHADE_KINDS)
     layout = device.create_pipeline_layout(bind_group_layouts=[bgl])

@@ -1,6 +1,6 @@
 """The compute backend's geometry and raster passes and their buffers.
 
-Passes per chunk of the mesh (WGSL in ``wgsl/compute_raster.wgsl``)::
+Passes per chunk of the mesh (WGSL in ``wgsl/compute/raster.wgsl``)::
 
     transform      clip-space vertices (float32)
     setup          per face: cull faces outside one plane; snap, orient and classify
