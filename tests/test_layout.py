@@ -3,10 +3,11 @@ test support.
 
 "Renderer" is every module under ``gpu_shading/`` except ``studies/``, ``cli.py``,
 ``viewer.py``, ``verify.py`` (the verification hooks) and ``__main__.py``, discovered
-by walking the folder (so renames and new modules are covered without editing this file). Imports are read statically with
-``ast``: ``import x``, ``from x import y``, relative ``from .x import y`` and
-``importlib.import_module("x")`` with a literal name, anywhere in a module (inside
-functions too, where lazy imports hide), followed from module to module.
+by walking the folder (so renames and new modules are covered without editing this
+file). Imports are read statically with ``ast``: ``import x``, ``from x import y``,
+relative ``from .x import y`` and ``importlib.import_module("x")`` with a literal name,
+anywhere in a module (inside functions too, where lazy imports hide), followed from
+module to module.
 """
 
 from __future__ import annotations
