@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 
+from .diagnose import warn_if_background_only
 from .errors import SceneError
 from .reference import RenderResult
 from .scene import SHADING_MODES, Scene, load_scene
@@ -40,7 +41,7 @@ def render(
     backend. Returns a :class:`~gpu_shading.reference.RenderResult`.
     """
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
-        scene = load_scene(scene)
+        scene = load_scene(scene, size=size)  # a fitted camera needs the final size
     if shading is not None:
         if shading not in SHADING_MODES:
             raise SceneError(f"shading = {shading!r}: must be one of {SHADING_MODES}")
@@ -61,4 +62,6 @@ def render(
     if backend not in available_backends():
         raise SceneError(f"backend = {backend!r}: not available in this installation")
     mod = importlib.import_module(BACKENDS[backend])
-    return mod.render(scene, **options)
+    result = mod.render(scene, **options)
+    warn_if_background_only(scene, result)  # names the cause: nothing in view, ...
+    return result

@@ -1,0 +1,140 @@
+"""A background-only render warns, naming its cause; a normal render stays quiet."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+from gpu_shading import render
+from gpu_shading.cli import main
+from gpu_shading.diagnose import (
+    BackgroundOnlyWarning,
+    background_only_cause,
+    warn_if_background_only,
+)
+from gpu_shading.scene import (
+    AmbientLight,
+    Camera,
+    MeshSpec,
+    Object,
+    Output,
+    Scene,
+    Shading,
+    make_transform,
+)
+
+BOX = Object(MeshSpec("box", (("extents", (2.0, 2.0, 2.0)),)))
+#: One triangle facing -z: seen from the default camera (on +z) it is a back face.
+AWAY = Object(
+    MeshSpec(
+        "triangles",
+        (
+            ("indices", ((0, 2, 1),)),
+            ("positions", ((-1.0, -1.0, 0.0), (1.0, -1.0, 0.0), (0.0, 1.0, 0.0))),
+        ),
+    )
+)
+
+
+def scene_with(obj=BOX, **camera) -> Scene:
+    return Scene(
+        camera=Camera(**camera),
+        lights=(AmbientLight(0.5),),
+        objects=(obj,),
+        output=Output(width=24, height=24),
+        source="case.toml",
+    )
+
+
+def moved(obj, translate):
+    return dataclasses.replace(obj, transform=make_transform(translate))
+
+
+CAUSES = {
+    "behind": (scene_with(moved(BOX, (0, 0, 10))), "behind the camera"),
+    "beside": (scene_with(moved(BOX, (40, 0, 0))), "outside the view frustum"),
+    "too_near": (scene_with(near=20.0, far=30.0), "nearer than near = 20"),
+    "too_far": (scene_with(moved(BOX, (0, 0, -500))), "beyond far = 100"),
+    "mixed": (
+        Scene(
+            lights=(AmbientLight(0.5),),
+            objects=(moved(BOX, (0, 0, -500)), moved(BOX, (40, 0, 0))),
+            output=Output(width=24, height=24),
+        ),
+        "12 beside the view",
+    ),
+    "culled": (
+        dataclasses.replace(scene_with(AWAY), shading=Shading(cull_backfaces=True)),
+        "face away from the camera and cull_backfaces = true",
+    ),
+    "tiny": (
+        scene_with(
+            dataclasses.replace(BOX, transform=make_transform(scale=(1e-4,) * 3))
+        ),
+        "too small to cover a pixel centre at 24x24",
+    ),
+    "no_objects": (Scene(lights=(AmbientLight(0.5),)), "no objects"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CAUSES))
+def test_each_cause_is_named(name):
+    scene, words = CAUSES[name]
+    cause = background_only_cause(scene)
+    assert cause is not None and words in cause, cause
+    with pytest.warns(BackgroundOnlyWarning, match="background only") as record:
+        result = render(scene)
+    assert not result.gbuffer.coverage.any()
+    assert words in str(record[0].message)
+
+
+@pytest.mark.parametrize("backend", ["pipeline", "compute"])
+def test_gpu_backends_warn_too(gpu, backend):
+    scene, words = CAUSES["beside"]
+    with pytest.warns(BackgroundOnlyWarning, match=words):
+        render(scene, backend=backend)
+
+
+def test_a_visible_object_is_quiet():
+    scene = scene_with()
+    assert background_only_cause(scene) is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BackgroundOnlyWarning)
+        render(scene)
+    # Back faces in view without culling are drawn: nothing to say.
+    assert background_only_cause(scene_with(AWAY)) is None
+
+
+def test_without_a_gbuffer_the_image_decides():
+    scene, _ = CAUSES["behind"]
+    with pytest.warns(BackgroundOnlyWarning):
+        blank = render(scene)
+    no_gb = dataclasses.replace(blank, gbuffer=None)
+    with pytest.warns(BackgroundOnlyWarning):
+        assert warn_if_background_only(scene, no_gb)
+    drawn = render(scene_with())
+    assert (
+        warn_if_background_only(scene_with(), dataclasses.replace(drawn, gbuffer=None))
+        is None
+    )
+    # An object as dark as the background is still an object: the geometry says so.
+    black = dataclasses.replace(drawn, image=np.zeros_like(drawn.image), gbuffer=None)
+    dark = dataclasses.replace(scene_with(), lights=())
+    assert warn_if_background_only(dark, black) is None
+
+
+def test_cli_prints_one_warning_line(tmp_path, capsys):
+    scene = tmp_path / "away.toml"
+    scene.write_text(
+        "[output]\nsize = [16, 16]\n[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 10]\n"
+        '[[lights]]\ntype = "ambient"\n'
+        '[[objects]]\nmesh = { primitive = "box" }\n'
+    )
+    assert main(["render", str(scene), "-o", str(tmp_path / "a.png")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("warning: ") and "behind the camera" in err[0]
+    assert "fit = true" in err[0]
