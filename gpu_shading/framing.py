@@ -1,0 +1,312 @@
+"""A good first picture of any mesh: framing, a default light rig, a neutral material.
+
+A user's mesh comes in any unit and anywhere (a 1e-3 m part at (1e4, -3e3, 5e3), a
+1e3 m building at the origin). Framing makes the camera independent of both:
+
+1. The objects' **bounding sphere** in world space (:func:`bounding_sphere`): the
+   smaller of the bounding box's circumscribed sphere and Ritter's sphere (Ritter,
+   *An Efficient Bounding Sphere*, Graphics Gems 1990), over the vertices the faces use.
+2. A **three-quarter view** (:data:`AZIMUTH_DEG` to the right of the front, and
+   :data:`ELEVATION_DEG` above it, both measured in the frame of the camera's ``up``).
+3. The eye at the distance where the sphere's silhouette fills :data:`FILL` of the
+   half-frame in the tighter direction: a sphere of radius r seen from distance d
+   subtends the half-angle ``asin(r / d)``, so ``d = r / sin(atan(FILL tan(a)))`` with
+   ``a`` the smaller half field of view; orthographic cameras get a view height of
+   ``2 r / FILL`` instead. ``near`` and ``far`` bracket the sphere with room to spare
+   (``(d - r) / 2`` and ``2 (d + r)``), which keeps the depth range tight.
+
+The default light rig is the lecture's model (6.2, 6.3) with three terms,
+
+    I = I_a k_a + sum_l I_l (k_d max(N.L_l, 0) + k_s max(R_l.V, 0)^n),
+
+an **ambient** light ``I_a``, a **key** light (directional, 40 degrees to the left of
+and 35 degrees above the view direction: it models the form) and a weaker **fill**
+light (directional, from the right, near eye height: it keeps the shadow side
+readable). All are directional, so the rig needs no scale; they are placed relative to
+the camera, so every fitted view is lit the same way. The neutral material
+(:data:`NEUTRAL`) is grey with ``k_a + k_d + k_s = 1`` (the lecture's energy
+constraint) and a specular term the key light makes visible.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .scene import (
+    AmbientLight,
+    Camera,
+    DirectionalLight,
+    Material,
+    MeshSpec,
+    Object,
+    Output,
+    Scene,
+    Shading,
+)
+
+Vec = tuple[float, float, float]
+
+#: Mesh files a command line takes in place of a scene (what trimesh loads).
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+#: The three-quarter view: degrees to the right of the front, and above it.
+AZIMUTH_DEG = 35.0
+ELEVATION_DEG = 25.0
+#: Fraction of the half-frame (the tighter direction) filled by the bounding sphere.
+FILL = 0.9
+
+#: The default rig, in the camera's frame: (azimuth to the right, elevation) of the
+#: direction towards the light, in degrees, and its intensity I_l (grey).
+AMBIENT_INTENSITY = 0.6
+KEY = (-40.0, 35.0, 0.9)
+FILL_LIGHT = (60.0, 10.0, 0.35)
+
+#: Grey, k_a + k_d + k_s = 1, shininess 32: a highlight about 20 degrees wide.
+NEUTRAL = Material(ka=0.15, kd=0.5, ks=0.35, shininess=32.0, model="phong")
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A bounding sphere: ``center`` float64 [3] (world), ``radius`` > 0."""
+
+    center: tuple[float, float, float]
+    radius: float
+
+
+def is_mesh_path(path: str | Path) -> bool:
+    """True for a file name a command line should load as a mesh, not a scene."""
+    return Path(path).suffix.lower() in MESH_SUFFIXES
+
+
+# ------------------------------------------------------------------ bounding sphere
+
+
+def bounding_sphere(points: np.ndarray) -> Sphere | None:
+    """A tight bounding sphere of ``points`` (float64 [N, 3]); None when N = 0.
+
+    The smaller of the box sphere (centre of the axis-aligned box, radius to the
+    farthest point) and Ritter's sphere (start on the diameter between two far
+    points, then grow towards the farthest point outside until none is). Both
+    contain every point; neither is the minimal sphere, Ritter's is within ~5-20 %.
+    A single point gets radius 1e-9 of its distance from the origin (or 1e-9).
+    """
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    if len(p) == 0:
+        return None
+    box_c = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    box_r = float(np.sqrt(((p - box_c) ** 2).sum(axis=1).max()))
+    a = p[np.argmax(((p - p[0]) ** 2).sum(axis=1))]
+    b = p[np.argmax(((p - a) ** 2).sum(axis=1))]
+    c, r = 0.5 * (a + b), 0.5 * float(np.linalg.norm(b - a))
+    for _ in range(64):  # each step takes in the farthest point; a few suffice
+        d2 = ((p - c) ** 2).sum(axis=1)
+        far = int(np.argmax(d2))
+        d = math.sqrt(d2[far])
+        if d <= r * (1.0 + 1e-12):
+            break
+        r_new = 0.5 * (r + d)
+        c = c + (d - r_new) / d * (p[far] - c)
+        r = r_new
+    # The loop may stop early on pathological input: make sure every point is inside.
+    r = max(r, float(np.sqrt(((p - c) ** 2).sum(axis=1).max())))
+    center, radius = (c, r) if r < box_r else (box_c, box_r)
+    if radius <= 0.0:
+        radius = 1e-9 * max(1.0, float(np.abs(center).max()))
+    return Sphere(tuple(float(x) for x in center), float(radius))
+
+
+def world_points(scene: Scene) -> np.ndarray:
+    """World positions ``float64 [N, 3]`` of the vertices the faces of every object
+    use (unreferenced vertices do not count): the set framing has to see."""
+    from .mesh import load_mesh
+
+    out = [np.zeros((0, 3))]
+    for i, obj in enumerate(scene.objects):
+        m = load_mesh(obj.mesh, scene.base_dir, f"{scene.source}: objects[{i}]")
+        if len(m.faces) == 0:
+            continue
+        used = m.positions[np.unique(m.faces)]
+        world_from_model = obj.world_from_model()
+        out.append(used @ world_from_model[:3, :3].T + world_from_model[:3, 3])
+    return np.concatenate(out)
+
+
+def scene_sphere(scene: Scene) -> Sphere | None:
+    """The bounding sphere of all objects of ``scene`` in world space."""
+    return bounding_sphere(world_points(scene))
+
+
+# ------------------------------------------------------------------------ camera
+
+
+def _frame(up) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(front, right, up) unit vectors for a given up: front is world +z made
+    perpendicular to up (or -y when up is along z, the z-up convention's front)."""
+    u = np.asarray(up, np.float64)
+    u = u / np.linalg.norm(u)
+    for ref in ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)):
+        f = np.asarray(ref) - np.dot(ref, u) * u
+        if np.linalg.norm(f) > 1e-6:
+            break
+    f = f / np.linalg.norm(f)
+    return f, np.cross(u, f), u
+
+
+def _direction(up, azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """Unit vector at (azimuth to the right of the front, elevation above it)."""
+    f, r, u = _frame(up)
+    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
+    return math.cos(el) * (math.cos(az) * f + math.sin(az) * r) + math.sin(el) * u
+
+
+def fit_camera(
+    camera: Camera,
+    sphere: Sphere,
+    width: int,
+    height: int,
+    keep: frozenset[str] | set[str] = frozenset(),
+) -> Camera:
+    """``camera`` framed on ``sphere`` for a ``width`` x ``height`` image.
+
+    Keeps the camera's ``projection``, ``fov_deg`` and ``up``; sets ``target`` to the
+    sphere's centre and ``eye`` on the three-quarter view direction at the fitted
+    distance; fits ``near``, ``far`` and (orthographic) ``height``, except those named
+    in ``keep`` (values the scene gave explicitly).
+    """
+    c = np.asarray(sphere.center, np.float64)
+    r = float(sphere.radius)
+    view = _direction(camera.up, AZIMUTH_DEG, ELEVATION_DEG)
+    aspect = width / height
+    changes: dict = {}
+    if camera.projection == "perspective":
+        a_v = math.radians(camera.fov_deg) / 2.0
+        a = min(a_v, math.atan(math.tan(a_v) * aspect))
+        d = r / math.sin(math.atan(FILL * math.tan(a)))
+    else:
+        changes["height"] = 2.0 * r / (FILL * min(1.0, aspect))
+        d = 2.0 * r
+    changes["near"] = 0.5 * (d - r)
+    changes["far"] = 2.0 * (d + r)
+    changes = {k: v for k, v in changes.items() if k not in keep}
+    eye = c + d * view
+    return dataclasses.replace(
+        camera,
+        eye=tuple(float(x) for x in eye),
+        target=tuple(float(x) for x in c),
+        **changes,
+    )
+
+
+def fit_scene(scene: Scene, keep: frozenset[str] | set[str] = frozenset()) -> Scene:
+    """``scene`` with its camera framed on all its objects (see :func:`fit_camera`);
+    unchanged when no object has a face. Call it again after changing the output
+    size: the fit depends on the aspect ratio."""
+    sphere = scene_sphere(scene)
+    if sphere is None:
+        return scene
+    cam = fit_camera(
+        scene.camera, sphere, scene.output.width, scene.output.height, keep
+    )
+    return dataclasses.replace(scene, camera=cam)
+
+
+# ------------------------------------------------------------------------ lights
+
+
+def _camera_frame(camera: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(back, right, up) of the camera: back points from the target to the eye."""
+    b = np.subtract(camera.eye, camera.target).astype(np.float64)
+    b /= np.linalg.norm(b)
+    s = np.cross(camera.up, b)
+    s /= np.linalg.norm(s)
+    return b, s, np.cross(b, s)
+
+
+def _towards(camera: Camera, azimuth_deg: float, elevation_deg: float) -> Vec:
+    b, s, u = _camera_frame(camera)
+    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
+    v = math.cos(el) * (math.cos(az) * b + math.sin(az) * s) + math.sin(el) * u
+    return tuple(float(x) for x in v)
+
+
+def default_lights(camera: Camera) -> tuple:
+    """The default rig for ``camera``: (ambient, key, fill); directions are
+    world-space vectors towards the light, fixed relative to the view."""
+    return (
+        AmbientLight(intensity=AMBIENT_INTENSITY),
+        DirectionalLight(direction=_towards(camera, KEY[0], KEY[1]), intensity=KEY[2]),
+        DirectionalLight(
+            direction=_towards(camera, FILL_LIGHT[0], FILL_LIGHT[1]),
+            intensity=FILL_LIGHT[2],
+        ),
+    )
+
+
+def describe_light(light, camera: Camera) -> str:
+    """One line on a light in the camera's terms (for the comments of a scene file):
+    its role when it is part of :func:`default_lights`, where it comes from
+    relative to the view, and its intensity."""
+    names = ("ambient", "key light", "fill light")
+    roles = dict(zip(default_lights(camera), names, strict=True))
+    role = roles.get(light)
+    kind = light.kind
+    i = light.intensity
+    inten = (
+        f"{i[0]:g}"
+        if i[0] == i[1] == i[2]
+        else "[" + ", ".join(f"{x:g}" for x in i) + "]"
+    )
+    if kind == "ambient":
+        return f"{role or 'ambient'}: I_a = {inten}, reflected as I_a k_a everywhere"
+    b, s, u = _camera_frame(camera)
+    if kind == "directional":
+        v = np.asarray(light.direction, np.float64)
+    else:
+        v = np.subtract(light.position, camera.target)
+    v = v / max(np.linalg.norm(v), 1e-300)
+    az = math.degrees(math.atan2(np.dot(v, s), np.dot(v, b)))
+    el = math.degrees(math.asin(np.clip(np.dot(v, u), -1.0, 1.0)))
+    side = "right" if az > 0 else "left"
+    where = f"{abs(az):.0f} deg to the {side} of the view, {el:.0f} deg above it"
+    what = f"{role} ({kind})" if role else kind
+    return f"{what}: from {where}, I_l = {inten}"
+
+
+# ------------------------------------------------------------------------ scenes
+
+
+def default_scene(
+    mesh_path: str | Path,
+    size: tuple[int, int] = (512, 512),
+    shading: Shading | None = None,
+) -> Scene:
+    """The scene a mesh file gets on its own: one object with the neutral material
+    and area-weighted normals, the camera framed on it (perspective, 35 degree
+    vertical field of view), the default light rig, a dark background.
+
+    ``mesh_path``: any file trimesh loads (OBJ, PLY, STL, OFF, GLB/glTF); ``size``:
+    (width, height). Raises :class:`~gpu_shading.errors.MeshError` when the file is
+    missing or cannot be loaded.
+    """
+    path = Path(mesh_path)
+    scene = Scene(
+        camera=Camera(fov_deg=35.0),
+        objects=(
+            Object(
+                mesh=MeshSpec("file", (("file", path.name),)),
+                material=NEUTRAL,
+                name=path.stem,
+            ),
+        ),
+        shading=shading or Shading(),
+        output=Output(width=size[0], height=size[1], background=(0.02, 0.02, 0.025)),
+        source=str(path),
+        base_dir=str(path.parent),
+    )
+    scene = fit_scene(scene)
+    return dataclasses.replace(scene, lights=default_lights(scene.camera))
