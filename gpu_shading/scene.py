@@ -19,12 +19,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .diagnose import NoLightsWarning
 from .errors import SceneError
 
 Vec3 = tuple[float, float, float]
@@ -346,8 +348,23 @@ class _Reader:
         return out
 
 
-def _read_camera(r: _Reader) -> Camera:
+def _read_camera(r: _Reader) -> tuple[Camera, bool, frozenset[str]]:
+    """The camera as written, whether to frame it on the objects, and the keys the
+    file gave (a fit keeps those). ``fit = true``, or leaving out both ``eye`` and
+    ``target``, asks for the fit (:mod:`gpu_shading.framing`)."""
     d = Camera()
+    fit = r.boolean("fit", False) if r.has("fit") else None
+    given = frozenset(k for k in ("eye", "target", "near", "far", "height") if r.has(k))
+    if fit is None:
+        fit = not ({"eye", "target"} & given)
+    elif fit and {"eye", "target"} & given:
+        k = sorted({"eye", "target"} & given)[0]
+        r.fail(
+            r.data[k],
+            "fit = true places the camera: leave out eye and target, "
+            "or set fit = false",
+            k,
+        )
     cam = Camera(
         eye=r.vec("eye", d.eye),
         target=r.vec("target", d.target),
@@ -359,6 +376,11 @@ def _read_camera(r: _Reader) -> Camera:
         far=r.number("far", d.far, 0, None, lo_open=True),
     )
     r.finish()
+    return cam, fit, given
+
+
+def _check_camera(r: _Reader, cam: Camera) -> None:
+    """What only the whole camera (as written, or as fitted) can get wrong."""
     if cam.near >= cam.far:
         r.fail(cam.near, f"must be < far ({cam.far:g})", "near")
     view = np.subtract(cam.target, cam.eye)
@@ -366,7 +388,6 @@ def _read_camera(r: _Reader) -> Camera:
         r.fail(list(cam.target), "must differ from eye", "target")
     if np.linalg.norm(np.cross(view, cam.up)) < 1e-9 * np.linalg.norm(view):
         r.fail(list(cam.up), "must not be parallel to the view direction", "up")
-    return cam
 
 
 def _read_attenuation(r: _Reader):
@@ -614,20 +635,41 @@ def _read_shading(r: _Reader) -> Shading:
     return s
 
 
-def scene_from_dict(data: dict, source: str = "<dict>", base_dir: str = ".") -> Scene:
-    """Build and validate a Scene from a parsed TOML document."""
+def scene_from_dict(
+    data: dict,
+    source: str = "<dict>",
+    base_dir: str = ".",
+    size: tuple[int, int] | None = None,
+) -> Scene:
+    """Build and validate a Scene from a parsed TOML document.
+
+    ``size`` (width, height) replaces ``[output] size`` before the camera is fitted
+    (a fit depends on the aspect ratio). A camera with ``fit = true`` or without
+    ``eye`` and ``target`` is framed on the objects, and ``lights = "default"`` gives
+    the default rig (:mod:`gpu_shading.framing`). Objects without lights: a
+    :class:`~gpu_shading.diagnose.NoLightsWarning`, as the image will be black.
+    """
     root = _Reader(source, data, "")
-    camera = _read_camera(root.sub("camera"))
+    cam_reader = root.sub("camera")
+    camera, fit, given = _read_camera(cam_reader)
     shading = _read_shading(root.sub("shading"))
     output = _read_output(root.sub("output"))
+    if size is not None:
+        output = dataclasses.replace(output, width=size[0], height=size[1])
     materials = {}
     mats = root.sub("materials")
     for name in list(mats.data):
         mats.used.add(name)
         materials[name] = _read_material(mats.sub(name))
     lights_raw = root.raw("lights", [])
-    if not isinstance(lights_raw, list):
-        root.fail(lights_raw, "must be an array of tables ([[lights]])", "lights")
+    if lights_raw == "default":
+        lights_raw = []
+    elif not isinstance(lights_raw, list):
+        root.fail(
+            lights_raw,
+            'must be an array of tables ([[lights]]) or "default" (the default rig)',
+            "lights",
+        )
     lights = tuple(
         _read_light(_Reader(source, d, f"lights[{i}]"))
         for i, d in enumerate(lights_raw)
@@ -640,7 +682,7 @@ def scene_from_dict(data: dict, source: str = "<dict>", base_dir: str = ".") -> 
         for i, d in enumerate(objects_raw)
     )
     root.finish()
-    return Scene(
+    scene = Scene(
         camera=camera,
         lights=lights,
         objects=objects,
@@ -649,10 +691,34 @@ def scene_from_dict(data: dict, source: str = "<dict>", base_dir: str = ".") -> 
         source=source,
         base_dir=base_dir,
     )
+    return _resolve(scene, cam_reader, fit, given, data.get("lights") == "default")
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Load and validate a scene file (TOML); errors name the file, key and value."""
+def _resolve(scene: Scene, cam_reader: _Reader, fit, given, default_lights) -> Scene:
+    """Fit the camera, add the default rig, warn about a scene without lights."""
+    from . import framing
+
+    if fit and scene.objects:
+        scene = framing.fit_scene(scene, keep=given - {"eye", "target"})
+    _check_camera(cam_reader, scene.camera)
+    if default_lights:
+        scene = dataclasses.replace(scene, lights=framing.default_lights(scene.camera))
+    if scene.objects and not scene.lights:
+        warnings.warn(
+            NoLightsWarning(
+                f"{scene.source}: no lights, so every object renders black "
+                "(I = I_a k_a + sum_l I_l (k_d N.L + k_s (R.V)^n) has no term "
+                "without a light, ambient included): add [[lights]] or "
+                'lights = "default"'
+            ),
+            stacklevel=3,
+        )
+    return scene
+
+
+def load_scene(path: str | Path, size: tuple[int, int] | None = None) -> Scene:
+    """Load and validate a scene file (TOML); errors name the file, key and value.
+    ``size``: see :func:`scene_from_dict`."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -662,4 +728,4 @@ def load_scene(path: str | Path) -> Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
-    return scene_from_dict(data, source=str(path), base_dir=str(path.parent))
+    return scene_from_dict(data, source=str(path), base_dir=str(path.parent), size=size)
