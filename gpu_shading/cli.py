@@ -1,9 +1,11 @@
 """The ``gpu-shading`` command.
 
 gpu-shading info
-gpu-shading render SCENE.toml -o out.png [--shading flat|gouraud|phong]
+gpu-shading render SCENE.toml|MESH -o out.png [--shading flat|gouraud|phong]
                    [--interpolation perspective|screen] [--size WxH]
                    [--backend reference|pipeline|compute] [--explain]
+                   [--save-scene used.toml]
+gpu-shading scene MESH|SCENE.toml [-o scene.toml]   (the scene to start from)
 gpu-shading compare A.png B.png [--tolerance LSB] [--diff diff.png]
 gpu-shading bench ...            (see ``gpu-shading bench --help``)
 gpu-shading view SCENE.toml      (needs the [viewer] extra)
@@ -13,8 +15,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import shlex
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -75,6 +79,24 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _load_input(path: str, size):
+    """A scene file, or a mesh file (.obj .ply .stl .off .glb .gltf) in a default
+    scene: framed, lit by the default rig (gpu_shading.framing)."""
+    from .framing import default_scene, is_mesh_path
+
+    if is_mesh_path(path):
+        return default_scene(path, size=size or (512, 512))
+    return load_scene(path, size=size)
+
+
+def _save_scene(scene, path: str, argv_line: str) -> None:
+    from .scene_toml import write_scene
+
+    write_scene(
+        scene, path, header=(f"gpu-shading scene, as rendered by: {argv_line}",)
+    )
+
+
 def _effective_scene(scene, args):
     """The scene as rendered: the file's, with --shading, --interpolation, --size."""
     if args.shading:
@@ -98,7 +120,7 @@ def _compilations(backend: str, scene=None, specialize: bool = True) -> list:
 
 
 def cmd_render(args) -> int:
-    scene = _effective_scene(load_scene(args.scene), args)
+    scene = _effective_scene(_load_input(args.scene, args.size), args)
     options = {}
     if args.no_specialize:
         if args.backend == "reference":
@@ -119,6 +141,8 @@ def cmd_render(args) -> int:
             _compilations(args.backend, scene, not args.no_specialize), new
         )
     save_result(result, Path(args.output))
+    if args.save_scene:
+        _save_scene(scene, args.save_scene, shlex.join(["gpu-shading", *args.argv]))
     h, w = result.image.shape[:2]
     print(f"{args.output}: {w}x{h}, backend {result.backend}, {dt * 1000:.1f} ms")
     return 0
@@ -163,6 +187,23 @@ def explain_compiled(used: list, new: list) -> None:
         print(f"  {line}" + ("" if id(c) in fresh else "  (cached)"))
 
 
+def cmd_scene(args) -> int:
+    """Write the scene for a mesh (or a scene file, resolved) as commented TOML."""
+    from .scene_toml import scene_to_toml, write_scene
+
+    scene = _effective_scene(_load_input(args.input, args.size), args)
+    header = (
+        f"gpu-shading scene for {args.input}: edit it, then",
+        "gpu-shading render THIS.toml -o out.png",
+    )
+    if args.output in (None, "-"):
+        print(scene_to_toml(scene, Path.cwd(), header))
+    else:
+        write_scene(scene, args.output, header)
+        print(f"{args.output}: scene for {args.input}")
+    return 0
+
+
 def cmd_compare(args) -> int:
     from .compare import compare_files
 
@@ -185,8 +226,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gpu-shading", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="adapter, backend, driver, features and limits")
-    r = sub.add_parser("render", help="render a scene file to an image")
-    r.add_argument("scene")
+    r = sub.add_parser("render", help="render a scene file or a mesh file to an image")
+    r.add_argument(
+        "scene", help="a scene (.toml) or a mesh (.obj .ply .stl .off .glb .gltf)"
+    )
     r.add_argument(
         "-o",
         "--output",
@@ -205,6 +248,19 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="GPU backends: use the general shader (every effect compiled in)",
     )
+    r.add_argument(
+        "--save-scene",
+        metavar="TOML",
+        help="also write the scene exactly as rendered (overrides applied)",
+    )
+    sc = sub.add_parser(
+        "scene", help="write the default scene for a mesh as a TOML file to edit"
+    )
+    sc.add_argument("input", help="a mesh file (or a scene file, written resolved)")
+    sc.add_argument("-o", "--output", help="the .toml to write (default: stdout)")
+    sc.add_argument("--shading", choices=SHADING_MODES)
+    sc.add_argument("--interpolation", choices=INTERPOLATIONS)
+    sc.add_argument("--size", type=parse_size, help="WxH")
     c = sub.add_parser("compare", help="compare two images pixel by pixel")
     c.add_argument("a")
     c.add_argument("b")
@@ -222,6 +278,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _print_render_warnings() -> None:
+    """Inside a ``warnings.catch_warnings()``: print every gpu-shading warning as one
+    line ``warning: ...`` on stderr (each time it happens), others as usual."""
+    from .diagnose import RenderWarning
+
+    warnings.simplefilter("always", RenderWarning)
+    show = warnings.showwarning
+
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RenderWarning):
+            print(f"warning: {message}", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = one_line
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("bench", "view"):
@@ -229,10 +302,18 @@ def main(argv: list[str] | None = None) -> int:
         runner = lambda: cmd_forward(module, argv[1:])  # noqa: E731
     else:
         args = build_parser().parse_args(argv)
-        handler = {"info": cmd_info, "render": cmd_render, "compare": cmd_compare}
+        args.argv = argv
+        handler = {
+            "info": cmd_info,
+            "render": cmd_render,
+            "scene": cmd_scene,
+            "compare": cmd_compare,
+        }
         runner = lambda: handler[args.command](args)  # noqa: E731
     try:
-        return runner()
+        with warnings.catch_warnings():
+            _print_render_warnings()
+            return runner()
     except (SceneError, MeshError, DeviceError, FileNotFoundError) as exc:
         print(f"gpu-shading: error: {exc}", file=sys.stderr)
         return 2
