@@ -8,7 +8,7 @@ clipping and set-up, no rasterization):
 - every face lies outside the view frustum (beside, above or below the view);
 - every face is behind the camera, nearer than ``near`` or beyond ``far``;
 - every face in view is back-facing and ``cull_backfaces = true``;
-- the faces in view are all degenerate or too small to cover a pixel centre.
+- the faces in view are degenerate, too small or edge-on: they cover no pixel centre.
 
 Warnings are :class:`RenderWarning` subclasses (``warnings.warn``), so a test can catch
 them with ``pytest.warns`` and the command line prints each as one line
@@ -40,8 +40,50 @@ class BackgroundOnlyWarning(RenderWarning):
     """A render in which no pixel is covered; the message names the cause."""
 
 
-def _counted(n: int, what: str) -> str:
-    return f"{n:,} {what}" + ("" if n == 1 else "s")
+class InsideOutWarning(RenderWarning):
+    """A closed mesh wound clockwise seen from outside: its normals point inwards."""
+
+
+def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float | None:
+    """The signed volume of a closed, consistently wound mesh, or None when it is
+    not one (some edge not shared by exactly two faces in opposite directions).
+
+    positions: float64 [N, 3]; faces: int64 [M, 3]. Divergence theorem: the sum of
+    ``p0 . (p1 x p2) / 6`` over the faces; negative when the faces wind clockwise
+    seen from outside, so that the vertex normals computed from them point inwards.
+    Vertices at identical positions count as one.
+    """
+    if len(faces) == 0:
+        return None
+    # Weld vertices at identical positions first: STL files repeat them per face.
+    _, weld = np.unique(positions, axis=0, return_inverse=True)
+    e = weld.ravel()[faces][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    _, count = np.unique(np.sort(e, axis=1), axis=0, return_counts=True)
+    if (count != 2).any() or len(np.unique(e, axis=0)) != len(e):
+        return None
+    p = positions[faces]
+    return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
+
+
+def warn_if_inside_out(positions, faces, where: str) -> float | None:
+    """Warn (:class:`InsideOutWarning`) when the mesh is closed and wound inside out;
+    returns its signed volume (None when it is not closed)."""
+    v = signed_volume(positions, faces)
+    if v is not None and v < 0:
+        warnings.warn(
+            InsideOutWarning(
+                f"{where}: a closed mesh wound inside out (signed volume {v:.4g} < 0): "
+                "its normals point inwards, so the lights reach it from behind; "
+                "reverse the winding of its faces (trimesh: mesh.invert())"
+            ),
+            stacklevel=4,
+        )
+    return v
+
+
+def _faces(n: int, which: str = "all") -> tuple[str, str]:
+    """The subject and its verb: ('the only face', 'is') or ('all 12 faces', 'are')."""
+    return ("the only face", "is") if n == 1 else (f"{which} {n:,} faces", "are")
 
 
 def background_only_cause(scene: Scene, draw: DrawData | None = None) -> str | None:
@@ -83,38 +125,39 @@ def background_only_cause(scene: Scene, draw: DrawData | None = None) -> str | N
     if (behind | near | far | beside).all():
         dist = np.linalg.norm(draw.positions - np.asarray(cam.eye), axis=1)
         span = f"the vertices are {dist.min():.4g} to {dist.max():.4g} from the eye"
-        all_n = f"all {_counted(n, 'face')}"
+        all_n, are = _faces(n)
         if behind.all():
-            return f"{all_n} are behind the camera ({where}); {hint}"
+            return f"{all_n} {are} behind the camera ({where}); {hint}"
         if near.all():
-            return f"{all_n} are nearer than near = {cam.near:g} ({span}); {hint}"
+            return f"{all_n} {are} nearer than near = {cam.near:g} ({span}); {hint}"
         if far.all():
-            return f"{all_n} are beyond far = {cam.far:g} ({span}); {hint}"
+            return f"{all_n} {are} beyond far = {cam.far:g} ({span}); {hint}"
         if beside.all():
-            return f"{all_n} lie outside the view frustum ({where}); {hint}"
+            return f"{all_n} {are} outside the view frustum ({where}); {hint}"
         return (
-            f"{all_n} are outside the view volume: {int(behind.sum()):,} behind the "
+            f"{all_n} {are} outside the view volume: {int(behind.sum()):,} behind the "
             f"camera, {int(near.sum()):,} nearer than near = {cam.near:g}, "
             f"{int(far.sum()):,} beyond far = {cam.far:g}, {int(beside.sum()):,} "
             f"beside the view ({where}; {span}); {hint}"
         )
     tris = setup(draw, scene.with_shading(cull_backfaces=False))
     small = (
-        f"too small to cover a pixel centre at {W}x{H} (move the camera closer, or "
-        f"{hint})"
+        f"too small or seen edge-on: {{}} no pixel centre at {W}x{H} (move the "
+        f"camera closer, or {hint})"
     )
     if len(tris.face) == 0:
         in_view = ~(behind | near | far | beside)
-        flat = np.linalg.norm(draw.face_normals, axis=1) == 0
-        if flat[in_view].all():
-            return f"the {_counted(int(in_view.sum()), 'face')} in view have no area"
-        # Snapped to the 1/256 px grid, every corner of every face fell together.
-        return f"the {_counted(int(in_view.sum()), 'face')} in view are {small}"
+        faces, are = _faces(int(in_view.sum()), "the")
+        if (np.linalg.norm(draw.face_normals, axis=1) == 0)[in_view].all():
+            return f"{faces} in view {are} degenerate (zero area)"
+        # Snapped to the 1/256 px grid, the corners of every face fell on a line.
+        cover = "it covers" if are == "is" else "they cover"
+        return f"{faces} in view {are} {small.format(cover)}"
     if scene.shading.cull_backfaces and len(setup(draw, scene).face) == 0:
+        faces, are = _faces(len(np.unique(tris.face)))
         return (
-            f"all {_counted(len(np.unique(tris.face)), 'face')} in view face away "
-            "from the camera and cull_backfaces = true (is the mesh wound "
-            "clockwise, inside out?)"
+            f"{faces} in view {are} facing away from the camera and "
+            "cull_backfaces = true (is the mesh wound clockwise, inside out?)"
         )
     if scene.shading.cull_backfaces:
         tris = setup(draw, scene)
@@ -132,7 +175,9 @@ def background_only_cause(scene: Scene, draw: DrawData | None = None) -> str | N
     j0 = np.maximum(first_centre(tris.Y.min(1)), 0)
     j1 = np.minimum(last_centre(tris.Y.max(1)), H - 1)
     if not ((i0 <= i1) & (j0 <= j1)).any():
-        return f"the {_counted(len(np.unique(tris.face)), 'face')} in view are {small}"
+        faces, are = _faces(len(np.unique(tris.face)), "the")
+        cover = "it covers" if are == "is" else "they cover"
+        return f"{faces} in view {are} {small.format(cover)}"
     return None
 
 

@@ -8,11 +8,13 @@ import warnings
 import numpy as np
 import pytest
 
-from gpu_shading import render
+from gpu_shading import framing, render
 from gpu_shading.cli import main
 from gpu_shading.diagnose import (
     BackgroundOnlyWarning,
+    InsideOutWarning,
     background_only_cause,
+    signed_volume,
     warn_if_background_only,
 )
 from gpu_shading.scene import (
@@ -68,13 +70,13 @@ CAUSES = {
     ),
     "culled": (
         dataclasses.replace(scene_with(AWAY), shading=Shading(cull_backfaces=True)),
-        "face away from the camera and cull_backfaces = true",
+        "facing away from the camera and cull_backfaces = true",
     ),
     "tiny": (
         scene_with(
             dataclasses.replace(BOX, transform=make_transform(scale=(1e-4,) * 3))
         ),
-        "too small to cover a pixel centre at 24x24",
+        "too small or seen edge-on: they cover no pixel centre at 24x24",
     ),
     "no_objects": (Scene(lights=(AmbientLight(0.5),)), "no objects"),
 }
@@ -138,3 +140,25 @@ def test_cli_prints_one_warning_line(tmp_path, capsys):
     assert len(err) == 1, err
     assert err[0].startswith("warning: ") and "behind the camera" in err[0]
     assert "fit = true" in err[0]
+
+
+def test_inside_out_closed_meshes_warn_when_framed(tmp_path, capsys):
+    import trimesh
+
+    box = trimesh.creation.box()
+    assert signed_volume(box.vertices, box.faces) == pytest.approx(1.0)
+    box.invert()
+    assert signed_volume(box.vertices, box.faces) == pytest.approx(-1.0)
+    # Open meshes have no inside: no volume, no warning.
+    assert signed_volume(box.vertices, box.faces[:-1]) is None
+    for fmt in ("obj", "stl"):  # STL repeats the vertices of every face
+        path = tmp_path / f"inverted.{fmt}"
+        box.export(path)
+        with pytest.warns(InsideOutWarning, match=r"inverted\.\w+\): a closed mesh"):
+            framing.default_scene(path, size=(16, 16))
+    assert (
+        main(["render", str(path), "-o", str(tmp_path / "i.png"), "--size", "16x16"])
+        == 0
+    )
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "wound inside out (signed volume -1 < 0)" in err[0]
