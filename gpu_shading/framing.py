@@ -62,12 +62,12 @@ FILL = 0.9
 
 #: The default rig, in the camera's frame: (azimuth to the right, elevation) of the
 #: direction towards the light, in degrees, and its intensity I_l (grey).
-AMBIENT_INTENSITY = 0.6
-KEY = (-40.0, 35.0, 0.9)
-FILL_LIGHT = (60.0, 10.0, 0.35)
+AMBIENT_INTENSITY = 0.4
+KEY = (-40.0, 35.0, 0.85)
+FILL_LIGHT = (60.0, 10.0, 0.25)
 
 #: Grey, k_a + k_d + k_s = 1, shininess 32: a highlight about 20 degrees wide.
-NEUTRAL = Material(ka=0.15, kd=0.5, ks=0.35, shininess=32.0, model="phong")
+NEUTRAL = Material(ka=0.15, kd=0.45, ks=0.4, shininess=32.0, model="phong")
 
 
 @dataclass(frozen=True)
@@ -122,14 +122,21 @@ def bounding_sphere(points: np.ndarray) -> Sphere | None:
 
 def world_points(scene: Scene) -> np.ndarray:
     """World positions ``float64 [N, 3]`` of the vertices the faces of every object
-    use (unreferenced vertices do not count): the set framing has to see."""
+    use (unreferenced vertices do not count): the set framing has to see. A closed
+    mesh wound inside out warns (:class:`~gpu_shading.diagnose.InsideOutWarning`):
+    framed and lit from the front, it would show its unlit side."""
+    from .diagnose import warn_if_inside_out
     from .mesh import load_mesh
 
     out = [np.zeros((0, 3))]
     for i, obj in enumerate(scene.objects):
-        m = load_mesh(obj.mesh, scene.base_dir, f"{scene.source}: objects[{i}]")
+        where = f"{scene.source}: objects[{i}]"
+        m = load_mesh(obj.mesh, scene.base_dir, where)
         if len(m.faces) == 0:
             continue
+        if obj.mesh.kind == "file":
+            where += f" ({Path(obj.mesh.get('file')).name})"
+        warn_if_inside_out(m.positions, m.faces, where)
         used = m.positions[np.unique(m.faces)]
         world_from_model = obj.world_from_model()
         out.append(used @ world_from_model[:3, :3].T + world_from_model[:3, 3])

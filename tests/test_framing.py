@@ -226,8 +226,16 @@ def test_scene_file_fit_and_default_lights_match_the_mesh_alone(mesh_files, tmp_
         [[objects]]
         name = "NAME"
         mesh = { file = "MESH" }
-        material = { ka = 0.15, kd = 0.5, ks = 0.35, shininess = 32 }
+        material = { ka = KA, kd = KD, ks = KS, shininess = SHINY }
     """.replace("NAME", mesh.stem)
+    m = framing.NEUTRAL
+    for key, value in (
+        ("KA", m.ka),
+        ("KD", m.kd),
+        ("KS", m.ks),
+        ("SHINY", m.shininess),
+    ):
+        text = text.replace(key, repr(value[0] if isinstance(value, tuple) else value))
     for fit in ("fit = true", ""):
         s = load_scene(_scene_file(tmp_path, text.replace("FIT", fit), mesh))
         assert s.camera == alone.camera and s.lights == alone.lights

@@ -32,6 +32,7 @@ from gpu_shading.scene_toml import canonical, scene_to_toml, write_scene
 ROOT = Path(__file__).resolve().parents[1]
 DEMOS = sorted((ROOT / "demos" / "scenes").glob("*.toml"))
 KNOT = ROOT / "demos" / "scenes" / "meshes" / "knot.obj"
+VASE = ROOT / "demos" / "scenes" / "meshes" / "vase.obj"
 
 #: Every field away from its default, every light kind, all three mesh kinds.
 EVERYTHING = Scene(
@@ -122,31 +123,31 @@ def test_no_lights_is_written_as_an_empty_list(tmp_path):
 
 
 def test_default_scene_round_trips(tmp_path):
-    scene = framing.default_scene(KNOT, size=(64, 48))
+    scene = framing.default_scene(VASE, size=(64, 48))
     back = round_trip(scene, tmp_path)
     assert canonical(back) == canonical(scene)
 
 
 def test_scene_command_loads_back_to_an_identical_render(tmp_path, capsys):
-    toml = tmp_path / "sub" / "knot.toml"
-    assert main(["scene", str(KNOT), "-o", str(toml), "--size", "64x48"]) == 0
+    toml = tmp_path / "sub" / "vase.toml"
+    assert main(["scene", str(VASE), "-o", str(toml), "--size", "64x48"]) == 0
     text = toml.read_text()
     assert "key light" in text and "fill light" in text and "fit = true" in text
     direct = tmp_path / "direct.png"
     from_scene = tmp_path / "from_scene.png"
-    assert main(["render", str(KNOT), "-o", str(direct), "--size", "64x48"]) == 0
+    assert main(["render", str(VASE), "-o", str(direct), "--size", "64x48"]) == 0
     assert main(["render", str(toml), "-o", str(from_scene)]) == 0
     assert direct.read_bytes() == from_scene.read_bytes()  # byte-identical PNG
     assert "warning" not in capsys.readouterr().err
     # Without -o the scene goes to stdout.
-    assert main(["scene", str(KNOT)]) == 0
+    assert main(["scene", str(VASE)]) == 0
     assert "[[objects]]" in capsys.readouterr().out
 
 
 def test_save_scene_reproduces_the_render_with_overrides(tmp_path):
     png, used = tmp_path / "a.png", tmp_path / "used.toml"
     args = ["--shading", "gouraud", "--interpolation", "screen", "--size", "50x40"]
-    argv = ["render", str(KNOT), "-o", str(png), *args, "--save-scene", str(used)]
+    argv = ["render", str(VASE), "-o", str(png), *args, "--save-scene", str(used)]
     assert main(argv) == 0
     scene = load_scene(used)
     assert scene.shading.mode == "gouraud" and scene.shading.interpolation == "screen"
@@ -166,13 +167,13 @@ def test_save_scene_reproduces_the_render_with_overrides(tmp_path):
 
 def test_save_scene_on_the_gpu(gpu, tmp_path):
     png, used, again = tmp_path / "a.png", tmp_path / "used.toml", tmp_path / "b.png"
-    argv = ["render", str(KNOT), "-o", str(png), "--size", "48x48"]
+    argv = ["render", str(VASE), "-o", str(png), "--size", "48x48"]
     assert main([*argv, "--backend", "compute", "--save-scene", str(used)]) == 0
     assert main(["render", str(used), "-o", str(again), "--backend", "compute"]) == 0
     assert iio.imread(png).tobytes() == iio.imread(again).tobytes()
     scene = load_scene(used)
     np.testing.assert_array_equal(
         render(scene, backend="compute").image,
-        render(framing.default_scene(KNOT, size=(48, 48)), backend="compute").image,
+        render(framing.default_scene(VASE, size=(48, 48)), backend="compute").image,
     )
     assert prepare(scene).n_faces > 0
