@@ -192,9 +192,10 @@ def cmd_scene(args) -> int:
     from .scene_toml import scene_to_toml, write_scene
 
     scene = _effective_scene(_load_input(args.input, args.size), args)
+    name = Path(args.output).name if args.output not in (None, "-") else "THIS.toml"
     header = (
         f"gpu-shading scene for {args.input}: edit it, then",
-        "gpu-shading render THIS.toml -o out.png",
+        f"gpu-shading render {name} -o out.png",
     )
     if args.output in (None, "-"):
         print(scene_to_toml(scene, Path.cwd(), header))
