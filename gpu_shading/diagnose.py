@@ -55,19 +55,45 @@ def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float | None:
     """
     if len(faces) == 0:
         return None
-    # Weld vertices at identical positions first: STL files repeat them per face.
+    volume = _volume(positions, faces)
+    if not closed_and_oriented(positions, faces):
+        return None
+    return volume
+
+
+def _volume(positions: np.ndarray, faces: np.ndarray) -> float:
+    """Sum of p0 . (p1 x p2) / 6 about the bounding box's centre: the sum does not
+    depend on the origin, but its rounding does (a 1e-3 mesh at 1e4 from the origin
+    has triple products of 1e12 that would cancel to a volume of 4e-9)."""
+    used = positions[faces.ravel()]
+    c = 0.5 * (used.min(axis=0) + used.max(axis=0))
+    p = positions[faces] - c
+    return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
+
+
+def closed_and_oriented(positions: np.ndarray, faces: np.ndarray) -> bool:
+    """Every edge shared by exactly two faces that run along it in opposite
+    directions (vertices at identical positions welded first: STL files repeat
+    them for every face)."""
     _, weld = np.unique(positions, axis=0, return_inverse=True)
     e = weld.ravel()[faces][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    _, count = np.unique(np.sort(e, axis=1), axis=0, return_counts=True)
-    if (count != 2).any() or len(np.unique(e, axis=0)) != len(e):
-        return None
-    p = positions[faces]
-    return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
+    # One int64 key per edge: sorting keys is much faster than unique rows.
+    n = np.int64(weld.max() + 1)
+    lo, hi = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])
+    _, count = np.unique(lo * n + hi, return_counts=True)
+    if (count != 2).any():
+        return False
+    return len(np.unique(e[:, 0] * n + e[:, 1])) == len(e)
 
 
 def warn_if_inside_out(positions, faces, where: str) -> float | None:
     """Warn (:class:`InsideOutWarning`) when the mesh is closed and wound inside out;
-    returns its signed volume (None when it is not closed)."""
+    returns its signed volume when negative (None otherwise). The volume comes first:
+    the closedness test (a sort of the edges) runs only for a negative one."""
+    if len(faces) == 0:
+        return None
+    if _volume(positions, faces) >= 0:
+        return None  # outwards or open: cheap, and the usual case
     v = signed_volume(positions, faces)
     if v is not None and v < 0:
         warnings.warn(

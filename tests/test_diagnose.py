@@ -149,6 +149,12 @@ def test_inside_out_closed_meshes_warn_when_framed(tmp_path, capsys):
     assert signed_volume(box.vertices, box.faces) == pytest.approx(1.0)
     box.invert()
     assert signed_volume(box.vertices, box.faces) == pytest.approx(-1.0)
+    # Far from the origin the volume is summed about the mesh, not the origin.
+    small = trimesh.creation.icosphere(subdivisions=3)
+    small.apply_scale(1e-3)
+    small.apply_translation((1e4, -3e3, 5e3))
+    v = signed_volume(small.vertices, small.faces)
+    assert v == pytest.approx(small.volume, rel=1e-6) and v > 0
     # Open meshes have no inside: no volume, no warning.
     assert signed_volume(box.vertices, box.faces[:-1]) is None
     for fmt in ("obj", "stl"):  # STL repeats the vertices of every face
