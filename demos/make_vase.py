@@ -15,7 +15,14 @@ from pathlib import Path
 import numpy as np
 
 #: (height, outer radius) the outside passes through, bottom to lip.
-OUTLINE = [(0.0, 0.42), (0.3, 0.7), (0.75, 0.86), (1.25, 0.6), (1.65, 0.34), (2.0, 0.46)]
+OUTLINE = [
+    (0.0, 0.42),
+    (0.3, 0.7),
+    (0.75, 0.86),
+    (1.25, 0.6),
+    (1.65, 0.34),
+    (2.0, 0.46),
+]
 WALL = 0.05
 
 

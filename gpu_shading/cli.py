@@ -279,21 +279,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _print_render_warnings() -> None:
-    """Inside a ``warnings.catch_warnings()``: print every gpu-shading warning as one
-    line ``warning: ...`` on stderr (each time it happens), others as usual."""
+def _with_warning_lines(runner):
+    """``runner`` printing every gpu-shading warning as one line ``warning: ...`` on
+    stderr, each time it happens (other warnings as usual)."""
     from .diagnose import RenderWarning
 
-    warnings.simplefilter("always", RenderWarning)
-    show = warnings.showwarning
+    def run():
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", RenderWarning)
+            show = warnings.showwarning
 
-    def one_line(message, category, filename, lineno, file=None, line=None):
-        if issubclass(category, RenderWarning):
-            print(f"warning: {message}", file=sys.stderr)
-        else:
-            show(message, category, filename, lineno, file, line)
+            def one_line(message, category, filename, lineno, file=None, line=None):
+                if issubclass(category, RenderWarning):
+                    print(f"warning: {message}", file=sys.stderr)
+                else:
+                    show(message, category, filename, lineno, file, line)
 
-    warnings.showwarning = one_line
+            warnings.showwarning = one_line
+            return runner()
+
+    return run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -304,17 +309,12 @@ def main(argv: list[str] | None = None) -> int:
     else:
         args = build_parser().parse_args(argv)
         args.argv = argv
-        handler = {
-            "info": cmd_info,
-            "render": cmd_render,
-            "scene": cmd_scene,
-            "compare": cmd_compare,
-        }
+        handler = {"info": cmd_info, "render": cmd_render, "compare": cmd_compare}
+        handler["scene"] = cmd_scene
         runner = lambda: handler[args.command](args)  # noqa: E731
+    runner = _with_warning_lines(runner)
     try:
-        with warnings.catch_warnings():
-            _print_render_warnings()
-            return runner()
+        return runner()
     except (SceneError, MeshError, DeviceError, FileNotFoundError) as exc:
         print(f"gpu-shading: error: {exc}", file=sys.stderr)
         return 2

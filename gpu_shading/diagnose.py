@@ -128,7 +128,11 @@ def background_only_cause(scene: Scene, draw: DrawData | None = None) -> str | N
     draw = draw if draw is not None else prepare(scene)
     n = draw.n_faces
     if n == 0:
-        return "the objects have no faces"
+        return (
+            "the mesh has no faces"
+            if len(scene.objects) == 1
+            else ("the objects have no faces")
+        )
     W, H = scene.output.width, scene.output.height
     cam = scene.camera
     clip = (
