@@ -25,7 +25,8 @@ import numpy as np
 
 from .api import BACKENDS, render
 from .errors import DeviceError, MeshError, SceneError
-from .scene import INTERPOLATIONS, SHADING_MODES, load_scene
+from .framing import load_scene_or_mesh
+from .scene import INTERPOLATIONS, SHADING_MODES
 
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
 
@@ -79,16 +80,6 @@ def cmd_info(args) -> int:
     return 0
 
 
-def _load_input(path: str, size):
-    """A scene file, or a mesh file (.obj .ply .stl .off .glb .gltf) in a default
-    scene: framed, lit by the default rig (gpu_shading.framing)."""
-    from .framing import default_scene, is_mesh_path
-
-    if is_mesh_path(path):
-        return default_scene(path, size=size or (512, 512))
-    return load_scene(path, size=size)
-
-
 def _save_scene(scene, path: str, argv_line: str) -> None:
     from .scene_toml import write_scene
 
@@ -120,7 +111,7 @@ def _compilations(backend: str, scene=None, specialize: bool = True) -> list:
 
 
 def cmd_render(args) -> int:
-    scene = _effective_scene(_load_input(args.scene, args.size), args)
+    scene = _effective_scene(load_scene_or_mesh(args.scene, args.size), args)
     options = {}
     if args.no_specialize:
         if args.backend == "reference":
@@ -191,7 +182,7 @@ def cmd_scene(args) -> int:
     """Write the scene for a mesh (or a scene file, resolved) as commented TOML."""
     from .scene_toml import scene_to_toml, write_scene
 
-    scene = _effective_scene(_load_input(args.input, args.size), args)
+    scene = _effective_scene(load_scene_or_mesh(args.input, args.size), args)
     name = Path(args.output).name if args.output not in (None, "-") else "THIS.toml"
     header = (
         f"gpu-shading scene for {args.input}: edit it, then",

@@ -317,3 +317,14 @@ def default_scene(
     )
     scene = fit_scene(scene)
     return dataclasses.replace(scene, lights=default_lights(scene.camera))
+
+
+def load_scene_or_mesh(path: str | Path, size: tuple[int, int] | None = None) -> Scene:
+    """A scene file, or a mesh file (:data:`MESH_SUFFIXES`) in its
+    :func:`default_scene`: what a command line takes. ``size``: (width, height)
+    before any fit (default: the scene's, 512 x 512 for a mesh)."""
+    from .scene import load_scene
+
+    if is_mesh_path(path):
+        return default_scene(path, size=size or (512, 512))
+    return load_scene(path, size=size)

@@ -32,9 +32,10 @@ import numpy as np
 from .api import BACKENDS, available_backends, render
 from .cli import parse_size
 from .errors import DeviceError, MeshError, SceneError
+from .framing import load_scene_or_mesh
 from .gpu.device import get_gpu
 from .reference import RenderResult
-from .scene import INTERPOLATIONS, REFLECTION_MODELS, SHADING_MODES, Scene, load_scene
+from .scene import INTERPOLATIONS, REFLECTION_MODELS, SHADING_MODES, Scene
 
 __all__ = [
     "KEY_HELP",
@@ -552,7 +553,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="keys:\n" + key_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("scene", help="scene file (TOML) or mesh file (.obj .ply ...)")
     p.add_argument("--backend", choices=list(BACKENDS), default="reference")
     p.add_argument("--size", type=parse_size, help="initial window size WxH")
     p.add_argument(
@@ -570,7 +571,7 @@ def main(argv: list[str] | None = None) -> int:
     """Open the viewer; returns the exit status (0 closed normally, 2 cannot open)."""
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        base = load_scene(args.scene)
+        base = load_scene_or_mesh(args.scene, size=args.size)  # a mesh: framed, lit
         state = ViewState.initial(base, backend=args.backend, size=args.size)
         RenderCanvas, loop = _load_canvas()
         problem = display_problem()
