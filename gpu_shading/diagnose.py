@@ -1,14 +1,18 @@
 """Why a render would come out as background only, from the geometry alone.
 
 A blank image says nothing; this module names the cause, in numpy, the same for every
-backend and cheap next to a render (one transform of the vertices, the oracle's
-clipping and set-up, no rasterization):
+backend (one transform of the vertices, the oracle's clipping and set-up, no
+rasterization). It runs only when a render covered no pixel, so a normal render pays
+for one ``coverage.any()``:
 
 - the scene has no objects, or its objects have no faces;
 - every face lies outside the view frustum (beside, above or below the view);
 - every face is behind the camera, nearer than ``near`` or beyond ``far``;
 - every face in view is back-facing and ``cull_backfaces = true``;
 - the faces in view are degenerate, too small or edge-on: they cover no pixel centre.
+
+It also finds a closed mesh wound inside out (negative signed volume): framed and lit
+from the front, its normals point away from the lights.
 
 Warnings are :class:`RenderWarning` subclasses (``warnings.warn``), so a test can catch
 them with ``pytest.warns`` and the command line prints each as one line

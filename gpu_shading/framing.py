@@ -66,7 +66,8 @@ AMBIENT_INTENSITY = 0.4
 KEY = (-40.0, 35.0, 0.85)
 FILL_LIGHT = (60.0, 10.0, 0.25)
 
-#: Grey, k_a + k_d + k_s = 1, shininess 32: a highlight about 20 degrees wide.
+#: Grey, k_a + k_d + k_s = 1; with n = 32 the highlight falls to half its peak 12
+#: degrees from the mirror direction (cos(12 deg)^32 = 0.5).
 NEUTRAL = Material(ka=0.15, kd=0.45, ks=0.4, shininess=32.0, model="phong")
 
 
