@@ -6,8 +6,9 @@ import importlib
 
 from .diagnose import warn_if_background_only
 from .errors import SceneError
+from .framing import load_scene_or_mesh
 from .reference import RenderResult
-from .scene import SHADING_MODES, Scene, load_scene
+from .scene import SHADING_MODES, Scene, load_scene  # noqa: F401 (public entry point)
 
 #: backend name -> module implementing ``render(scene, draw=None) -> RenderResult``
 BACKENDS = {
@@ -34,14 +35,16 @@ def render(
     interpolation: str | None = None,
     **options,
 ) -> RenderResult:
-    """Render a scene (a :class:`Scene` or a path to a TOML file).
+    """Render a scene (a :class:`Scene`, a path to a TOML file, or a path to a mesh
+    file, which gets :func:`gpu_shading.framing.default_scene`).
 
     ``shading`` (flat|gouraud|phong), ``size`` (width, height) and ``interpolation``
     (perspective|screen) override the scene's settings. Extra ``options`` go to the
     backend. Returns a :class:`~gpu_shading.reference.RenderResult`.
     """
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
-        scene = load_scene(scene, size=size)  # a fitted camera needs the final size
+        # A mesh file gets its default scene; a fitted camera needs the final size.
+        scene = load_scene_or_mesh(scene, size=size)
     if shading is not None:
         if shading not in SHADING_MODES:
             raise SceneError(f"shading = {shading!r}: must be one of {SHADING_MODES}")

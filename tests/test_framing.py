@@ -255,6 +255,8 @@ def test_fit_keeps_what_the_file_gives_and_refuses_an_eye(mesh_files, tmp_path):
                 tmp_path, "[camera]\nfit = true\neye = [0, 0, 5]\n" + body, mesh
             )
         )
+    with pytest.raises(SceneError, match=r"camera\.fit = 'yes': must be true or false"):
+        load_scene(_scene_file(tmp_path, '[camera]\nfit = "yes"\n' + body, mesh))
     # fit = false keeps the old defaults: eye (0, 0, 4) looking at the origin.
     s = load_scene(_scene_file(tmp_path, "[camera]\nfit = false\n" + body, mesh))
     assert s.camera == Camera()
@@ -298,3 +300,11 @@ def test_fitted_camera_follows_size_given_on_the_command_line(mesh_files, tmp_pa
     assert tall.output.width == 50
     assert tall.camera == framing.default_scene(mesh, size=(50, 200)).camera
     assert tall.camera != load_scene(p).camera  # farther: the width is tighter
+
+
+def test_render_takes_a_mesh_path(mesh_files):
+    path = mesh_files[("off", 1e-3, FAR)]
+    result = render(path, size=(64, 40))
+    assert result.image.shape == (40, 64, 3)
+    expected = reference.render(framing.default_scene(path, size=(64, 40)))
+    np.testing.assert_array_equal(result.image, expected.image)
