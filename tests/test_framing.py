@@ -308,3 +308,10 @@ def test_render_takes_a_mesh_path(mesh_files):
     assert result.image.shape == (40, 64, 3)
     expected = reference.render(framing.default_scene(path, size=(64, 40)))
     np.testing.assert_array_equal(result.image, expected.image)
+
+
+def test_mesh_files_are_told_from_scene_files_by_suffix():
+    for name in ("cow.obj", "COW.OBJ", "a.ply", "a.stl", "a.off", "a.glb", "a.gltf"):
+        assert framing.is_mesh_path(name), name
+    for name in ("scene.toml", "cow.obj.toml", "noext"):
+        assert not framing.is_mesh_path(name), name
