@@ -103,6 +103,12 @@ class RenderResult:
             self._complete()
         return self._gbuffer
 
+    def loaded(self, name: str):
+        """The output ``name`` if it was read back, else None (fetches nothing)."""
+        return {"image": self.image, "linear": self._linear, "gbuffer": self._gbuffer}[
+            name
+        ]
+
     def __repr__(self) -> str:
         h, w = self.image.shape[:2]
         return f"RenderResult({self.backend}, {w}x{h})"
