@@ -26,6 +26,7 @@ import numpy as np
 from .api import BACKENDS, default_renderer
 from .errors import DeviceError, MeshError, SceneError
 from .framing import load_scene_or_mesh
+from .lighting import light_kinds
 from .scene import INTERPOLATIONS, SHADING_MODES
 
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
@@ -137,9 +138,7 @@ def explain(scene, args) -> None:
         f"shading:  {sh.mode}, interpolation {sh.interpolation}, "
         f"cull_backfaces={sh.cull_backfaces}"
     )
-    kinds: dict[str, int] = {}
-    for light in scene.lights:
-        kinds[light.kind] = kinds.get(light.kind, 0) + 1
+    kinds = light_kinds(scene.lights)
     print("lights:   " + (", ".join(f"{n} {k}" for k, n in kinds.items()) or "none"))
     print(f"objects:  {len(scene.objects)}")
     print(f"gamma:    {scene.output.gamma}")

@@ -37,7 +37,6 @@ REFLECTION_MODELS = ("phong", "blinn")
 NORMAL_WEIGHTS = ("uniform", "area", "angle")
 PROJECTIONS = ("perspective", "orthographic")
 PRIMITIVES = ("icosphere", "uv_sphere", "torus", "box", "cylinder", "plane")
-MESH_KINDS = PRIMITIVES + ("file", "triangles")
 
 #: Largest output size accepted when loading; the GPU backends also check the device's
 #: own ``max-texture-dimension-2d`` before they render.

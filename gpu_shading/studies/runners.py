@@ -25,6 +25,7 @@ from ..compare import box_filter
 from ..errors import DeviceError
 from ..mesh import DrawData
 from ..scene import Scene
+from ..shading import ShadingMode
 from . import timing
 
 #: Pass times summing to less than this share of the frame's wall time are dropped
@@ -87,7 +88,7 @@ def pipeline_gpu_bytes(draw: DrawData, width: int, height: int, mode: str) -> in
     material tables, < 1 kB, left out)."""
     from ..gpu import packing, readback
 
-    if mode == "flat":
+    if ShadingMode(mode).per_face:
         geometry = 3 * draw.n_faces * packing.FLAT_VERTEX_DTYPE.itemsize
     else:
         geometry = len(draw.positions) * packing.VERTEX_DTYPE.itemsize

@@ -8,6 +8,7 @@ tessellation slice.
 
 from __future__ import annotations
 
+from ..shading import ShadingMode
 from .design import ALL_BACKENDS, MODES
 from .precision import precision_summary
 from .scenes import STANDARD_SIZE, STANDARD_SUBDIVISIONS
@@ -241,7 +242,7 @@ def repeatability(results: dict) -> dict[str, list[tuple[str, float]]]:
         if (
             r["object"] == "sphere"
             and r["level"] == STANDARD_SUBDIVISIONS
-            and r["mode"] == "phong"
+            and ShadingMode(r["mode"]).per_pixel
             and r["size"] == STANDARD_SIZE
             and r["spp"] == 1
             and r["interpolation"] == "perspective"

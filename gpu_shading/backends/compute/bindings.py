@@ -75,8 +75,8 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.BARY: "rw",
 }
 
-#: Counter words (mirror C_* in compute/common.wgsl; word 0 is unused).
-C_LARGE, C_CLIP, C_ITEMS = 1, 2, 3
+#: Counter words the host reads (mirror C_CLIP, C_ITEMS in compute/common.wgsl).
+C_CLIP, C_ITEMS = 2, 3
 N_COUNTERS = 8
 #: Byte offsets of the indirect dispatch arguments in the ``args`` buffer.
 ARGS_SMALL_ID, ARGS_BINS, ARGS_TILES, ARGS_CLIP = 0, 16, 32, 48
