@@ -21,7 +21,7 @@ from tolerances import TOLERANCES
 from gpu_shading import api, verify
 from gpu_shading.backends import reference
 from gpu_shading.compare import compare_images
-from gpu_shading.errors import DeviceError
+from gpu_shading.errors import DeviceError, SceneError
 from gpu_shading.gpu.device import Gpu
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
@@ -542,22 +542,23 @@ def _fake_gpu(features, limits=None) -> Gpu:
 
 def test_adapter_capabilities_resolved_or_refused_clearly():
     no64 = _fake_gpu([])
-    assert compute.check_device(no64, "auto", 64, 64) == ("two-pass", "i32")
+    assert compute.check_device(no64, "auto") == ("two-pass", "i32")
     with pytest.raises(DeviceError, match="shader-int64"):
-        compute.check_device(no64, "auto", 64, 64, wide="i64")
+        compute.check_device(no64, "auto", wide="i64")
     with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
-        compute.check_device(no64, "atomic64", 64, 64)
+        compute.check_device(no64, "atomic64")
     int64 = _fake_gpu(["shader-int64"])
-    assert compute.check_device(int64, "auto", 8, 8) == ("two-pass", "i64")
+    assert compute.check_device(int64, "auto") == ("two-pass", "i64")
     with pytest.raises(DeviceError, match="shader-int64-atomic-min-max"):
-        compute.check_device(int64, "atomic64", 64, 64)
+        compute.check_device(int64, "atomic64")
     full = _fake_gpu(["shader-int64", "shader-int64-atomic-min-max"])
-    assert compute.check_device(full, "auto", 8, 8) == ("atomic64", "i64")
-    assert compute.check_device(full, "auto", 8, 8, "i32") == ("two-pass", "i32")
-    with pytest.raises(DeviceError, match="visibility buffer"):
-        compute.check_device(full, "auto", 8192, 8192)
+    assert compute.check_device(full, "auto") == ("atomic64", "i64")
+    assert compute.check_device(full, "auto", "i32") == ("two-pass", "i32")
+    # The output size is the scene's to fix: one check, one error type (SceneError).
+    with pytest.raises(SceneError, match=r"output\.size = \[8192, 8192\].*visibility"):
+        compute.check_output(full, 8192, 8192)
     with pytest.raises(ValueError, match="vis"):
-        compute.check_device(full, "fast", 8, 8)
+        compute.check_device(full, "fast")
 
 
 def _code_tokens(src: str) -> set[str]:

@@ -37,31 +37,35 @@ def shade_entry(wide: str) -> str:
     return f"compute/shade_{_WIDE_FILE[wide]}.wgsl"
 
 
-def check_size(gpu: Gpu, scene: Scene) -> None:
-    """Raise SceneError naming ``output.size`` when the device cannot hold it (like
-    the pipeline backend: its max-texture-dimension-2d, and here the visibility
-    buffer's storage binding)."""
-    W, H = scene.output.width, scene.output.height
+def check_output(gpu: Gpu, width: int, height: int, source: str = "<scene>") -> None:
+    """Raise SceneError naming ``output.size`` when the device cannot hold the output:
+    its max-texture-dimension-2d (like the pipeline backend), and the visibility
+    buffer (8 bytes a pixel) in one storage binding. The one size check of the
+    compute backend."""
+    W, H = width, height
     limit = int(gpu.limits.get("max-texture-dimension-2d", 8192))
     if W > limit or H > limit:
         raise SceneError(
-            f"{scene.source}: output.size = [{W}, {H}]: exceeds this device's "
+            f"{source}: output.size = [{W}, {H}]: exceeds this device's "
             f"max-texture-dimension-2d ({limit})"
         )
     binding = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
     if 8 * W * H > binding:
         raise SceneError(
-            f"{scene.source}: output.size = [{W}, {H}]: the visibility buffer needs "
+            f"{source}: output.size = [{W}, {H}]: the visibility buffer needs "
             f"{8 * W * H} bytes, more than this device's "
             f"max-storage-buffer-binding-size ({binding})"
         )
 
 
-def check_device(
-    gpu: Gpu, vis: str, width: int = 1, height: int = 1, wide: str = "auto"
-) -> tuple[str, str]:
+def check_size(gpu: Gpu, scene: Scene) -> None:
+    """:func:`check_output` for a scene's output size."""
+    check_output(gpu, scene.output.width, scene.output.height, scene.source)
+
+
+def check_device(gpu: Gpu, vis: str, wide: str = "auto") -> tuple[str, str]:
     """Resolve the visibility scheme and the wide-integer kind (``"i64"`` or
-    ``"i32"``) for this adapter and output size; refuse clearly what it cannot do."""
+    ``"i32"``) for this adapter; refuse clearly what it cannot do."""
     if vis not in VIS_MODES:
         raise ValueError(f"vis = {vis!r}: must be one of {', '.join(VIS_MODES)}")
     if wide not in WIDE_MODES:
@@ -83,12 +87,6 @@ def check_device(
             f"vis = 'atomic64' needs 'shader-int64' and 'shader-int64-atomic-min-max' "
             f"(and wide='i64'); adapter {name!r} lacks them (use vis='two-pass' or "
             "'auto')"
-        )
-    limit = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
-    if width * height * 8 > limit:
-        raise DeviceError(
-            f"output {width}x{height} needs a {width * height * 8} byte visibility "
-            f"buffer; the device allows storage bindings up to {limit} bytes"
         )
     return vis, wide
 

@@ -43,7 +43,7 @@ from .bindings import (
     Raster,
 )
 from .chunks import Chunk, binding_limit, plan_chunks
-from .programs import check_device, raster_programs
+from .programs import check_device, check_output, raster_programs
 
 #: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
 #: SMALL_SIDE, is rasterized by one invocation (a loop over its box); larger ones go
@@ -107,7 +107,8 @@ class RasterStage:
                 "(llvmpipe ends an invocation after 65,535 loop iterations)"
             )
         self.width, self.height = width, height
-        self.vis, self.wide = check_device(gpu, vis, width, height, wide)
+        self.vis, self.wide = check_device(gpu, vis, wide)
+        check_output(gpu, width, height)
         self.count_hits = count_hits
         self.timestamps = timestamps and gpu.has("timestamp-query")
         if tile_rows is None:

@@ -85,7 +85,7 @@ class Backend:
     ):
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
-        self.vis, self.wide = check_device(self.gpu, vis, wide=wide)
+        self.vis, self.wide = check_device(self.gpu, vis, wide)
         self.tile_rows, self.small = tile_rows, small
         self.timestamps, self.specialize = timestamps, specialize
         self.count_hits = count_hits  # gpu_shading.verify: covering triangles per pixel
