@@ -12,6 +12,7 @@
 // file (shade_wide64.wgsl, shade_wide32.wgsl) picks one.
 //
 // #include compute/shade_bindings.wgsl
+// #include common/camera.wgsl
 // #include common/lighting.wgsl
 // #include common/lighting_loop.wgsl
 // #include common/color.wgsl
@@ -74,20 +75,11 @@ fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
     return PixelHit(b, z);
 }
 
-// The surface point seen at pixel (x, y) with depth z_ndc: the pixel centre's ray
-// unprojected with the float64-inverted camera matrix (Frame.gpu_from_clip), as
-// pipeline/common.wgsl's world_at_fragment does. Perspective-correct interpolation of the
-// corners gives the same point in exact arithmetic, but cancels in float32 when the
-// corners lie far away (a triangle 1e6 units across seen from 3 units).
+// The surface point seen at pixel (x, y) with depth z_ndc (common/camera.wgsl).
 fn surface_point(x: i32, y: i32, z_ndc: f32) -> vec3<f32> {
-    let ndc = vec4<f32>(
-        2.0 * (f32(x) + 0.5) / f32(S.width) - 1.0,
-        1.0 - 2.0 * (f32(y) + 0.5) / f32(S.height),
-        z_ndc,
-        1.0,
-    );
-    let p = frame.gpu_from_clip * ndc;
-    return p.xyz / p.w;
+    let viewport = vec2<f32>(f32(S.width), f32(S.height));
+    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
+    return unproject(frame.gpu_from_clip, viewport, centre, z_ndc);
 }
 
 fn interp(B: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {

@@ -4,6 +4,7 @@
 // vertex inputs, clip_position() and world_at_fragment().
 //
 // #include pipeline/bindings.wgsl
+// #include common/camera.wgsl
 
 struct FlatVaryings {
     @builtin(position) clip: vec4<f32>,
@@ -47,21 +48,8 @@ fn clip_position(P: vec3<f32>) -> vec4<f32> {
     return frame.clip_from_world * vec4<f32>(P, 1.0);
 }
 
-// The surface point seen at a fragment: the pixel centre's ray at the fragment's depth,
-// unprojected with the float64-inverted camera matrix. Perspective-correct
-// interpolation of the world position gives the same point in exact arithmetic, but in
-// float32 it cancels catastrophically on huge triangles (corners at 1e6 units put a
-// point 3 units from the eye 0.06 units off); unprojecting stays within ~1e-5 units
-// (1 - z_ndc resolved to 3e-6 relative) at any triangle size.
+// The surface point seen at a fragment (common/camera.wgsl's unproject).
 // position: @builtin(position) of the fragment (pixel centre, depth z_ndc).
 fn world_at_fragment(position: vec4<f32>) -> vec3<f32> {
-    let ndc = vec4<f32>(
-        2.0 * position.x / frame.viewport.x - 1.0,
-        1.0 - 2.0 * position.y / frame.viewport.y,
-        position.z,
-        1.0,
-    );
-    let p = frame.gpu_from_clip * ndc;
-    // p.w = 1 / w_clip > 0 for every fragment that survived near-plane clipping.
-    return p.xyz / p.w;
+    return unproject(frame.gpu_from_clip, frame.viewport, position.xy, position.z);
 }
