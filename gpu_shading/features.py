@@ -15,16 +15,8 @@ is false sits behind an ``if`` on that constant, which folds when the pipeline i
 created; Mesa's compiler then removes the dead branch, and a loop over ``N_SPOT = 0``
 spot lights disappears with it.
 
-Overrides or composed files: ``scripts/overrides_vs_composition.py`` builds, for the
-bench's one-directional-light scene (k_s = 0), the module that composing per-term WGSL
-files would give (the unused code cut out) and compares it with the override-specialised
-one on lavapipe (512 x 512, 40 frames alternating, medians): the images are
-bit-identical and the GPU times the same within the noise (compute shading pass 12.9 vs
-12.9 ms, render pass 17.4 vs 16.6 ms; across runs either one came out ahead), so the
-dead code costs nothing at run time. Composition compiles faster -- 11 vs 27 ms for the
-compute shading pipelines, 3 vs 7 ms for the render pipeline, once per key -- but would
-need a file per variant of every term (specular by model, attenuation, vertex colours, a
-loop per combination of light kinds) for the same machine code. Overrides were kept.
+Overrides rather than composed per-term files: the same GPU time, one file per term
+instead of one per combination (measured in docs/backends.md).
 
 :func:`general_key` is the key of the general path (every effect compiled in, driven by
 uniforms) that ``render(scene, specialize=False)`` / ``--no-specialize`` selects.

@@ -30,10 +30,8 @@ specular term and model branch, attenuation and vertex colours the scene does no
 and cached on that key; ``render(scene, specialize=False)`` takes the general path (one
 loop over any lights, every term compiled in) for comparison: the two give bit-identical
 images (``tests/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize``
-alone). The Phong colour varying stays declared without vertex colours: the fragment
-stage then never reads it and lavapipe drops it when it links the stages (render pass
-12.17 vs 12.20 ms with and without it in the WGSL, 512 x 512, one light, medians of 25),
-so a second set of varyings files would buy nothing.
+alone). The Phong colour varying stays declared without vertex colours (lavapipe
+drops it at link time; measured in docs/backends.md).
 
 ``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
 (``pipeline/varyings_perspective.wgsl``); ``screen`` -> screen-space interpolation,
@@ -63,8 +61,7 @@ Targets and readback:
 The 8-bit image: the float readback goes through :func:`gpu_shading.color.apply_lut`
 on the CPU -- the very function ``reference.render`` uses -- rather than a GPU pass, so
 quantisation and the LUT are identical by construction (a float32 re-implementation
-could round differently at the quantiser's .5 boundaries); it costs ~6 ms of a ~35 ms
-512x512 frame on 2 lavapipe cores.
+could round differently at the quantiser's .5 boundaries; cost: docs/backends.md).
 Readback rows are padded to 256 bytes for any width (``gpu.readback``).
 
 Known differences from the oracle's raster rules: lavapipe snaps to its own sub-pixel
