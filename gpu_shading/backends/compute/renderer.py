@@ -112,14 +112,14 @@ class Backend:
 
     def frame(self, scene: Scene, draw: DrawData | None = None) -> _Frame:
         """The shading state for ``scene`` (kept for the last few scenes)."""
-        key = (scene, None if draw is None else id(draw))
+        check_size(self.gpu, scene)
+        if draw is None:
+            draw = self._meshes.get(scene)  # loaded again when a mesh file changed
+        key = (scene, id(draw))  # a kept frame holds its draw, so ids stay unique
         for i, (k, f) in enumerate(self._frames):
             if k == key:
                 self._frames.insert(0, self._frames.pop(i))
                 return f
-        check_size(self.gpu, scene)
-        if draw is None:
-            draw = self._meshes.get(scene)
         f = _Frame(self, scene, draw)
         self._frames.insert(0, (key, f))
         del self._frames[self.KEEP_FRAMES :]
