@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 
 from .errors import SceneError
+from .limits import check_output
 from .reference import RenderResult
 from .scene import SHADING_MODES, Scene, load_scene
 
@@ -60,5 +61,7 @@ def render(
         raise SceneError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
     if backend not in available_backends():
         raise SceneError(f"backend = {backend!r}: not available in this installation")
+    # Work that cannot finish in reasonable time or memory is refused up front.
+    check_output(scene.output.width, scene.output.height, backend, scene.source)
     mod = importlib.import_module(BACKENDS[backend])
     return mod.render(scene, **options)

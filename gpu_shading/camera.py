@@ -16,7 +16,10 @@ def view_from_world(cam: Camera) -> np.ndarray:
     eye = np.asarray(cam.eye, dtype=np.float64)
     f = np.asarray(cam.target, dtype=np.float64) - eye
     f /= np.linalg.norm(f)
-    s = np.cross(f, cam.up)
+    # up is scaled to a unit max-component first: its length is irrelevant, and a
+    # huge or tiny one must not overflow or underflow the cross product.
+    up = np.asarray(cam.up, dtype=np.float64)
+    s = np.cross(f, up / np.max(np.abs(up)))
     s /= np.linalg.norm(s)
     u = np.cross(s, f)
     m = np.eye(4)

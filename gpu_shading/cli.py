@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import time
 from pathlib import Path
@@ -21,7 +22,7 @@ import numpy as np
 
 from .api import BACKENDS, render
 from .errors import DeviceError, MeshError, SceneError
-from .scene import INTERPOLATIONS, SHADING_MODES, load_scene
+from .scene import INTERPOLATIONS, MAX_SIZE, SHADING_MODES, load_scene, short_repr
 
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
 
@@ -34,9 +35,9 @@ def parse_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(
             f"--size {text!r}: expected WxH, e.g. 640x480"
         ) from None
-    if w < 1 or h < 1:
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
         raise argparse.ArgumentTypeError(
-            f"--size {text!r}: width and height must be >= 1"
+            f"--size {text!r}: width and height must be in [1, {MAX_SIZE}]"
         )
     return w, h
 
@@ -46,7 +47,13 @@ def save_result(result, path: Path) -> None:
     .tiff)."""
     import imageio.v3 as iio
 
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SceneError(
+            f"-o {short_repr(str(path), 100)}: cannot create its folder "
+            f"({exc.strerror or exc}{': ' + exc.filename if exc.filename else ''})"
+        ) from None
     suffix = path.suffix.lower()
     if suffix == ".npy":
         np.save(path, result.linear.astype(np.float32))
@@ -236,6 +243,26 @@ def main(argv: list[str] | None = None) -> int:
     except (SceneError, MeshError, DeviceError, FileNotFoundError) as exc:
         print(f"gpu-shading: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # writing the image: disk full, name too long, permissions
+        where = f"{short_repr(str(exc.filename), 100)}: " if exc.filename else ""
+        print(f"gpu-shading: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(
+            "gpu-shading: error: out of memory (try a smaller --size or mesh)",
+            file=sys.stderr,
+        )
+        return 2
+    except Exception as exc:
+        # A bug, not bad input: one line, and the traceback on request.
+        if os.environ.get("GPU_SHADING_DEBUG"):
+            raise
+        print(
+            f"gpu-shading: internal error: {type(exc).__name__}: "
+            f"{short_repr(str(exc), 200)} (GPU_SHADING_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return 3
 
 
 if __name__ == "__main__":

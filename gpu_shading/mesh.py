@@ -11,13 +11,17 @@ feature lines keep distinct normals on either side.
 
 from __future__ import annotations
 
+import dataclasses
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from . import meshfiles
 from .errors import MeshError
-from .scene import Material, MeshSpec, Object, Scene
+from .limits import GPU_MAX, check_clip_precision, check_triangles
+from .scene import Material, MeshSpec, Object, Scene, short_repr
 
 #: A normal shorter than this is treated as undefined (zero).
 NORMAL_EPS = 1e-20
@@ -201,31 +205,102 @@ def _plane(size, n: int) -> MeshData:
     )
 
 
-def _load_file(spec: MeshSpec, base_dir: str, where: str) -> MeshData:
-    import trimesh
+#: Largest mesh file read (bytes).
+MAX_MESH_BYTES = 2 << 30
 
-    path = Path(spec.get("file"))
+
+def _mesh_path(spec: MeshSpec, base_dir: str, where: str) -> Path:
+    """The mesh file's path, checked to be a readable regular file."""
+    raw = spec.get("file")
+    path = Path(raw)
     if not path.is_absolute():
         path = Path(base_dir) / path
-    if not path.is_file():
-        raise MeshError(f"{where}.mesh.file = {str(path)!r}: no such file")
+    shown = short_repr(str(path), 100)
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise MeshError(f"{where}.mesh.file = {shown}: no such file") from None
+    except (OSError, ValueError) as exc:  # name too long, NUL byte, not a directory
+        why = getattr(exc, "strerror", None) or str(exc)
+        raise MeshError(
+            f"{where}.mesh.file = {shown}: cannot open it ({why})"
+        ) from None
+    if not stat.S_ISREG(st.st_mode):
+        raise MeshError(f"{where}.mesh.file = {shown}: not a regular file")
+    if st.st_size > MAX_MESH_BYTES:
+        raise MeshError(
+            f"{where}.mesh.file = {shown}: {st.st_size:,} bytes; mesh files are "
+            f"limited to {MAX_MESH_BYTES:,} bytes"
+        )
+    return path
+
+
+def _load_file(
+    spec: MeshSpec, base_dir: str, where: str, with_normals: bool = False
+) -> MeshData:
+    """Read a mesh file: OBJ and PLY triangle strips with :mod:`.meshfiles`, the rest
+    with trimesh. A file that yields no faces, or only zero-area ones, is an error
+    naming what was found."""
+    path = _mesh_path(spec, base_dir, where)
+    label = f"{where}.mesh.file = {short_repr(str(path), 100)}"
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise MeshError(f"{label}: cannot read it ({exc.strerror or exc})") from None
+    fm = None
+    if path.suffix.lower() == ".obj":
+        fm = meshfiles.read_obj(data, label, with_normals)
+    elif path.suffix.lower() == ".ply" or data.startswith(b"ply"):
+        fm = meshfiles.read_ply_strips(data, label)
+    if fm is None:
+        fm = _trimesh_file(path, data, label)
+    check_triangles(len(fm.faces), label, "the file")
+    if len(fm.faces) == 0:
+        raise MeshError(f"{label}: {fm.found}: no triangles to draw")
+    m = MeshData(fm.positions, fm.faces, fm.normals, fm.colors)
+    _check_faces(m, label)
+    p = np.where(np.isfinite(m.positions), m.positions, 0.0)[m.faces]
+    area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    if not (area2 > 0).any():
+        raise MeshError(
+            f"{label}: {fm.found}: every face has zero area (e.g. faces[0] = "
+            f"{m.faces[0].tolist()}), nothing to draw"
+        )
+    return m
+
+
+def _trimesh_file(path: Path, data: bytes, label: str) -> meshfiles.FileMesh:
+    import trimesh
+
     try:
         m = trimesh.load(str(path), force="mesh", process=False)
+        pos = np.asarray(m.vertices, np.float64).reshape(-1, 3)
+        faces = np.asarray(getattr(m, "faces", np.zeros((0, 3))), np.int64)
+        faces = faces.reshape(-1, 3)
+        normals = None
+        if (
+            "vertex_normals" in m._cache
+            or getattr(m, "_vertex_normals", None) is not None
+        ):
+            normals = np.asarray(m.vertex_normals, np.float64)
+        colors = None
+        vis = getattr(m, "visual", None)
+        if vis is not None and getattr(vis, "kind", None) == "vertex":
+            colors = np.asarray(vis.vertex_colors, np.float64)[:, :3] / 255.0
+    except MeshError:
+        raise
     except Exception as exc:
         raise MeshError(
-            f"{where}.mesh.file = {str(path)!r}: trimesh cannot load it "
-            f"({type(exc).__name__}: {exc})"
+            f"{label}: trimesh cannot load it ({type(exc).__name__}: "
+            f"{short_repr(str(exc), 160)})"
         ) from None
-    pos = np.asarray(m.vertices, np.float64)
-    faces = np.asarray(m.faces, np.int64).reshape(-1, 3)
-    normals = None
-    if "vertex_normals" in m._cache or getattr(m, "_vertex_normals", None) is not None:
-        normals = np.asarray(m.vertex_normals, np.float64)
-    colors = None
-    vis = getattr(m, "visual", None)
-    if vis is not None and getattr(vis, "kind", None) == "vertex":
-        colors = np.asarray(vis.vertex_colors, np.float64)[:, :3] / 255.0
-    return MeshData(pos, faces, normals, colors)
+    head = meshfiles.ply_header(data, label) if data.startswith(b"ply") else None
+    found = (
+        meshfiles.describe_ply(head[1])
+        if head
+        else f"{len(pos):,} vertices, {len(faces):,} faces"
+    )
+    return meshfiles.FileMesh(pos, faces, normals, colors, found)
 
 
 def _inline(spec: MeshSpec, where: str) -> MeshData:
@@ -235,7 +310,7 @@ def _inline(spec: MeshSpec, where: str) -> MeshData:
             return None
         try:
             a = np.array(raw, dtype=dtype)
-        except (ValueError, TypeError):
+        except (ValueError, TypeError, OverflowError):
             raise MeshError(
                 f"{where}.mesh.{key}: must be a list of [{cols} numbers] rows"
             ) from None
@@ -263,27 +338,28 @@ def _inline(spec: MeshSpec, where: str) -> MeshData:
     )
 
 
-def load_mesh(spec: MeshSpec, base_dir: str = ".", where: str = "mesh") -> MeshData:
-    """Load an object's mesh and validate it (names the first bad index)."""
+def load_mesh(
+    spec: MeshSpec,
+    base_dir: str = ".",
+    where: str = "mesh",
+    with_normals: bool = False,
+) -> MeshData:
+    """Load an object's mesh and validate it (names the first bad index).
+
+    ``with_normals``: the object uses the file's normals (``normals = "file"``); OBJ
+    files then get one vertex per distinct (position, normal) pair.
+    """
     if spec.kind == "file":
-        m = _load_file(spec, base_dir, where)
+        m = _load_file(spec, base_dir, where, with_normals)
     elif spec.kind == "triangles":
         m = _inline(spec, where)
     else:
         m = _primitive(spec)
-    validate_mesh(m, where)
-    return m
+    return validate_mesh(m, where)
 
 
-def validate_mesh(m: MeshData, where: str = "mesh") -> None:
-    """Reject NaN/Inf coordinates, out-of-range indices and mis-sized attributes."""
+def _check_faces(m: MeshData, where: str) -> None:
     n = len(m.positions)
-    bad = ~np.isfinite(m.positions).all(axis=1)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise MeshError(
-            f"{where}: positions[{i}] = {m.positions[i].tolist()}: not finite"
-        )
     if len(m.faces):
         out = (m.faces < 0) | (m.faces >= n)
         if out.any():
@@ -292,31 +368,127 @@ def validate_mesh(m: MeshData, where: str = "mesh") -> None:
                 f"{where}: faces[{f}] = {m.faces[f].tolist()}: index out of "
                 f"range for {n} vertices"
             )
-    for name in ("normals", "colors"):
+
+
+def validate_mesh(m: MeshData, where: str = "mesh") -> MeshData:
+    """Reject out-of-range indices, mis-sized attributes and NaN/Inf where a face
+    uses it; returns the mesh with unused non-finite values replaced (positions by 0,
+    normals by 0 = undefined, colours by 1), so no backend ever sees a NaN.
+
+    Vertices that no face references are accepted whatever they hold: they are never
+    drawn. Every other non-finite value names its first index.
+    """
+    n = len(m.positions)
+    _check_faces(m, where)
+    used = np.zeros(n, bool)
+    used[m.faces.ravel()] = True
+    bad = used & ~np.isfinite(m.positions).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise MeshError(
+            f"{where}: positions[{i}] = {m.positions[i].tolist()}: not finite"
+        )
+    cleaned = {}
+    if not np.isfinite(m.positions).all():
+        cleaned["positions"] = np.where(used[:, None], m.positions, 0.0)
+    for name, fill in (("normals", 0.0), ("colors", 1.0)):
         a = getattr(m, name)
         if a is None:
             continue
         if len(a) != n:
             raise MeshError(f"{where}: {name} has {len(a)} rows for {n} vertices")
-        bad = ~np.isfinite(a).all(axis=1)
+        bad = used & ~np.isfinite(a).all(axis=1)
         if bad.any():
             i = int(np.argmax(bad))
             raise MeshError(f"{where}: {name}[{i}] = {a[i].tolist()}: not finite")
+        if not np.isfinite(a).all():
+            cleaned[name] = np.where(used[:, None], a, fill)
+    return dataclasses.replace(m, **cleaned) if cleaned else m
 
 
-def _object_normals(m: MeshData, obj: Object):
+def weld_vertices(positions: np.ndarray, faces: np.ndarray, tol: float = 0.0):
+    """Merge duplicated vertices: ``(positions, faces, source_vertex)``.
+
+    ``tol = 0``: vertices with equal coordinates merge (``-0.0 == 0.0``). ``tol > 0``:
+    vertices closer than ``tol / 2`` in every coordinate always merge, and merging is
+    transitive (a chain of close vertices becomes one). Each coordinate is cut into
+    cells of size ``tol`` on two grids offset by ``tol / 2``; two values less than
+    ``tol / 2`` apart share a cell on at least one of them, so the 8 combinations of
+    the three axes' grids find every such pair. Labels (the smallest vertex index of
+    a group) are propagated until no group changes. ``source_vertex`` int64 [n_out]
+    maps each output vertex to the input vertex it keeps (positions, colours).
+    """
+    p = np.asarray(positions, np.float64) + 0.0  # -0.0 -> 0.0
+    n = len(p)
+    if n == 0:
+        return p, faces, np.arange(0)
+    if tol > 0 and np.max(np.abs(p)) / tol >= 2.0**52:
+        tol = 0.0  # below the coordinates' float64 spacing: only equal ones can merge
+    if tol <= 0:
+        _, first, inv = np.unique(p, axis=0, return_index=True, return_inverse=True)
+        label = first[inv.ravel()]
+    else:
+        cells = [
+            np.floor(p / tol).astype(np.int64),
+            np.floor(p / tol + 0.5).astype(np.int64),
+        ]
+        label = np.arange(n)
+        changed = True
+        while changed:
+            changed = False
+            for combo in range(8):
+                key = np.stack([cells[(combo >> a) & 1][:, a] for a in range(3)], 1)
+                _, inv = np.unique(key, axis=0, return_inverse=True)
+                inv = inv.ravel()
+                low = np.full(inv.max() + 1, n, np.int64)
+                np.minimum.at(low, inv, label)
+                new = np.minimum(label, low[inv])
+                new = new[new]  # follow one level of relabelling
+                if (new != label).any():
+                    label, changed = new, True
+    keep, new_index = np.unique(label, return_inverse=True)
+    return p[keep], new_index.ravel()[faces], keep
+
+
+def _object_normals(m: MeshData, obj: Object, where: str = "mesh"):
     """Normals for one object; returns (positions, faces, normals, colours)."""
     colors = m.colors if m.colors is not None else np.ones_like(m.positions)
-    if obj.normals == "file" and m.normals is not None:
+    if obj.normals == "file":
+        if m.normals is None:
+            raise MeshError(
+                f"{where}: normals = 'file' but the mesh has no vertex normals "
+                "(OBJ 'vn', PLY nx/ny/nz, or an inline 'normals' list); use 'area', "
+                "'angle' or 'uniform' to compute them"
+            )
         n = _normalize_rows(m.normals)
         zero = np.linalg.norm(n, axis=1) == 0
         if zero.any():  # zero-length input normals: fall back to the computed ones
             _, _, computed, _ = vertex_normals(m.positions, m.faces, "area")
             n[zero] = computed[zero]
         return m.positions, m.faces, n, colors
-    weighting = "area" if obj.normals == "file" else obj.normals
-    pos, faces, n, src = vertex_normals(m.positions, m.faces, weighting, obj.crease_deg)
+    positions, faces = m.positions, m.faces
+    if obj.weld is not None:
+        positions, faces, kept = weld_vertices(positions, faces, obj.weld)
+        colors = colors[kept]
+    pos, faces, n, src = vertex_normals(positions, faces, obj.normals, obj.crease_deg)
     return pos, faces, n, colors[src]
+
+
+def _check_world_range(pw: np.ndarray, faces: np.ndarray, where: str) -> None:
+    """World-space coordinates must stay within float32 reach of the GPU backends
+    (:data:`gpu_shading.limits.GPU_MAX`; squared distances must not overflow)."""
+    if len(faces) == 0:
+        return
+    with np.errstate(over="ignore", invalid="ignore"):
+        big = ~(np.abs(pw) <= GPU_MAX).all(axis=1)
+    big[np.setdiff1d(np.arange(len(pw)), faces.ravel())] = False
+    if big.any():
+        i = int(np.argmax(big))
+        raise MeshError(
+            f"{where}: vertex {i} at {pw[i].tolist()} (world space, after the "
+            f"transform): beyond the float32 range the GPU backends compute in "
+            f"(|x| <= {GPU_MAX:g})"
+        )
 
 
 def prepare(scene: Scene) -> DrawData:
@@ -324,10 +496,13 @@ def prepare(scene: Scene) -> DrawData:
     pos_l, nrm_l, col_l, vmat_l, face_l, fmat_l = [], [], [], [], [], []
     offset = 0
     for i, obj in enumerate(scene.objects):
-        m = load_mesh(obj.mesh, scene.base_dir, f"{scene.source}: objects[{i}]")
-        p, f, n, c = _object_normals(m, obj)
+        where = f"{scene.source}: objects[{i}]"
+        m = load_mesh(obj.mesh, scene.base_dir, where, obj.normals == "file")
+        p, f, n, c = _object_normals(m, obj, where)
         world_from_model = obj.world_from_model()
         pw = p @ world_from_model[:3, :3].T + world_from_model[:3, 3]
+        _check_world_range(pw, f, where)
+        check_clip_precision(pw, f, scene.camera, where)
         # Normals transform with the inverse transpose (non-uniform scale).
         normal_from_model = np.linalg.inv(world_from_model[:3, :3]).T
         nw = _normalize_rows(n @ normal_from_model.T)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from .errors import SceneError
+from .limits import check_triangles, gpu_range_problem, primitive_triangles
 
 Vec3 = tuple[float, float, float]
 
@@ -41,16 +43,33 @@ MESH_KINDS = PRIMITIVES + ("file", "triangles")
 #: Largest output size accepted when loading; the GPU backends also check the device's
 #: own ``max-texture-dimension-2d`` before they render.
 MAX_SIZE = 16384
+#: Largest scene file read (bytes): a scene is a few kB; inline meshes may be larger.
+MAX_SCENE_BYTES = 64 << 20
+
+
+def short_repr(value: Any, limit: int = 120) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for one-line error messages (an
+    inline mesh or a 5,000-digit integer must not flood the terminal)."""
+    try:
+        s = repr(value)
+    except ValueError:  # int too long for str() (sys.set_int_max_str_digits)
+        return f"<an integer of about {int(value.bit_length() * 0.30103):,} digits>"
+    if len(s) <= limit:
+        return s
+    return f"{s[: limit - 20]}... ({len(s):,} characters)"
 
 
 def _vec3(value) -> tuple[float, float, float]:
     """A scalar (grey) or a 3-sequence as a tuple of floats, so Python-built scenes
     accept the same shorthand as scene files and stay hashable."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return (float(value),) * 3
-    t = tuple(float(x) for x in value)
+    try:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return (float(value),) * 3
+        t = tuple(float(x) for x in value)
+    except (OverflowError, TypeError, ValueError):
+        raise SceneError(f"{short_repr(value)}: must be one number or three") from None
     if len(t) != 3:
-        raise SceneError(f"{value!r}: must be one number or three")
+        raise SceneError(f"{short_repr(value)}: must be one number or three")
     return t
 
 
@@ -185,6 +204,9 @@ class Object:
     normals: str = "area"
     crease_deg: float = 180.0
     name: str = ""
+    #: Weld duplicated vertices before normals are averaged: None (off), 0.0 (equal
+    #: positions) or a tolerance (vertices closer than tol / 2 per axis, transitively).
+    weld: float | None = None
 
     def world_from_model(self) -> np.ndarray:
         return np.array(self.transform, dtype=np.float64)
@@ -267,7 +289,7 @@ class _Reader:
 
     def fail(self, value: Any, why: str, key: str | None = None):
         where = self.key(key) if key is not None else (self.path or "<root>")
-        raise SceneError(f"{self.source}: {where} = {value!r}: {why}")
+        raise SceneError(f"{self.source}: {where} = {short_repr(value)}: {why}")
 
     def has(self, k: str) -> bool:
         return k in self.data
@@ -287,11 +309,32 @@ class _Reader:
                 self.data[k], f"unknown key (known: {', '.join(sorted(self.used))})", k
             )
 
+    def to_float(self, x, k, shown=None) -> float:
+        """``float(x)``; an integer beyond the float64 range is an error, not an
+        OverflowError."""
+        try:
+            return float(x)
+        except OverflowError:
+            self.fail(
+                x if shown is None else shown,
+                "is beyond the float64 range (|x| < 1.8e308)",
+                k,
+            )
+
+    def gpu_range(self, out, k, shown) -> None:
+        """Every component of ``out`` must be representable by the float32 GPU
+        backends (:func:`gpu_shading.limits.gpu_range_problem`)."""
+        for i, x in enumerate(out):
+            why = gpu_range_problem(x)
+            if why is not None:
+                comp = f"component {i} ({x:g}) is " if len(out) > 1 else "is "
+                self.fail(shown, comp + why, k)
+
     def number(self, k, default, lo=None, hi=None, lo_open=False, hi_open=False):
         v = self.raw(k, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             self.fail(v, "must be a number", k)
-        v = float(v)
+        v = self.to_float(v, k)
         if not math.isfinite(v):
             self.fail(v, "must be finite", k)
         bad = (lo is not None and (v < lo or (lo_open and v == lo))) or (
@@ -303,6 +346,7 @@ class _Reader:
             lo_s = "-inf" if lo is None else f"{lo:g}"
             hi_s = "inf" if hi is None else f"{hi:g}"
             self.fail(v, f"must be in {left}{lo_s}, {hi_s}{right}", k)
+        self.gpu_range((v,), k, v)
         return v
 
     def integer(self, k, default, lo=None, hi=None):
@@ -336,12 +380,15 @@ class _Reader:
         ):
             extra = " (or one number)" if scalar_ok else ""
             self.fail(v, f"must be a list of {n} numbers{extra}", k)
-        out = tuple(float(x) for x in v)
+        out = tuple(self.to_float(x, k, v) for x in v)
         if not all(math.isfinite(x) for x in out):
             self.fail(v, "must be finite", k)
         if lo is not None and any(x < lo for x in out):
             self.fail(v, f"every component must be >= {lo:g}", k)
-        if nonzero and math.sqrt(sum(x * x for x in out)) < 1e-12:
+        self.gpu_range(out, k, v)
+        # Exactly zero only: after the range check any other vector has a component
+        # >= 1e-18 and normalises in float64 and float32 alike (scale-free).
+        if nonzero and not any(out):
             self.fail(v, "must not be the zero vector", k)
         return out
 
@@ -361,12 +408,39 @@ def _read_camera(r: _Reader) -> Camera:
     r.finish()
     if cam.near >= cam.far:
         r.fail(cam.near, f"must be < far ({cam.far:g})", "near")
-    view = np.subtract(cam.target, cam.eye)
-    if np.linalg.norm(view) < 1e-12:
-        r.fail(list(cam.target), "must differ from eye", "target")
-    if np.linalg.norm(np.cross(view, cam.up)) < 1e-9 * np.linalg.norm(view):
-        r.fail(list(cam.up), "must not be parallel to the view direction", "up")
+    problem = camera_degeneracy(cam)
+    if problem is not None:
+        key, why = problem
+        r.fail(list(getattr(cam, key)), why, key)
     return cam
+
+
+def camera_degeneracy(cam: Camera) -> tuple[str, str] | None:
+    """``(key, why)`` when the look-at frame is undefined, else None.
+
+    Both tests are relative, so they do not depend on the scene's scale: the eye must
+    differ from the target by more than float64 rounding of their coordinates
+    (``|target - eye| > 1e-12 max(|eye|, |target|)``), and the angle between ``up``
+    and the view direction must exceed ~1e-9 rad (both vectors normalised first).
+    """
+    eye, target = np.asarray(cam.eye, float), np.asarray(cam.target, float)
+    view = target - eye
+    scale = max(float(np.max(np.abs(eye))), float(np.max(np.abs(target))))
+    dist = float(np.max(np.abs(view)))
+    if dist == 0.0 or dist <= 1e-12 * scale:
+        return (
+            "target",
+            f"must differ from eye {list(cam.eye)} (relative to their size)",
+        )
+    up = np.asarray(cam.up, float)
+    up_max = float(np.max(np.abs(up)))
+    if up_max == 0.0:
+        return "up", "must not be the zero vector"
+    f, u = view / dist, up / up_max
+    f, u = f / np.linalg.norm(f), u / np.linalg.norm(u)
+    if np.linalg.norm(np.cross(f, u)) < 1e-9:
+        return "up", "must not be parallel to the view direction"
+    return None
 
 
 def _read_attenuation(r: _Reader):
@@ -456,6 +530,13 @@ def _read_mesh(r: _Reader) -> MeshSpec:
                 params[key] = r.vec(key, default, 3, lo=1e-12, scalar_ok=True)
             else:
                 params[key] = r.vec(key, default, 2, lo=1e-12, scalar_ok=True)
+        n_tri = primitive_triangles(kind, params)
+        shown = ", ".join(
+            f"{k} = {params[k]}"
+            for k, s in _PRIMITIVE_PARAMS[kind].items()
+            if s[1] == "int"
+        )
+        check_triangles(n_tri, f"{r.source}: {r.path}", f"{kind} {shown}".strip())
     elif r.has("file"):
         kind = "file"
         path = r.raw("file")
@@ -471,7 +552,10 @@ def _read_mesh(r: _Reader) -> MeshSpec:
                 continue
             if not isinstance(v, list):
                 r.fail(v, "must be a list", key)
-            params[key] = _freeze(v)
+            try:
+                params[key] = _freeze(v)
+            except RecursionError:
+                r.fail("[[[...]]]", "nested too deeply (rows of numbers expected)", key)
         if "indices" not in params:
             r.fail(
                 None, "an inline mesh needs 'indices' (triangles, 3 per row)", "indices"
@@ -482,9 +566,13 @@ def _read_mesh(r: _Reader) -> MeshSpec:
     return MeshSpec(kind=kind, params=tuple(sorted(params.items())))
 
 
-def _freeze(v):
+def _freeze(v, depth: int = 0):
+    """Lists to tuples (hashable); inline mesh data is at most 2 levels deep, so a
+    deeper nesting is refused before Python's recursion limit is reached."""
     if isinstance(v, list):
-        return tuple(_freeze(x) for x in v)
+        if depth >= 3:
+            raise RecursionError
+        return tuple(_freeze(x, depth + 1) for x in v)
     return v
 
 
@@ -550,25 +638,53 @@ def _read_object(r: _Reader, materials: dict[str, Material]) -> Object:
         )
         if not ok:
             r.fail(t, "must be a 4x4 list of finite numbers (row-major)", "transform")
-        transform = tuple(tuple(float(x) for x in row) for row in t)
-        if abs(np.linalg.det(np.array(transform)[:3, :3])) < 1e-300:
+        transform = tuple(
+            tuple(r.to_float(x, "transform", t) for x in row) for row in t
+        )
+        r.gpu_range([x for row in transform for x in row], "transform", t)
+        m3 = np.array(transform)[:3, :3]
+        # Relative test: |det| against the product of the row lengths (Hadamard's
+        # bound), so a uniformly tiny or huge scale is not called singular.
+        bound = float(np.prod(np.linalg.norm(m3, axis=1)))
+        if bound == 0.0 or abs(np.linalg.det(m3)) <= 1e-12 * bound:
             r.fail(t, "is singular (its 3x3 part has zero determinant)", "transform")
     else:
         scale = r.vec("scale", (1.0, 1.0, 1.0), scalar_ok=True)
-        if any(abs(s) < 1e-12 for s in scale):
+        if any(s == 0.0 for s in scale):
             r.fail(list(scale), "must be non-zero in every component", "scale")
         transform = make_transform(
             r.vec("translate", (0.0, 0.0, 0.0)),
             r.vec("rotate_deg", (0.0, 0.0, 0.0)),
             scale,
         )
+    normals = r.choice("normals", "area", NORMAL_WEIGHTS + ("file",))
+    weld_raw = r.raw("weld", False)
+    if weld_raw is False:
+        weld = None
+    elif weld_raw is True:
+        weld = 0.0
+    elif isinstance(weld_raw, (int, float)) and not isinstance(weld_raw, bool):
+        weld = r.number("weld", weld_raw, 0)
+    else:
+        r.fail(weld_raw, "must be true, false or a tolerance (a number >= 0)", "weld")
+    if weld is not None and normals == "file":
+        r.fail(
+            weld_raw,
+            "welding merges vertices before normals are averaged; with "
+            "normals = 'file' the file's normals are used as given (drop one)",
+            "weld",
+        )
+    name = r.raw("name", "")
+    if not isinstance(name, str):
+        r.fail(name, "must be a string", "name")
     obj = Object(
         mesh=mesh,
         material=material,
         transform=transform,
-        normals=r.choice("normals", "area", NORMAL_WEIGHTS + ("file",)),
+        normals=normals,
         crease_deg=r.number("crease_deg", 180.0, 0, 180),
-        name=str(r.raw("name", "")),
+        name=name,
+        weld=weld,
     )
     r.finish()
     return obj
@@ -639,6 +755,8 @@ def scene_from_dict(data: dict, source: str = "<dict>", base_dir: str = ".") -> 
         _read_object(_Reader(source, d, f"objects[{i}]"), materials)
         for i, d in enumerate(objects_raw)
     )
+    total = sum(primitive_triangles(o.mesh.kind, dict(o.mesh.params)) for o in objects)
+    check_triangles(total, source, f"{len(objects)} objects' primitives together")
     root.finish()
     return Scene(
         camera=camera,
@@ -655,11 +773,38 @@ def load_scene(path: str | Path) -> Scene:
     """Load and validate a scene file (TOML); errors name the file, key and value."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise SceneError(
+                f"{path}: not a regular file (a scene is a TOML text file)"
+            )
+        if st.st_size > MAX_SCENE_BYTES:
+            raise SceneError(
+                f"{path}: {st.st_size:,} bytes; scene files are limited to "
+                f"{MAX_SCENE_BYTES:,} bytes (put large meshes in a mesh file)"
+            )
+        raw = path.read_bytes()
     except OSError as exc:
-        raise SceneError(f"{path}: cannot read scene file ({exc.strerror})") from None
+        raise SceneError(
+            f"{short_repr(str(path), 80)}: cannot read scene file "
+            f"({exc.strerror or exc})"
+        ) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise SceneError(
+            f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at line {line}); "
+            "scene files are TOML, which is UTF-8"
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise SceneError(
+            f"{path}: not valid TOML here (arrays or tables nested too deeply)"
+        ) from None
+    except ValueError as exc:  # e.g. an integer literal beyond int-to-str limits
+        raise SceneError(f"{path}: not valid TOML here ({exc})") from None
     return scene_from_dict(data, source=str(path), base_dir=str(path.parent))

@@ -1,0 +1,136 @@
+"""Budgets and number ranges: what is refused up front, and why.
+
+Three kinds of limit, all checked when a scene is loaded or before a render starts,
+never half-way through one:
+
+* **float32 range.** The GPU backends compute in float32; the oracle in float64. A
+  value that overflows (``|x| > 3.4e38``) or flushes to zero (``|x| < 1.2e-38``) in
+  float32 would make the GPU images differ from the oracle's. The shaders also form
+  products of two scene values (``I_l * k_d``, squared distances), so every scene
+  number must be 0 or have a magnitude in ``[GPU_MIN, GPU_MAX] = [1e-18, 1e18]``: any
+  product of two such numbers is a normal float32. World-space mesh coordinates must
+  satisfy ``|x| <= GPU_MAX``; smaller coordinates that flush to zero in float32 move a
+  vertex by less than 1.2e-38 and are accepted.
+* **Triangles.** Primitive parameters are turned into a triangle count before any
+  mesh is built (:func:`primitive_triangles`); a scene above :data:`MAX_TRIANGLES`
+  is refused with the estimate. Mesh files are checked against the same limit as soon
+  as their face count is known.
+* **Reference output size.** The float64 oracle keeps several per-pixel arrays:
+  :data:`MAX_REFERENCE_PIXELS` bounds its time and memory.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .errors import SceneError
+
+#: Smallest and largest non-zero magnitude accepted for a scene number (see above).
+GPU_MIN = 1e-18
+GPU_MAX = 1e18
+
+#: Triangles per scene, all objects together. Measured on a 2-core Xeon: an
+#: icosphere of 1.3M triangles takes ~2 s to prepare and ~4 s on the oracle at
+#: 256x256 (1.2 GB peak); 4M triangles is ~20 s and ~4 GB.
+MAX_TRIANGLES = 4_000_000
+
+#: Output pixels on the reference backend. Measured: 2048x2048 took 3.6-5.2 s and
+#: 0.94 GB peak; 4096x4096 (this limit) is ~4x that. 8192x8192 would need ~15 GB.
+MAX_REFERENCE_PIXELS = 4096 * 4096
+
+
+def gpu_range_problem(x: float) -> str | None:
+    """Why ``x`` cannot be used by the float32 GPU backends, or None when it can."""
+    if x == 0.0 or (GPU_MIN <= abs(x) <= GPU_MAX):
+        return None
+    return (
+        f"outside the float32 range the GPU backends compute in "
+        f"(0 or {GPU_MIN:g} <= |x| <= {GPU_MAX:g})"
+    )
+
+
+def primitive_triangles(kind: str, params: dict) -> int:
+    """Triangle count of a primitive from its parameters (before building it)."""
+    g = params.get
+    if kind == "icosphere":
+        return 20 * 4 ** int(g("subdivisions", 2))
+    if kind == "uv_sphere":
+        return 2 * int(g("segments", 32)) * int(g("rings", 16))
+    if kind == "torus":
+        return 2 * int(g("major_sections", 48)) * int(g("minor_sections", 24))
+    if kind == "cylinder":
+        return 4 * int(g("sections", 16))
+    if kind == "plane":
+        return 2 * int(g("subdivisions", 1)) ** 2
+    if kind == "box":
+        return 12
+    return 0
+
+
+def check_triangles(total: int, where: str, what: str) -> None:
+    """Refuse ``total`` triangles above :data:`MAX_TRIANGLES`."""
+    if total > MAX_TRIANGLES:
+        raise SceneError(
+            f"{where}: {what} makes {total:,} triangles; the limit is "
+            f"{MAX_TRIANGLES:,} per scene (gpu_shading.limits.MAX_TRIANGLES)"
+        )
+
+
+def check_output(width: int, height: int, backend: str, where: str = "") -> None:
+    """Refuse an output the backend cannot produce in reasonable time or memory."""
+    prefix = f"{where}: " if where else ""
+    if backend == "reference" and width * height > MAX_REFERENCE_PIXELS:
+        side = math.isqrt(MAX_REFERENCE_PIXELS)
+        raise SceneError(
+            f"{prefix}output.size = [{width}, {height}]: {width * height:,} pixels; "
+            f"the reference backend renders at most {MAX_REFERENCE_PIXELS:,} "
+            f"({side}x{side}); use --backend pipeline or compute for larger images"
+        )
+
+
+#: Clipping precision (see :func:`check_clip_precision`): a triangle that crosses the
+#: near or far plane may reach this far from the eye, in units of ``far`` and ``near``.
+CLIP_REACH_FAR = 1e3
+CLIP_REACH_NEAR = 1e6
+
+
+def check_clip_precision(positions, faces, cam, where: str) -> None:
+    """Refuse triangles too large to be clipped in float32.
+
+    The GPU backends clip a triangle crossing the near or far plane in float32 clip
+    space; the new vertex is off by about ``D * 2^-24``, where ``D`` is the distance
+    of the triangle's vertices from the eye. Measured on lavapipe with a ground plane
+    seen at a grazing angle (48x48, more than 2 pixels off by more than 3 levels):
+    the pipeline and compute images leave the oracle's from ``D`` ~ 7e6 ``near`` or
+    ~2e4 ``far``, whichever is smaller (a plane of size 1e8 at near 0.1, far 100
+    vanishes). Such a triangle is refused when ``D > min(1e3 far, 1e6 near)``, a
+    margin of at least 7 below every failure measured. Triangles that cross neither
+    plane are not clipped there and have no such limit (a 2e6 triangle facing the
+    camera renders alike on every backend).
+
+    positions: float64 [n, 3] world space; faces: int64 [m, 3].
+    """
+    import numpy as np
+
+    from .camera import view_from_world
+
+    if len(faces) == 0:
+        return
+    view = view_from_world(cam)
+    depth = -(positions @ view[2, :3] + view[2, 3])  # distance in front of the eye
+    d = depth[faces]
+    lo, hi = d.min(axis=1), d.max(axis=1)
+    crosses = ((lo < cam.near) & (hi > cam.near)) | ((lo < cam.far) & (hi > cam.far))
+    if not crosses.any():
+        return
+    reach = min(CLIP_REACH_FAR * cam.far, CLIP_REACH_NEAR * cam.near)
+    dist = np.linalg.norm(positions - np.asarray(cam.eye), axis=1)[faces].max(axis=1)
+    bad = crosses & (dist > reach)
+    if bad.any():
+        f = int(np.argmax(bad))
+        raise SceneError(
+            f"{where}: faces[{f}] reaches {dist[f]:.3g} from the eye and crosses the "
+            f"{'near' if lo[f] < cam.near < hi[f] else 'far'} plane; float32 "
+            f"clipping is exact enough up to min(1e3 far, 1e6 near) = {reach:.3g} "
+            "(camera.near, camera.far): cut the mesh smaller, or move near/far"
+        )
