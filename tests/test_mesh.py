@@ -138,3 +138,248 @@ def test_every_trimesh_format_loads_the_same_triangles(tmp_path, suffix):
     p = m.positions[m.faces]
     area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     assert area.sum() == pytest.approx(src.area, rel=1e-6)
+
+
+# ---------------------------------------------------------- real-world mesh files
+
+SCENE_HEAD = (
+    '[output]\nsize = [64, 64]\n[[lights]]\ntype = "ambient"\nintensity = 0.2\n'
+    '[[lights]]\ntype = "directional"\ndirection = [0.3, 0.5, 1]\n'
+    "[camera]\neye = [0, 0, 3.5]\n"
+)
+
+
+def scene_with(tmp_path, mesh_line: str, extra: str = ""):
+    from gpu_shading import load_scene
+
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE_HEAD + f"[[objects]]\nmesh = {mesh_line}\n{extra}")
+    return load_scene(p)
+
+
+def test_tristrips_decode_as_the_format_defines():
+    from meshgen import canonical, strip_sphere, strips_to_triangles
+
+    from gpu_shading.meshfiles import decode_strips
+
+    pos, strips = strip_sphere(7, 9)
+    joined = np.concatenate([np.append(s, -1) for s in strips])[:-1]
+    faces = decode_strips(joined)
+    assert canonical(faces) == canonical(strips_to_triangles(strips))
+    assert len(faces) == 2 * 9 * (7 - 2) + 2 * 9  # bands + caps, degenerates dropped
+    # Alternating winding keeps one orientation: every face points outwards.
+    p = pos[faces]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    assert (np.sum(n * p.mean(axis=1), axis=1) > 0).all()
+    # A restart marker starts a new strip: no triangle spans it.
+    np.testing.assert_array_equal(
+        decode_strips([0, 1, 2, -1, 3, 4, 5]), [[0, 1, 2], [3, 4, 5]]
+    )
+    np.testing.assert_array_equal(decode_strips([0, 1, 2, 3]), [[0, 1, 2], [2, 1, 3]])
+    assert decode_strips([-1, 0, 1, -1, -1]).shape == (0, 3)
+
+
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian", "binary_big_endian"])
+def test_ply_tristrips_load_as_triangles(tmp_path, fmt):
+    from meshgen import canonical, strip_sphere, strips_to_triangles, write_strip_ply
+
+    pos, strips = strip_sphere(6, 10)
+    path = write_strip_ply(tmp_path / "scan.ply", pos, strips, fmt)
+    # trimesh alone sees a point cloud: the reason this reader exists.
+    assert len(getattr(trimesh.load(str(path), process=False), "faces", [])) == 0
+    m = load_mesh(spec("file", file="scan.ply"), base_dir=str(tmp_path))
+    assert canonical(m.faces) == canonical(strips_to_triangles(strips))
+    np.testing.assert_allclose(m.positions, pos, atol=1e-7)
+
+
+def test_files_without_faces_name_what_was_found(tmp_path):
+    (tmp_path / "v.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\n")
+    with pytest.raises(MeshError, match=r"v\.obj.*3 vertices, 0 faces, 1 lines"):
+        load_mesh(spec("file", file="v.obj"), str(tmp_path), "s.toml: objects[0]")
+    pts = trimesh.PointCloud(np.random.default_rng(0).random((5, 3)))
+    pts.export(tmp_path / "pts.ply")
+    with pytest.raises(MeshError, match=r"5 vertices, 0 faces; elements: vertex"):
+        load_mesh(spec("file", file="pts.ply"), str(tmp_path))
+    from meshgen import write_strip_ply
+
+    write_strip_ply(tmp_path / "empty.ply", np.zeros((4, 3)), [np.array([0, 1])])
+    with pytest.raises(
+        MeshError, match=r"4 vertices, 0 faces; elements: vertex, tristrips"
+    ):
+        load_mesh(spec("file", file="empty.ply"), str(tmp_path))
+    (tmp_path / "z.stl").write_bytes(b"\0" * 80 + np.uint32(0).tobytes())
+    with pytest.raises(MeshError, match=r"z\.stl"):
+        load_mesh(spec("file", file="z.stl"), str(tmp_path))
+    (tmp_path / "deg.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 1\nf 1 1 1\n")
+    with pytest.raises(MeshError, match=r"2 faces: every face has zero area"):
+        load_mesh(spec("file", file="deg.obj"), str(tmp_path))
+
+
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        ("f 0 1 2", r"line 4: 'f 0 1 2': index 0 \(OBJ indices start at 1"),
+        ("f 1 2", r"line 4: 'f 1 2': a face needs at least 3 vertices, got 2"),
+        ("f 1 2 9", r"line 4: 'f 1 2 9': v index 9 is out of range \(3 defined"),
+        ("f 1 2 -4", r"line 4: 'f 1 2 -4': v index -4 is out of range"),
+        ("f 1 2 x", r"line 4: 'f 1 2 x': 'x' is not an index"),
+        ("v 1 2\nf 1 2 3", r"line 4: 'v 1 2': a vertex needs"),
+        ("v 1 2 y\nf 1 2 3", r"line 4: 'v 1 2 y': not a number"),
+        ("v nan 0 0\nf 1 2 4", r"line 4: vertex 4 = \[nan, 0.0, 0.0\]: not finite"),
+        ("v 0 0 0 nan 1 1\nf 1 2 4", r"line 4: vertex 4 colour .*not finite"),
+    ],
+)
+def test_obj_errors_name_the_line(tmp_path, body, match):
+    (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + body + "\n")
+    with pytest.raises(MeshError, match=match):
+        load_mesh(spec("file", file="m.obj"), str(tmp_path))
+
+
+def test_obj_polygons_negative_indices_and_unused_nan_vertices(tmp_path):
+    (tmp_path / "q.obj").write_text(
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv nan nan nan\nf -5 -4 -3 -2\n"
+    )
+    m = load_mesh(spec("file", file="q.obj"), str(tmp_path))
+    np.testing.assert_array_equal(m.faces, [[0, 1, 2], [0, 2, 3]])
+    # The unused NaN vertex is accepted and zeroed (never drawn, never NaN on a GPU).
+    assert np.isfinite(m.positions).all()
+
+
+def test_normals_file_uses_obj_vn_and_refuses_files_without(tmp_path):
+    from meshgen import write_obj
+
+    ico = trimesh.creation.icosphere(subdivisions=2)
+    # File normals deliberately unlike the computed ones: tilted towards +x.
+    tilted = ico.vertex_normals + [0.8, 0.0, 0.0]
+    write_obj(tmp_path / "n.obj", ico.vertices, ico.faces, tilted)
+    line = '{ file = "n.obj" }'
+    a = prepare(scene_with(tmp_path, line, 'normals = "file"\n'))
+    want = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
+    np.testing.assert_allclose(a.normals, want, atol=1e-12)
+    b = prepare(scene_with(tmp_path, line, 'normals = "area"\n'))
+    assert np.abs(a.normals - b.normals).max() > 0.3
+    from gpu_shading import reference
+
+    s_file = scene_with(tmp_path, line, 'normals = "file"\n')
+    s_area = scene_with(tmp_path, line, 'normals = "area"\n')
+    assert (reference.render(s_file).image != reference.render(s_area).image).any()
+    write_obj(tmp_path / "plain.obj", ico.vertices, ico.faces)
+    with pytest.raises(MeshError, match=r"objects\[0\]: normals = 'file' but the mesh"):
+        prepare(scene_with(tmp_path, '{ file = "plain.obj" }', 'normals = "file"\n'))
+    (tmp_path / "nan.obj").write_text(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn nan 0 1\nf 1//1 2//2 3//1\n"
+    )
+    with pytest.raises(MeshError, match=r"line 5: normal 2 = \[nan, 0.0, 1.0\]"):
+        prepare(scene_with(tmp_path, '{ file = "nan.obj" }', 'normals = "file"\n'))
+    # Without normals = "file" the vn lines are not read, so their NaN is not used.
+    prepare(scene_with(tmp_path, '{ file = "nan.obj" }'))
+
+
+def test_weld_merges_patch_duplicates_and_keeps_creases():
+    from meshgen import patched
+
+    from gpu_shading.mesh import weld_vertices
+
+    ico = trimesh.creation.icosphere(subdivisions=3)
+    P, F = patched(ico.vertices, ico.faces)
+    assert len(P) > len(ico.vertices)
+    wp, wf, _ = weld_vertices(P, F)
+    assert len(wp) == len(ico.vertices)
+    # Within a tolerance: copies jittered by +-2e-7 differ by < tol / 2 per axis.
+    J = P + np.random.default_rng(1).uniform(-2e-7, 2e-7, P.shape)
+    tp, tf, _ = weld_vertices(J, F, 1e-6)
+    assert len(tp) == len(ico.vertices)
+    assert len(weld_vertices(J, F)[0]) == len(P)  # exact welding merges none of them
+    # Crease splitting still applies after welding: a patched cylinder welded and
+    # creased at 45 degrees has the normals of the original one.
+    cyl = trimesh.creation.cylinder(radius=1, height=2, sections=16)
+    cp, cf = patched(cyl.vertices, cyl.faces, 4)
+    wp, wf, _ = weld_vertices(cp, cf)
+    _, _, n_w, _ = vertex_normals(wp, wf, "area", 45)
+    _, _, n_o, _ = vertex_normals(
+        np.asarray(cyl.vertices), np.asarray(cyl.faces), "area", 45
+    )
+    assert canonical_normals(n_w) == canonical_normals(n_o)
+
+
+def canonical_normals(n):
+    return {tuple(np.round(v, 9)) for v in n.tolist()}
+
+
+def teapot_like_scene(tmp_path, weld: str, backend_size=(96, 96)):
+    from meshgen import patched, write_obj
+
+    ico = trimesh.creation.icosphere(subdivisions=3)
+    P, F = patched(ico.vertices, ico.faces)
+    write_obj(tmp_path / "teapot.obj", P, F)
+    extra = (f"weld = {weld}\n" if weld else "") + (
+        "material = { ks = 0.5, shininess = 40 }\n"
+    )
+    s = scene_with(tmp_path, '{ file = "teapot.obj" }', extra)
+    return s.with_output(width=backend_size[0], height=backend_size[1])
+
+
+def test_welding_removes_the_seams(tmp_path):
+    from gpu_shading import reference
+
+    ico = trimesh.creation.icosphere(subdivisions=3)
+    from meshgen import write_obj
+
+    write_obj(tmp_path / "one.obj", ico.vertices, ico.faces)
+    merged = reference.render(
+        scene_with(
+            tmp_path,
+            '{ file = "one.obj" }',
+            "material = { ks = 0.5, shininess = 40 }\n",
+        ).with_output(width=96, height=96)
+    ).image.astype(int)
+    seams = reference.render(teapot_like_scene(tmp_path, "")).image.astype(int)
+    welded = reference.render(teapot_like_scene(tmp_path, "true")).image.astype(int)
+    tol = reference.render(teapot_like_scene(tmp_path, "1e-6")).image.astype(int)
+    assert np.abs(seams - merged).max() > 20  # the seams
+    assert np.abs(welded - merged).max() <= 1  # summation order only
+    assert np.abs(tol - merged).max() <= 1
+
+
+def test_weld_and_file_normals_conflict(tmp_path):
+    from gpu_shading import SceneError
+
+    with pytest.raises(SceneError, match=r"objects\[0\]\.weld = True: welding merges"):
+        scene_with(tmp_path, '{ primitive = "box" }', 'weld = true\nnormals = "file"\n')
+    with pytest.raises(SceneError, match=r"objects\[0\]\.weld = 'x': must be true"):
+        scene_with(tmp_path, '{ primitive = "box" }', 'weld = "x"\n')
+
+
+@pytest.mark.parametrize("backend", ["pipeline", "compute"])
+@pytest.mark.parametrize(
+    "rings, segments",
+    [(40, 60), pytest.param(300, 450, marks=pytest.mark.slow, id="head-270k")],
+)
+def test_tristrip_head_and_welded_teapot_match_the_oracle(
+    tmp_path, gpu, backend, rings, segments
+):
+    """A 'scan' stored as PLY strips (binary, big-endian, as the Stanford scans are)
+    -- 4,680 triangles in `make test`, 269,100 (the size of the scanned head) in
+    `make bench` -- and the welded teapot-like mesh, on the GPU backends."""
+    from imagecheck import check_against_oracle
+    from meshgen import strip_sphere, write_strip_ply
+    from tolerances import TOLERANCES as TOL
+
+    from gpu_shading import compare, reference, render
+
+    pos, strips = strip_sphere(rings, segments)
+    write_strip_ply(tmp_path / "head.ply", pos, strips, "binary_big_endian")
+    head = scene_with(tmp_path, '{ file = "head.ply" }', "material = { ks = 0.4 }\n")
+    head = head.with_output(width=96, height=96)
+    for name, scene in (
+        ("head", head),
+        ("teapot", teapot_like_scene(tmp_path, "true")),
+    ):
+        draw = prepare(scene)
+        if name == "head":
+            assert draw.n_faces == 2 * segments * (rings - 1)
+        result = render(scene, backend=backend)
+        oracle = reference.render(scene, draw)
+        assert oracle.gbuffer.coverage.sum() > 1000
+        edges = compare.oracle_edge_mask(scene, draw, TOL["edge_distance_px"])
+        check_against_oracle(f"{name}-{backend}", result, oracle, edges)
