@@ -229,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(exc: BaseException, limit: int = 2000) -> str:
+    """An exception's message on one line (errors are one line on stderr)."""
+    msg = " ".join(str(exc).split("\n"))
+    return msg if len(msg) <= limit else msg[: limit - 3] + "..."
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("bench", "view"):
@@ -241,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return runner()
     except (SceneError, MeshError, DeviceError, FileNotFoundError) as exc:
-        print(f"gpu-shading: error: {exc}", file=sys.stderr)
+        print(f"gpu-shading: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except OSError as exc:  # writing the image: disk full, name too long, permissions
         where = f"{short_repr(str(exc.filename), 100)}: " if exc.filename else ""
@@ -259,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(
             f"gpu-shading: internal error: {type(exc).__name__}: "
-            f"{short_repr(str(exc), 200)} (GPU_SHADING_DEBUG=1 shows the traceback)",
+            f"{_one_line(exc, 200)} (GPU_SHADING_DEBUG=1 shows the traceback)",
             file=sys.stderr,
         )
         return 3

@@ -98,3 +98,44 @@ def test_linear_tiff_round_trips_float32(tmp_path):
     a = iio.imread(tif)
     assert a.dtype == np.float32 and a.shape == (30, 40, 3)
     np.testing.assert_array_equal(a, np.load(npy))
+
+
+def _err(capsys) -> str:
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    return err
+
+
+def test_hostile_command_lines_are_one_line_errors(tmp_path, capsys):
+    png = str(tmp_path / "x.png")
+    assert main(["render", "/dev/zero", "-o", png]) == 2
+    assert "/dev/zero: not a regular file" in _err(capsys)
+    (tmp_path / "afile").write_text("x")
+    assert main(["render", str(SCENE), "-o", str(tmp_path / "afile" / "x.png")]) == 2
+    assert "cannot create its folder" in _err(capsys)
+    scene = tmp_path / "long.toml"
+    scene.write_text(f'[[objects]]\nmesh = {{ file = "{"m" * 300}.obj" }}\n')
+    assert main(["render", str(scene), "-o", png]) == 2
+    assert "objects[0].mesh.file" in _err(capsys)
+    assert main(["render", str(SCENE), "-o", png, "--size", "8192x8192"]) == 2
+    assert "reference backend renders at most" in _err(capsys)
+
+
+def test_size_beyond_the_limit_is_a_usage_error(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as e:
+        main(["render", str(SCENE), "-o", "x.png", "--size", "100000x100000"])
+    assert e.value.code == 2
+    assert "width and height must be in [1, 16384]" in capsys.readouterr().err
+
+
+def test_an_internal_error_is_one_line_not_a_traceback(monkeypatch, tmp_path, capsys):
+    import gpu_shading.cli as cli
+
+    def boom(*a, **k):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(cli, "render", boom)
+    assert main(["render", str(SCENE), "-o", str(tmp_path / "x.png")]) == 3
+    assert "internal error: ZeroDivisionError: a bug" in _err(capsys)
