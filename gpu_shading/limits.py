@@ -29,10 +29,11 @@ from .errors import SceneError
 GPU_MIN = 1e-18
 GPU_MAX = 1e18
 
-#: Triangles per scene, all objects together. Measured on a 2-core Xeon: an
+#: Triangles per scene, all objects together. Measured on a shared 2-core Xeon: an
 #: icosphere of 1.3M triangles takes ~2 s to prepare and ~4 s on the oracle at
-#: 256x256 (1.2 GB peak); 4M triangles is ~20 s and ~4 GB.
-MAX_TRIANGLES = 4_000_000
+#: 256x256 (1.2 GB peak), and 20-30 s with crease splitting (24M corner pairs);
+#: 2M keeps the worst case well inside a minute.
+MAX_TRIANGLES = 2_000_000
 
 #: Output pixels on the reference backend. Measured: 2048x2048 took 3.6-5.2 s and
 #: 0.94 GB peak; 4096x4096 (this limit) is ~4x that. 8192x8192 would need ~15 GB.
@@ -54,8 +55,8 @@ def primitive_triangles(kind: str, params: dict) -> int:
     g = params.get
     if kind == "icosphere":
         return 20 * 4 ** int(g("subdivisions", 2))
-    if kind == "uv_sphere":
-        return 2 * int(g("segments", 32)) * int(g("rings", 16))
+    if kind == "uv_sphere":  # trimesh's revolve: exact for even segments, else above
+        return 4 * int(g("rings", 16)) * (int(g("segments", 32)) + 2)
     if kind == "torus":
         return 2 * int(g("major_sections", 48)) * int(g("minor_sections", 24))
     if kind == "cylinder":

@@ -25,6 +25,8 @@ from .scene import Material, MeshSpec, Object, Scene, short_repr
 
 #: A normal shorter than this is treated as undefined (zero).
 NORMAL_EPS = 1e-20
+#: Corner pairs per chunk of crease splitting (bounds its memory to ~100 MB).
+PAIR_CHUNK = 1 << 21
 
 
 @dataclass(frozen=True)
@@ -139,23 +141,49 @@ def vertex_normals(
     starts = np.searchsorted(sorted_v, np.arange(n_v))
     ends = np.searchsorted(sorted_v, np.arange(n_v), side="right")
     deg = (ends - starts)[corner_vertex]  # for each corner, the degree of its vertex
-    pair_c = np.repeat(np.arange(len(corner_vertex)), deg)
-    offs = np.arange(len(pair_c)) - np.repeat(np.cumsum(deg) - deg, deg)
-    pair_other = order[np.repeat(starts[corner_vertex], deg) + offs]
-    nf = fn[corner_face[pair_c]]
-    ng = fn[corner_face[pair_other]]
-    keep = (np.sum(nf * ng, axis=1) >= cos_crease - 1e-12) | (pair_c == pair_other)
-    acc = np.zeros((len(corner_vertex), 3))
-    np.add.at(acc, pair_c[keep], ng[keep] * corner_w[pair_other[keep], None])
+    # Pairs (corner c, corner g at the same vertex), processed in chunks of whole
+    # corners so that memory stays bounded (a 1.3M-face mesh has 24M pairs) and each
+    # corner's sum is formed in one np.bincount, in input order like np.add.at.
+    n_c = len(corner_vertex)
+    pair_end = np.cumsum(deg)
+    acc = np.zeros((n_c, 3))
+    c0 = 0
+    while c0 < n_c:
+        base = int(pair_end[c0 - 1]) if c0 else 0
+        c1 = max(
+            int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), c0 + 1
+        )
+        c1 = min(c1, n_c)
+        d = deg[c0:c1]
+        pair_c = np.repeat(np.arange(c0, c1), d)
+        offs = np.arange(len(pair_c)) - np.repeat(np.cumsum(d) - d, d)
+        pair_other = order[np.repeat(starts[corner_vertex[c0:c1]], d) + offs]
+        nf = fn[corner_face[pair_c]]
+        ng = fn[corner_face[pair_other]]
+        keep = (np.sum(nf * ng, axis=1) >= cos_crease - 1e-12) | (pair_c == pair_other)
+        contrib = ng[keep] * corner_w[pair_other[keep], None]
+        for k in range(3):
+            acc[c0:c1, k] = np.bincount(
+                pair_c[keep] - c0, contrib[:, k], minlength=c1 - c0
+            )
+        c0 = c1
     cn = _normalize_rows(acc)
     bad = np.linalg.norm(cn, axis=1) == 0
     cn[bad] = fn[corner_face[bad]]
     # Merge corners of the same vertex whose normals agree (to ~1e-9).
+    # Integer keys and a stable lexsort: the same groups, order and first corners as
+    # np.unique(axis=0) on the float rows, ~100x faster (numpy's row-unique sorts
+    # structured rows; 1.3M faces took 55 s).
     key = np.concatenate(
-        [corner_vertex[:, None].astype(np.float64), np.round(cn * 1e9)], axis=1
+        [corner_vertex[:, None], np.round(cn * 1e9).astype(np.int64)], axis=1
     )
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.ravel()
+    order = np.lexsort(key.T[::-1])
+    sk = key[order]
+    new = np.ones(len(sk), bool)
+    new[1:] = (sk[1:] != sk[:-1]).any(axis=1)
+    inverse = np.empty(len(sk), np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    first = order[new]
     src = corner_vertex[first]
     return positions[src], inverse.reshape(-1, 3).astype(np.int64), cn[first], src
 

@@ -234,7 +234,7 @@ def test_files_that_are_not_utf8_toml_are_errors(tmp_path):
             '[[objects]]\nmesh = { primitive = "uv_sphere", segments = 4096, '
             "rings = 4096 }",
             "objects[1].mesh",
-            "33,554,432 triangles; the limit is 4,000,000",
+            "67,141,632 triangles; the limit is 2,000,000",
         ),
         (
             '[[objects]]\nmesh = { primitive = "torus", major_sections = 8192, '
