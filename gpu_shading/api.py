@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 
 from .errors import SceneError
-from .limits import check_output
+from .limits import check_output, check_reference_work
 from .reference import RenderResult
 from .scene import SHADING_MODES, Scene, load_scene
 
@@ -63,5 +63,10 @@ def render(
         raise SceneError(f"backend = {backend!r}: not available in this installation")
     # Work that cannot finish in reasonable time or memory is refused up front.
     check_output(scene.output.width, scene.output.height, backend, scene.source)
+    if backend == "reference" and options.get("draw") is None:
+        from .mesh import prepare
+
+        options["draw"] = prepare(scene)
+        check_reference_work(options["draw"], scene)
     mod = importlib.import_module(BACKENDS[backend])
     return mod.render(scene, **options)

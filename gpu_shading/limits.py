@@ -135,3 +135,49 @@ def check_clip_precision(positions, faces, cam, where: str) -> None:
             f"clipping is exact enough up to min(1e3 far, 1e6 near) = {reach:.3g} "
             "(camera.near, camera.far): cut the mesh smaller, or move near/far"
         )
+
+
+#: Pixel tests of the reference rasterizer (the sum of the triangles' screen bounding
+#: boxes). Measured 3.3M per second on a shared 2-core Xeon, so the limit is ~30 s;
+#: one screen-filling triangle repeated 2,000,000 times needs ~1e9 even at 48x36.
+MAX_REFERENCE_RASTER = 100_000_000
+
+
+def reference_raster_estimate(draw, scene) -> int:
+    """Pixel tests the reference backend will make: per triangle, its screen bounding
+    box clipped to the viewport (the whole viewport when a vertex is behind the eye,
+    0 when the triangle is outside one frustum plane). float64, vectorised."""
+    import numpy as np
+
+    from .camera import clip_from_world
+
+    if draw.n_faces == 0:
+        return 0
+    W, H = scene.output.width, scene.output.height
+    m = clip_from_world(scene.camera, W, H)
+    clip = draw.positions @ m[:, :3].T + m[:, 3]  # [N, 4]
+    c = clip[draw.faces]  # [M, 3, 4]
+    x, y, z, w = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+    outside = ((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1)) | (
+        (z < 0).all(1) | (z > w).all(1)
+    )
+    behind = (w <= 0).any(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sx = (x / w + 1) * (W / 2)
+        sy = (1 - y / w) * (H / 2)
+    nx = np.clip(np.ceil(sx.max(1)) - np.floor(sx.min(1)), 0, W)
+    ny = np.clip(np.ceil(sy.max(1)) - np.floor(sy.min(1)), 0, H)
+    area = np.where(behind, W * H, np.nan_to_num(nx * ny, nan=W * H))
+    return int(np.where(outside, 0, area).sum())
+
+
+def check_reference_work(draw, scene) -> None:
+    """Refuse a reference render above :data:`MAX_REFERENCE_RASTER` pixel tests."""
+    n = reference_raster_estimate(draw, scene)
+    if n > MAX_REFERENCE_RASTER:
+        raise SceneError(
+            f"{scene.source}: the reference backend would test ~{n:,} pixels "
+            f"({draw.n_faces:,} triangles' screen bounding boxes at "
+            f"{scene.output.width}x{scene.output.height}); the limit is "
+            f"{MAX_REFERENCE_RASTER:,} (~30 s): use a GPU backend or a smaller size"
+        )
