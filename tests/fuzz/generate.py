@@ -85,6 +85,8 @@ class Case:
     path: Path
     #: The key path that was mutated (value mutations), or None (text mutations).
     key: str | None
+    #: What was done, for the report.
+    what: str = ""
 
 
 # ----------------------------------------------------------------- TOML writer
@@ -161,11 +163,14 @@ def mutate_scene(seed: int, folder: Path, mesh_files: list[Path]) -> Case:
                 o["mesh"]["file"] = str(base.parent / f)
         paths = list(_paths(doc))
         key, parent, k = rng.choice(paths)
+        what = key
         r = rng.random()
         if r < 0.55:
             parent[k] = rng.choice(HOSTILE)
+            what = f"{key} = {str(parent[k])[:40]}"
         elif r < 0.65:
             del parent[k]
+            what = f"del {key}"
             key = None  # a deletion may be fine, or be reported under its parent
         elif r < 0.72:
             if isinstance(parent, dict):
@@ -211,7 +216,9 @@ def mutate_scene(seed: int, folder: Path, mesh_files: list[Path]) -> Case:
         except (TypeError, UnicodeEncodeError):
             path.write_text(text, encoding="utf-8")
             key = None
-        return Case(f"scene-value-{seed}", path, key.split(".")[0] if key else None)
+        return Case(
+            f"scene-value-{seed}", path, key.split(".")[0] if key else None, what
+        )
     data = bytearray(text.encode())
     r = rng.random()
     if r < 0.25:

@@ -151,7 +151,7 @@ def test_fuzz_sample(i, folder, bases):
 
 @pytest.mark.slow
 def test_fuzz_full(folder, bases, capsys):
-    counts, failures, slowest = Counter(), [], (0.0, "")
+    counts, failures, background, slowest = Counter(), [], [], (0.0, "")
     for i in range(N_SCENES + N_MESHES):
         case = _case(i, folder, bases, N_SCENES)
         outcome, detail, dt = run_case(case, folder / "out.png")
@@ -159,12 +159,18 @@ def test_fuzz_full(folder, bases, capsys):
         slowest = max(slowest, (dt, case.name))
         if outcome in FAILURES:
             failures.append(f"{case.name} ({case.path}): {outcome}: {detail}")
+        elif outcome == "background":
+            background.append(f"{case.name} ({case.what}): {detail}")
     with capsys.disabled():
         print(
             f"\nfuzz: {N_SCENES} scenes + {N_MESHES} mesh files: "
             + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
             + f"; slowest {slowest[0]:.2f} s ({slowest[1]})"
         )
+        # Background-only images are legal (camera turned away, lights gone, black
+        # material): listed for review, not failures -- their meshes have faces.
+        for line in background:
+            print(f"  background only: {line}")
     assert not failures, f"{len(failures)} failures:\n" + "\n".join(failures[:30])
 
 
