@@ -175,6 +175,7 @@ def mutate_scene(seed: int, folder: Path, mesh_files: list[Path]) -> Case:
         elif r < 0.72:
             if isinstance(parent, dict):
                 parent["colour_typo"] = 1
+                what = f"{key}: unknown key added"
                 key = (
                     (key.rsplit(".", 1)[0] + ".colour_typo")
                     if "." in key
@@ -203,12 +204,14 @@ def mutate_scene(seed: int, folder: Path, mesh_files: list[Path]) -> Case:
             elif rng.random() < 0.3:
                 o["weld"] = rng.choice([True, 1e-3, -1, "yes"])
             key = f"objects[{i}]"
+            what = f"{key}.mesh = {Path(o['mesh']['file']).name[:40]}"
         elif doc.get("objects"):
             i = rng.randrange(len(doc["objects"]))
             prim = rng.choice(["icosphere", "uv_sphere", "torus", "cylinder", "plane"])
             p, v = rng.choice(BIG_PARAMS)
             doc["objects"][i]["mesh"] = {"primitive": prim, p: v}
             key = f"objects[{i}]"
+            what = f"{key}.mesh = {prim} {p} = {v}"
         else:
             parent[k] = rng.choice(HOSTILE)
         try:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import re
 import signal
 import time
@@ -36,7 +37,9 @@ from .generate import Case, base_meshes, mesh_scene, mutate_mesh, mutate_scene
 
 #: The issue's measure of a stall: no answer within a minute.
 TIME_LIMIT_S = 60
-N_SCENES, N_MESHES = 1200, 150
+#: The full run (make bench); GPU_SHADING_FUZZ_SCALE=3 triples it.
+_SCALE = int(os.environ.get("GPU_SHADING_FUZZ_SCALE", "1"))
+N_SCENES, N_MESHES = 1200 * _SCALE, 150 * _SCALE
 SAMPLE_SCENES, SAMPLE_MESHES = 70, 30
 SAMPLE = SAMPLE_SCENES + SAMPLE_MESHES
 MAX_PIXELS = 48 * 48
