@@ -36,6 +36,7 @@ import time
 
 from ... import color
 from ...frame import OUTPUTS, RenderResult
+from ...limits import check_output, check_reference_work
 from ...mesh import DrawData, prepare
 from ...scene import Scene
 from ..prepared import PreparedMeshes
@@ -81,7 +82,11 @@ class Backend:
         self._meshes = PreparedMeshes()
 
     def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
-        return render(scene, self._meshes.get(scene))
+        # Work that cannot finish in reasonable time or memory is refused up front.
+        check_output(scene.output.width, scene.output.height, self.name, scene.source)
+        draw = self._meshes.get(scene)
+        check_reference_work(draw, scene)
+        return render(scene, draw)
 
     def compilations(self, scene: Scene | None = None) -> list:
         return []  # compiles nothing

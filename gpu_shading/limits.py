@@ -1,0 +1,183 @@
+"""Budgets and number ranges: what is refused up front, and why.
+
+Three kinds of limit, all checked when a scene is loaded or before a render starts,
+never half-way through one:
+
+* **float32 range.** The GPU backends compute in float32; the oracle in float64. A
+  value that overflows (``|x| > 3.4e38``) or flushes to zero (``|x| < 1.2e-38``) in
+  float32 would make the GPU images differ from the oracle's. The shaders also form
+  products of two scene values (``I_l * k_d``, squared distances), so every scene
+  number must be 0 or have a magnitude in ``[GPU_MIN, GPU_MAX] = [1e-18, 1e18]``: any
+  product of two such numbers is a normal float32. World-space mesh coordinates must
+  satisfy ``|x| <= GPU_MAX``; smaller coordinates that flush to zero in float32 move a
+  vertex by less than 1.2e-38 and are accepted.
+* **Triangles.** Primitive parameters are turned into a triangle count before any
+  mesh is built (:func:`primitive_triangles`); a scene above :data:`MAX_TRIANGLES`
+  is refused with the estimate. Mesh files are checked against the same limit as soon
+  as their face count is known.
+* **Reference output size.** The float64 oracle keeps several per-pixel arrays:
+  :data:`MAX_REFERENCE_PIXELS` bounds its time and memory.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .errors import SceneError
+
+#: Smallest and largest non-zero magnitude accepted for a scene number (see above).
+GPU_MIN = 1e-18
+GPU_MAX = 1e18
+
+#: Triangles per scene, all objects together. Measured on a shared 2-core Xeon: an
+#: icosphere of 1.3M triangles takes ~2 s to prepare and ~4 s on the oracle at
+#: 256x256 (1.2 GB peak), and 20-30 s with crease splitting (24M corner pairs);
+#: 2M keeps the worst case well inside a minute.
+MAX_TRIANGLES = 2_000_000
+
+#: Output pixels on the reference backend. Measured: 2048x2048 took 3.6-5.2 s and
+#: 0.94 GB peak; 4096x4096 (this limit) is ~4x that. 8192x8192 would need ~15 GB.
+MAX_REFERENCE_PIXELS = 4096 * 4096
+
+
+def gpu_range_problem(x: float) -> str | None:
+    """Why ``x`` cannot be used by the float32 GPU backends, or None when it can."""
+    if x == 0.0 or (GPU_MIN <= abs(x) <= GPU_MAX):
+        return None
+    return (
+        f"outside the float32 range the GPU backends compute in "
+        f"(0 or {GPU_MIN:g} <= |x| <= {GPU_MAX:g})"
+    )
+
+
+def primitive_triangles(kind: str, params: dict) -> int:
+    """Triangle count of a primitive from its parameters (before building it)."""
+    g = params.get
+    if kind == "icosphere":
+        return 20 * 4 ** int(g("subdivisions", 2))
+    if kind == "uv_sphere":  # trimesh's revolve: exact for even segments, else above
+        return 4 * int(g("rings", 16)) * (int(g("segments", 32)) + 2)
+    if kind == "torus":
+        return 2 * int(g("major_sections", 48)) * int(g("minor_sections", 24))
+    if kind == "cylinder":
+        return 4 * int(g("sections", 16))
+    if kind == "plane":
+        return 2 * int(g("subdivisions", 1)) ** 2
+    if kind == "box":
+        return 12
+    return 0
+
+
+def check_triangles(total: int, where: str, what: str) -> None:
+    """Refuse ``total`` triangles above :data:`MAX_TRIANGLES`."""
+    if total > MAX_TRIANGLES:
+        raise SceneError(
+            f"{where}: {what} makes {total:,} triangles; the limit is "
+            f"{MAX_TRIANGLES:,} per scene (gpu_shading.limits.MAX_TRIANGLES)"
+        )
+
+
+def check_output(width: int, height: int, backend: str, where: str = "") -> None:
+    """Refuse an output the backend cannot produce in reasonable time or memory."""
+    prefix = f"{where}: " if where else ""
+    if backend == "reference" and width * height > MAX_REFERENCE_PIXELS:
+        side = math.isqrt(MAX_REFERENCE_PIXELS)
+        raise SceneError(
+            f"{prefix}output.size = [{width}, {height}]: {width * height:,} pixels; "
+            f"the reference backend renders at most {MAX_REFERENCE_PIXELS:,} "
+            f"({side}x{side}); use --backend pipeline or compute for larger images"
+        )
+
+
+#: Clipping precision (see :func:`check_clip_precision`): a triangle that crosses the
+#: near or far plane may reach this far from the eye, in units of ``far`` and ``near``.
+CLIP_REACH_FAR = 1e3
+CLIP_REACH_NEAR = 1e6
+
+
+def check_clip_precision(positions, faces, cam, where: str) -> None:
+    """Refuse triangles too large to be clipped in float32.
+
+    The GPU backends clip a triangle crossing the near or far plane in float32 clip
+    space; the new vertex is off by about ``D * 2^-24``, where ``D`` is the distance
+    of the triangle's vertices from the eye. Measured on lavapipe with a ground plane
+    seen at a grazing angle (48x48, more than 2 pixels off by more than 3 levels):
+    the pipeline and compute images leave the oracle's from ``D`` ~ 7e6 ``near`` or
+    ~2e4 ``far``, whichever is smaller (a plane of size 1e8 at near 0.1, far 100
+    vanishes). Such a triangle is refused when ``D > min(1e3 far, 1e6 near)``, a
+    margin of at least 7 below every failure measured. Triangles that cross neither
+    plane are not clipped there and have no such limit (a 2e6 triangle facing the
+    camera renders alike on every backend).
+
+    positions: float64 [n, 3] world space; faces: int64 [m, 3].
+    """
+    import numpy as np
+
+    from .camera import view_from_world
+
+    if len(faces) == 0:
+        return
+    view = view_from_world(cam)
+    depth = -(positions @ view[2, :3] + view[2, 3])  # distance in front of the eye
+    d = depth[faces]
+    lo, hi = d.min(axis=1), d.max(axis=1)
+    crosses = ((lo < cam.near) & (hi > cam.near)) | ((lo < cam.far) & (hi > cam.far))
+    if not crosses.any():
+        return
+    reach = min(CLIP_REACH_FAR * cam.far, CLIP_REACH_NEAR * cam.near)
+    dist = np.linalg.norm(positions - np.asarray(cam.eye), axis=1)[faces].max(axis=1)
+    bad = crosses & (dist > reach)
+    if bad.any():
+        f = int(np.argmax(bad))
+        raise SceneError(
+            f"{where}: faces[{f}] reaches {dist[f]:.3g} from the eye and crosses the "
+            f"{'near' if lo[f] < cam.near < hi[f] else 'far'} plane; float32 "
+            f"clipping is exact enough up to min(1e3 far, 1e6 near) = {reach:.3g} "
+            "(camera.near, camera.far): cut the mesh smaller, or move near/far"
+        )
+
+
+#: Pixel tests of the reference rasterizer (the sum of the triangles' screen bounding
+#: boxes). Measured 3.3M per second on a shared 2-core Xeon, so the limit is ~30 s;
+#: one screen-filling triangle repeated 2,000,000 times needs ~1e9 even at 48x36.
+MAX_REFERENCE_RASTER = 100_000_000
+
+
+def reference_raster_estimate(draw, scene) -> int:
+    """Pixel tests the reference backend will make: per triangle, its screen bounding
+    box clipped to the viewport (the whole viewport when a vertex is behind the eye,
+    0 when the triangle is outside one frustum plane). float64, vectorised."""
+    import numpy as np
+
+    from .camera import clip_from_world
+
+    if draw.n_faces == 0:
+        return 0
+    W, H = scene.output.width, scene.output.height
+    m = clip_from_world(scene.camera, W, H)
+    clip = draw.positions @ m[:, :3].T + m[:, 3]  # [N, 4]
+    c = clip[draw.faces]  # [M, 3, 4]
+    x, y, z, w = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+    outside = ((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1)) | (
+        (z < 0).all(1) | (z > w).all(1)
+    )
+    behind = (w <= 0).any(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sx = (x / w + 1) * (W / 2)
+        sy = (1 - y / w) * (H / 2)
+    nx = np.clip(np.ceil(sx.max(1)) - np.floor(sx.min(1)), 0, W)
+    ny = np.clip(np.ceil(sy.max(1)) - np.floor(sy.min(1)), 0, H)
+    area = np.where(behind, W * H, np.nan_to_num(nx * ny, nan=W * H))
+    return int(np.where(outside, 0, area).sum())
+
+
+def check_reference_work(draw, scene) -> None:
+    """Refuse a reference render above :data:`MAX_REFERENCE_RASTER` pixel tests."""
+    n = reference_raster_estimate(draw, scene)
+    if n > MAX_REFERENCE_RASTER:
+        raise SceneError(
+            f"{scene.source}: the reference backend would test ~{n:,} pixels "
+            f"({draw.n_faces:,} triangles' screen bounding boxes at "
+            f"{scene.output.width}x{scene.output.height}); the limit is "
+            f"{MAX_REFERENCE_RASTER:,} (~30 s): use a GPU backend or a smaller size"
+        )
