@@ -17,7 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .backends.compute import renderer as _renderer
-from .backends.compute.bindings import C_CLIP, SCREEN_TRI_DTYPE, SLOT_BYTES
+from .backends.compute.bindings import (
+    C_CLIP,
+    DEPTH_BITS,
+    DEPTH_BYTES,
+    SCREEN_TRI_DTYPE,
+    SLOT_BYTES,
+)
 from .backends.compute.chunks import Chunk
 from .backends.compute.programs import pipeline
 from .backends.compute.raster import FAN_BITS, WG, RasterStage, dispatch_2d
@@ -63,6 +69,7 @@ class _GivenTriangles(RasterStage):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._rec = None  # the given triangles, SCREEN_TRI_DTYPE
+        self._depth = None  # their fixed-point depths (exact rule), int32 [T, 4]
         prog = self.programs
         if "classify" not in prog.pipelines:  # compiled once per device and key
             hits = {"COUNT_HITS": 1} if self.count_hits else {}
@@ -115,6 +122,17 @@ class _GivenTriangles(RasterStage):
         rec["w"][:T] = np.asarray(tris.w)[order]
         rec["key"][:T] = np.arange(T, dtype=np.uint32) << FAN_BITS
         self._rec = rec
+        # The exact rule's Z_0, Z_1 - Z_0, Z_2 - Z_0 (reference.raster.fixed_depth).
+        one = 1 << DEPTH_BITS
+        Z = np.clip(np.floor(np.asarray(tris.z)[order] * one), 0, one).astype(np.int64)
+        dz = np.zeros((max(T, 1), 4), np.int32)
+        if T:
+            dz[:T, 0], dz[:T, 1], dz[:T, 2] = (
+                Z[:, 0],
+                Z[:, 1] - Z[:, 0],
+                Z[:, 2] - Z[:, 0],
+            )
+        self._depth = dz
         self.n_faces = T
         per = max(1, self.slot_limit - 1)  # one (unused) clip slot per chunk
         if len(self.chunks) == 1 and T <= per:
@@ -136,6 +154,9 @@ class _GivenTriangles(RasterStage):
         if ch.n_faces:
             part = self._rec[ch.face_range]
             self.device.queue.write_buffer(ch.tris, 0, part.tobytes())
+            if self.rule == "exact":
+                depth = self._depth[ch.face_range]
+                self.device.queue.write_buffer(ch.tri_depth, 0, depth.tobytes())
 
 
 class ComputeRaster:
@@ -155,12 +176,14 @@ class ComputeRaster:
         small: tuple[int, int] | None = None,
         wide: str = "auto",
         gpu: Gpu | None = None,
+        rule: str = "auto",
     ):
         gpu = gpu or get_gpu()
         self.res = Resources(gpu.device)
         self.stage = _GivenTriangles(
-            gpu, self.res, width, height, vis, count_hits, False, tile_rows, small, wide
-        )
+            gpu, self.res, width, height, vis, count_hits, False, tile_rows, small,
+            wide, rule,
+        )  # fmt: skip
 
     @property
     def vis(self) -> str:
@@ -168,13 +191,20 @@ class ComputeRaster:
         return self.stage.vis
 
     @property
+    def rule(self) -> str:
+        """The raster rule in use: ``"exact"`` or ``"float32"``."""
+        return self.stage.rule
+
+    @property
     def created(self) -> dict[str, int]:
         return dict(self.res.created)
 
     def rasterize(self, tris: ScreenTriangles) -> RasterOutput:
         """Exact integer rasterization of ``tris`` (positive area, as the oracle's
-        ``orient`` leaves them) with the top-left rule and a screen-space depth test,
-        ties by (face, index). Mirrors the oracle's ``rasterize``."""
+        ``orient`` leaves them) with the top-left rule and a screen-space depth test
+        (exact rule: the fixed-point depth of ``floor(2^28 z)``, as the oracle's;
+        float32 rule: z interpolated in float32), ties by (face, index). Mirrors the
+        oracle's ``rasterize``."""
         stage = self.stage
         order = stage.set_screen_triangles(tris)
         while True:
@@ -265,8 +295,9 @@ class ComputeProbe:
         return self.stage.read_hits()
 
     def screen_triangles(self) -> ScreenTriangles:
-        """The backend's own clipped, snapped and oriented triangles for this scene
-        (float32 transform), in (face, fan index) order (z, w from float32)."""
+        """The backend's own clipped, snapped and oriented triangles for this scene,
+        in (face, fan index) order; w from float32, z the fixed-point depth Z / 2^28
+        (exact rule, as the oracle's setup gives it) or float32 z_ndc."""
         st = self.stage
         while True:
             self.frame._bind_groups(False)  # (re)writes the parameters after a growth
@@ -277,7 +308,7 @@ class ComputeProbe:
             if not st.overflowed():
                 break
         dev = self.device
-        recs, barys = [], []
+        recs, barys, depths = [], [], []
         for ch, c in zip(st.chunks, st.read_counters(), strict=True):
             n_slots = ch.n_faces + min(int(c[C_CLIP]), ch.clip_capacity)
             if n_slots == 0:
@@ -294,6 +325,14 @@ class ComputeProbe:
                 dev.queue.read_buffer(ch.clip_bary, 0, max(16, 48 * n_clip)), np.float32
             )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
             live = np.nonzero(cls != 0)[0]
+            if st.rule == "exact":
+                dz = np.frombuffer(
+                    dev.queue.read_buffer(ch.tri_depth, 0, DEPTH_BYTES * n_slots),
+                    np.int32,
+                ).reshape(n_slots, 4)[live]
+                z0 = dz[:, :1].astype(np.int64)
+                Z = np.concatenate([z0, z0 + dz[:, 1:3]], axis=1)
+                depths.append(Z / float(1 << DEPTH_BITS))
             bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
             flipped = (rec["flags"][live] & 1) != 0
             bary[flipped] = bary[flipped][:, [0, 2, 1]]
@@ -305,10 +344,13 @@ class ComputeProbe:
         bary = np.concatenate(barys) if barys else np.zeros((0, 3, 3))
         order = np.argsort(r["key"], kind="stable")
         r, bary = r[order], bary[order]
+        z = r["z"].astype(np.float64)
+        if st.rule == "exact":
+            z = np.concatenate(depths)[order] if depths else np.zeros((0, 3))
         return ScreenTriangles(
             X=r["X"].astype(np.int64),
             Y=r["Y"].astype(np.int64),
-            z=r["z"].astype(np.float64),
+            z=z,
             w=r["w"].astype(np.float64),
             face=(r["key"] >> FAN_BITS).astype(np.int64),
             bary=bary,

@@ -21,11 +21,15 @@
 // checked) pixels, bin_large does ceil(tiles / 64) <= 16,384 iterations even for a
 // 16384^2 box, and raster_tiles loops over at most 16 rows.
 //
-// The wide-integer and visibility files below come in two versions each; a module's
-// entry file (raster_wide64_vis64.wgsl, ...) picks them.
+// The raster rule, wide-integer and visibility files below come in two versions each;
+// a module's entry file (raster_wide64_vis64_exact.wgsl, ...) picks them. The rule
+// file (rule_exact.wgsl, or rule_f32.wgsl where the adapter lacks shader-f64 or
+// shader-int64) does the arithmetic that decides which triangle a pixel shows: the
+// vertex transform, plane distances and crossings, snapping and the depth test.
 //
 // #include compute/raster_bindings.wgsl
 // #include compute/edges.wgsl
+// #include compute/rule_f32.wgsl | compute/rule_exact.wgsl
 // #include compute/wide32.wgsl | compute/wide64.wgsl
 // #include compute/vis32.wgsl | compute/vis64.wgsl
 
@@ -47,11 +51,12 @@ fn put_dispatch(at: u32, n: u32) {
     args[at + 2u] = 1u;
 }
 
-fn covered(pix: u32, z: f32, key: u32) {
+// d: the depth-test value of the rule file's pixel_depth (smaller is nearer).
+fn covered(pix: u32, d: u32, key: u32) {
     if (COUNT_HITS && VIS_PASS == 0u) {
         atomicAdd(&hits[pix], 1u);
     }
-    vis_write(pix, z, key);
+    vis_write(pix, d, key);
 }
 
 // --------------------------------------------------------------------- transform
@@ -63,42 +68,20 @@ fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= P.r.n_vertices) {
         return;
     }
-    clip_pos[v] = P.clip_from_gpu * vec4<f32>(positions[v].xyz, 1.0);
+    clip_pos[v] = transform_point(P.clip_from_gpu, positions[v].xyz);
 }
 
 // --------------------------------------------------------------------- setup
 
-// Signed distances of a clip-space point to the six planes of reference._planes:
-// near z >= 0, far z <= w, then x >= -G_x w, x <= G_x w, y >= -G_y w, y <= G_y w.
-fn plane_dist(c: vec4<f32>, p: u32) -> f32 {
-    let g = P.r.guard;
-    switch p {
-        case 0u: { return c.z; }
-        case 1u: { return c.w - c.z; }
-        case 2u: { return c.x + g.x * c.w; }
-        case 3u: { return g.x * c.w - c.x; }
-        case 4u: { return c.y + g.y * c.w; }
-        default: { return g.y * c.w - c.y; }
-    }
-}
-
+// Bit p set: outside plane p of raster rule 2 (the rule file's plane_dist).
 fn outcode(c: vec4<f32>) -> u32 {
     var o = 0u;
     for (var p = 0u; p < 6u; p++) {
-        if (plane_dist(c, p) < 0.0) {
+        if (plane_dist(c, p, P.r.guard) < 0.0) {
             o |= 1u << p;
         }
     }
     return o;
-}
-
-// Perspective divide, viewport and snapping (rules 3-4):
-// x_win = (x/w + 1) W/2, y_win = (1 - y/w) H/2, X = floor(256 x_win + 0.5).
-fn snap_xy(c: vec4<f32>) -> vec2<i32> {
-    let half_size = 0.5 * vec2<f32>(f32(P.r.width), f32(P.r.height));
-    let x_win = (c.x / c.w + 1.0) * half_size.x;
-    let y_win = (1.0 - c.y / c.w) * half_size.y;
-    return vec2<i32>(floor(vec2<f32>(x_win, y_win) * f32(SUBPIXEL) + 0.5));
 }
 
 fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
@@ -126,8 +109,9 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
 // flat loop (llvmpipe runs a SIMD group's loop until its longest lane is done, so one
 // loop of nx * ny steps beats nested loops), edge functions stepped exactly: one pixel
 // right adds -dY * 256, one row down adds dX * 256.
-fn raster_box(t: ScreenTri) {
+fn raster_box(slot: u32, t: ScreenTri) {
     let e = tri_edges(t);
+    let d = depth_plane(slot, t);
     let b = pixel_box(t, P.r.width, P.r.height);
     let step_x = edge_step_x(e);
     let step_y = edge_step_y(e);
@@ -138,7 +122,7 @@ fn raster_box(t: ScreenTri) {
     let n = (b.x1 - b.x0 + 1) * (b.y1 - b.y0 + 1);
     for (var i = 0; i < n; i++) {
         if (inside(E, e)) {
-            covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+            covered(u32(y) * P.r.width + u32(x), pixel_depth(d, E), t.key);
         }
         x++;
         E = wide3_add(E, step_x);
@@ -155,7 +139,7 @@ fn raster_box(t: ScreenTri) {
 // two-pass visibility scheme the id pass runs raster_small over the slots instead.
 fn classify_and_raster(slot: u32, t: ScreenTri) {
     if (classify_tri(slot, t) == CLASS_SMALL) {
-        raster_box(t);
+        raster_box(slot, t);
     }
 }
 
@@ -163,9 +147,10 @@ fn classify_and_raster(slot: u32, t: ScreenTri) {
 // b: their barycentrics in the original face (stored for clipped fans only).
 fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         b0: vec3<f32>, b1: vec3<f32>, b2: vec3<f32>, clipped: bool) {
-    let s0 = snap_xy(c0);
-    let s1 = snap_xy(c1);
-    let s2 = snap_xy(c2);
+    let size = vec2<u32>(P.r.width, P.r.height);
+    let s0 = snap_xy(c0, size);
+    let s1 = snap_xy(c1, size);
+    let s2 = snap_xy(c2, size);
     let area = twice_area(vec3<i32>(s0.x, s1.x, s2.x), vec3<i32>(s0.y, s1.y, s2.y));
     let sign = wide_sign(area);
     var keep = sign != 0;
@@ -188,6 +173,7 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         t.flags = FLAG_FLIPPED;
         t.inv_area = -1.0 / wide_to_f32(area);
         bb = array<vec3<f32>, 3>(b0, b2, b1);
+        store_depth(slot, c0, c2, c1);
     } else {
         t.X = vec3<i32>(s0.x, s1.x, s2.x);
         t.Y = vec3<i32>(s0.y, s1.y, s2.y);
@@ -195,6 +181,7 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         t.w = vec3<f32>(c0.w, c1.w, c2.w);
         t.flags = 0u;
         t.inv_area = 1.0 / wide_to_f32(area);
+        store_depth(slot, c0, c1, c2);
     }
     t.key = key;
     tris[slot] = t;
@@ -264,7 +251,8 @@ fn clip(@builtin(local_invocation_index) lid: u32,
     let e2 = vec3<f32>(0.0, 0.0, 1.0);
     // Sutherland-Hodgman against each plane in turn (reference._clip_polygons): keep
     // the vertices inside, add the crossing point t = d_i / (d_i - d_j) of each edge
-    // that changes side. Each vertex carries its barycentrics in the original face.
+    // that changes side (the rule file's crossing: float32 vertices after each plane).
+    // Each vertex carries its barycentrics in the original face.
     var pv: array<vec4<f32>, 9>;
     var pb: array<vec3<f32>, 9>;
     pv[0] = c0; pv[1] = c1; pv[2] = c2;
@@ -276,17 +264,17 @@ fn clip(@builtin(local_invocation_index) lid: u32,
         var m = 0u;
         for (var i = 0u; i < n; i++) {
             let j = select(0u, i + 1u, i + 1u < n);
-            let di = plane_dist(pv[i], p);
-            let dj = plane_dist(pv[j], p);
+            let di = plane_dist(pv[i], p, P.r.guard);
+            let dj = plane_dist(pv[j], p, P.r.guard);
             if (di >= 0.0) {
                 qv[m] = pv[i];
                 qb[m] = pb[i];
                 m++;
             }
             if ((di >= 0.0) != (dj >= 0.0)) {
-                let s = di / (di - dj);
-                qv[m] = pv[i] + s * (pv[j] - pv[i]);
-                qb[m] = pb[i] + s * (pb[j] - pb[i]);
+                let x = crossing(pv[i], pv[j], di, dj);
+                qv[m] = x.v;
+                qb[m] = pb[i] + x.s * (pb[j] - pb[i]);
                 m++;
             }
         }
@@ -311,7 +299,8 @@ fn clip(@builtin(local_invocation_index) lid: u32,
 }
 
 // Raster-only mode: the host uploaded snapped triangles of positive area into slots
-// [0, n_slots); the reciprocal area is computed here, exactly as emit() does.
+// [0, n_slots) (and, for rule_exact.wgsl, their fixed-point depths); the reciprocal
+// area is computed here, exactly as emit() does.
 @compute @workgroup_size(64)
 fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -355,7 +344,7 @@ fn raster_small(@builtin(local_invocation_index) lid: u32,
     if (s >= live_slots() || cls[s] != CLASS_SMALL) {
         return;
     }
-    raster_box(tris[s]);
+    raster_box(s, tris[s]);
 }
 
 fn tile_rejected(t: ScreenTri, e: Edges, x0: i32, y0: i32, x1: i32, y1: i32) -> bool {
@@ -423,13 +412,14 @@ fn raster_tiles(@builtin(local_invocation_index) lid: u32,
     let x = i32(item.y & 0xffffu) * TILE + i32(lid % u32(TILE));
     let y0 = i32(item.y >> 16u) * TILE + i32(lid / u32(TILE) * TILE_ROWS);
     let e = tri_edges(t);
+    let d = depth_plane(item.x, t);
     var E = edge_at(t, e, pixel_centre(x), pixel_centre(y0));
     let step_y = edge_step_y(e);
     let in_x = x >= b.x0 && x <= b.x1;
     for (var r = 0; r < i32(TILE_ROWS); r++) {
         let y = y0 + r;
         if (in_x && y >= b.y0 && y <= b.y1 && inside(E, e)) {
-            covered(u32(y) * P.r.width + u32(x), screen_depth(t, E), t.key);
+            covered(u32(y) * P.r.width + u32(x), pixel_depth(d, E), t.key);
         }
         E = wide3_add(E, step_y);
     }

@@ -1,6 +1,8 @@
 // Provides vis_write for the 64-bit visibility buffer: one atomicMax per covered pixel
-// on (~depth_order(z) << 32 | ~key), so the largest value is the nearest depth and,
-// among equal depths, the lowest triangle key. The buffer is cleared to 0 (= empty).
+// on (~depth << 32 | ~key), so the largest value is the nearest depth and, among equal
+// depths, the lowest triangle key. depth is the raster rule's depth-test value,
+// smaller is nearer: depth_order(z_ndc) in rule_f32.wgsl, the fixed-point depth D in
+// rule_exact.wgsl. The buffer is cleared to 0 (= empty).
 // Needs the adapter feature shader-int64-atomic-min-max.
 //
 // raster.wgsl calls it. Declares binding 13 of raster_bindings.wgsl's table, whose type
@@ -13,8 +15,8 @@
 // 0: this module writes the whole key in one pass (vis32.wgsl needs two).
 override VIS_PASS: u32 = 0u;
 
-fn vis_write(pix: u32, z: f32, key: u32) {
-    let v = (u64(~depth_order(z)) << 32u) | u64(~key);
+fn vis_write(pix: u32, depth: u32, key: u32) {
+    let v = (u64(~depth) << 32u) | u64(~key);
     // A plain load first: most losing writes then skip the locked read-modify-write.
     if (v > atomicLoad(&vis[pix])) {
         atomicMax(&vis[pix], v);

@@ -30,6 +30,7 @@ class Raster(IntEnum):
     CLIP_LIST = 12
     VIS = 13
     HITS = 14
+    TRI_DEPTH = 15  # compute/rule_exact.wgsl only: fixed-point depths per slot
 
 
 RASTER_KINDS = {b: "rw" for b in Raster} | {
@@ -143,5 +144,9 @@ SHADE_PARAMS_DTYPE = np.dtype(
 VERTEX_BYTES = 16
 #: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
 SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize
+#: Bytes per slot of ``tri_depth`` (exact rule: vec4<i32> Z_0, Z_1 - Z_0, Z_2 - Z_0).
+DEPTH_BYTES = 16
+#: Fractional bits of the exact rule's fixed-point depth (reference DEPTH_BITS).
+DEPTH_BITS = 28
 #: Bytes per (triangle, tile) work item.
 ITEM_BYTES = 8

@@ -23,13 +23,61 @@ VIS_MODES = ("auto", "atomic64", "two-pass")
 #: adapter has ``shader-int64``, else ``i32`` (pairs of i32; identical results).
 WIDE_MODES = ("auto", "i64", "i32")
 
+#: Raster rules: ``exact`` is the oracle's to the bit (float64 transform and snapping,
+#: fixed-point depth; needs ``shader-f64`` and ``shader-int64``), ``float32`` the
+#: fallback (float32 transform, snapping and depth); ``auto`` picks exact where it can.
+RULE_MODES = ("auto", "exact", "float32")
+
 _VIS_FILE = {"atomic64": "vis64", "two-pass": "vis32"}
 _WIDE_FILE = {"i64": "wide64", "i32": "wide32"}
 
 
-def raster_entry(wide: str, vis: str) -> str:
-    """The raster module's WGSL entry file (``compute/raster_wide64_vis64.wgsl``...)."""
-    return f"compute/raster_{_WIDE_FILE[wide]}_{_VIS_FILE[vis]}.wgsl"
+def raster_entry(wide: str, vis: str, rule: str = "float32") -> str:
+    """The raster module's WGSL entry file (``compute/raster_wide64_vis64.wgsl``,
+    ``compute/raster_wide64_vis64_exact.wgsl``...)."""
+    suffix = "_exact" if rule == "exact" else ""
+    return f"compute/raster_{_WIDE_FILE[wide]}_{_VIS_FILE[vis]}{suffix}.wgsl"
+
+
+def rule_needs(gpu: Gpu, wide: str = "i64") -> list[str]:
+    """What the exact raster rule needs that this adapter (or ``wide``) lacks."""
+    missing = [f for f in ("shader-f64", "shader-int64") if not gpu.has(f)]
+    if wide == "i32" and "shader-int64" not in missing:
+        missing.append("wide='i64'")
+    return missing
+
+
+def check_rule(gpu: Gpu, rule: str, wide: str) -> str:
+    """Resolve the raster rule (``"exact"`` or ``"float32"``) for this adapter and
+    wide-integer kind; refuse ``exact`` clearly where it cannot run."""
+    if rule not in RULE_MODES:
+        raise ValueError(f"rule = {rule!r}: must be one of {', '.join(RULE_MODES)}")
+    missing = rule_needs(gpu, wide)
+    if rule == "auto":
+        return "float32" if missing else "exact"
+    if rule == "exact" and missing:
+        raise DeviceError(
+            f"rule = 'exact' needs {' and '.join(missing)}; adapter "
+            f"{gpu.info.get('device', '?')!r} lacks it (use rule='float32' or 'auto': "
+            "float32 transform, snapping and depth)"
+        )
+    return rule
+
+
+def rule_line(gpu: Gpu) -> str:
+    """One line on the raster rule this adapter gets (``gpu-shading info``,
+    ``--explain``)."""
+    missing = rule_needs(gpu)
+    if not missing:
+        return (
+            "exact (the oracle's to the bit: float64 transform and snapping, "
+            "fixed-point depth)"
+        )
+    return (
+        f"float32 fallback (lacks {', '.join(missing)}): float32 transform, "
+        "snapping and depth; coverage is the oracle's given the same snapped "
+        "vertices, a few pixels may show another triangle"
+    )
 
 
 def shade_entry(wide: str) -> str:
@@ -133,23 +181,29 @@ def _module(device, label: str, code: str, key):
     )
 
 
-def raster_key(vis: str, wide: str, count_hits: bool, tile_rows: int) -> tuple:
-    return ("raster", vis, wide, count_hits, tile_rows)
+def raster_key(
+    vis: str, wide: str, count_hits: bool, tile_rows: int, rule: str = "float32"
+) -> tuple:
+    return ("raster", vis, wide, count_hits, tile_rows, rule)
 
 
 def raster_programs(
-    device, vis: str, wide: str, count_hits: bool, tile_rows: int
+    device, vis: str, wide: str, count_hits: bool, tile_rows: int, rule: str = "float32"
 ) -> Programs:
     """The geometry and raster pipelines for one configuration (cached per device)."""
-    key = raster_key(vis, wide, count_hits, tile_rows)
+    key = raster_key(vis, wide, count_hits, tile_rows, rule)
     return device_cache(device).get(
         key,
-        lambda: _make_raster_programs(device, key, vis, wide, count_hits, tile_rows),
+        lambda: _make_raster_programs(
+            device, key, vis, wide, count_hits, tile_rows, rule
+        ),
     )
 
 
-def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> Programs:
-    code = load(raster_entry(wide, vis))
+def _make_raster_programs(
+    device, key, vis, wide, count_hits, tile_rows, rule
+) -> Programs:
+    code = load(raster_entry(wide, vis, rule))
     module = _module(device, "compute_raster", code, key)
     bgl0 = compute_layout(device, RASTER_KINDS)
     bgl1 = compute_layout(device, ARGS_KINDS)

@@ -12,7 +12,10 @@ Passes per chunk of the mesh (WGSL in ``wgsl/compute/raster.wgsl``)::
     raster_tiles   one workgroup per (triangle, tile), TILE_ROWS pixels per invocation
 
 (plus one-invocation passes writing indirect dispatch sizes). The raster rules are
-the oracle's (:mod:`gpu_shading.backends.reference`); visibility is a 64-bit
+the oracle's (:mod:`gpu_shading.backends.reference`): with ``rule="exact"``
+(``wgsl/compute/rule_exact.wgsl``, where the adapter has ``shader-f64`` and
+``shader-int64``) to the bit -- float64 transform, exact snapping, the fixed-point
+depth D -- else in float32 (``rule_f32.wgsl``, the fallback). Visibility is a 64-bit
 ``atomicMax`` on ``~depth << 32 | ~key`` (``key = face << 3 | fan index``) where the
 adapter has ``shader-int64-atomic-min-max``, else a 32-bit two-pass scheme (nearest
 depth, then the lowest key at that depth): either way ties go to the lowest triangle.
@@ -35,6 +38,8 @@ from .bindings import (
     C_CLIP,
     C_ITEMS,
     CLIP_BARY_DTYPE,
+    DEPTH_BITS,
+    DEPTH_BYTES,
     ITEM_BYTES,
     N_COUNTERS,
     RASTER_PARAMS_DTYPE,
@@ -43,7 +48,7 @@ from .bindings import (
     Raster,
 )
 from .chunks import Chunk, binding_limit, plan_chunks
-from .programs import check_device, raster_programs
+from .programs import check_device, check_rule, raster_programs
 
 #: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
 #: SMALL_SIDE, is rasterized by one invocation (a loop over its box); larger ones go
@@ -98,6 +103,7 @@ class RasterStage:
         tile_rows: int | None = None,
         small: tuple[int, int] | None = None,
         wide: str = "auto",
+        rule: str = "auto",
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
         self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
@@ -108,6 +114,7 @@ class RasterStage:
             )
         self.width, self.height = width, height
         self.vis, self.wide = check_device(gpu, vis, width, height, wide)
+        self.rule = check_rule(gpu, rule, self.wide)
         self.count_hits = count_hits
         self.timestamps = timestamps and gpu.has("timestamp-query")
         if tile_rows is None:
@@ -115,7 +122,9 @@ class RasterStage:
         if tile_rows not in (1, 2, 4, 8, 16):
             raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
         self.tile_rows = tile_rows
-        prog = raster_programs(self.device, self.vis, self.wide, count_hits, tile_rows)
+        prog = raster_programs(
+            self.device, self.vis, self.wide, count_hits, tile_rows, self.rule
+        )
         self.programs = prog
         self.bgl0, self.bgl1 = prog.layouts
         self.pipelines = prog.pipelines
@@ -235,6 +244,10 @@ class RasterStage:
                 CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), STORAGE, "clip_bary"
             )
             ch.cls = res.buffer(4 * slots, STORAGE, "cls")
+            exact = self.rule == "exact"
+            ch.tri_depth = res.buffer(
+                DEPTH_BYTES * slots if exact else 16, STORAGE, "tri_depth"
+            )
             ch.large = res.buffer(4 * slots, STORAGE, "large")
             changed = True
         if item_capacity > ch.item_capacity:
@@ -259,6 +272,7 @@ class RasterStage:
                     Raster.CLIP_LIST: ch.clip_list,
                     Raster.VIS: self.vis_buf,
                     Raster.HITS: self.hits,
+                    Raster.TRI_DEPTH: ch.tri_depth,
                 },
             )
             self.generation += 1
@@ -304,7 +318,7 @@ class RasterStage:
         h["clip_from_gpu"][0] = np.asarray(clip_from_gpu, np.float64).T
         h["width"], h["height"] = self.width, self.height
         h["cull_backfaces"] = int(cull_backfaces)
-        # reference._planes: G = 1 + 2 GUARD_PX / size (float64, then cast).
+        # reference.raster.guard: G = 1 + 2 GUARD_PX / size (float64, then cast).
         h["guard"] = (
             1.0 + 2.0 * GUARD_PX / self.width,
             1.0 + 2.0 * GUARD_PX / self.height,
@@ -454,12 +468,15 @@ class RasterStage:
         return out
 
     def read_vis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(covered bool [H, W], key uint32 [H, W], depth float32 [H, W])."""
+        """(covered bool [H, W], key uint32 [H, W], depth [H, W]: z_ndc, float32 for
+        the float32 rule, the fixed-point D / 2^28 in float64 for the exact one)."""
         H, W = self.height, self.width
         v = map_array(self.vis_staging, 8 * H * W, np.uint32).reshape(H, W, 2)
         covered = (v[..., 0] != 0) | (v[..., 1] != 0)
         key = ~v[..., 0]
         order = ~v[..., 1]
+        if self.rule == "exact":
+            return covered, key, order / float(1 << DEPTH_BITS)
         bits = np.where(order & 0x80000000, order & 0x7FFFFFFF, ~order)
         depth = bits.astype(np.uint32).view(np.float32)
         return covered, key, depth

@@ -36,7 +36,14 @@ from ...scene import Scene
 from ..prepared import PreparedMeshes
 from .bindings import SHADE_PARAMS_DTYPE, VERTEX_BYTES, Shade
 from .chunks import Chunk, binding_limit
-from .programs import check_device, check_size, raster_key, shade_key, shade_programs
+from .programs import (
+    check_device,
+    check_rule,
+    check_size,
+    raster_key,
+    shade_key,
+    shade_programs,
+)
 from .raster import FAN_BITS, WG, RasterStage
 
 
@@ -57,6 +64,9 @@ class Backend:
     ``vis``: ``"auto"``, ``"atomic64"`` or ``"two-pass"`` (forces the 32-bit fallback);
     ``wide``: ``"auto"``, ``"i64"`` or ``"i32"`` (exact edge functions in pairs of i32,
     for adapters without ``shader-int64``; forces vis ``two-pass``);
+    ``rule``: ``"auto"``, ``"exact"`` (the oracle's raster rule to the bit: float64
+    transform and snapping, fixed-point depth; needs ``shader-f64`` and
+    ``shader-int64``) or ``"float32"`` (the fallback ``auto`` picks without them);
     ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
     adapter, 1 on a GPU); ``small``: (max pixels, max side) of a triangle rasterized
     by one invocation ((0, 0) sends every triangle through the tiles);
@@ -82,10 +92,12 @@ class Backend:
         timestamps: bool = False,
         specialize: bool = True,
         count_hits: bool = False,
+        rule: str = "auto",
     ):
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
         self.vis, self.wide = check_device(self.gpu, vis, wide=wide)
+        self.rule = check_rule(self.gpu, rule, self.wide)
         self.tile_rows, self.small = tile_rows, small
         self.timestamps, self.specialize = timestamps, specialize
         self.count_hits = count_hits  # gpu_shading.verify: covering triangles per pixel
@@ -105,7 +117,7 @@ class Backend:
                 self._stages.pop(next(iter(self._stages)))
             st = RasterStage(
                 self.gpu, self.res, width, height, self.vis, self.count_hits,
-                self.timestamps, self.tile_rows, self.small, self.wide,
+                self.timestamps, self.tile_rows, self.small, self.wide, self.rule,
             )  # fmt: skip
             self._stages[width, height] = st
         return st
@@ -141,7 +153,9 @@ class Backend:
         key = key_for(scene, self.specialize)
         keys = {shade_key(self.wide, key)}
         rkeys = {st.programs.key for st in self._stages.values()}
-        rkeys.add(raster_key(self.vis, self.wide, self.count_hits, self._rows()))
+        rkeys.add(
+            raster_key(self.vis, self.wide, self.count_hits, self._rows(), self.rule)
+        )
         return [c for c in log if c.key in keys or c.key in rkeys]
 
     def _rows(self) -> int:

@@ -1,0 +1,9 @@
+// Provides the compute rasterizer's geometry module with the exact raster rule (needs
+// shader-f64 and shader-int64), 64-bit wide integers and the two-pass 32-bit visibility
+// buffer.
+// An entry file (gpu_shading/backends/compute/programs.py loads it).
+//
+// #include compute/wide64.wgsl
+// #include compute/vis32.wgsl
+// #include compute/rule_exact.wgsl
+// #include compute/raster.wgsl
