@@ -581,10 +581,11 @@ def test_i32_modules_use_no_64_bit_types():
 @pytest.mark.parametrize("mode", ["flat", "phong"])
 def test_wide_i32_identical_to_i64(gpu, mode):
     """Edge functions in i32 pairs (adapters without shader-int64) give the i64
-    path's images and G-buffers bit for bit, clipped triangles included."""
+    path's images and G-buffers bit for bit, clipped triangles included (both under
+    the float32 raster rule, the one an adapter without shader-int64 gets)."""
     for scene in (lights_scene(mode, "perspective"), zfight_scene()):
         draw = prepare(scene)
-        a = verify.ComputeProbe(scene, draw, vis="two-pass").render()
+        a = verify.ComputeProbe(scene, draw, vis="two-pass", rule="float32").render()
         b = verify.ComputeProbe(scene, draw, wide="i32").render()
         assert np.array_equal(a.image, b.image)
         assert np.array_equal(a.linear, b.linear)

@@ -16,6 +16,9 @@ medians after warm-up, specialised and general interleaved (see
 
 ``--study``: the accuracy-vs-time study (:mod:`.study` parses the rest).
 
+``--visibility``: the exact raster rule against the float32 one, agreement with the
+oracle and frame time (:mod:`.visibility` parses the rest).
+
 Every table opens with the CPU model and the adapter (:func:`.machine.describe`).
 
 Scenes of ``--backends``:
@@ -370,6 +373,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import study
 
         return study.main([a for a in argv if a != "--study"])
+    if "--visibility" in argv:  # exact vs float32 raster rule: .visibility parses
+        from . import visibility
+
+        return visibility.main([a for a in argv if a != "--visibility"])
     ap = argparse.ArgumentParser(
         prog="gpu-shading bench", description=__doc__.split("\n\n")[0]
     )
