@@ -134,6 +134,11 @@ def explain(scene, args) -> None:
         scene, backend=args.backend, specialize=not args.no_specialize
     ):
         print(line)
+    if args.backend == "compute":
+        from .backends.compute.programs import rule_line
+        from .gpu.device import get_gpu
+
+        print(f"raster:   {rule_line(get_gpu())}")
     for note in scene.explain():
         print(f"note:     {note}")
 

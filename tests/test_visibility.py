@@ -324,3 +324,33 @@ def test_fallback_is_named():
     assert "float32 fallback" in rule_line(no_f64) and "shader-f64" in rule_line(no_f64)
     with pytest.raises(ValueError, match="rule"):
         check_rule(gpu, "f16", "i64")
+
+
+def test_info_and_explain_name_the_rule(exact, tmp_path, capsys):
+    """``gpu-shading info`` and ``render --explain`` say which rule the compute
+    backend gets here; on an adapter without shader-f64, the fallback and why."""
+    from dataclasses import replace
+
+    from gpu_shading.cli import main
+    from gpu_shading.gpu.device import describe
+
+    assert main(["info"]) == 0
+    assert "raster rule (compute): exact" in capsys.readouterr().out
+    out = tmp_path / "s.png"
+    argv = ["render", str(DEMOS[0]), "-o", str(out), "--backend", "compute"]
+    assert main([*argv, "--explain"]) == 0
+    assert "raster:   exact" in capsys.readouterr().out
+    no_f64 = replace(exact, features=exact.features - {"shader-f64"})
+    assert "float32 fallback (lacks shader-f64)" in describe(no_f64)
+
+
+def test_visibility_study_rows(exact):
+    """``gpu-shading bench --visibility``'s agreement rows on one small scene: the
+    exact rule agrees with the oracle on every pixel."""
+    from gpu_shading.studies import visibility
+
+    rows = visibility.agreement(
+        visibility.coplanar_stack(3).with_output(width=64, height=48), exact
+    )
+    assert [r["rule"] for r in rows] == ["exact", "float32"]
+    assert rows[0]["id_pixels"] == 0 and max(rows[0]["levels"]) <= 1

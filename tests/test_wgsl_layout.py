@@ -27,6 +27,7 @@ NEEDS = {
     "compute/vis64.wgsl": "shader-int64-atomic-min-max",
     "pipeline/fragment_id.wgsl": "primitive-index",
     "studies/real_f64.wgsl": "shader-f64",
+    "compute/rule_exact.wgsl": "shader-f64",
 }
 
 FILES = wgsl_files()
@@ -109,6 +110,8 @@ def test_backends_entry_files_exist():
         for tid in (False, True)
     ]
     entries += [compute.raster_entry(w, v) for w in ("i64", "i32")
+                for v in ("atomic64", "two-pass")]  # fmt: skip
+    entries += [compute.raster_entry("i64", v, "exact")
                 for v in ("atomic64", "two-pass")]  # fmt: skip
     entries += [compute.shade_entry(w) for w in ("i64", "i32")]
     entries += ["studies/precision_f32.wgsl", "studies/precision_f64.wgsl"]
