@@ -195,7 +195,23 @@ def check_raster_explained(scene: Scene, **options):
     o_t, _, _ = reference.rasterize(o_tris, W, H)
     assert_faces_same_or_depth_tie(o_tris, o_t, np.where(explained, b, a))
     assert np.isfinite(out.linear).all()
+    if _exact_rule(options):
+        # The exact raster rule (tests/test_visibility.py): the oracle's snapped
+        # triangles and depths to the bit, so nothing differs and nothing is a tie.
+        assert not differ and not bad.any(), f"{bad.sum()} pixels, faces {differ}"
+        order = np.lexsort((np.arange(len(o_tris.face)), o_tris.face))  # (face, fan)
+        assert np.array_equal(g_tris.z, o_tris.z[order])
+        assert np.array_equal(out.gbuffer.depth, ref.gbuffer.depth)
     return int(bad.sum()), int(explained.sum()), worst
+
+
+def _exact_rule(options: dict) -> bool:
+    """Whether a probe with these options runs the exact raster rule here."""
+    from gpu_shading.gpu.device import get_gpu
+
+    wide = "i32" if options.get("wide") == "i32" else "i64"
+    missing = compute.programs.rule_needs(get_gpu(), wide)
+    return options.get("rule", "auto") != "float32" and not missing
 
 
 # --------------------------------------------------------------------- end to end
@@ -219,8 +235,9 @@ def test_demo_scene_end_to_end(gpu, path, cull):
 
 
 def test_dense_sphere_end_to_end(gpu):
-    """20,480 small triangles: float32 snapping differs from float64 by one grid unit
-    at some vertices; the pixels that differ are exactly those of such faces."""
+    """20,480 small triangles: the exact rule matches the oracle on every pixel; under
+    the float32 rule, float32 snapping differs from the oracle's by one grid unit at
+    some vertices and the pixels that differ are exactly those of such faces."""
     scene = Scene(
         camera=Camera(eye=(0.2, 0.3, 3.0), fov_deg=40),
         lights=(AmbientLight((0.1,) * 3), DirectionalLight((1, 1, 1), (0.8,) * 3)),
@@ -231,6 +248,9 @@ def test_dense_sphere_end_to_end(gpu):
         output=Output(width=256, height=256),
     )
     bad, explained, worst = check_raster_explained(scene)
+    assert bad == explained and worst <= 1
+    # The float32 fallback: the same explanation holds.
+    bad, explained, worst = check_raster_explained(scene, rule="float32")
     assert bad == explained and worst <= 1
 
 

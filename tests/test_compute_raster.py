@@ -145,6 +145,9 @@ def test_demo_scene_coverage_identical(raster, path, opts):
         assert (ref_t >= 0).sum() > 1000, "the scene should cover something"
         ties = assert_same_or_depth_tie(tris, ref_t, got.tri_index)
         assert ties <= 1e-4 * (ref_t >= 0).sum()
+        if raster(W_, H_, **opts).rule == "exact":  # the oracle's depth, no ties
+            assert ties == 0
+            assert np.array_equal(got.tri_index, ref_t)
 
 
 # --------------------------------------------------------------------- soups
@@ -207,16 +210,23 @@ def test_soup_identical_to_oracle(raster, soup, data):
 @given(soup=_soup, data=st.data())
 def test_soup_sloped_depth(raster, soup, data):
     """Random depths per vertex: coverage identical; where the winner differs, the
-    two candidates' oracle depths are within float32 interpolation error (a tie)."""
+    two candidates' oracle depths are within float32 interpolation error (a tie) --
+    and under the exact rule (the default where the adapter has it) ids and depths
+    are the oracle's exactly."""
     X, Y = _soup_arrays(soup)
     T = len(X)
     z = np.array(
         data.draw(st.lists(st.floats(0.0, 1.0), min_size=3 * T, max_size=3 * T))
     )
     tris = screen_tris(X, Y, z.reshape(T, 3))
-    ref_t, _, _ = reference.rasterize(tris, W, H)
+    ref_t, ref_depth, _ = reference.rasterize(tris, W, H)
     got = raster(W, H).rasterize(tris)
     assert_same_or_depth_tie(tris, ref_t, got.tri_index)
+    if raster(W, H).rule == "exact":  # the fixed-point depth of rule 7: identical
+        assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+            ref_t, got.tri_index, tris
+        )
+        assert np.array_equal(got.depth, ref_depth)
     # Both paths interpolate depth with the same arithmetic: identical results.
     tiles = raster(W, H, **PATHS["tiles"]).rasterize(tris)
     assert np.array_equal(tiles.tri_index, got.tri_index)

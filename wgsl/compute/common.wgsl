@@ -3,8 +3,9 @@
 // box and top-left rule, and the visibility-key encoding. The exact edge functions,
 // which need a wide-integer file, are in edges.wgsl.
 //
-// Declares no bindings and no entry points. Raster rules: gpu_shading/reference.py
-// (module docstring, steps 1-7), implemented here independently.
+// Declares no bindings and no entry points. Raster rules: the docstring of
+// gpu_shading/backends/reference (steps 1-7), implemented here independently; the
+// arithmetic of rules 1-4 and 7 is in rule_exact.wgsl (or rule_f32.wgsl).
 
 // Mirrors gpu_shading.reference.SUBPIXEL_BITS: 8 fractional bits per pixel.
 const SUBPIXEL_BITS: u32 = 8u;

@@ -64,8 +64,9 @@ fn crossing(vi: vec4<f32>, vj: vec4<f32>, di: Real, dj: Real) -> Crossing {
 }
 
 // floor(s (n / w + 1) / 2 + 1/2) exactly for float32 n, w > 0 and s = 256 size
-// (reference.raster._floor_ratio): X is right iff (2X - 1 - s) w <= s n < (2X + 1 - s) w;
-// 2X - 1 - s is an integer below 2^26, w has 24 significant bits, s n 39: all exact.
+// (reference.raster._floor_ratio): X is right iff
+// (2X - 1 - s) w <= s n < (2X + 1 - s) w; 2X - 1 - s is an integer below 2^26, w has
+// 24 significant bits, s n at most 39: every product is exact.
 fn floor_ratio(n: f32, w: f32, s: f64) -> i32 {
     let nn = f64(n);
     let ww = f64(w);

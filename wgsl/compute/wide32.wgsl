@@ -3,7 +3,8 @@
 // shader-int64. Same functions and results as wide64.wgsl (the i64 version).
 //
 // Operands of the products are below 2^24 in magnitude (snapped coordinates and their
-// differences, reference.py rule 5), so products stay below 2^48 and h below 2^25.
+// differences, raster rule 5 of gpu_shading/backends/reference), so products stay
+// below 2^48 and h below 2^25.
 
 struct Wide {
     h: i32,

@@ -4,7 +4,8 @@
 // results, including the float conversion (split at bit 24 in both).
 //
 // Operands of the products are below 2^24 in magnitude (snapped coordinates and their
-// differences, reference.py rule 5), so products stay below 2^48.
+// differences, raster rule 5 of gpu_shading/backends/reference), so products stay
+// below 2^48.
 
 alias Wide = i64;
 alias Wide3 = vec3<i64>;

@@ -1,18 +1,30 @@
 """The oracle (``backend="reference"``): a float64 numpy rasterizer and shader.
 
-Raster rules (shared with the compute backend, which implements them independently):
+Raster rules (shared with the compute backend, which implements them independently;
+every value that decides which triangle a pixel shows is defined to the bit, so that
+``rule="exact"`` there picks the same triangle on every pixel):
 
-1. ``clip = clip_from_world @ (P, 1)`` in float64.
+1. Transform: positions relative to the eye, ``p = f32(P - eye)`` (float64
+   difference, rounded to float32), and ``M = f32(clip_from_world @ translate(eye))``
+   (float64 product, rounded). Each clip coordinate is
+   ``((M_j0 p_x + M_j1 p_y) + M_j2 p_z) + M_j3`` in float64, in that order, rounded to
+   float32. A product of two float32 values is exact in float64, so whether an
+   implementation fuses a multiply with the add does not change the result.
 2. Triangles entirely outside one frustum plane are dropped. Triangles crossing the near
    plane (``z >= 0``), the far plane (``z <= w``) or the guard band (``|x| <= G_x w``,
-   ``|y| <= G_y w``, :data:`GUARD_PX` pixels beyond the viewport) are clipped in clip
-   space (Sutherland-Hodgman), so no division by ``w <= 0`` ever happens, and the
-   polygon is fanned into triangles from its first vertex. Each new vertex carries its
-   barycentric coordinates in the original triangle.
+   ``|y| <= G_y w``, ``G = f32(1 + 2 GUARD_PX / size)``, :data:`GUARD_PX` pixels
+   beyond the viewport) are clipped in clip space (Sutherland-Hodgman), so no
+   division by ``w <= 0`` ever happens, and the polygon is fanned into triangles from
+   its first vertex. Plane distances are float64 sums of exact terms (exact signs);
+   against each plane in turn, a crossing point is ``v_i + t (v_j - v_i)`` with
+   ``t = d_i / (d_i - d_j)`` in float64, rounded to float32. Each new vertex carries
+   its barycentric coordinates in the original triangle.
 3. Viewport: ``x_win = (x/w + 1) W / 2``, ``y_win = (1 - y/w) H / 2`` (row 0 on top);
    pixel ``(i, j)`` has its centre at ``(i + 0.5, j + 0.5)``.
 4. Snapping: ``X = floor(x_win * 256 + 0.5)`` -- an 8-bit sub-pixel grid
-   (:data:`SUBPIXEL_BITS`), int64.
+   (:data:`SUBPIXEL_BITS`), int64 -- as the exact floor of the rational value of the
+   float32 ``x``, ``w`` (found from a float64 candidate and one exact test each way,
+   so it does not depend on how a division rounds).
 5. Edge functions ``E_ab(p) = (X_b - X_a)(p_y - Y_a) - (Y_b - Y_a)(p_x - X_a)``,
    exact in int64 (|coordinates| < 2^23, products < 2^48). Front faces are
    counter-clockwise in NDC, i.e. have a negative signed area in window coordinates;
@@ -20,9 +32,14 @@ Raster rules (shared with the compute backend, which implements them independent
    triangles produce nothing.
 6. Top-left rule: a pixel centre with ``E = 0`` belongs to the triangle only if that
    edge is a top edge (``dy == 0 and dx > 0``) or a left edge (``dy < 0``).
-7. Depth ``z_ndc`` is interpolated linearly in screen space as
-   ``z0 + b1 (z1 - z0) + b2 (z2 - z0)`` (exact for constant depth); the smaller depth
-   wins, ties go to the lower triangle index.
+7. Depth: each vertex has the fixed-point depth ``Z = floor(2^28 z / w)`` clamped to
+   ``[0, 2^28]`` (exact, as in rule 4; :data:`~.raster.DEPTH_BITS`); a pixel centre
+   inside has ``D = floor((E_0 Z_0 + E_1 Z_1 + E_2 Z_2) / A)``, ``E_k`` the edge
+   function opposite vertex k and ``A`` twice the area, in exact integer arithmetic
+   (the screen-space interpolation of z_ndc, which is affine on screen; a triangle of
+   constant depth has exactly that depth, so coplanar triangles of one depth tie).
+   The smaller ``D`` wins; ties go to the lower triangle index (then the lower fan
+   index of a clipped one). The G-buffer's depth is ``D / 2^28``.
 
 Shading (lecture 6.4): flat (face normal at the centroid or first vertex), Gouraud
 (lighting at the vertices, colours interpolated) or Phong (position and normal
