@@ -18,9 +18,11 @@ import importlib.util
 from collections.abc import Iterable
 from typing import Protocol
 
+from .diagnose import warn_if_background_only
 from .errors import SceneError
 from .frame import OUTPUTS, RenderResult, parse_outputs
-from .scene import INTERPOLATIONS, Scene, load_scene
+from .framing import load_scene_or_mesh
+from .scene import INTERPOLATIONS, Scene, load_scene  # noqa: F401 (public)
 from .shading import SHADING_MODES
 
 #: backend name -> the module whose ``Backend`` class implements it
@@ -62,10 +64,13 @@ def effective_scene(
     size: tuple[int, int] | None = None,
     interpolation: str | None = None,
 ) -> Scene:
-    """The scene as rendered: loaded if a path, with ``shading`` (flat|gouraud|phong),
-    ``size`` (width, height) and ``interpolation`` (perspective|screen) applied."""
+    """The scene as rendered: loaded if a path (a TOML scene, or a mesh file, which
+    gets :func:`gpu_shading.framing.default_scene`), with ``shading``
+    (flat|gouraud|phong), ``size`` (width, height) and ``interpolation``
+    (perspective|screen) applied."""
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
-        scene = load_scene(scene)
+        # A mesh file gets its default scene; a fitted camera needs the final size.
+        scene = load_scene_or_mesh(scene, size=size)
     if shading is not None:
         if shading not in SHADING_MODES:
             raise SceneError(f"shading = {shading!r}: must be one of {SHADING_MODES}")
@@ -113,7 +118,9 @@ class Renderer:
         ``outputs`` (``image``, ``linear``, ``gbuffer``; the image always).
         ``shading``, ``size`` and ``interpolation`` override the scene's."""
         scene = effective_scene(scene, shading, size, interpolation)
-        return self._impl.render(scene, parse_outputs(outputs))
+        result = self._impl.render(scene, parse_outputs(outputs))
+        warn_if_background_only(scene, result)  # names the cause: nothing in view...
+        return result
 
     def compilations(self, scene: Scene | None = None) -> list:
         """The modules and pipelines compiled for this renderer (with ``scene``: those
@@ -149,8 +156,8 @@ def render(
     outputs: str | Iterable[str] = ("image",),
     **options,
 ) -> RenderResult:
-    """Render a scene (a :class:`Scene` or a path to a TOML file) with the process's
-    default :class:`Renderer` for ``backend`` and ``options``.
+    """Render a scene (a :class:`Scene`, a TOML scene file or a mesh file) with the
+    process's default :class:`Renderer` for ``backend`` and ``options``.
 
     Reads back ``outputs`` (default the 8-bit image); ``result.linear`` and
     ``result.gbuffer`` not asked for are rendered on first access. ``shading``
@@ -163,4 +170,5 @@ def render(
     result = renderer._impl.render(scene, wanted)
     if wanted != frozenset(OUTPUTS) and result._fetch is None:
         result._fetch = lambda: renderer._impl.render(scene, frozenset(OUTPUTS))
+    warn_if_background_only(scene, result)  # names the cause: nothing in view...
     return result

@@ -1,9 +1,11 @@
 """The ``gpu-shading`` command.
 
 gpu-shading info
-gpu-shading render SCENE.toml -o out.png [--shading flat|gouraud|phong]
+gpu-shading render SCENE.toml|MESH -o out.png [--shading flat|gouraud|phong]
                    [--interpolation perspective|screen] [--size WxH]
                    [--backend reference|pipeline|compute] [--explain]
+                   [--save-scene used.toml]
+gpu-shading scene MESH|SCENE.toml [-o scene.toml]   (the scene to start from)
 gpu-shading compare A.png B.png [--tolerance LSB] [--diff diff.png]
 gpu-shading bench ...            (see ``gpu-shading bench --help``)
 gpu-shading view SCENE.toml      (needs the [viewer] extra)
@@ -13,15 +15,19 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import shlex
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from .api import BACKENDS, default_renderer
 from .errors import DeviceError, MeshError, SceneError
-from .scene import INTERPOLATIONS, SHADING_MODES, load_scene
+from .framing import load_scene_or_mesh
+from .lighting import light_kinds
+from .scene import INTERPOLATIONS, SHADING_MODES
 
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
 
@@ -75,6 +81,14 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _save_scene(scene, path: str, argv_line: str) -> None:
+    from .scene_toml import write_scene
+
+    write_scene(
+        scene, path, header=(f"gpu-shading scene, as rendered by: {argv_line}",)
+    )
+
+
 def _effective_scene(scene, args):
     """The scene as rendered: the file's, with --shading, --interpolation, --size."""
     if args.shading:
@@ -87,7 +101,7 @@ def _effective_scene(scene, args):
 
 
 def cmd_render(args) -> int:
-    scene = _effective_scene(load_scene(args.scene), args)
+    scene = _effective_scene(load_scene_or_mesh(args.scene, args.size), args)
     options = {}
     if args.no_specialize:
         if args.backend == "reference":
@@ -109,6 +123,8 @@ def cmd_render(args) -> int:
         new = renderer.compilations()[before:]
         explain_compiled(renderer.compilations(scene), new)
     save_result(result, Path(args.output))
+    if args.save_scene:
+        _save_scene(scene, args.save_scene, shlex.join(["gpu-shading", *args.argv]))
     h, w = result.image.shape[:2]
     print(f"{args.output}: {w}x{h}, backend {result.backend}, {dt * 1000:.1f} ms")
     return 0
@@ -122,9 +138,7 @@ def explain(scene, args) -> None:
         f"shading:  {sh.mode}, interpolation {sh.interpolation}, "
         f"cull_backfaces={sh.cull_backfaces}"
     )
-    kinds: dict[str, int] = {}
-    for light in scene.lights:
-        kinds[light.kind] = kinds.get(light.kind, 0) + 1
+    kinds = light_kinds(scene.lights)
     print("lights:   " + (", ".join(f"{n} {k}" for k, n in kinds.items()) or "none"))
     print(f"objects:  {len(scene.objects)}")
     print(f"gamma:    {scene.output.gamma}")
@@ -158,6 +172,24 @@ def explain_compiled(used: list, new: list) -> None:
         print(f"  {line}" + ("" if id(c) in fresh else "  (cached)"))
 
 
+def cmd_scene(args) -> int:
+    """Write the scene for a mesh (or a scene file, resolved) as commented TOML."""
+    from .scene_toml import scene_to_toml, write_scene
+
+    scene = _effective_scene(load_scene_or_mesh(args.input, args.size), args)
+    name = Path(args.output).name if args.output not in (None, "-") else "THIS.toml"
+    header = (
+        f"gpu-shading scene for {args.input}: edit it, then",
+        f"gpu-shading render {name} -o out.png",
+    )
+    if args.output in (None, "-"):
+        print(scene_to_toml(scene, Path.cwd(), header))
+    else:
+        write_scene(scene, args.output, header)
+        print(f"{args.output}: scene for {args.input}")
+    return 0
+
+
 def cmd_compare(args) -> int:
     from .compare import compare_files
 
@@ -180,8 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gpu-shading", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="adapter, backend, driver, features and limits")
-    r = sub.add_parser("render", help="render a scene file to an image")
-    r.add_argument("scene")
+    r = sub.add_parser("render", help="render a scene file or a mesh file to an image")
+    r.add_argument(
+        "scene", help="a scene (.toml) or a mesh (.obj .ply .stl .off .glb .gltf)"
+    )
     r.add_argument(
         "-o",
         "--output",
@@ -200,6 +234,19 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="GPU backends: use the general shader (every effect compiled in)",
     )
+    r.add_argument(
+        "--save-scene",
+        metavar="TOML",
+        help="also write the scene exactly as rendered (overrides applied)",
+    )
+    sc = sub.add_parser(
+        "scene", help="write the default scene for a mesh as a TOML file to edit"
+    )
+    sc.add_argument("input", help="a mesh file (or a scene file, written resolved)")
+    sc.add_argument("-o", "--output", help="the .toml to write (default: stdout)")
+    sc.add_argument("--shading", choices=SHADING_MODES)
+    sc.add_argument("--interpolation", choices=INTERPOLATIONS)
+    sc.add_argument("--size", type=parse_size, help="WxH")
     c = sub.add_parser("compare", help="compare two images pixel by pixel")
     c.add_argument("a")
     c.add_argument("b")
@@ -217,6 +264,28 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _with_warning_lines(runner):
+    """``runner`` printing every gpu-shading warning as one line ``warning: ...`` on
+    stderr, each time it happens (other warnings as usual)."""
+    from .diagnose import RenderWarning
+
+    def run():
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", RenderWarning)
+            show = warnings.showwarning
+
+            def one_line(message, category, filename, lineno, file=None, line=None):
+                if issubclass(category, RenderWarning):
+                    print(f"warning: {message}", file=sys.stderr)
+                else:
+                    show(message, category, filename, lineno, file, line)
+
+            warnings.showwarning = one_line
+            return runner()
+
+    return run
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("bench", "view"):
@@ -225,8 +294,11 @@ def main(argv: list[str] | None = None) -> int:
         runner = lambda: cmd_forward(module, argv[1:])  # noqa: E731
     else:
         args = build_parser().parse_args(argv)
+        args.argv = argv
         handler = {"info": cmd_info, "render": cmd_render, "compare": cmd_compare}
+        handler["scene"] = cmd_scene
         runner = lambda: handler[args.command](args)  # noqa: E731
+    runner = _with_warning_lines(runner)
     try:
         return runner()
     except (SceneError, MeshError, DeviceError, FileNotFoundError) as exc:

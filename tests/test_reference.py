@@ -1,4 +1,4 @@
-"""The oracle's raster rules and shading (gpu_shading.reference)."""
+"""The oracle's raster rules and shading (gpu_shading.backends.reference)."""
 
 from __future__ import annotations
 

@@ -96,7 +96,7 @@ class Backend:
     ):
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
-        self.vis, self.wide = check_device(self.gpu, vis, wide=wide)
+        self.vis, self.wide = check_device(self.gpu, vis, wide)
         self.rule = check_rule(self.gpu, rule, self.wide)
         self.tile_rows, self.small = tile_rows, small
         self.timestamps, self.specialize = timestamps, specialize
@@ -124,14 +124,14 @@ class Backend:
 
     def frame(self, scene: Scene, draw: DrawData | None = None) -> _Frame:
         """The shading state for ``scene`` (kept for the last few scenes)."""
-        key = (scene, None if draw is None else id(draw))
+        check_size(self.gpu, scene)
+        if draw is None:
+            draw = self._meshes.get(scene)  # loaded again when a mesh file changed
+        key = (scene, id(draw))  # a kept frame holds its draw, so ids stay unique
         for i, (k, f) in enumerate(self._frames):
             if k == key:
                 self._frames.insert(0, self._frames.pop(i))
                 return f
-        check_size(self.gpu, scene)
-        if draw is None:
-            draw = self._meshes.get(scene)
         f = _Frame(self, scene, draw)
         self._frames.insert(0, (key, f))
         del self._frames[self.KEEP_FRAMES :]
