@@ -303,16 +303,15 @@ def test_random_soup_many(exact, soup, exponent, mode):
 # --------------------------------------------------------------------- the fallback
 
 
-def test_fallback_is_named():
+def test_fallback_is_named(gpu):
     """Without shader-f64 (or shader-int64) ``auto`` falls back to float32 and
     ``exact`` is refused naming what is missing."""
     from dataclasses import replace
 
     from gpu_shading.backends.compute.programs import check_rule, rule_line
     from gpu_shading.errors import DeviceError
-    from gpu_shading.gpu.device import get_gpu
 
-    gpu = get_gpu()
+    gpu = replace(gpu, features=gpu.features | {"shader-f64", "shader-int64"})
     no_f64 = replace(gpu, features=gpu.features - {"shader-f64"})
     assert check_rule(no_f64, "auto", "i64") == "float32"
     assert check_rule(gpu, "float32", "i64") == "float32"
