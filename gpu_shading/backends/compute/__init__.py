@@ -12,8 +12,11 @@ module             what it holds
 ``renderer``       the kept :class:`Backend` and its per-scene shading state
 =================  ==============================================================
 
-The raster rules are those of the oracle (:mod:`gpu_shading.backends.reference`);
-given the same snapped vertices its coverage and triangle ids are identical.
+The raster rules are those of the oracle (:mod:`gpu_shading.backends.reference`):
+with the exact rule (``rule="exact"``, where the adapter has ``shader-f64`` and
+``shader-int64``) its snapped vertices, depths, coverage and triangle ids are the
+oracle's to the bit; with the float32 fallback its coverage and ids are identical
+given the same snapped vertices.
 What cannot be split is refused before any GPU work with a SceneError naming the
 limit: an output whose visibility buffer (8 bytes a pixel) or, when requested, linear
 colour and barycentrics (16 bytes a pixel each) exceed one storage binding, or more
@@ -32,9 +35,11 @@ from .bindings import (
 )
 from .chunks import binding_limit, faces_per_chunk, plan_chunks
 from .programs import (
+    RULE_MODES,
     VIS_MODES,
     WIDE_MODES,
     check_device,
+    check_rule,
     check_output,
     check_size,
     raster_entry,
@@ -56,12 +61,14 @@ __all__ = [
     "TILE",
     "TILE_ROWS_SOFTWARE",
     "VERTEX_BYTES",
+    "RULE_MODES",
     "VIS_MODES",
     "WIDE_MODES",
     "Backend",
     "RasterStage",
     "binding_limit",
     "check_device",
+    "check_rule",
     "check_output",
     "check_size",
     "faces_per_chunk",
