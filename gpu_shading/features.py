@@ -82,6 +82,9 @@ class FeatureKey:
     cull_backfaces: bool
     precision: str = "f32"
     general: bool = False  # True: every effect compiled in, uniforms decide
+    # Some material uses Cook-Torrance (with a non-ambient light). Last, with a
+    # default, so that keys written before it still construct.
+    cook_torrance_model: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "shading", ShadingMode(self.shading))
@@ -125,6 +128,7 @@ class FeatureKey:
                 "SPECULAR": 1,
                 "PHONG_MODEL": 1,
                 "BLINN_MODEL": 1,
+                "COOK_TORRANCE_MODEL": 1,
                 "ATTENUATION": 1,
                 "VERTEX_COLORS": 1,
             }
@@ -137,6 +141,7 @@ class FeatureKey:
             "SPECULAR": int(self.specular),
             "PHONG_MODEL": int(self.phong_model),
             "BLINN_MODEL": int(self.blinn_model),
+            "COOK_TORRANCE_MODEL": int(self.cook_torrance_model),
             "ATTENUATION": int(self.attenuation),
             "VERTEX_COLORS": int(self.vertex_colors),
         }
@@ -150,8 +155,8 @@ class FeatureKey:
         if self.general:
             return [
                 "every light kind (one loop over Frame.n_lights, switch on the kind)",
-                "ambient, specular (Phong and Blinn), attenuation, spot cones, "
-                "vertex colours (uniforms decide)",
+                "ambient, specular (Phong, Blinn, Cook-Torrance), attenuation, "
+                "spot cones, vertex colours (uniforms decide)",
                 "gamma LUT",
                 f"{self.shading} shading",
             ]
@@ -169,6 +174,8 @@ class FeatureKey:
             pairs = (("Phong", self.phong_model), ("Blinn-Phong", self.blinn_model))
             models = [m for m, used in pairs if used]
             on.append("specular term (" + " and ".join(models) + ")")
+        if self.cook_torrance_model:
+            on.append("Cook-Torrance (GGX, Smith, Schlick)")
         if self.attenuation:
             on.append("distance attenuation")
         if self.n_spot:
@@ -201,6 +208,8 @@ class FeatureKey:
             out.append("Phong (R.V)^n")
         if not self.blinn_model:
             out.append("Blinn-Phong (N.H)^n")
+        if not self.cook_torrance_model:
+            out.append("Cook-Torrance")
         if not self.vertex_colors:
             out.append("vertex colours")
         if not self.needs_normals:
@@ -239,7 +248,13 @@ def feature_key(scene: Scene) -> FeatureKey:
             attenuation = True
     mats = [o.material for o in scene.objects]
     direct = kinds["directional"] + kinds["point"] + kinds["spot"] > 0
-    shiny = [m for m in mats if any(v != 0 for v in m.ks)] if direct else []
+    # Cook-Torrance materials are not counted as shiny: their branch replaces the
+    # whole reflected term (Schlick's F reflects at grazing angles even for F0 = 0).
+    shiny = (
+        [m for m in mats if any(v != 0 for v in m.ks) and m.model != "cook_torrance"]
+        if direct
+        else []
+    )
     return FeatureKey(
         shading=scene.shading.mode,
         flat_sample=scene.shading.flat_sample if scene.shading.mode.per_face else "",
@@ -255,6 +270,7 @@ def feature_key(scene: Scene) -> FeatureKey:
         vertex_colors=any(m.vertex_colors for m in mats),
         gamma=_gamma_kind(scene.output.gamma),
         cull_backfaces=scene.shading.cull_backfaces,
+        cook_torrance_model=direct and any(m.model == "cook_torrance" for m in mats),
     )
 
 
@@ -275,6 +291,7 @@ def general_key(scene: Scene) -> FeatureKey:
         attenuation=True,
         phong_model=True,
         blinn_model=True,
+        cook_torrance_model=True,
         vertex_colors=True,
         gamma="lut",  # the LUT pass always runs, with the scene's table as data
         general=True,

@@ -11,7 +11,8 @@ The lecture's light sources (6.2) are :class:`AmbientLight`, :class:`Directional
 (``(x, y, z, 1)``) and :class:`SpotLight`; point and spot lights may carry the distance
 attenuation ``f_att = min(1, 1 / (c0 + c1 d + c2 d^2))`` (Foley et al., eq. 16.8).
 Materials (6.3) have per-channel ``k_a``, ``k_d``, ``k_s`` and a shininess ``n`` with
-the ``phong`` or ``blinn`` specular term.
+the ``phong`` or ``blinn`` specular term, or the physically based ``cook_torrance``
+model (``k_s`` = F0, ``roughness``, ``metallic``; see :mod:`gpu_shading.lighting`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from .shading import FLAT_SAMPLES, SHADING_MODES, ShadingMode
 Vec3 = tuple[float, float, float]
 
 INTERPOLATIONS = ("perspective", "screen")
-REFLECTION_MODELS = ("phong", "blinn")
+REFLECTION_MODELS = ("phong", "blinn", "cook_torrance")
 NORMAL_WEIGHTS = ("uniform", "area", "angle")
 PROJECTIONS = ("perspective", "orthographic")
 PRIMITIVES = ("icosphere", "uv_sphere", "torus", "box", "cylinder", "plane")
@@ -142,6 +143,11 @@ class Material(_Vectors):
     """Phong material: per-channel reflection coefficients and shininess ``n``.
 
     ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the vertex colours.
+    ``model = "cook_torrance"`` reads ``ks`` as the Fresnel reflectance at normal
+    incidence F0 (about 0.04 for plastics), ``roughness`` in (0, 1] (GGX
+    ``alpha = roughness^2``) and ``metallic`` in [0, 1] (F0 blends towards ``kd``, the
+    diffuse term fades out); ``shininess`` is unused there, and the other models
+    ignore ``roughness`` and ``metallic``.
     """
 
     _VEC3 = ("ka", "kd", "ks")
@@ -152,6 +158,8 @@ class Material(_Vectors):
     shininess: float = 32.0
     model: str = "phong"
     vertex_colors: bool = False
+    roughness: float = 0.5
+    metallic: float = 0.0
 
     def energy_excess(self) -> list[int]:
         """Channels where ``ka + kd + ks > 1`` (the lecture's constraint)."""
@@ -416,6 +424,8 @@ def _read_material(r: _Reader) -> Material:
         shininess=r.number("shininess", d.shininess, 0),
         model=r.choice("model", d.model, REFLECTION_MODELS),
         vertex_colors=r.boolean("vertex_colors", d.vertex_colors),
+        roughness=r.number("roughness", d.roughness, 0, 1, lo_open=True),
+        metallic=r.number("metallic", d.metallic, 0, 1),
     )
     r.finish()
     return m

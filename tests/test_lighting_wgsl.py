@@ -8,23 +8,31 @@ cutoff, c0 = 0 at d = 0.
 
 from __future__ import annotations
 
+import functools
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
+from imagecheck import check_against_oracle
 from tolerances import TOLERANCES as TOL
 from wgsl_compute import requires_gpu, run_compute
 
-from gpu_shading import lighting
+import gpu_shading
+from gpu_shading import compare, lighting
+from gpu_shading.backends import reference
+from gpu_shading.features import feature_key
 from gpu_shading.gpu import packing
 from gpu_shading.gpu.device import get_gpu
 from gpu_shading.gpu.shaders import load, wgsl_source
+from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
     AmbientLight,
     DirectionalLight,
     Material,
     PointLight,
     SpotLight,
+    load_scene,
 )
 
 pytestmark = requires_gpu
@@ -54,6 +62,10 @@ def test_every_twin_names_its_python_function():
         "blinn_specular",
         "attenuation",
         "spot_factor",
+        "schlick_fresnel",
+        "ggx_distribution",
+        "smith_visibility",
+        "cook_torrance",
     ):
         # The Mirrors line, then only comment lines, then the function.
         pattern = rf"// Mirrors gpu_shading\.lighting\.{name}\n(//[^\n]*\n)*fn {name}\("
@@ -258,6 +270,82 @@ def test_spot_factor_twin():
     assert got[n + 2] == 1.0
 
 
+def _cook_torrance_cases(n_random=400):
+    """(N, L, V, kd, F0, roughness, metallic) float64 of float32 values: random
+    cases (half near the highlight), then edge cases."""
+    N, L, V, _ = _normal_light_view_cases(n_random)
+    rng = np.random.default_rng(RNG_SEED + 1)
+    n = len(N)
+    h = n_random // 2
+    V[:h] = _f32(
+        lighting.safe_normalize(
+            lighting.reflection_vector(L[:h], N[:h]) + 0.1 * rng.normal(size=(h, 3))
+        )
+    )
+    kd = _f32(rng.uniform(0, 1, (n, 3)))
+    F0 = _f32(rng.choice([0.0, 0.04, 0.5, 1.0], (n, 1)) * np.ones((1, 3)))
+    rough = _f32(rng.choice([0.05, 0.1, 0.3, 0.5, 0.8, 1.0], n))
+    metal = _f32(rng.choice([0.0, 0.0, 0.5, 1.0], n))
+    return N, L, V, kd, F0, rough, metal
+
+
+def test_schlick_fresnel_twin():
+    rng = np.random.default_rng(RNG_SEED)
+    c = _f32(np.r_[rng.uniform(-0.2, 1.2, 300), [0.0, 1.0, -1.0, 2.0]])
+    F0 = _f32(rng.uniform(0, 1, (len(c), 3)))
+    got = _twin("schlick_fresnel(a.x, b.xyz), 0.0", _rows(len(c), c, F0))[:, :3]
+    want = lighting.schlick_fresnel(c, F0)
+    np.testing.assert_allclose(got, want, atol=TOL["twin_vector_abs"], rtol=0)
+    np.testing.assert_array_equal(got[300], 1.0)  # F(0) = 1 exactly
+    np.testing.assert_array_equal(got[301], F0[301].astype(np.float32))  # F(1) = F0
+
+
+def test_ggx_and_smith_twins():
+    N, L, V, _, _, rough, _ = _cook_torrance_cases()
+    H = lighting.safe_normalize(L + V)
+    nh, nl, nv = (
+        _f32(np.sum(N * H, -1)),
+        _f32(np.sum(N * L, -1)),
+        _f32(np.sum(N * V, -1)),
+    )
+    ok = (nl > 1e-4) & (nv > 1e-4)  # smith_visibility's domain
+    nl, nv = np.where(ok, nl, 1.0), np.where(ok, nv, 1.0)
+    alpha = _f32(rough**2)
+    rows = _rows(len(N), np.c_[nh, nl, nv, alpha])
+    got = _twin(
+        "ggx_distribution(a.x, a.w), smith_visibility(a.y, a.z, a.w), 0.0, 0.0", rows
+    )
+    D = lighting.ggx_distribution(nh, alpha)
+    vis = lighting.smith_visibility(nl, nv, alpha)
+    rel = TOL["twin_microfacet_rel"]
+    np.testing.assert_allclose(got[:, 0], D, rtol=rel, atol=TOL["twin_pow_abs"])
+    np.testing.assert_allclose(got[ok, 1], vis[ok], rtol=rel, atol=0)
+    assert np.all(got[nh <= 0, 0] == 0.0)
+
+
+def test_cook_torrance_twin():
+    N, L, V, kd, F0, rough, metal = _cook_torrance_cases()
+    rows = _rows(len(N), np.c_[N, rough], np.c_[L, metal], np.c_[V], np.c_[kd])
+    rows[:, 3, :3] = kd
+    # F0 goes in the fourth row's w and a fifth is not available: use grey F0.
+    rows[:, 3, 3] = F0[:, 0]
+    expr = "cook_torrance(a.xyz, b.xyz, c.xyz, d.xyz, vec3<f32>(d.w), a.w, b.w), 0.0"
+    got = _twin(expr, rows)[:, :3]
+    want = lighting.cook_torrance(N, L, V, kd, F0, rough, metal)
+    # Here the GPU forms H and N.H itself: their float32 rounding (a few 1e-8) moves
+    # ln D by d ln D / d(N.H) = 4 N.H (1 - alpha^2) / (N.H^2 (alpha^2 - 1) + 1), up to
+    # 4 / alpha^2 at the peak (6e5 at roughness 0.05).
+    H = lighting.safe_normalize(L + V)
+    nh, a2 = np.clip(np.sum(N * H, -1), 0, 1), rough**4
+    slope = 4 * nh * (1 - a2) / (nh * nh * (a2 - 1) + 1)
+    rel = TOL["twin_microfacet_rel"] + TOL["twin_dot_abs"] * slope
+    tol = TOL["twin_pow_abs"] + rel[:, None] * np.abs(want)
+    bad = np.abs(got - want) > tol
+    assert not bad.any(), f"{bad.sum()} off: got {got[bad][:3]}, want {want[bad][:3]}"
+    e = len(N) - 10  # the edge cases: N.L = 0, L = 0, N.L < 0 give exactly zero
+    assert np.all(got[[e, e + 1, e + 9]] == 0.0)
+
+
 # ----------------------------------------------------------------- the whole model
 
 _SHADE_SHADER = """
@@ -294,7 +382,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 def test_light_contribution_sum_matches_shade():
     """Looping light_contribution / ambient_term and clamping once equals
-    lighting.shade, for every light kind and both reflection models."""
+    lighting.shade, for every light kind and all three reflection models."""
     rng = np.random.default_rng(RNG_SEED)
     n = 600
     P = _f32(rng.uniform(-1.5, 1.5, (n, 3)))
@@ -321,6 +409,8 @@ def test_light_contribution_sum_matches_shade():
         Material(model="blinn", shininess=120.0, vertex_colors=True),
         Material(ka=(1.0, 1.0, 1.0), kd=(1.0, 1.0, 1.0), ks=(1.0, 1.0, 1.0)),  # clamps
         Material(shininess=0.0, model="blinn"),
+        Material(model="cook_torrance", ks=0.04, roughness=0.3, vertex_colors=True),
+        Material(model="cook_torrance", kd=(0.9, 0.6, 0.2), roughness=0.6, metallic=1),
     )
     mid = rng.integers(0, len(mats), n)
     rows = _rows(n, np.c_[P, mid], N, V, color)
@@ -355,3 +445,82 @@ def test_light_contribution_sum_matches_shade():
     np.testing.assert_allclose(got, want, atol=TOL["twin_shade_abs"], rtol=0)
     assert (got == 1.0).any() and (want == 1.0).any()  # the clamp was exercised
     assert np.allclose(got[:5], want[:5], atol=1e-6)  # zero normal: ambient only
+
+
+# ------------------------------------------------- Cook-Torrance images vs the oracle
+
+CT_SCENE = Path(__file__).resolve().parents[1] / "demos" / "pbr" / "cook_torrance.toml"
+#: Small, like the pipeline matrix: 12 renders per backend on 2 cores.
+CT_SIZE = (192, 80)
+#: Per backend: (max LSB, allowed fraction > 1 LSB) -- the Phong tolerances.
+CT_TOLERANCES = {
+    "pipeline": (TOL["image_max_lsb"], TOL["image_over_1lsb_fraction"]),
+    "compute": (TOL["compute_image_max_lsb"], TOL["compute_over_1lsb_fraction"]),
+}
+
+
+@functools.cache
+def _ct_scene_and_draw():
+    scene = load_scene(CT_SCENE).with_output(width=CT_SIZE[0], height=CT_SIZE[1])
+    return scene, prepare(scene)
+
+
+@functools.cache
+def _renderer(backend):
+    return gpu_shading.Renderer(backend=backend)
+
+
+@functools.cache
+def _oracle(mode, interpolation):
+    scene, draw = _ct_scene_and_draw()
+    scene = scene.with_shading(mode=mode, interpolation=interpolation)
+    return reference.render(scene, draw)
+
+
+#: The largest difference seen per (backend, mode, interpolation), for the report.
+CT_MEASURED: dict = {}
+
+
+@pytest.mark.parametrize("interpolation", ["perspective", "screen"])
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+@pytest.mark.parametrize("backend", ["pipeline", "compute"])
+def test_cook_torrance_matches_oracle(backend, mode, interpolation):
+    """Cook-Torrance (three materials: rough and smooth plastic, gold) beside a
+    Blinn-Phong sphere, under all four light kinds: within Phong's tolerances of the
+    float64 oracle on both GPU backends, in every mode and interpolation."""
+    scene, draw = _ct_scene_and_draw()
+    scene = scene.with_shading(mode=mode, interpolation=interpolation)
+    assert feature_key(scene).cook_torrance_model
+    result = _renderer(backend).render(scene, outputs=("linear", "gbuffer"))
+    oracle = _oracle(mode, interpolation)
+    edges = compare.oracle_edge_mask(scene, draw, TOL["edge_distance_px"])
+    max_lsb, frac = CT_TOLERANCES[backend]
+    report = check_against_oracle(
+        f"cook-torrance-{backend}-{mode}-{interpolation}",
+        result,
+        oracle,
+        edges,
+        max_lsb=max_lsb,
+        max_fraction_over_1=frac,
+    )
+    assert report.compared > 0.2 * CT_SIZE[0] * CT_SIZE[1]
+    CT_MEASURED[(backend, mode, interpolation)] = (report.max_abs, report.summary())
+
+
+@pytest.mark.parametrize("backend", ["pipeline", "compute"])
+def test_cook_torrance_general_path_equals_specialised(backend):
+    """--no-specialize (every model compiled in, Material.model decides) gives the
+    same bits as the key with COOK_TORRANCE_MODEL on and Phong off."""
+    scene, _ = _ct_scene_and_draw()
+    special = _renderer(backend).render(scene).image
+    general = gpu_shading.Renderer(backend=backend, specialize=False).render(scene)
+    np.testing.assert_array_equal(special, general.image)
+
+
+def test_cook_torrance_is_not_in_the_lecture_scenes():
+    """The demo scenes' key keeps COOK_TORRANCE_MODEL off, so their shaders (and the
+    manifest's hashes) are those of before Cook-Torrance."""
+    for path in sorted((CT_SCENE.parents[1] / "scenes").glob("*.toml")):
+        key = feature_key(load_scene(path))
+        assert not key.cook_torrance_model, path.name
+        assert key.constants()["COOK_TORRANCE_MODEL"] == 0

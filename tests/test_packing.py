@@ -113,7 +113,7 @@ def _distinct(dtype: np.dtype, n: int) -> np.ndarray:
 
 STRUCTS = [
     ("Light", packing.LIGHT_DTYPE, "common/lighting.wgsl", 64),
-    ("Material", packing.MATERIAL_DTYPE, "common/lighting.wgsl", 48),
+    ("Material", packing.MATERIAL_DTYPE, "common/lighting.wgsl", 64),
     ("Frame", packing.FRAME_DTYPE, "common/camera.wgsl", 176),
 ]
 

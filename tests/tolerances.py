@@ -23,6 +23,14 @@ TOLERANCES = {
     # per-term errors above, dominated by pow at n = 120 (120 * 3e-7 relative on a
     # specular term <= 1); measured 1.1e-6 on lavapipe.
     "twin_shade_abs": 4e-5,
+    # Cook-Torrance twins (D, Vis, F, the whole term) relative to their value, given
+    # the same float32 dot products: a few float32 roundings plus llvmpipe's
+    # approximate reciprocal and sqrt (measured < 2e-5).
+    "twin_microfacet_rel": 1e-4,
+    # ... and the error of a dot product of unit float32 vectors the GPU forms itself
+    # (N.H after H = normalize(L + V)): a few float32 ulps of 1. GGX amplifies it by
+    # d ln D / d(N.H), up to 4 / alpha^2 at the peak (see test_cook_torrance_twin).
+    "twin_dot_abs": 3e-7,
     # --- images (tests/test_pipeline.py): pipeline vs the float64 oracle.
     # Largest shading difference on pixels both cover, in 8-bit levels. The brief's
     # bound: float32 interpolation on lavapipe + approximate reciprocals (DESIGN.md:

@@ -37,8 +37,9 @@ from ..shading import flat_samples
 
 #: ``Light.kind`` values; mirror the LIGHT_* constants in ``wgsl/common/lighting.wgsl``.
 LIGHT_KIND = {"ambient": 0, "directional": 1, "point": 2, "spot": 3}
-#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN in common/lighting.wgsl.
-MODEL = {"phong": 0, "blinn": 1}
+#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN / MODEL_COOK_TORRANCE in
+#: common/lighting.wgsl.
+MODEL = {"phong": 0, "blinn": 1, "cook_torrance": 2}
 
 #: ``struct Light`` in wgsl/common/lighting.wgsl (64 bytes).
 LIGHT_DTYPE = np.dtype(
@@ -59,13 +60,24 @@ LIGHT_DTYPE = np.dtype(
     }
 )
 
-#: ``struct Material`` in wgsl/common/lighting.wgsl (48 bytes).
+#: ``struct Material`` in wgsl/common/lighting.wgsl (64 bytes: the Cook-Torrance
+#: roughness and metallic, then padding to the struct's 16-byte alignment).
 MATERIAL_DTYPE = np.dtype(
     {
-        "names": ["ka", "shininess", "kd", "model", "ks", "vertex_colors"],
-        "formats": ["3<f4", "<f4", "3<f4", "<u4", "3<f4", "<u4"],
-        "offsets": [0, 12, 16, 28, 32, 44],
-        "itemsize": 48,
+        "names": [
+            "ka",
+            "shininess",
+            "kd",
+            "model",
+            "ks",
+            "vertex_colors",
+            "roughness",
+            "metallic",
+            "_pad",
+        ],
+        "formats": ["3<f4", "<f4", "3<f4", "<u4", "3<f4", "<u4", "<f4", "<f4", "2<f4"],
+        "offsets": [0, 12, 16, 28, 32, 44, 48, 52, 56],
+        "itemsize": 64,
     }
 )
 
@@ -184,6 +196,8 @@ def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
         out[i]["shininess"] = m.shininess
         out[i]["model"] = MODEL[m.model]
         out[i]["vertex_colors"] = int(m.vertex_colors)
+        out[i]["roughness"] = m.roughness
+        out[i]["metallic"] = m.metallic
     return out
 
 

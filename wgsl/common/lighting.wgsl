@@ -1,8 +1,9 @@
 // Provides the local illumination model (lecture 6.2-6.3) for every GPU backend:
 // structs Light and Material, the specialisation overrides (SPECULAR, PHONG_MODEL,
-// BLINN_MODEL, ATTENUATION, VERTEX_COLORS), the twins of gpu_shading.lighting
-// (safe_normalize, spec_power, reflection_vector, phong_specular, blinn_specular,
-// attenuation, spot_factor; reference.view_vectors as view_vector), one contribution
+// BLINN_MODEL, COOK_TORRANCE_MODEL, ATTENUATION, VERTEX_COLORS), the twins of
+// gpu_shading.lighting (safe_normalize, spec_power, reflection_vector, phong_specular,
+// blinn_specular, attenuation, spot_factor, schlick_fresnel, ggx_distribution,
+// smith_visibility, cook_torrance; reference.view_vectors as view_vector), one contribution
 // function per light kind, light_contribution (dispatch on Light.kind), ambient_term,
 // vertex_colored and shade_clamp.
 //
@@ -40,6 +41,7 @@ const LIGHT_SPOT: u32 = 3u;
 
 const MODEL_PHONG: u32 = 0u;
 const MODEL_BLINN: u32 = 1u;
+const MODEL_COOK_TORRANCE: u32 = 2u;
 
 // false: no material has k_s > 0 -- reflected() is k_d max(N.L, 0) alone.
 override SPECULAR: bool = true;
@@ -47,6 +49,10 @@ override SPECULAR: bool = true;
 // per-material branch on Material.model is compiled out.
 override PHONG_MODEL: bool = true;
 override BLINN_MODEL: bool = true;
+// Some material uses the Cook-Torrance model (whatever its k_s: Schlick's Fresnel
+// reflects at grazing angles even with F0 = 0). false: the per-material branch to
+// cook_torrance() is compiled out, and the other models run exactly as without it.
+override COOK_TORRANCE_MODEL: bool = true;
 // false: every point and spot light has attenuation (1, 0, 0), i.e. f_att = 1.
 override ATTENUATION: bool = true;
 // false: no material multiplies k_a, k_d by the vertex colour.
@@ -54,6 +60,9 @@ override VERTEX_COLORS: bool = true;
 
 // Mirrors gpu_shading.lighting.LENGTH2_EPS (a normal f32: the smallest is ~1.2e-38).
 const LENGTH2_EPS: f32 = 1e-30;
+// Mirrors gpu_shading.lighting.NV_MIN: the smallest N.V (and N.L) cook_torrance uses.
+const NV_MIN: f32 = 1e-4;
+const PI: f32 = 3.14159265358979;
 
 struct Light {
     // point/spot: world position; directional: unit direction towards the light.
@@ -73,9 +82,12 @@ struct Material {
     ka: vec3<f32>,
     shininess: f32,
     kd: vec3<f32>,
-    model: u32,          // MODEL_PHONG or MODEL_BLINN
-    ks: vec3<f32>,
+    model: u32,          // MODEL_PHONG, MODEL_BLINN or MODEL_COOK_TORRANCE
+    ks: vec3<f32>,       // Cook-Torrance: F0
     vertex_colors: u32,  // 1: ka and kd are multiplied by the vertex colour
+    roughness: f32,      // Cook-Torrance only (alpha = roughness^2)
+    metallic: f32,       // Cook-Torrance only
+    _pad: vec2<f32>,
 }
 
 // Mirrors gpu_shading.lighting.safe_normalize
@@ -153,6 +165,58 @@ fn spot_factor(L: vec3<f32>, axis: vec3<f32>, cos_cutoff: f32, exponent: f32) ->
     return 0.0;
 }
 
+// Mirrors gpu_shading.lighting.schlick_fresnel
+// In Python: F0 + (1 - F0) (1 - clip(cos, 0, 1))^5  (Schlick 1994).
+fn schlick_fresnel(cos_theta: f32, F0: vec3<f32>) -> vec3<f32> {
+    let c = 1.0 - clamp(cos_theta, 0.0, 1.0);
+    let c5 = (c * c) * (c * c) * c;  // not pow(): undefined for c = 0
+    return F0 + (1.0 - F0) * c5;
+}
+
+// Mirrors gpu_shading.lighting.ggx_distribution
+// GGX / Trowbridge-Reitz (Walter et al. 2007, eq. 33); 0 where N.H <= 0.
+fn ggx_distribution(n_dot_h: f32, alpha: f32) -> f32 {
+    if (!(n_dot_h > 0.0)) {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let d = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;  // >= a2 > 0 for N.H in (0, 1]
+    return a2 / (PI * d * d);
+}
+
+// Mirrors gpu_shading.lighting.smith_visibility
+// G2 / (4 N.L N.V), height-correlated Smith for GGX (Heitz 2014, eq. 99), in the form
+// without tangents (Lagarde & de Rousiers 2014); N.L, N.V > 0.
+fn smith_visibility(n_dot_l: f32, n_dot_v: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let gv = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2);
+    let gl = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
+    return 0.5 / (gv + gl);
+}
+
+// Mirrors gpu_shading.lighting.cook_torrance
+// pi f_r max(N.L, 0): the diffuse layer weighted by what the specular one lets through
+// both ways, (1 - F(N.L)) (1 - F(N.V)), plus pi D Vis F(V.H); zero where N.L <= 0.
+fn cook_torrance(
+    N: vec3<f32>, L: vec3<f32>, V: vec3<f32>, kd: vec3<f32>, ks: vec3<f32>,
+    roughness: f32, metallic: f32
+) -> vec3<f32> {
+    let nl = dot(N, L);
+    if (!(nl > 0.0)) {
+        return vec3<f32>(0.0);
+    }
+    let nl_c = max(nl, NV_MIN);
+    // Interpolated normals turn slightly away from the viewer at silhouettes.
+    let nv = max(dot(N, V), NV_MIN);
+    let H = safe_normalize(L + V);
+    let alpha = roughness * roughness;
+    let F0 = (1.0 - metallic) * ks + metallic * kd;
+    let spec = (PI * ggx_distribution(dot(N, H), alpha) * smith_visibility(nl_c, nv, alpha))
+        * schlick_fresnel(dot(V, H), F0);
+    let w = (1.0 - schlick_fresnel(nl_c, F0)) * (1.0 - schlick_fresnel(nv, F0));
+    return (w * ((1.0 - metallic) * kd) + spec) * nl_c;
+}
+
 // ka or kd, multiplied per channel by the vertex colour when the material asks for it.
 // In Python: np.where(use_vertex_color, k * vertex_color, k)  (lighting.shade).
 fn vertex_colored(k: vec3<f32>, m: Material, color: vec3<f32>) -> vec3<f32> {
@@ -163,8 +227,12 @@ fn vertex_colored(k: vec3<f32>, m: Material, color: vec3<f32>) -> vec3<f32> {
 }
 
 // k_d max(N.L, 0) + k_s spec for a unit L: the part shared by every non-ambient kind.
+// A Cook-Torrance material replaces the whole bracket (cook_torrance).
 fn reflected(N: vec3<f32>, L: vec3<f32>, V: vec3<f32>, m: Material, kd_eff: vec3<f32>)
     -> vec3<f32> {
+    if (COOK_TORRANCE_MODEL && m.model == MODEL_COOK_TORRANCE) {
+        return cook_torrance(N, L, V, kd_eff, m.ks, m.roughness, m.metallic);
+    }
     let diffuse = max(dot(N, L), 0.0);
     if (!SPECULAR) {
         return kd_eff * diffuse;  // the general path adds k_s spec = 0 exactly
