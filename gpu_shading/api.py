@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.util
+import time
 from collections.abc import Iterable
 from typing import Protocol
 
@@ -84,6 +85,17 @@ def effective_scene(
     return scene
 
 
+def _rendered(impl, scene: Scene, outputs: frozenset[str]) -> RenderResult:
+    """``impl.render`` with the result told its shading mode and the call's wall time
+    (``timings["wall"]``, readback included): what a notebook caption shows."""
+    t0 = time.perf_counter()
+    result = impl.render(scene, outputs)
+    result.timings.setdefault("wall", time.perf_counter() - t0)
+    if result.mode is None:
+        result.mode = str(scene.shading.mode)
+    return result
+
+
 class Renderer:
     """A backend kept across frames.
 
@@ -113,7 +125,7 @@ class Renderer:
         ``outputs`` (``image``, ``linear``, ``gbuffer``; the image always).
         ``shading``, ``size`` and ``interpolation`` override the scene's."""
         scene = effective_scene(scene, shading, size, interpolation)
-        return self._impl.render(scene, parse_outputs(outputs))
+        return _rendered(self._impl, scene, parse_outputs(outputs))
 
     def compilations(self, scene: Scene | None = None) -> list:
         """The modules and pipelines compiled for this renderer (with ``scene``: those
@@ -160,7 +172,7 @@ def render(
     renderer = default_renderer(backend, **options)
     scene = effective_scene(scene, shading, size, interpolation)
     wanted = parse_outputs(outputs)
-    result = renderer._impl.render(scene, wanted)
+    result = _rendered(renderer._impl, scene, wanted)
     if wanted != frozenset(OUTPUTS) and result._fetch is None:
         result._fetch = lambda: renderer._impl.render(scene, frozenset(OUTPUTS))
     return result

@@ -4,6 +4,8 @@ gpu-shading info
 gpu-shading render SCENE.toml -o out.png [--shading flat|gouraud|phong]
                    [--interpolation perspective|screen] [--size WxH]
                    [--backend reference|pipeline|compute] [--explain]
+gpu-shading render SCENE.toml --turntable N -o spin.gif|spin.mp4 [--fps F]
+                   [--compare flat,gouraud,phong]
 gpu-shading compare A.png B.png [--tolerance LSB] [--diff diff.png]
 gpu-shading bench ...            (see ``gpu-shading bench --help``)
 gpu-shading view SCENE.toml      (needs the [viewer] extra)
@@ -99,6 +101,8 @@ def cmd_render(args) -> int:
     if args.explain:
         explain(scene, args)
     renderer = default_renderer(args.backend, **options)
+    if args.turntable is not None or args.compare is not None:
+        return render_frames(scene, renderer, args)
     before = len(renderer.compilations()) if args.explain else 0
     # Read back only what the output file needs: the 8-bit image for a PNG.
     linear = Path(args.output).suffix.lower() in LINEAR_SUFFIXES
@@ -112,6 +116,48 @@ def cmd_render(args) -> int:
     h, w = result.image.shape[:2]
     print(f"{args.output}: {w}x{h}, backend {result.backend}, {dt * 1000:.1f} ms")
     return 0
+
+
+def render_frames(scene, renderer, args) -> int:
+    """``--turntable N`` (an animation, one kept renderer) and/or ``--compare
+    MODES`` (the modes side by side: a still PNG without --turntable)."""
+    from . import animate
+
+    modes = animate.parse_modes(args.compare)
+    out = Path(args.output)
+    if args.turntable is not None:
+        animate.check_animation_path(out)
+    elif out.suffix.lower() != ".png":
+        raise SceneError(f"-o {out}: --compare without --turntable writes a .png")
+    n = 1 if args.turntable is None else args.turntable
+    t0 = time.perf_counter()
+    frames = animate.turntable(scene, n, modes=modes, renderer=renderer, progress=n > 1)
+    dt = time.perf_counter() - t0
+    if args.turntable is None:
+        import imageio.v3 as iio
+
+        out.parent.mkdir(parents=True, exist_ok=True)
+        iio.imwrite(out, frames[0])
+    else:
+        animate.write_animation(frames, out, fps=args.fps)
+    h, w = frames.shape[1:3]
+    print(
+        f"{out}: {n} frame{'s' * (n != 1)} of {w}x{h}, backend {renderer.backend}, "
+        f"{dt * 1000 / n:.1f} ms a frame"
+    )
+    return 0
+
+
+def _frame_count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(
+            f"--turntable {text!r}: a number of frames >= 1"
+        )
+    return n
 
 
 def explain(scene, args) -> None:
@@ -194,6 +240,20 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-specialize",
         action="store_true",
         help="GPU backends: use the general shader (every effect compiled in)",
+    )
+    r.add_argument(
+        "--turntable",
+        type=_frame_count,
+        metavar="N",
+        help="N frames around the target (-o .gif or .mp4, one kept renderer)",
+    )
+    r.add_argument(
+        "--compare",
+        metavar="MODES",
+        help="shading modes side by side, e.g. flat,gouraud,phong",
+    )
+    r.add_argument(
+        "--fps", type=float, default=12.0, help="animation frame rate (default 12)"
     )
     c = sub.add_parser("compare", help="compare two images pixel by pixel")
     c.add_argument("a")

@@ -9,6 +9,9 @@ builtin; ``GBuffer.triangle_id`` is -1 everywhere where the adapter lacks
 
 from __future__ import annotations
 
+import base64
+import html
+import io
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -55,18 +58,63 @@ class GBuffer:
     bary: np.ndarray | None
 
 
+def png_bytes(image: np.ndarray) -> bytes:
+    """``uint8 [H, W, 3|4]`` -> the bytes of a PNG file."""
+    import imageio.v3 as iio
+
+    buf = io.BytesIO()
+    iio.imwrite(buf, np.ascontiguousarray(image, np.uint8), extension=".png")
+    return buf.getvalue()
+
+
+def html_figure(images: Iterable[tuple[np.ndarray, str]], caption: str = "") -> str:
+    """Images side by side, each with its label, and a caption under them: an HTML
+    ``<figure>`` with the PNGs inline (what Jupyter shows for ``_repr_html_``).
+    ``image-rendering: pixelated`` keeps single pixels sharp when a browser scales."""
+    cells = []
+    for image, label in images:
+        data = base64.b64encode(png_bytes(image)).decode("ascii")
+        h, w = image.shape[:2]
+        cells.append(
+            '<div style="display:inline-block;margin:0 6px 0 0;text-align:center">'
+            f'<img src="data:image/png;base64,{data}" width="{w}" height="{h}" '
+            'style="image-rendering:pixelated" alt="'
+            + html.escape(label)
+            + '"/>'
+            + (f"<br/><small>{html.escape(label)}</small>" if label else "")
+            + "</div>"
+        )
+    cap = f"<figcaption><small>{html.escape(caption)}</small></figcaption>"
+    body = "".join(cells) + (cap if caption else "")
+    return f"<figure style='margin:0'>{body}</figure>"
+
+
 class RenderResult:
     """One rendered frame.
 
     image: uint8 [H, W, 3] after the gamma LUT; linear: float [H, W, 3] linear RGB in
-    [0, 1]; gbuffer: a :class:`GBuffer`; backend: its name; timings: seconds per stage.
+    [0, 1]; gbuffer: a :class:`GBuffer`; backend: its name; timings: seconds per stage
+    (``wall``: the whole render call, readback included, where the API timed it);
+    mode: the shading mode it was rendered in (``flat``, ``gouraud``, ``phong``), or
+    None where the caller did not say.
 
     A backend reads back only the outputs asked for. ``linear`` and ``gbuffer`` left
     out are fetched on first access by ``fetch`` (rendering the same scene again with
     every output, so only the code that uses them pays), or are None without one.
+
+    In Jupyter a result shows itself: the image with a caption of backend, mode,
+    frame time and size (``_repr_html_``; ``_repr_png_`` for other front ends).
     """
 
-    __slots__ = ("image", "backend", "timings", "_linear", "_gbuffer", "_fetch")
+    __slots__ = (
+        "image",
+        "backend",
+        "timings",
+        "mode",
+        "_linear",
+        "_gbuffer",
+        "_fetch",
+    )
 
     def __init__(
         self,
@@ -77,10 +125,12 @@ class RenderResult:
         timings: dict | None = None,
         *,
         fetch: Callable[[], RenderResult] | None = None,
+        mode: str | None = None,
     ):
         self.image = image
         self.backend = backend
         self.timings = {} if timings is None else timings
+        self.mode = None if mode is None else str(mode)
         self._linear, self._gbuffer, self._fetch = linear, gbuffer, fetch
 
     def _complete(self) -> None:
@@ -102,6 +152,38 @@ class RenderResult:
         if self._gbuffer is None and self._fetch is not None:
             self._complete()
         return self._gbuffer
+
+    @property
+    def frame_time(self) -> float | None:
+        """Seconds the frame took: ``timings["wall"]`` (the render call as the API
+        timed it), else the sum of the backend's stage times (``frame`` where the
+        backend gives one), or None without timings."""
+        t = self.timings
+        if "wall" in t:
+            return float(t["wall"])
+        if "frame" in t:
+            return float(t["frame"])
+        stages = ("prepare", "upload", "gpu", "readback", "raster", "shade")
+        found = [float(t[k]) for k in stages if k in t]
+        return sum(found) if found else None
+
+    def caption(self) -> str:
+        """``compute · phong · 12.3 ms · 320x240``: what the notebook shows under the
+        image (the parts that are known)."""
+        h, w = self.image.shape[:2]
+        parts = [self.backend]
+        if self.mode:
+            parts.append(self.mode)
+        if self.frame_time is not None:
+            parts.append(f"{1e3 * self.frame_time:.1f} ms")
+        parts.append(f"{w}x{h}")
+        return " \u00b7 ".join(parts)
+
+    def _repr_png_(self) -> bytes:
+        return png_bytes(self.image)
+
+    def _repr_html_(self) -> str:
+        return html_figure([(self.image, "")], self.caption())
 
     def __repr__(self) -> str:
         h, w = self.image.shape[:2]
