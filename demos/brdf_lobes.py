@@ -1,4 +1,5 @@
-"""The Phong and Blinn-Phong specular lobes as polar plots (lecture 6.3).
+"""The Phong, Blinn-Phong and Cook-Torrance specular lobes as polar plots (lecture
+6.3).
 
 The specular term as a function of the viewing direction V in the plane of
 incidence, for light arriving 30 and 60 degrees from the normal N (rows) and the
@@ -9,6 +10,17 @@ direction R that narrow as the shininess n grows. In this plane the Blinn-Phong 
 is wider for the same n, since the angle between N and H is half the angle between R
 and V (Blinn with 4n is close to Phong with n). At 60 degrees the wide lobes run into
 the horizon (V at 90 degrees) before they fall to zero.
+
+The third column is the physically based Cook-Torrance term of
+:func:`gpu_shading.lighting.cook_torrance` (GGX, height-correlated Smith; F0 = 1, a
+perfect metal, so that Schlick's Fresnel factor is 1 and the lobe is D and Vis alone;
+no diffuse), ``pi D Vis (N.L)`` scaled to a peak of 1 per curve, at the roughness that
+matches each n (Walter et al. 2007, eq. 32 via Beckmann: ``alpha = sqrt(2 / (n + 2))``,
+roughness = sqrt(alpha)). Its lobes are about as wide as Blinn-Phong's for the same
+n, but they are not symmetric about R: at 60 degrees they lean past the mirror
+direction towards grazing views (the off-specular peak the microfacet model predicts
+for real surfaces), and the roughest ones flatten where masking and shadowing eat
+the light.
 """
 
 from __future__ import annotations
@@ -17,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gpu_shading.lighting import blinn_specular, phong_specular
+from gpu_shading.lighting import blinn_specular, cook_torrance, phong_specular
 
 INCIDENCE_DEG = (30.0, 60.0)
 SHININESS = (1.0, 5.0, 20.0, 100.0)
@@ -40,6 +52,26 @@ def lobes(incidence_deg: float, n: float, samples: int = 721):
     return theta_v, phong_specular(N, L, V, n), blinn_specular(N, L, V, n)
 
 
+def matched_roughness(n: float) -> float:
+    """The Cook-Torrance roughness whose GGX lobe is about as wide as a Phong lobe of
+    shininess ``n``: ``alpha = sqrt(2 / (n + 2))`` (Walter et al. 2007, eq. 32, the
+    Beckmann-Phong match), roughness = sqrt(alpha)."""
+    return float(np.sqrt(np.sqrt(2.0 / (n + 2.0))))
+
+
+def cook_torrance_lobe(incidence_deg: float, n: float, samples: int = 721):
+    """Viewing angles (degrees) and the Cook-Torrance specular term ``pi D Vis F
+    (N.L)`` (F0 = 1, so F = 1; no diffuse) at :func:`matched_roughness` ``(n)``,
+    scaled to a maximum of 1: two float64 [samples] arrays."""
+    theta_v = np.linspace(-90.0, 90.0, samples)
+    V = direction(theta_v)
+    N = np.broadcast_to(direction(0.0), V.shape)
+    L = np.broadcast_to(direction(-incidence_deg), V.shape)
+    zero = np.zeros(V.shape)
+    ct = cook_torrance(N, L, V, zero, zero + 1.0, matched_roughness(n), 0.0)[:, 0]
+    return theta_v, ct / ct.max()
+
+
 def render(out_dir="out") -> Path:
     import matplotlib
 
@@ -50,7 +82,11 @@ def render(out_dir="out") -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, len(SHININESS)))
-    models = (("Phong", "max(R.V, 0)^n"), ("Blinn-Phong", "max(N.H, 0)^n"))
+    models = (
+        ("Phong", "max(R.V, 0)^n"),
+        ("Blinn-Phong", "max(N.H, 0)^n"),
+        ("Cook-Torrance", "pi D Vis (N.L), peak 1"),
+    )
     # Polar axes keep a square box even when they show a half disc, which sits in
     # the middle half of it; so the boxes are placed by hand, overlapping, and the
     # titles are figure text above each half disc.
@@ -81,6 +117,8 @@ def render(out_dir="out") -> Path:
             for n, c in zip(SHININESS, colours, strict=True):
                 theta_v, phong, blinn = lobes(inc, n)
                 spec = phong if name == "Phong" else blinn
+                if name == "Cook-Torrance":
+                    theta_v, spec = cook_torrance_lobe(inc, n)
                 ax.plot(np.radians(theta_v), spec, color=c, lw=1.6)
             t_l, t_r = np.radians(-inc), np.radians(inc)
             ax.annotate(
@@ -97,10 +135,12 @@ def render(out_dir="out") -> Path:
                 box.y0 + 0.75 * box.height + 0.4 / H,
                 f"{name}  {formula},  light {inc:g}° from N",
                 ha="center",
-                fontsize=10,
+                fontsize=9,
             )
     handles = [
-        Line2D([], [], color=c, lw=1.6, label=f"n = {n:g}")
+        Line2D(
+            [], [], color=c, lw=1.6, label=f"n = {n:g} (r {matched_roughness(n):.2f})"
+        )
         for n, c in zip(SHININESS, colours, strict=True)
     ] + [
         Line2D([], [], color="#e67e22", lw=1.6, label="L (incoming light)"),
