@@ -30,6 +30,7 @@ DEMOS = [
     "demos.color_solids",
     "demos.mach_bands",
     "demos.brdf_lobes",
+    "demos.moving_highlight",
 ]
 TILES = [
     "material_grid.png",

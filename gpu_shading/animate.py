@@ -26,6 +26,7 @@ installed, else a counter on stderr.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -55,14 +56,38 @@ def orbit_eye(eye, target, up, angle_deg: float) -> np.ndarray:
     return np.asarray(target, np.float64) + rotated
 
 
-def turntable_scene(scene: Scene, k: int, n: int) -> Scene:
+def _turned_light(light, target, up, angle_deg: float):
+    """A light turned with the camera: positions about the axis through ``target``,
+    directions about the axis alone."""
+    changes = {}
+    if hasattr(light, "position"):
+        changes["position"] = tuple(
+            float(v) for v in orbit_eye(light.position, target, up, angle_deg)
+        )
+    if hasattr(light, "direction"):
+        changes["direction"] = tuple(
+            float(v) for v in orbit_eye(light.direction, (0, 0, 0), up, angle_deg)
+        )
+    return dataclasses.replace(light, **changes) if changes else light
+
+
+def turntable_scene(scene: Scene, k: int, n: int, turn_lights: bool = False) -> Scene:
     """The scene of frame ``k`` of ``n``: the camera turned by ``360 k / n`` degrees
-    about its ``up`` axis through the target."""
+    about its ``up`` axis through the target. ``turn_lights``: the lights turn with
+    it, as if the objects turned on a turntable in front of a fixed camera and fixed
+    lights (the lighting stays put on screen and slides over the objects)."""
     if n < 1:
         raise SceneError(f"turntable = {n}: must be >= 1 frames")
     cam = scene.camera
-    eye = orbit_eye(cam.eye, cam.target, cam.up, 360.0 * k / n)
-    return scene.with_camera(eye=tuple(float(v) for v in eye))
+    angle = 360.0 * k / n
+    eye = orbit_eye(cam.eye, cam.target, cam.up, angle)
+    out = scene.with_camera(eye=tuple(float(v) for v in eye))
+    if turn_lights:
+        lights = tuple(
+            _turned_light(li, cam.target, cam.up, angle) for li in out.lights
+        )
+        out = dataclasses.replace(out, lights=lights)
+    return out
 
 
 def parse_modes(text: str | Iterable[str] | None) -> tuple[str, ...] | None:
@@ -122,6 +147,7 @@ def turntable(
     size: tuple[int, int] | None = None,
     renderer: Renderer | None = None,
     progress: bool | Callable[[int, int], None] = False,
+    turn_lights: bool = False,
 ) -> np.ndarray:
     """``n`` frames around the target: ``uint8 [n, H, W * len(modes), 3]``.
 
@@ -129,7 +155,7 @@ def turntable(
     a sequence; default the scene's own mode alone). ``renderer``: the kept renderer
     to use (default a new ``Renderer(backend)``, kept for every frame and mode).
     ``progress``: True for a progress bar on stderr, or a callable ``(k, n)`` called
-    after each frame.
+    after each frame. ``turn_lights``: see :func:`turntable_scene`.
     """
     scene = effective_scene(scene, size=size)
     modes = parse_modes(modes) or (str(scene.shading.mode),)
@@ -141,7 +167,7 @@ def turntable(
     bar = Progress(n, enabled=progress is True)
     try:
         for k in range(n):
-            view = turntable_scene(scene, k, n)
+            view = turntable_scene(scene, k, n, turn_lights)
             for j, mode in enumerate(modes):
                 image = renderer.render(view, shading=mode).image
                 frames[k, :, j * W : (j + 1) * W] = image[..., :3]

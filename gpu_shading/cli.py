@@ -5,7 +5,7 @@ gpu-shading render SCENE.toml -o out.png [--shading flat|gouraud|phong]
                    [--interpolation perspective|screen] [--size WxH]
                    [--backend reference|pipeline|compute] [--explain]
 gpu-shading render SCENE.toml --turntable N -o spin.gif|spin.mp4 [--fps F]
-                   [--compare flat,gouraud,phong]
+                   [--compare flat,gouraud,phong] [--turn-lights]
 gpu-shading compare A.png B.png [--tolerance LSB] [--diff diff.png]
 gpu-shading bench ...            (see ``gpu-shading bench --help``)
 gpu-shading view SCENE.toml      (needs the [viewer] extra)
@@ -254,6 +254,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--fps", type=float, default=12.0, help="animation frame rate (default 12)"
+    )
+    r.add_argument(
+        "--turn-lights",
+        action="store_true",
+        help="--turntable: the lights turn with the camera (the objects turn instead)",
     )
     c = sub.add_parser("compare", help="compare two images pixel by pixel")
     c.add_argument("a")

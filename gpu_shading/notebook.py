@@ -28,6 +28,7 @@ import base64
 import dataclasses
 import html
 import io
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -48,14 +49,21 @@ class Comparison:
 
     ``report``: the :class:`~gpu_shading.compare.CompareReport`
     (:func:`~gpu_shading.compare.compare_images`: framebuffer levels for two
-    RenderResults, output levels for two images); ``difference``: uint8 [H, W, 3],
+    RenderResults with their linear colour, output levels otherwise);
+    ``difference``: uint8 [H, W, 3],
     ``gain`` grey levels per level of difference, pixels not compared in blue.
     """
 
     def __init__(self, a, b, labels: Sequence[str] | None = None, gain: int = DIFF_GAIN,
                  edge_mask: np.ndarray | None = None):  # fmt: skip
         self.a, self.b = a, b
-        self.report = _compare.compare_images(a, b, edge_mask=edge_mask)
+        # Framebuffer levels where both carry their linear colour; a kept renderer's
+        # image-only result has none, and is compared as the 8-bit image.
+        linear = all(
+            isinstance(x, RenderResult) and x.linear is not None for x in (a, b)
+        )
+        pair = (a, b) if linear else (_image(a), _image(b))
+        self.report = _compare.compare_images(*pair, edge_mask=edge_mask)
         self.gain = gain
         self.difference = _compare.difference_image(self.report, gain=gain)
         self.labels = tuple(labels) if labels else (_label(a, "a"), _label(b, "b"))
@@ -194,9 +202,9 @@ class View:
     shows it. Without the [notebook] extra everything but :meth:`widget` works.
     """
 
-    def __init__(self, scene: Scene | str, backend: str = "reference",
+    def __init__(self, scene: Scene | str | os.PathLike, backend: str = "reference",
                  size: tuple[int, int] | None = None):  # fmt: skip
-        self.base = load_scene(scene) if isinstance(scene, str) else scene
+        self.base = scene if isinstance(scene, Scene) else load_scene(scene)
         self.state = viewer.ViewState.initial(self.base, backend=backend, size=size)
         self.renderers: dict[str, Renderer] = {}
         self.canvas = None

@@ -170,3 +170,48 @@ def test_cli_compare_still_png(tmp_path):
     assert img.shape == (48, 128, 3)
     single = gpu_shading.Renderer(backend="compute").render(_scene(), shading="flat")
     np.testing.assert_array_equal(img[:, :64], single.image)
+
+
+def test_turn_lights_keeps_the_lighting_fixed_relative_to_the_camera():
+    scene = _scene()
+    for k in range(N):
+        view = animate.turntable_scene(scene, k, N, turn_lights=True)
+        to_eye = np.subtract(view.camera.eye, view.camera.target)
+        for light, original in zip(view.lights, scene.lights, strict=True):
+            if light.kind == "directional":
+                base_eye = np.subtract(scene.camera.eye, scene.camera.target)
+                assert np.dot(light.direction, to_eye) == pytest.approx(
+                    np.dot(original.direction, base_eye)
+                )
+    fixed = animate.turntable_scene(scene, 1, N)
+    assert fixed.lights == scene.lights
+
+
+@requires_gpu
+def test_moving_highlight_gouraud_blinks_and_phong_holds():
+    """The numbers in demos/moving_highlight.py's docstring: over frames 4-9 of 48,
+    Gouraud flares (>= 230) at frames 5 and 9 only, Phong peaks at 239-241 in each."""
+    from demos import moving_highlight as mh
+
+    scene = gpu_shading.load_scene(mh.SCENE)
+    scene = scene.with_output(width=mh.SIZE[0], height=mh.SIZE[1])
+    renderer = gpu_shading.Renderer(backend="compute")
+    for k in mh.STRIP:
+        view = animate.turntable_scene(scene, k, mh.FRAMES, turn_lights=True)
+        gouraud = int(renderer.render(view, shading="gouraud").image.max())
+        phong = int(renderer.render(view, shading="phong").image.max())
+        assert (gouraud >= 230) == (k in (5, 9)), (k, gouraud)
+        assert 239 <= phong <= 241, (k, phong)
+
+
+def test_moving_highlight_demo_writes_the_gif_and_the_strip(tmp_path, monkeypatch):
+    from demos import moving_highlight as mh
+
+    monkeypatch.setattr(mh, "FRAMES", 8)
+    monkeypatch.setattr(mh, "SIZE", (32, 24))
+    monkeypatch.setattr(mh, "STRIP", range(2, 5))
+    gif, strip = mh.render(tmp_path, backend="reference")
+    assert animate.read_animation(gif).shape == (8, 24, 96, 3)
+    import imageio.v3 as iio
+
+    assert iio.imread(strip).shape == (3 * 24, 96, 3)
