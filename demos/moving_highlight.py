@@ -3,12 +3,13 @@ on a turntable in front of a fixed camera and light (``turn_lights``: camera and
 circle it together), flat, Gouraud and Phong side by side (lecture 6.4).
 
 You should see, in ``moving_highlight.gif`` (48 frames, 7.5 degrees apart, looping)
-and in the frame strip ``moving_highlight_strip.png`` (frames 4 to 9, top to bottom):
-on the left the facets, one colour each, turning; in the middle Gouraud's highlight
-blinks -- a bright, star-shaped vertex flare where the mirror direction passes a
-vertex normal (frames 5 and 9: up to level 240), nothing but a dull glow in between
-(about 170); on the right Phong's highlight stays put on screen, round and at the same
-brightness (239-241 in every frame) while the facets turn beneath it.
+and in the frame strip ``moving_highlight_strip.png`` (frames 4 to 9, left to right;
+flat, Gouraud and Phong, top to bottom): at the top the facets, one colour each,
+turning; in the middle Gouraud's highlight blinks -- a bright, star-shaped vertex
+flare where the mirror direction passes a vertex normal (frames 5 and 9: up to level
+240), nothing but a dull glow in between (about 170); at the bottom Phong's highlight
+stays put on screen, round and at the same brightness (239-241 in every frame) while
+the facets turn beneath it.
 
 Every frame comes from one kept renderer (:func:`gpu_shading.animate.turntable`);
 ``gpu-shading render demos/scenes/lowpoly_highlight.toml --turntable 48 --compare
@@ -62,8 +63,13 @@ def render(out_dir="out", backend: str = "auto") -> list[Path]:
     f = frames(backend)
     gif = animate.write_animation(f, out / "moving_highlight.gif", fps=16)
     strip_path = out / "moving_highlight_strip.png"
-    # One row per frame: flat / Gouraud / Phong at the same moment.
-    iio.imwrite(strip_path, np.concatenate([f[k] for k in STRIP], axis=0))
+    # One column per frame, one row per mode.
+    W = f.shape[2] // len(MODES)
+    rows = [
+        np.concatenate([f[k, :, j * W : (j + 1) * W] for k in STRIP], axis=1)
+        for j in range(len(MODES))
+    ]
+    iio.imwrite(strip_path, np.concatenate(rows, axis=0))
     return [gif, strip_path]
 
 

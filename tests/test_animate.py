@@ -214,4 +214,4 @@ def test_moving_highlight_demo_writes_the_gif_and_the_strip(tmp_path, monkeypatc
     assert animate.read_animation(gif).shape == (8, 24, 96, 3)
     import imageio.v3 as iio
 
-    assert iio.imread(strip).shape == (3 * 24, 96, 3)
+    assert iio.imread(strip).shape == (3 * 24, 3 * 32, 3)  # 3 modes x 3 frames

@@ -450,8 +450,8 @@ def test_light_contribution_sum_matches_shade():
 # ------------------------------------------------- Cook-Torrance images vs the oracle
 
 CT_SCENE = Path(__file__).resolve().parents[1] / "demos" / "pbr" / "cook_torrance.toml"
-#: Small, like the pipeline matrix: 12 renders per backend on 2 cores.
-CT_SIZE = (192, 80)
+#: Two thirds of the scene's size: 12 renders per backend, a few seconds on 2 cores.
+CT_SIZE = (320, 134)
 #: Per backend: (max LSB, allowed fraction > 1 LSB) -- the Phong tolerances.
 CT_TOLERANCES = {
     "pipeline": (TOL["image_max_lsb"], TOL["image_over_1lsb_fraction"]),
