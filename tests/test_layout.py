@@ -22,8 +22,10 @@ import gpu_shading
 PACKAGE_DIR = Path(gpu_shading.__file__).parent
 TESTS_DIR = Path(__file__).parent
 
-#: Modules and packages of gpu_shading that are not the renderer.
-NOT_RENDERER = ("studies", "cli", "viewer", "verify", "__main__")
+#: Modules and packages of gpu_shading that are not the renderer. ``notebook`` is a
+#: front end like the viewer (whose view state it reuses): the renderer must not
+#: import it either.
+NOT_RENDERER = ("studies", "cli", "viewer", "notebook", "verify", "__main__")
 
 
 def module_files(package_dir: Path, package: str) -> dict[str, Path]:
