@@ -162,8 +162,14 @@ class Material(_Vectors):
     metallic: float = 0.0
 
     def energy_excess(self) -> list[int]:
-        """Channels where ``ka + kd + ks > 1`` (the lecture's constraint)."""
-        s = np.add(np.add(self.ka, self.kd), self.ks)
+        """Channels where ``ka + kd + ks > 1`` (the lecture's constraint). A
+        Cook-Torrance material splits the energy itself (``lighting.cook_torrance``):
+        its reflected light stays within what arrives while ``kd`` and F0 = ``ks``
+        are <= 1, so only ``ka + max(kd, ks) > 1`` counts there."""
+        if self.model == "cook_torrance":
+            s = np.add(self.ka, np.maximum(self.kd, self.ks))
+        else:
+            s = np.add(np.add(self.ka, self.kd), self.ks)
         return [int(i) for i in np.nonzero(s > 1.0 + 1e-12)[0]]
 
 
@@ -253,8 +259,13 @@ class Scene:
             excess = obj.material.energy_excess()
             if excess:
                 chans = ", ".join("RGB"[c] for c in excess)
+                sum_ = (
+                    "ka + max(kd, ks)"
+                    if obj.material.model == "cook_torrance"
+                    else "ka + kd + ks"
+                )
                 notes.append(
-                    f"objects[{i}].material: ka + kd + ks > 1 in channel(s) {chans} "
+                    f"objects[{i}].material: {sum_} > 1 in channel(s) {chans} "
                     "(the lecture's energy constraint); rendered as given, not rescaled"
                 )
         return notes

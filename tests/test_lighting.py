@@ -367,3 +367,12 @@ def test_cook_torrance_mixes_with_other_models_per_point():
         one = shade(P[k], Ns[k], V[k], mats.take(i), light)
         np.testing.assert_allclose(both[k], one, rtol=1e-12)
     assert not np.allclose(both[0], both[1])
+
+
+def test_cook_torrance_energy_note_counts_its_own_split():
+    """--explain's energy note: ka + kd + ks for Phong and Blinn, ka + max(kd, ks)
+    for Cook-Torrance (whose reflected light stays within what arrives)."""
+    ct = Material(ka=0.1, kd=0.85, ks=0.04, model="cook_torrance")
+    assert ct.energy_excess() == []
+    assert Material(ka=0.1, kd=0.85, ks=0.2).energy_excess() == [0, 1, 2]
+    assert Material(ka=0.2, kd=0.9, model="cook_torrance").energy_excess() == [0, 1, 2]
