@@ -318,12 +318,12 @@ def test_what_cannot_be_split_is_refused_before_any_gpu_work(gpu):
     assert r.created == created
     image = r.render(linear=False, gbuffer=False).image
     assert np.array_equal(image, verify.ComputeProbe(scene).render().image)
-    # More materials (48 bytes each) than one binding holds.
+    # More materials (64 bytes each: packing.MATERIAL_DTYPE) than one binding holds.
     many = unlit(
         [triangles([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])] * 430,
         Camera(eye=(0, 0, 3)),
         W,
         H,
     )
-    with pytest.raises(SceneError, match=r"430 materials need 20640 bytes"):
+    with pytest.raises(SceneError, match=r"430 materials need 27520 bytes"):
         verify.ComputeProbe(many, gpu=limited(gpu, MIN_LIMIT))
