@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.util
+import time
 from collections.abc import Iterable
 from typing import Protocol
 
@@ -89,6 +90,18 @@ def effective_scene(
     return scene
 
 
+def _rendered(impl, scene: Scene, outputs: frozenset[str]) -> RenderResult:
+    """``impl.render`` with the result told its shading mode and the call's wall time
+    (``timings["wall"]``, readback included): what a notebook caption shows."""
+    t0 = time.perf_counter()
+    result = impl.render(scene, outputs)
+    result.timings.setdefault("wall", time.perf_counter() - t0)
+    if result.mode is None:
+        result.mode = str(scene.shading.mode)
+    warn_if_background_only(scene, result)  # names the cause: nothing in view...
+    return result
+
+
 class Renderer:
     """A backend kept across frames.
 
@@ -118,9 +131,7 @@ class Renderer:
         ``outputs`` (``image``, ``linear``, ``gbuffer``; the image always).
         ``shading``, ``size`` and ``interpolation`` override the scene's."""
         scene = effective_scene(scene, shading, size, interpolation)
-        result = self._impl.render(scene, parse_outputs(outputs))
-        warn_if_background_only(scene, result)  # names the cause: nothing in view...
-        return result
+        return _rendered(self._impl, scene, parse_outputs(outputs))
 
     def compilations(self, scene: Scene | None = None) -> list:
         """The modules and pipelines compiled for this renderer (with ``scene``: those
@@ -167,8 +178,7 @@ def render(
     renderer = default_renderer(backend, **options)
     scene = effective_scene(scene, shading, size, interpolation)
     wanted = parse_outputs(outputs)
-    result = renderer._impl.render(scene, wanted)
+    result = _rendered(renderer._impl, scene, wanted)
     if wanted != frozenset(OUTPUTS) and result._fetch is None:
         result._fetch = lambda: renderer._impl.render(scene, frozenset(OUTPUTS))
-    warn_if_background_only(scene, result)  # names the cause: nothing in view...
     return result

@@ -242,5 +242,5 @@ def warn_if_background_only(scene: Scene, result: RenderResult) -> str | None:
             return None
         cause = "the faces in view fall between the pixel centres"
     message = f"{scene.source}: the image is background only: {cause}"
-    warnings.warn(BackgroundOnlyWarning(message), stacklevel=3)
+    warnings.warn(BackgroundOnlyWarning(message), stacklevel=4)  # the caller of render
     return message
