@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
+import re
 import tempfile
 from dataclasses import dataclass
 
@@ -113,8 +114,50 @@ def _quiet_wsi_probe() -> None:
     os.environ["XDG_RUNTIME_DIR"] = path
 
 
+_IDENTIFIER = re.compile(r"[A-Za-z_]\w*")
+
+
+def _fast_ffi_types() -> None:
+    """Make wgpu-py's first use of each C type string cheap.
+
+    wgpu-py's cffi (ABI mode) parses every new type string it passes to ``ffi.new``
+    (``"WGPUDeviceDescriptor *"``, about 200 distinct ones in a first frame) with
+    pycparser, after a preamble of ``typedef int NAME;`` for *every* typedef of
+    wgpu.h (about 4,700), so each first use costs 2-5 ms: 0.5 s of the device
+    creation and most of a first frame's pipeline creation on lavapipe
+    (docs/performance.md). pycparser only needs to know which identifiers *in the
+    parsed text* are type names, so the preamble is cut to those: the parse, and so
+    the type, is the same. Cached per type string by cffi as before."""
+    try:
+        from wgpu.backends.wgpu_native._ffi import ffi
+    except Exception:  # not the wgpu-native backend
+        return
+    parser = getattr(ffi, "_parser", None)
+    if parser is None or getattr(parser, "_gpu_shading_fast", False):
+        return
+    parse = parser._parse
+
+    def _parse(csource):
+        names = set(_IDENTIFIER.findall(csource))
+        full = parser._declarations
+        parser._declarations = {
+            k: v
+            for k, v in full.items()
+            if not k.startswith("typedef ") or k[8:] in names
+        }
+        try:
+            return parse(csource)
+        finally:
+            parser._declarations = full
+
+    parser._parse = _parse
+    parser._gpu_shading_fast = True
+    parser._gpu_shading_full_parse = parse  # tests compare the two
+
+
 def _enumerate() -> list:
     _quiet_wsi_probe()
+    _fast_ffi_types()
     try:
         # Only Vulkan: lavapipe and every hardware driver we target speak it, and the
         # GL backend's probing prints EGL noise on headless machines.
