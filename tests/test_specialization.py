@@ -217,6 +217,9 @@ def test_no_spot_code_without_spot_lights_pipeline(renderer, mode):
 def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     scene = _no_spot_scene(mode)
     r = verify.ComputeProbe(scene)
+    # Shading pipelines are made on first use: one frame with the extras, one without.
+    r.render()
+    r.render(linear=False, gbuffer=False)
     shade = [c for c in r.compilations() if c.key[0] == "shade"]
     pipes = [c for c in shade if c.kind == "pipeline"]
     assert {c.label for c in pipes} >= {"shade", "shade_extras"}
@@ -298,7 +301,9 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     verify.ComputeProbe(_moved(scene)).render()
     assert cache.count("compute") == n, "a light's colour or position recompiled"
     assert not np.array_equal(first.linear, again.linear)
-    verify.ComputeProbe(_kinds_changed(scene)).render()
+    changed = verify.ComputeProbe(_kinds_changed(scene))
+    changed.render()
+    changed.render(linear=False, gbuffer=False)  # shade is made on first use
     made = cache.compilations[-3:]
     assert cache.count("compute") == n + 3  # shade, shade_extras, light_vertices
     assert {c.label for c in made} == {"shade", "shade_extras", "light_vertices"}
@@ -325,14 +330,16 @@ def test_general_path_compiles_once_per_shape(gpu):
 
 def test_compute_creates_only_the_inputs_the_key_reads(gpu):
     """Flat shading without vertex colours or gamma: no normals, vertex colours,
-    vertex materials, per-vertex colour buffer or LUT; the general path binds them."""
+    vertex materials or LUT, and the lit colours per face, not per vertex; the
+    general path binds them."""
     scene = stripped(_no_spot_scene("flat"))
     r = verify.ComputeProbe(scene)
     n = len(r.draw.positions)
     inputs = r.bound_inputs()
-    for binding in (8, 9, 10, 15, 16):  # normals, colors, vertex_material, ..., lut
+    for binding in (8, 9, 10, 16):  # normals, colors, vertex_material, lut
         assert inputs[binding].size == 16, binding
     assert inputs[11].size >= 16 * r.draw.n_faces  # face normals
+    assert inputs[15].size == 16 * r.draw.n_faces  # lit once per face (light_faces)
     g = verify.ComputeProbe(scene, specialize=False).bound_inputs()
     assert g[9].size >= 16 * n and g[16].size >= 4 * 768
     assert "light_vertices" not in r.pipelines

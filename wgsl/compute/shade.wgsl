@@ -1,5 +1,7 @@
 // Provides the shading passes of the compute backend (gpu_shading/backends/compute.py):
 //   light_vertices  Gouraud: the illumination model at every vertex (clamped)
+//   light_faces     flat: the illumination model once per face, at its sample point
+//                   with the face normal (lecture 6.4: one colour per face)
 //   shade           per pixel from the visibility buffer (per chunk of the mesh: the
 //                   pixels won by the chunk's faces): the winning triangle's
 //                   barycentrics recomputed from its snapped vertices with the exact
@@ -42,7 +44,28 @@ fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let c = shade_point(positions[v].xyz, normals[v].xyz, colors[v].xyz,
                         vertex_material[v]);
-    vertex_color[v] = vec4<f32>(c, 1.0);
+    lit[v] = vec4<f32>(c, 1.0);
+}
+
+@compute @workgroup_size(64)
+fn light_faces(@builtin(global_invocation_id) gid: vec3<u32>,
+               @builtin(num_workgroups) nwg: vec3<u32>) {
+    let face = gid.x + gid.y * nwg.x * WG;
+    if (face >= S.n_faces) {
+        return;
+    }
+    // The face normal at the sample point (shading.flat_samples).
+    let i0 = faces[3u * face];
+    var P = positions[i0].xyz;
+    var C = colors[i0].xyz;
+    if (FLAT_CENTROID) {
+        let i1 = faces[3u * face + 1u];
+        let i2 = faces[3u * face + 2u];
+        P = (positions[i0].xyz + positions[i1].xyz + positions[i2].xyz) / 3.0;
+        C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
+    }
+    lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C,
+                                      face_material[face]), 1.0);
 }
 
 // Pixel (x, y) seen on the triangle in `slot`: the barycentrics in its original face
@@ -128,23 +151,19 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
         let y = i32(pix / S.width);
         let h = pixel_hit(slot, x, y);
         B = h.B;
-        let i0 = faces[3u * face];
-        let i1 = faces[3u * face + 1u];
-        let i2 = faces[3u * face + 2u];
         if (MODE == MODE_FLAT) {
-            // One colour per face: the face normal at the sample point.
-            var P = positions[i0].xyz;
-            var C = colors[i0].xyz;
-            if (FLAT_CENTROID) {
-                P = (positions[i0].xyz + positions[i1].xyz + positions[i2].xyz) / 3.0;
-                C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
-            }
-            c = shade_point(P, face_normals[face].xyz, C, face_material[face]);
+            // One colour per face, lit once by light_faces.
+            c = lit[face].xyz;
         } else if (MODE == MODE_GOURAUD) {
             // Lighting at the vertices, colours interpolated.
-            c = interp(B, vertex_color[i0].xyz, vertex_color[i1].xyz,
-                       vertex_color[i2].xyz);
+            let i0 = faces[3u * face];
+            let i1 = faces[3u * face + 1u];
+            let i2 = faces[3u * face + 2u];
+            c = interp(B, lit[i0].xyz, lit[i1].xyz, lit[i2].xyz);
         } else {
+            let i0 = faces[3u * face];
+            let i1 = faces[3u * face + 1u];
+            let i2 = faces[3u * face + 2u];
             // Phong: position, normal (renormalised) and colour interpolated; the
             // perspective-correct position of a perspective camera as the unprojected
             // pixel centre (an orthographic camera interpolates exactly on screen).

@@ -36,7 +36,9 @@ struct Shade {
 @group(0) @binding(12) var<storage, read> face_material: array<u32>;
 @group(0) @binding(13) var<storage, read> materials: array<Material>;
 @group(0) @binding(14) var<storage, read> lights: array<Light>;
-@group(0) @binding(15) var<storage, read_write> vertex_color: array<vec4<f32>>;
+// The illumination model's result where it is evaluated less often than per pixel:
+// per vertex (Gouraud, light_vertices) or per face (flat, light_faces).
+@group(0) @binding(15) var<storage, read_write> lit: array<vec4<f32>>;
 // color.gamma_lut, [3, 256]; a placeholder when GAMMA_LUT is false.
 @group(0) @binding(16) var<storage, read> lut: array<u32>;
 @group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel

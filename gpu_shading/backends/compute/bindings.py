@@ -59,7 +59,7 @@ class Shade(IntEnum):
     FACE_MATERIAL = 12
     MATERIALS = 13
     LIGHTS = 14
-    VERTEX_COLOR = 15
+    LIT = 15  # per-vertex (Gouraud) or per-face (flat) colours
     LUT = 16
     IMAGE = 17
     LINEAR = 18
@@ -69,7 +69,7 @@ class Shade(IntEnum):
 SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.FRAME: "uniform",
     Shade.PARAMS: "uniform",
-    Shade.VERTEX_COLOR: "rw",
+    Shade.LIT: "rw",
     Shade.IMAGE: "rw",
     Shade.LINEAR: "rw",
     Shade.BARY: "rw",

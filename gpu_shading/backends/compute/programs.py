@@ -213,10 +213,29 @@ def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> Programs:
         c = shade_constants(key, extras)
         return pipeline(device, layout, module, entry, c, key=ckey, label=label)
 
-    p = {
-        "shade": pipe("shade", False, "shade"),
-        "shade_extras": pipe("shade", True, "shade_extras"),
+    make = {
+        "shade": lambda: pipe("shade", False, "shade"),
+        "shade_extras": lambda: pipe("shade", True, "shade_extras"),
     }
     if key.needs_vertex_lighting:
-        p["light_vertices"] = pipe("light_vertices", False, "light_vertices")
-    return Programs((bgl,), p)
+        make["light_vertices"] = lambda: pipe("light_vertices", False, "light_vertices")
+    if key.shading.per_face:
+        make["light_faces"] = lambda: pipe("light_faces", False, "light_faces")
+    return Programs((bgl,), LazyPipelines(make))
+
+
+class LazyPipelines(dict):
+    """Pipelines by name, each created on first use: a frame that reads back only
+    the 8-bit image never compiles ``shade_extras`` (14-17 ms on lavapipe).
+    ``name in`` says whether the name can be made."""
+
+    def __init__(self, make: dict):
+        super().__init__()
+        self._make = make
+
+    def __missing__(self, name: str):
+        pipeline = self[name] = self._make[name]()
+        return pipeline
+
+    def __contains__(self, name) -> bool:
+        return name in self._make

@@ -1,11 +1,13 @@
 """The compute backend's renderer: the raster stage, then shading per pixel.
 
-After the raster stage (:mod:`.raster`) two passes remain::
+After the raster stage (:mod:`.raster`) the shading passes remain::
 
     light_vertices Gouraud only: the illumination model at every vertex
+    light_faces    flat only: the illumination model once per face (lecture 6.4)
     shade          per pixel from the visibility buffer: barycentrics recomputed from
-                   the snapped vertices, flat / Gouraud / Phong, quantize + gamma LUT
-                   into a packed RGBA8 buffer (read back without row padding)
+                   the snapped vertices (Gouraud, Phong, and the extras), flat /
+                   Gouraud / Phong, quantize + gamma LUT into a packed RGBA8 buffer
+                   (read back without row padding)
 
 The shading passes are built from the scene's
 :class:`~gpu_shading.features.FeatureKey` (override constants), cached per device and
@@ -251,11 +253,12 @@ class _Frame:
             b: res.buffer_with(data(), S, b.name.lower()) if needed else placeholder
             for b, (needed, data) in make.items()
         }
-        inputs[Shade.VERTEX_COLOR] = (
-            res.buffer(VERTEX_BYTES * max(n, 1), S, "vertex_color")
-            if mode.per_vertex
-            else self.backend._dummies[2]
-        )
+        # Lit once per vertex (Gouraud) or once per face (flat), read per pixel.
+        if mode.per_vertex or mode.per_face:
+            count = n if mode.per_vertex else m
+            inputs[Shade.LIT] = res.buffer(VERTEX_BYTES * max(count, 1), S, "lit")
+        else:
+            inputs[Shade.LIT] = self.backend._dummies[2]
         sp = np.zeros(1, SHADE_PARAMS_DTYPE)
         sp["width"], sp["height"] = self.width, self.height
         sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
@@ -335,6 +338,11 @@ class _Frame:
                 st._dispatch_with(
                     enc, self.pipelines["light_vertices"], [bg],
                     -(-ch.n_vertices // WG), "light_vertices",
+                )  # fmt: skip
+            if "light_faces" in self.pipelines:
+                st._dispatch_with(
+                    enc, self.pipelines["light_faces"], [bg],
+                    -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
             st._dispatch_with(enc, shade, [bg], -(-npx // WG), "shade")
         b = self.backend
