@@ -41,16 +41,40 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def write_png(path: Path, image: np.ndarray) -> None:
+    """An 8-bit RGB PNG of ``image`` (uint8 [H, W, 3]) with the standard library
+    alone: imageio's plugin look-up and PIL's import cost ~80 ms of a ~0.8 s cold
+    start. One IDAT of filter-0 rows, deflated (PNG spec, ISO/IEC 15948)."""
+    import struct
+    import zlib
+
+    img = np.ascontiguousarray(image, np.uint8)
+    h, w = img.shape[:2]
+    rows = np.zeros((h, 1 + 3 * w), np.uint8)  # filter byte 0 (None) per row
+    rows[:, 1:] = img.reshape(h, 3 * w)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)  # 8-bit RGB
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n")
+        f.write(chunk(b"IHDR", header))
+        f.write(chunk(b"IDAT", zlib.compress(rows.tobytes(), 6)))
+        f.write(chunk(b"IEND", b""))
+
+
 def save_result(result, path: Path) -> None:
     """PNG (8-bit, gamma-encoded per the scene) or the linear float image (.npy, .exr,
     .tiff)."""
-    import imageio.v3 as iio
-
     path.parent.mkdir(parents=True, exist_ok=True)
     suffix = path.suffix.lower()
     if suffix == ".npy":
         np.save(path, result.linear.astype(np.float32))
     elif suffix in LINEAR_SUFFIXES:
+        import imageio.v3 as iio
+
         try:
             iio.imwrite(path, result.linear.astype(np.float32))
         except Exception as exc:
@@ -58,7 +82,7 @@ def save_result(result, path: Path) -> None:
                 f"{path}: cannot write a float image in this format ({exc}); use .npy"
             ) from None
     elif suffix == ".png":
-        iio.imwrite(path, result.image)
+        write_png(path, result.image)
     else:
         raise SceneError(
             f"-o {path}: unknown image type {suffix!r} (use .png for the "

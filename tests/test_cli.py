@@ -98,3 +98,14 @@ def test_linear_tiff_round_trips_float32(tmp_path):
     a = iio.imread(tif)
     assert a.dtype == np.float32 and a.shape == (30, 40, 3)
     np.testing.assert_array_equal(a, np.load(npy))
+
+
+def test_write_png_round_trips_through_imageio(tmp_path):
+    """The CLI's standard-library PNG writer: every pixel back as written."""
+    from gpu_shading.cli import write_png
+
+    rng = np.random.default_rng(14)
+    for shape in ((1, 1, 3), (7, 13, 3), (64, 37, 3)):
+        img = rng.integers(0, 256, shape, dtype=np.uint8)
+        write_png(tmp_path / "a.png", img)
+        np.testing.assert_array_equal(iio.imread(tmp_path / "a.png"), img)

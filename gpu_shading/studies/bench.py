@@ -16,6 +16,10 @@ medians after warm-up, specialised and general interleaved (see
 
 ``--study``: the accuracy-vs-time study (:mod:`.study` parses the rest).
 
+``--targets``: every speed target (cold start, the public path, compute vs pipeline,
+the peers, the machine's limit) with its measured ratio and met / missed
+(:mod:`.speed` parses the rest: ``--sections``, ``--frames``, ``--json``).
+
 Every table opens with the CPU model and the adapter (:func:`.machine.describe`).
 
 Scenes of ``--backends``:
@@ -370,6 +374,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import study
 
         return study.main([a for a in argv if a != "--study"])
+    if "--targets" in argv:  # the speed targets: .speed parses the rest
+        from . import speed
+
+        return speed.main([a for a in argv if a != "--targets"])
     ap = argparse.ArgumentParser(
         prog="gpu-shading bench", description=__doc__.split("\n\n")[0]
     )
