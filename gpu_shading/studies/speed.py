@@ -320,23 +320,47 @@ def orbit_path(scene: Scene, frames: int, warmup: int) -> Target:
 # ------------------------------------------------------------------ compute vs pipeline
 
 
-def compute_vs_pipeline(frames: int, warmup: int) -> list[Target]:
-    """``--backends``' dense and large scenes, kept renderers, image only."""
+#: ``--backends`` scenes of the compute-vs-pipeline targets and the ratio wanted.
+BACKEND_TARGETS = (("dense", 4.0), ("large", 2.0))
+
+
+def pass_times(frames: int) -> dict:
+    """The compute backend's GPU pass times (timestamp queries, medians) of every
+    scene the targets break down, measured before anything in this process runs a
+    render pass (lavapipe's timestamp fault, docs/measurements.md)."""
     from ..mesh import prepare
     from . import runners
+    from .bench import bench_scene
+
+    out = {}
+    for name, _ in BACKEND_TARGETS:
+        scene = bench_scene(name)
+        out[name] = runners.compute_pass_times(scene, prepare(scene), frames)
+    sphere = sphere_scene(STANDARD_SUBDIVISIONS)
+    draw = prepare(sphere)
+    for mode in ("phong", "gouraud", "flat"):
+        s = sphere.with_shading(mode=mode)
+        out["sphere " + mode] = runners.compute_pass_times(s, draw, frames)
+    out["sphere empty"] = runners.compute_pass_times(empty_scene(sphere), None, frames)
+    return out
+
+
+def compute_vs_pipeline(frames: int, warmup: int, passes: dict) -> list[Target]:
+    """``--backends``' dense and large scenes, kept renderers, image only."""
+    from ..mesh import prepare
     from .bench import bench_scene, time_backends
 
     out = []
-    for name, want in (("dense", 4.0), ("large", 2.0)):
+    for name, want in BACKEND_TARGETS:
         scene = bench_scene(name)
         draw = prepare(scene)
-        passes = runners.compute_pass_times(scene, draw, frames)
-        t = time_backends(scene, draw, frames, warmup, passes)
+        t = time_backends(scene, draw, frames, warmup, passes.get(name))
+        passes_ms = passes.get(name) or {}
         if "pipeline" not in t:
             out.append(Target(f"compute vs pipeline, {name}", "-", None, want))
             continue
         c, p = t["compute"].median, t["pipeline"].median
-        top = sorted(passes.items(), key=lambda kv: -kv[1])
+        top = sorted(passes_ms.items(), key=lambda kv: -kv[1])
         note = "compute GPU passes: " + ", ".join(
             f"{k} {1e3 * v:.1f}" for k, v in top if v >= 5e-4
         )
@@ -349,7 +373,7 @@ def compute_vs_pipeline(frames: int, warmup: int) -> list[Target]:
                 want,
                 at_most=False,
                 note=note + " ms",
-                data={"passes_ms": {k: 1e3 * v for k, v in passes.items()}},
+                data={"passes_ms": {k: 1e3 * v for k, v in passes_ms.items()}},
             )
         )
     return out
@@ -413,29 +437,23 @@ def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
 # ------------------------------------------------------------------ the limit
 
 
-def limits(scene: Scene, frames: int, warmup: int) -> list[Target]:
+def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]:
     """Each GPU backend's frame against its floor -- the same frame with no
-    triangles (clears, the background, readback) -- and the compute frame pass by
-    pass; the shading arithmetic per pixel estimated as Phong's shade pass minus
-    flat's (flat lights once per face, so its shade pass only reads and writes)."""
+    triangles (clears, the background, readback), each on a renderer of its own --
+    and the compute frame pass by pass: the shading pass of Phong, Gouraud and flat
+    (flat lights once per face, so its shade pass only reads and writes a pixel) and
+    the lighting's share per covered pixel (Phong minus flat)."""
     import gpu_shading
-
-    from ..mesh import prepare
-    from . import runners
 
     out = []
     empty = empty_scene(scene)
-    fns, kept = {}, {}
+    fns = {}
     for b in ("pipeline", "compute"):
-        kept[b] = gpu_shading.Renderer(backend=b)
-        fns[b] = lambda r=kept[b]: r.render(scene)
-        fns[b + " floor"] = lambda r=kept[b]: r.render(empty)
-    t = {
-        k: float(np.median(v)) for k, v in time_interleaved(fns, frames, warmup).items()
-    }
-    draw = prepare(scene)
-    phong = runners.compute_pass_times(scene, draw, frames)
-    flat = runners.compute_pass_times(scene.with_shading(mode="flat"), draw, frames)
+        r, f = gpu_shading.Renderer(backend=b), gpu_shading.Renderer(backend=b)
+        fns[b] = lambda r=r: r.render(scene)
+        fns[b + " floor"] = lambda f=f: f.render(empty)
+    times = time_interleaved(fns, frames, warmup)
+    t = {k: float(np.median(v)) for k, v in times.items()}
     covered = int(
         np.count_nonzero(
             gpu_shading.render(
@@ -443,21 +461,25 @@ def limits(scene: Scene, frames: int, warmup: int) -> list[Target]:
             ).gbuffer.coverage
         )
     )
+    ms = {k: {n: 1e3 * v for n, v in p.items()} for k, p in passes.items()}
     for b in ("pipeline", "compute"):
         note = ""
-        if b == "compute" and phong:
+        phong, flat = ms.get("sphere phong"), ms.get("sphere flat")
+        if b == "compute" and phong and flat:
+            gouraud, floor = ms.get("sphere gouraud", {}), ms.get("sphere empty", {})
             per_px = (phong.get("shade", 0) - flat.get("shade", 0)) / max(covered, 1)
             note = (
-                "GPU passes (ms): "
-                + ", ".join(f"{k} {1e3 * v:.2f}" for k, v in phong.items() if v > 0)
-                + f"; lighting + interpolation {1e9 * per_px:.0f} ns per covered "
-                f"pixel ({covered:,} covered; Phong shade pass "
-                f"{1e3 * phong.get('shade', 0):.2f} ms - flat "
-                f"{1e3 * flat.get('shade', 0):.2f} ms)"
+                "Phong GPU passes (ms): "
+                + ", ".join(f"{k} {v:.2f}" for k, v in phong.items() if v >= 0.05)
+                + f"; shade pass: Phong {phong.get('shade', 0):.2f}, Gouraud "
+                f"{gouraud.get('shade', 0):.2f}, flat {flat.get('shade', 0):.2f}, "
+                f"no triangles {floor.get('shade', 0):.2f} ms; barycentrics, "
+                f"interpolation and lighting {1e6 * per_px:.0f} ns per covered pixel "
+                f"({covered:,} covered)"
             )
         out.append(
             Target(
-                f"limit: {b} frame / its floor (no triangles), standard sphere",
+                f"limit: {b} frame / its floor (no triangles), sphere 81,920",
                 f"{1e3 * t[b]:.1f} / {1e3 * t[b + ' floor']:.1f} ms",
                 t[b] / t[b + " floor"],
                 float("inf"),
@@ -490,17 +512,20 @@ def run(sections=SECTIONS, frames: int = 10, warmup: int = 3, out=None) -> list:
         "scanned 71,400": scanned_scene(),
     }
     targets: list[Target] = []
+    passes = {}
+    if "backends" in sections or "limit" in sections:
+        passes = pass_times(frames)  # first: before any render pass
     if "cold" in sections:
         targets += cold_start()
     if "public" in sections:
         targets += public_path(scenes, frames, warmup)
         targets.append(orbit_path(scenes["sphere 81,920"], frames, warmup))
     if "backends" in sections:
-        targets += compute_vs_pipeline(frames, warmup)
+        targets += compute_vs_pipeline(frames, warmup, passes)
     if "peers" in sections:
         targets += peer_targets(scenes, frames, warmup)
     if "limit" in sections:
-        targets += limits(scenes["sphere 81,920"], frames, warmup)
+        targets += limits(scenes["sphere 81,920"], frames, warmup, passes)
     print_table(targets, out)
     return [t.row() for t in targets]
 

@@ -7,7 +7,7 @@
 //                   barycentrics recomputed from its snapped vertices with the exact
 //                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
 //                   then quantize + the gamma LUT into a packed RGBA8 buffer
-// Specialised by override constants: MODE, PERSPECTIVE, FLAT_CENTROID, GAMMA_LUT,
+// Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID, GAMMA_LUT,
 // EXTRAS here, the lighting terms and light counts in common/lighting.wgsl and
 // common/lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's
 // shade_constants). The wide-integer file comes in two versions; a module's entry
@@ -29,6 +29,11 @@ override PERSPECTIVE: bool = true;
 override FLAT_CENTROID: bool = true;
 // Also write linear colour and barycentrics (comparison with the oracle).
 override EXTRAS: bool = false;
+// The camera's projection (0 perspective, 1 orthographic), or 2: Frame.orthographic
+// decides (the general path). A perspective camera's Phong shader then reads no corner
+// positions per pixel (llvmpipe would evaluate both sides of a uniform branch).
+const PROJECTION_UNIFORM: u32 = 2u;
+override PROJECTION: u32 = PROJECTION_UNIFORM;
 // false: gamma = "none", the 8-bit value is the quantised linear one (the LUT would be
 // the identity) and no LUT is bound.
 override GAMMA_LUT: bool = true;
@@ -167,9 +172,15 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
             // Phong: position, normal (renormalised) and colour interpolated; the
             // perspective-correct position of a perspective camera as the unprojected
             // pixel centre (an orthographic camera interpolates exactly on screen).
-            var P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
-            if (PERSPECTIVE && frame.orthographic == 0u) {
+            var ortho = PROJECTION == 1u;
+            if (PROJECTION == PROJECTION_UNIFORM) {
+                ortho = frame.orthographic != 0u;
+            }
+            var P: vec3<f32>;
+            if (PERSPECTIVE && !ortho) {
                 P = surface_point(x, y, h.z);
+            } else {
+                P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
             }
             let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
                                           normals[i2].xyz));

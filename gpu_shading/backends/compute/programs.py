@@ -178,10 +178,28 @@ def _make_raster_programs(device, key, vis, wide, count_hits, tile_rows) -> Prog
     return Programs((bgl0, bgl1), p, module, {"g0": pl0, "g01": pl01}, key)
 
 
-def shade_constants(key: FeatureKey, extras: bool) -> dict[str, int]:
+#: compute/shade.wgsl's PROJECTION: the camera's, or the Frame uniform decides.
+PROJECTION_PERSPECTIVE, PROJECTION_ORTHOGRAPHIC, PROJECTION_UNIFORM = 0, 1, 2
+
+
+def shade_projection(scene: Scene, key: FeatureKey) -> int:
+    """The PROJECTION constant for ``scene``: its camera's on the specialised path
+    (the perspective shader then reads no corner positions per pixel), decided by the
+    uniform on the general path."""
+    if key.general:
+        return PROJECTION_UNIFORM
+    if scene.camera.projection == "orthographic":
+        return PROJECTION_ORTHOGRAPHIC
+    return PROJECTION_PERSPECTIVE
+
+
+def shade_constants(
+    key: FeatureKey, extras: bool, projection: int = PROJECTION_UNIFORM
+) -> dict[str, int]:
     """Every override constant of the shading module for ``key``: the lighting ones
     (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own."""
     return {
+        "PROJECTION": projection,
         **key.constants(),
         "MODE": key.shading.index,
         "PERSPECTIVE": int(key.interpolation == "perspective"),
@@ -191,26 +209,32 @@ def shade_constants(key: FeatureKey, extras: bool) -> dict[str, int]:
     }
 
 
-def shade_key(wide: str, key: FeatureKey) -> tuple:
-    return ("shade", wide, key)
+def shade_key(
+    wide: str, key: FeatureKey, projection: int = PROJECTION_UNIFORM
+) -> tuple:
+    return ("shade", wide, key, projection)
 
 
-def shade_programs(device, wide: str, key: FeatureKey) -> Programs:
-    """Shading pipelines for one feature key (cached per device)."""
-    ckey = shade_key(wide, key)
+def shade_programs(
+    device, wide: str, key: FeatureKey, projection: int = PROJECTION_UNIFORM
+) -> Programs:
+    """Shading pipelines for one feature key and projection (cached per device)."""
+    ckey = shade_key(wide, key, projection)
     return device_cache(device).get(
-        ckey, lambda: _make_shade_programs(device, wide, key, ckey)
+        ckey, lambda: _make_shade_programs(device, wide, key, ckey, projection)
     )
 
 
-def _make_shade_programs(device, wide: str, key: FeatureKey, ckey) -> Programs:
+def _make_shade_programs(
+    device, wide: str, key: FeatureKey, ckey, projection: int
+) -> Programs:
     code = load(shade_entry(wide))
     module = _module(device, "compute_shade", code, ckey)
     bgl = compute_layout(device, SHADE_KINDS)
     layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
 
     def pipe(entry, extras, label):
-        c = shade_constants(key, extras)
+        c = shade_constants(key, extras, projection)
         return pipeline(device, layout, module, entry, c, key=ckey, label=label)
 
     make = {

@@ -38,7 +38,14 @@ from ...scene import Scene
 from ..prepared import PreparedMeshes
 from .bindings import SHADE_PARAMS_DTYPE, VERTEX_BYTES, Shade
 from .chunks import Chunk, binding_limit
-from .programs import check_device, check_size, raster_key, shade_key, shade_programs
+from .programs import (
+    check_device,
+    check_size,
+    raster_key,
+    shade_key,
+    shade_programs,
+    shade_projection,
+)
 from .raster import FAN_BITS, WG, RasterStage
 
 
@@ -141,7 +148,7 @@ class Backend:
         if scene is None:
             return [c for c in log if c.backend == "compute"]
         key = key_for(scene, self.specialize)
-        keys = {shade_key(self.wide, key)}
+        keys = {shade_key(self.wide, key, shade_projection(scene, key))}
         rkeys = {st.programs.key for st in self._stages.values()}
         rkeys.add(raster_key(self.vis, self.wide, self.count_hits, self._rows()))
         return [c for c in log if c.key in keys or c.key in rkeys]
@@ -200,7 +207,8 @@ class _Frame:
             if key.needs_gamma_pass
             else placeholder,
         }
-        prog = shade_programs(self.device, self.stage.wide, key)
+        self.projection = shade_projection(scene, key)
+        prog = shade_programs(self.device, self.stage.wide, key, self.projection)
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
         self._groups: dict = {}  # (chunk, extras, targets) -> bind group
@@ -401,7 +409,10 @@ class _Frame:
     def compilations(self) -> list[Compilation]:
         """The pipelines (and modules) this frame's raster stage and shading key use
         on this device -- compiled now or by an earlier renderer (cached)."""
-        keys = {self.stage.programs.key, shade_key(self.stage.wide, self.key)}
+        keys = {
+            self.stage.programs.key,
+            shade_key(self.stage.wide, self.key, self.projection),
+        }
         return [c for c in device_cache(self.device).compilations if c.key in keys]
 
 
