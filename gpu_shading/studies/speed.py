@@ -274,7 +274,8 @@ def public_path(scenes: dict, frames: int, warmup: int, backends=BACKENDS) -> li
                 "render()": lambda b=b, s=scene: gpu_shading.render(s, backend=b),
                 "kept": lambda k=kept, s=scene: k.render(s),
             }
-            n = frames if b != "reference" else max(3, frames // 3)
+            # The oracle takes ~0.5 s a frame: fewer of them.
+            n = frames if b != "reference" else max(5, frames // 2)
             t = time_interleaved(fns, n, warmup)
             a, k = float(np.median(t["render()"])), float(np.median(t["kept"]))
             out.append(

@@ -7,8 +7,8 @@
 //                   barycentrics recomputed from its snapped vertices with the exact
 //                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
 //                   then quantize + the gamma LUT into a packed RGBA8 buffer
-// Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID, GAMMA_LUT,
-// EXTRAS here, the lighting terms and light counts in common/lighting.wgsl and
+// Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID,
+// GAMMA_LUT, EXTRAS here, the lighting terms and light counts in common/lighting.wgsl and
 // common/lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's
 // shade_constants). The wide-integer file comes in two versions; a module's entry
 // file (shade_wide64.wgsl, shade_wide32.wgsl) picks one.
