@@ -327,3 +327,25 @@ def test_what_cannot_be_split_is_refused_before_any_gpu_work(gpu):
     )
     with pytest.raises(SceneError, match=r"430 materials need 20640 bytes"):
         verify.ComputeProbe(many, gpu=limited(gpu, MIN_LIMIT))
+
+
+@pytest.mark.parametrize("limit", [None, 27_000])
+def test_a_moving_camera_rewrites_only_the_positions(gpu, limit):
+    """A kept backend drawing the same mesh from a new eye (the viewer orbiting)
+    writes the camera-relative positions into the buffers it has: the chunks and
+    their buffers stay, and every output is what a new backend renders, whole or
+    split."""
+    from gpu_shading.backends import compute
+
+    scene = lights_scene("phong", "perspective", size=(W, H))
+    moved = scene.with_camera(eye=tuple(np.add(scene.camera.eye, (0.4, 0.2, -0.1))))
+    g = gpu if limit is None else limited(gpu, limit)
+    kept = compute.Backend(gpu=g)
+    kept.render(scene)
+    st = kept.stage(W, H)
+    chunks, generation = list(st.chunks), st.generation
+    out = kept.render(moved)
+    assert st.chunks == chunks and st.generation == generation
+    assert (len(chunks) > 1) == (limit is not None)
+    assert_identical(out, compute.Backend(gpu=g).render(moved))
+    assert_identical(kept.render(scene), compute.Backend(gpu=g).render(scene))

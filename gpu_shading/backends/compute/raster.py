@@ -165,6 +165,20 @@ class RasterStage:
         ranges, own_vertices = plan_chunks(m, n, self.limit)
         self._set_chunks([self._mesh_chunk(a, b, own_vertices) for a, b in ranges])
 
+    def move_mesh(self, positions: np.ndarray) -> bool:
+        """New positions float [N, 3] for the faces uploaded last (a camera that
+        moved: the positions are camera-relative), written into the chunks' own
+        buffers, so that buffers, chunks and bind groups stay. False (nothing done)
+        when the vertex count differs from the mesh uploaded."""
+        if self._mesh is None or len(positions) != self.n_vertices:
+            return False
+        p4 = self._mesh[0]
+        p4[: len(positions), :3] = positions
+        for ch in self.chunks:
+            pos = p4 if ch.vertex_ids is None else p4[ch.vertex_ids]
+            self.device.queue.write_buffer(ch.positions, 0, np.ascontiguousarray(pos))
+        return True
+
     def _mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
         """A chunk of faces [start, stop) with its buffers; ``own_vertices``: with
         only the vertices they use (re-indexed), else all of them."""

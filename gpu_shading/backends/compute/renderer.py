@@ -102,6 +102,8 @@ class Backend:
         self._meshes = PreparedMeshes()
         self._stages: dict[tuple[int, int], RasterStage] = {}
         self._frames: list[tuple[tuple, _Frame]] = []
+        # (mesh, mode, vertex colours, chunk) -> shading inputs (_Frame.chunk_inputs)
+        self._chunk_inputs: dict = {}
         self._placeholder = self.res.buffer(16, STORAGE, "unused")
         # Read-write bindings may not share a buffer: each unused one gets its own.
         self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
@@ -215,10 +217,14 @@ class _Frame:
         self._mesh_key = (id(draw), origin.tobytes())
 
     def _ensure_mesh(self) -> None:
-        """The stage holds this frame's mesh at this frame's origin."""
+        """The stage holds this frame's mesh at this frame's origin (the same mesh
+        seen from elsewhere: only its camera-relative positions are written again)."""
         st = self.stage
         if st.mesh_key != self._mesh_key:
-            st.set_mesh(self.draw.positions - self.origin, self.draw.faces)
+            pos = self.draw.positions - self.origin
+            same = st.mesh_key is not None and st.mesh_key[0] == self._mesh_key[0]
+            if not (same and st.move_mesh(pos)):
+                st.set_mesh(pos, self.draw.faces)
             st.mesh_key = self._mesh_key
 
     def chunk_inputs(self, ch: Chunk) -> dict:
@@ -227,6 +233,24 @@ class _Frame:
         ``Shade`` parameters."""
         if ch in self._chunk_inputs_cache:
             return self._chunk_inputs_cache[ch]
+        n, m = ch.n_vertices, ch.n_faces
+        # The mesh data are the same for every scene drawing this mesh in this mode
+        # (a moving camera): made once per (mesh, mode, vertex colours, chunk).
+        skey = (id(self.draw), self.key.shading, self.key.vertex_colors, ch)
+        shared = self.backend._chunk_inputs.get(skey)
+        if shared is None:
+            shared = self.backend._chunk_inputs[skey] = self._mesh_inputs(ch)
+        inputs = dict(shared)
+        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
+        sp["width"], sp["height"] = self.width, self.height
+        sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
+        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
+        inputs[Shade.PARAMS] = self.res.buffer_with(sp, U.UNIFORM)
+        self._chunk_inputs_cache[ch] = inputs
+        return inputs
+
+    def _mesh_inputs(self, ch: Chunk) -> dict:
+        """A chunk's per-vertex and per-face shading inputs for this frame's mode."""
         draw, res, S, mode = self.draw, self.res, STORAGE, self.key.shading
         ids, faces = ch.vertex_ids, ch.face_range
         n, m = ch.n_vertices, ch.n_faces
@@ -267,12 +291,6 @@ class _Frame:
             inputs[Shade.LIT] = res.buffer(VERTEX_BYTES * max(count, 1), S, "lit")
         else:
             inputs[Shade.LIT] = self.backend._dummies[2]
-        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
-        sp["width"], sp["height"] = self.width, self.height
-        sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
-        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
-        inputs[Shade.PARAMS] = res.buffer_with(sp, U.UNIFORM)
-        self._chunk_inputs_cache[ch] = inputs
         return inputs
 
     def _targets(self, extras: bool) -> dict:
@@ -298,6 +316,10 @@ class _Frame:
             live = set(st.chunks)
             for ch in [ch for ch in self._chunk_inputs_cache if ch not in live]:
                 del self._chunk_inputs_cache[ch]
+            b = self.backend
+            alive = {ch for s in b._stages.values() for ch in s.chunks}
+            for k in [k for k in b._chunk_inputs if k[-1] not in alive]:
+                del b._chunk_inputs[k]
         targets = self._targets(extras)
         tkey = tuple(id(t) for t in targets.values())
         out = []
