@@ -343,6 +343,8 @@ def pass_times(frames: int) -> dict:
         s = sphere.with_shading(mode=mode)
         out["sphere " + mode] = runners.compute_pass_times(s, draw, frames)
     out["sphere empty"] = runners.compute_pass_times(empty_scene(sphere), None, frames)
+    flat_empty = empty_scene(sphere).with_shading(mode="flat")
+    out["sphere empty flat"] = runners.compute_pass_times(flat_empty, None, frames)
     return out
 
 
@@ -447,7 +449,9 @@ def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]
     import gpu_shading
 
     out = []
-    empty = empty_scene(scene)
+    # Flat: an empty frame's shade pass then runs the least code (llvmpipe runs the
+    # whole Phong code for background pixels too, masked).
+    empty = empty_scene(scene).with_shading(mode="flat")
     fns = {}
     for b in ("pipeline", "compute"):
         r, f = gpu_shading.Renderer(backend=b), gpu_shading.Renderer(backend=b)
@@ -474,7 +478,9 @@ def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]
                 + ", ".join(f"{k} {v:.2f}" for k, v in phong.items() if v >= 0.05)
                 + f"; shade pass: Phong {phong.get('shade', 0):.2f}, Gouraud "
                 f"{gouraud.get('shade', 0):.2f}, flat {flat.get('shade', 0):.2f}, "
-                f"no triangles {floor.get('shade', 0):.2f} ms; barycentrics, "
+                f"no triangles {floor.get('shade', 0):.2f} (Phong code, masked) / "
+                f"{ms.get('sphere empty flat', {}).get('shade', 0):.2f} (flat) ms; "
+                "barycentrics, "
                 f"interpolation and lighting {1e6 * per_px:.0f} ns per covered pixel "
                 f"({covered:,} covered)"
             )
