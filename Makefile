@@ -32,13 +32,15 @@ test: setup x11
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
 
 # The slow studies: thorough property tests, slow-marked tests, and the benchmarks
-# (compute vs pipeline, specialised vs general, the accuracy-vs-time study with peers).
+# (compute vs pipeline, specialised vs general, the speed targets, the accuracy-vs-time
+# study with peers).
 bench: setup
 	$(PY) -m pip install --quiet -e '.[bench]'
 	GPU_SHADING_ADAPTER=cpu HYPOTHESIS_PROFILE=thorough $(PY) -m pytest -m 'slow or not slow' tests/hard_cases
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest -m slow
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --backends
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --specialization
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --targets
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --study --out out/study
 
 lint: setup

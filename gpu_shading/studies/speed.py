@@ -9,7 +9,7 @@ so machine load affects both alike; every figure is a median.
 
 Scenes: the studies' standard sphere (icosphere of 81,920 triangles, 512 x 512, Phong,
 ambient + point + directional light), a scanned-style mesh (:func:`scanned_scene`:
-71,400 irregular triangles in scan order, same lights and size), the ``--backends``
+71,318 irregular triangles in scan order, same lights and size), the ``--backends``
 scenes ``dense`` and ``large`` (:func:`.bench.bench_scene`) and the demo scene
 ``lowpoly_sphere.toml`` for the cold start.
 """
@@ -76,10 +76,11 @@ class Target:
 
 
 def scanned_mesh(rows: int = 170, cols: int = 211, seed: int = 14) -> tuple:
-    """A scanned-style closed surface: a lumpy blob sampled on a jittered grid, the
-    triangles and vertices in random order (as a scan's reconstruction leaves them,
-    not strip by strip). Positions float64 [N, 3], faces int64 [M, 3];
-    M = 2 cols (rows - 1) = 71,400 by default."""
+    """A scanned-style surface: a lumpy blob sampled on a jittered grid (open at two
+    pole caps of 1 degree), with scanner noise, the triangles and vertices in random
+    order (as a scan's reconstruction leaves them, not strip by strip).
+    Positions float64 [N, 3], faces int64 [M, 3];
+    M = 2 cols (rows - 1) = 71,318 by default."""
     rng = np.random.default_rng(seed)
     u = (np.arange(cols) + 0.5 * rng.random((rows, cols))) / cols * 2 * np.pi
     v = np.linspace(0.02, np.pi - 0.02, rows)[:, None] + 0.004 * rng.standard_normal(
@@ -516,7 +517,7 @@ def run(sections=SECTIONS, frames: int = 10, warmup: int = 3, out=None) -> list:
     )
     scenes = {
         "sphere 81,920": sphere_scene(STANDARD_SUBDIVISIONS),
-        "scanned 71,400": scanned_scene(),
+        "scanned 71,318": scanned_scene(),
     }
     targets: list[Target] = []
     passes = {}

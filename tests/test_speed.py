@@ -1,0 +1,50 @@
+"""gpu_shading.studies.speed: the speed targets' scenes and table (no timing here;
+``gpu-shading bench --targets`` measures)."""
+
+import io
+
+import numpy as np
+import pytest
+
+from gpu_shading.studies import speed
+
+
+def test_scanned_mesh_is_a_scan_ordered_surface():
+    pos, faces = speed.scanned_mesh()
+    assert faces.shape == (71_318, 3) and 50_000 <= len(faces) <= 100_000
+    assert faces.min() == 0 and faces.max() == len(pos) - 1
+    # Every edge shared by two faces except along the two pole rings.
+    e = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    assert set(np.unique(counts)) <= {1, 2}
+    # Not in strip order: consecutive faces rarely share a vertex.
+    pairs = zip(faces[:500], faces[1:501], strict=True)
+    shared = [len(set(a) & set(b)) > 0 for a, b in pairs]
+    assert np.mean(shared) < 0.1
+
+
+def test_scanned_scene_loads_the_same_mesh(tmp_path):
+    from gpu_shading.mesh import prepare
+
+    draw = prepare(speed.scanned_scene(tmp_path))
+    assert draw.n_faces == 71_318
+
+
+def test_targets_table_says_met_and_missed():
+    rows = [
+        speed.Target("a", "1 ms", 1.1, 1.15),
+        speed.Target("b", "2 ms", 3.0, 4.0, at_most=False, note="why"),
+        speed.Target("c", "-", None, 2.0),
+        speed.Target("d", "5 ms", 2.0, float("inf")),
+    ]
+    assert [t.met for t in rows] == [True, False, None, True]
+    out = io.StringIO()
+    speed.print_table(rows, out)
+    text = out.getvalue()
+    assert "| met |" in text and "| MISSED |" in text and "not measured" in text
+    assert "(report)" in text and "- b: why" in text
+
+
+def test_unknown_section_is_refused():
+    with pytest.raises(SystemExit):
+        speed.main(["--sections", "nope"])
