@@ -61,12 +61,15 @@ class Target:
         return self.ratio <= self.want if self.at_most else self.ratio >= self.want
 
     def row(self) -> dict:
+        report = self.want == float("inf")  # a figure to report, no target
         return {
             "target": self.name,
             "figure": self.figure,
             "ratio": self.ratio,
-            "want": ("<= " if self.at_most else ">= ") + f"{self.want}{self.unit}",
-            "met": self.met,
+            "want": "-"
+            if report
+            else ("<= " if self.at_most else ">= ") + f"{self.want:g}{self.unit}",
+            "met": None if report else self.met,
             "note": self.note,
             **self.data,
         }
