@@ -48,3 +48,13 @@ def test_targets_table_says_met_and_missed():
 def test_unknown_section_is_refused():
     with pytest.raises(SystemExit):
         speed.main(["--sections", "nope"])
+
+
+def test_repeated_runs_report_the_median_run_and_the_range():
+    runs = [
+        [speed.Target("a", f"{r} ms", r, 1.15), speed.Target("b", "-", None, 2.0)]
+        for r in (1.3, 1.0, 1.1)
+    ]
+    a, b = speed.merge_runs(runs)
+    assert a.ratio == 1.1 and a.figure == "1.1 ms" and "1.00-1.30x" in a.note
+    assert b.ratio is None

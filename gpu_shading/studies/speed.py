@@ -507,38 +507,65 @@ def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]
 SECTIONS = ("cold", "public", "backends", "peers", "limit")
 
 
-def run(sections=SECTIONS, frames: int = 10, warmup: int = 3, out=None) -> list:
-    """Measure the sections asked for, print the table, return its rows."""
+def run(
+    sections=SECTIONS, frames: int = 10, warmup: int = 3, repeat: int = 1, out=None
+) -> list:
+    """Measure the sections asked for ``repeat`` times (the cold start once), print
+    the table -- each target from the run with its median ratio, the range over the
+    runs in its note -- and return its rows."""
     from ..gpu.device import get_gpu
 
     out = out or sys.stdout
     print(machine.describe(get_gpu()), file=out)
     print(
         f"medians of {frames} frames after {warmup} warm-up, the two sides of each "
-        "ratio interleaved; cold start: fresh processes",
+        f"ratio interleaved, {repeat} run(s); cold start: fresh processes",
         file=out,
     )
     scenes = {
         "sphere 81,920": sphere_scene(STANDARD_SUBDIVISIONS),
         "scanned 71,318": scanned_scene(),
     }
-    targets: list[Target] = []
     passes = {}
     if "backends" in sections or "limit" in sections:
         passes = pass_times(frames)  # first: before any render pass
-    if "cold" in sections:
-        targets += cold_start()
-    if "public" in sections:
-        targets += public_path(scenes, frames, warmup)
-        targets.append(orbit_path(scenes["sphere 81,920"], frames, warmup))
-    if "backends" in sections:
-        targets += compute_vs_pipeline(frames, warmup, passes)
-    if "peers" in sections:
-        targets += peer_targets(scenes, frames, warmup)
-    if "limit" in sections:
-        targets += limits(scenes["sphere 81,920"], frames, warmup, passes)
+    targets: list[Target] = cold_start() if "cold" in sections else []
+    runs: list[list[Target]] = []
+    for _ in range(repeat):
+        got: list[Target] = []
+        if "public" in sections:
+            got += public_path(scenes, frames, warmup)
+            got.append(orbit_path(scenes["sphere 81,920"], frames, warmup))
+        if "backends" in sections:
+            got += compute_vs_pipeline(frames, warmup, passes)
+        if "peers" in sections:
+            got += peer_targets(scenes, frames, warmup)
+        if "limit" in sections:
+            got += limits(scenes["sphere 81,920"], frames, warmup, passes)
+        runs.append(got)
+    targets += merge_runs(runs)
     print_table(targets, out)
     return [t.row() for t in targets]
+
+
+def merge_runs(runs: list[list[Target]]) -> list[Target]:
+    """One target per name: the run with the median ratio, the range over the runs
+    added to its note (one run: as measured)."""
+    if len(runs) <= 1:
+        return runs[0] if runs else []
+    out = []
+    for same in zip(*runs, strict=True):
+        measured = [t for t in same if t.ratio is not None]
+        if not measured:
+            out.append(same[0])
+            continue
+        measured.sort(key=lambda t: t.ratio)
+        mid = measured[(len(measured) - 1) // 2]
+        lo, hi = measured[0].ratio, measured[-1].ratio
+        spread = f"ratio over {len(measured)} runs: {lo:.2f}-{hi:.2f}{mid.unit}"
+        mid.note = f"{spread}; {mid.note}" if mid.note else spread
+        out.append(mid)
+    return out
 
 
 def print_table(targets: list[Target], out) -> None:
@@ -571,13 +598,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sections", default=",".join(SECTIONS))
     ap.add_argument("--frames", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=3)
+    ap.add_argument(
+        "--repeat", type=int, default=1, help="runs of every ratio (median reported)"
+    )
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     sections = [s for s in args.sections.split(",") if s]
     bad = [s for s in sections if s not in SECTIONS]
     if bad:
         ap.error(f"unknown section {bad[0]!r}: choose from {', '.join(SECTIONS)}")
-    rows = run(sections, args.frames, args.warmup)
+    rows = run(sections, args.frames, args.warmup, max(1, args.repeat))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
     return 0
