@@ -139,3 +139,14 @@ def test_an_internal_error_is_one_line_not_a_traceback(monkeypatch, tmp_path, ca
     monkeypatch.setattr(cli, "default_renderer", boom)
     assert main(["render", str(SCENE), "-o", str(tmp_path / "x.png")]) == 3
     assert "internal error: ZeroDivisionError: a bug" in _err(capsys)
+
+
+def test_write_png_round_trips_through_imageio(tmp_path):
+    """The CLI's standard-library PNG writer: every pixel back as written."""
+    from gpu_shading.cli import write_png
+
+    rng = np.random.default_rng(14)
+    for shape in ((1, 1, 3), (7, 13, 3), (64, 37, 3)):
+        img = rng.integers(0, 256, shape, dtype=np.uint8)
+        write_png(tmp_path / "a.png", img)
+        np.testing.assert_array_equal(iio.imread(tmp_path / "a.png"), img)

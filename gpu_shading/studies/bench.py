@@ -18,6 +18,9 @@ medians after warm-up, specialised and general interleaved (see
 
 ``--visibility``: the exact raster rule against the float32 one, agreement with the
 oracle and frame time (:mod:`.visibility` parses the rest).
+``--targets``: every speed target (cold start, the public path, compute vs pipeline,
+the peers, the machine's limit) with its measured ratio and met / missed
+(:mod:`.speed` parses the rest: ``--sections``, ``--frames``, ``--json``).
 
 Every table opens with the CPU model and the adapter (:func:`.machine.describe`).
 
@@ -377,6 +380,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import visibility
 
         return visibility.main([a for a in argv if a != "--visibility"])
+    if "--targets" in argv:  # the speed targets: .speed parses the rest
+        from . import speed
+
+        return speed.main([a for a in argv if a != "--targets"])
     ap = argparse.ArgumentParser(
         prog="gpu-shading bench", description=__doc__.split("\n\n")[0]
     )

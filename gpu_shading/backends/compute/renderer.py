@@ -1,11 +1,13 @@
 """The compute backend's renderer: the raster stage, then shading per pixel.
 
-After the raster stage (:mod:`.raster`) two passes remain::
+After the raster stage (:mod:`.raster`) the shading passes remain::
 
     light_vertices Gouraud only: the illumination model at every vertex
+    light_faces    flat only: the illumination model once per face (lecture 6.4)
     shade          per pixel from the visibility buffer: barycentrics recomputed from
-                   the snapped vertices, flat / Gouraud / Phong, quantize + gamma LUT
-                   into a packed RGBA8 buffer (read back without row padding)
+                   the snapped vertices (Gouraud, Phong, and the extras), flat /
+                   Gouraud / Phong, quantize + gamma LUT into a packed RGBA8 buffer
+                   (read back without row padding)
 
 The shading passes are built from the scene's
 :class:`~gpu_shading.features.FeatureKey` (override constants), cached per device and
@@ -43,6 +45,7 @@ from .programs import (
     raster_key,
     shade_key,
     shade_programs,
+    shade_projection,
 )
 from .raster import FAN_BITS, WG, RasterStage
 
@@ -105,6 +108,8 @@ class Backend:
         self._meshes = PreparedMeshes()
         self._stages: dict[tuple[int, int], RasterStage] = {}
         self._frames: list[tuple[tuple, _Frame]] = []
+        # (mesh, mode, vertex colours, chunk) -> shading inputs (_Frame.chunk_inputs)
+        self._chunk_inputs: dict = {}
         self._placeholder = self.res.buffer(16, STORAGE, "unused")
         # Read-write bindings may not share a buffer: each unused one gets its own.
         self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
@@ -151,7 +156,7 @@ class Backend:
         if scene is None:
             return [c for c in log if c.backend == "compute"]
         key = key_for(scene, self.specialize)
-        keys = {shade_key(self.wide, key)}
+        keys = {shade_key(self.wide, key, shade_projection(scene, key))}
         rkeys = {st.programs.key for st in self._stages.values()}
         rkeys.add(
             raster_key(self.vis, self.wide, self.count_hits, self._rows(), self.rule)
@@ -212,17 +217,22 @@ class _Frame:
             if key.needs_gamma_pass
             else placeholder,
         }
-        prog = shade_programs(self.device, self.stage.wide, key)
+        self.projection = shade_projection(scene, key)
+        prog = shade_programs(self.device, self.stage.wide, key, self.projection)
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
         self._groups: dict = {}  # (chunk, extras, targets) -> bind group
         self._mesh_key = (id(draw), origin.tobytes())
 
     def _ensure_mesh(self) -> None:
-        """The stage holds this frame's mesh at this frame's origin."""
+        """The stage holds this frame's mesh at this frame's origin (the same mesh
+        seen from elsewhere: only its camera-relative positions are written again)."""
         st = self.stage
         if st.mesh_key != self._mesh_key:
-            st.set_mesh(self.draw.positions - self.origin, self.draw.faces)
+            pos = self.draw.positions - self.origin
+            same = st.mesh_key is not None and st.mesh_key[0] == self._mesh_key[0]
+            if not (same and st.move_mesh(pos)):
+                st.set_mesh(pos, self.draw.faces)
             st.mesh_key = self._mesh_key
 
     def chunk_inputs(self, ch: Chunk) -> dict:
@@ -231,6 +241,24 @@ class _Frame:
         ``Shade`` parameters."""
         if ch in self._chunk_inputs_cache:
             return self._chunk_inputs_cache[ch]
+        n, m = ch.n_vertices, ch.n_faces
+        # The mesh data are the same for every scene drawing this mesh in this mode
+        # (a moving camera): made once per (mesh, mode, vertex colours, chunk).
+        skey = (id(self.draw), self.key.shading, self.key.vertex_colors, ch)
+        shared = self.backend._chunk_inputs.get(skey)
+        if shared is None:
+            shared = self.backend._chunk_inputs[skey] = self._mesh_inputs(ch)
+        inputs = dict(shared)
+        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
+        sp["width"], sp["height"] = self.width, self.height
+        sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
+        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
+        inputs[Shade.PARAMS] = self.res.buffer_with(sp, U.UNIFORM)
+        self._chunk_inputs_cache[ch] = inputs
+        return inputs
+
+    def _mesh_inputs(self, ch: Chunk) -> dict:
+        """A chunk's per-vertex and per-face shading inputs for this frame's mode."""
         draw, res, S, mode = self.draw, self.res, STORAGE, self.key.shading
         ids, faces = ch.vertex_ids, ch.face_range
         n, m = ch.n_vertices, ch.n_faces
@@ -265,17 +293,12 @@ class _Frame:
             b: res.buffer_with(data(), S, b.name.lower()) if needed else placeholder
             for b, (needed, data) in make.items()
         }
-        inputs[Shade.VERTEX_COLOR] = (
-            res.buffer(VERTEX_BYTES * max(n, 1), S, "vertex_color")
-            if mode.per_vertex
-            else self.backend._dummies[2]
-        )
-        sp = np.zeros(1, SHADE_PARAMS_DTYPE)
-        sp["width"], sp["height"] = self.width, self.height
-        sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
-        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
-        inputs[Shade.PARAMS] = res.buffer_with(sp, U.UNIFORM)
-        self._chunk_inputs_cache[ch] = inputs
+        # Lit once per vertex (Gouraud) or once per face (flat), read per pixel.
+        if mode.per_vertex or mode.per_face:
+            count = n if mode.per_vertex else m
+            inputs[Shade.LIT] = res.buffer(VERTEX_BYTES * max(count, 1), S, "lit")
+        else:
+            inputs[Shade.LIT] = self.backend._dummies[2]
         return inputs
 
     def _targets(self, extras: bool) -> dict:
@@ -301,6 +324,10 @@ class _Frame:
             live = set(st.chunks)
             for ch in [ch for ch in self._chunk_inputs_cache if ch not in live]:
                 del self._chunk_inputs_cache[ch]
+            b = self.backend
+            alive = {ch for s in b._stages.values() for ch in s.chunks}
+            for k in [k for k in b._chunk_inputs if k[-1] not in alive]:
+                del b._chunk_inputs[k]
         targets = self._targets(extras)
         tkey = tuple(id(t) for t in targets.values())
         out = []
@@ -349,6 +376,11 @@ class _Frame:
                 st._dispatch_with(
                     enc, self.pipelines["light_vertices"], [bg],
                     -(-ch.n_vertices // WG), "light_vertices",
+                )  # fmt: skip
+            if "light_faces" in self.pipelines:
+                st._dispatch_with(
+                    enc, self.pipelines["light_faces"], [bg],
+                    -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
             st._dispatch_with(enc, shade, [bg], -(-npx // WG), "shade")
         b = self.backend
@@ -407,7 +439,10 @@ class _Frame:
     def compilations(self) -> list[Compilation]:
         """The pipelines (and modules) this frame's raster stage and shading key use
         on this device -- compiled now or by an earlier renderer (cached)."""
-        keys = {self.stage.programs.key, shade_key(self.stage.wide, self.key)}
+        keys = {
+            self.stage.programs.key,
+            shade_key(self.stage.wide, self.key, self.projection),
+        }
         return [c for c in device_cache(self.device).compilations if c.key in keys]
 
 
