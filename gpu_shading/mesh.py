@@ -27,6 +27,10 @@ from .scene import Material, MeshSpec, Object, Scene, short_repr
 NORMAL_EPS = 1e-20
 #: Corner pairs per chunk of crease splitting (bounds its memory to ~100 MB).
 PAIR_CHUNK = 1 << 21
+#: Corner pairs crease splitting may examine (~750 ns each on a shared 2-core Xeon:
+#: ~40 s); the vertices whose faces all lie within half the crease angle of each
+#: other need none.
+MAX_CREASE_PAIRS = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -101,6 +105,7 @@ def vertex_normals(
     faces: np.ndarray,
     weighting: str = "area",
     crease_deg: float = 180.0,
+    where: str = "mesh",
 ):
     """Vertex normals by weighted averaging, with optional crease splitting.
 
@@ -141,32 +146,65 @@ def vertex_normals(
     starts = np.searchsorted(sorted_v, np.arange(n_v))
     ends = np.searchsorted(sorted_v, np.arange(n_v), side="right")
     deg = (ends - starts)[corner_vertex]  # for each corner, the degree of its vertex
-    # Pairs (corner c, corner g at the same vertex), processed in chunks of whole
-    # corners so that memory stays bounded (a 1.3M-face mesh has 24M pairs) and each
-    # corner's sum is formed in one np.bincount, in input order like np.add.at.
-    n_c = len(corner_vertex)
-    pair_end = np.cumsum(deg)
-    acc = np.zeros((n_c, 3))
-    c0 = 0
-    while c0 < n_c:
-        base = int(pair_end[c0 - 1]) if c0 else 0
-        c1 = max(
-            int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), c0 + 1
+    # Fast path: where every face normal around a vertex lies within half the crease
+    # angle of their mean direction, any two lie within the crease angle, so each
+    # corner there sums all of the vertex's faces -- the plain vertex sum, formed in
+    # the same order (ascending corner) and so bit-identical. A cylinder cap's centre
+    # (degree = sections) would otherwise need degree^2 pairs.
+    contrib_all = fn[corner_face] * corner_w[:, None]
+    vsum = np.stack(
+        [
+            np.bincount(corner_vertex, contrib_all[:, k], minlength=n_v)
+            for k in range(3)
+        ],
+        axis=1,
+    )
+    mean = np.stack(
+        [
+            np.bincount(corner_vertex, fn[corner_face][:, k], minlength=n_v)
+            for k in range(3)
+        ],
+        axis=1,
+    )
+    mean = _normalize_rows(mean)
+    cos_half = np.cos(np.radians(crease_deg / 2.0))
+    near = np.sum(fn[corner_face] * mean[corner_vertex], axis=1) >= cos_half + 1e-12
+    fast_v = np.bincount(corner_vertex, ~near, minlength=n_v) == 0
+    acc = vsum[corner_vertex]
+    # Pairs (corner c, corner g at the same vertex) for the other corners, in chunks of
+    # whole corners so that memory stays bounded, each corner's sum formed in one
+    # np.bincount in input order like np.add.at.
+    slow = np.nonzero(~fast_v[corner_vertex])[0]
+    d_slow = deg[slow]
+    n_pairs = int(d_slow.sum())
+    if n_pairs > MAX_CREASE_PAIRS:
+        v = int(corner_vertex[slow[np.argmax(d_slow)]])
+        raise MeshError(
+            f"{where}: crease splitting at crease_deg = {crease_deg:g} needs "
+            f"{n_pairs:,} face pairs (vertex {v} joins {int(d_slow.max()):,} faces); "
+            f"the limit is {MAX_CREASE_PAIRS:,} (gpu_shading.mesh.MAX_CREASE_PAIRS): "
+            "use crease_deg = 180 or a coarser mesh"
         )
-        c1 = min(c1, n_c)
-        d = deg[c0:c1]
-        pair_c = np.repeat(np.arange(c0, c1), d)
+    pair_end = np.cumsum(d_slow)
+    i0 = 0
+    while i0 < len(slow):
+        base = int(pair_end[i0 - 1]) if i0 else 0
+        i1 = max(
+            int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), i0 + 1
+        )
+        i1 = min(i1, len(slow))
+        cs, d = slow[i0:i1], d_slow[i0:i1]
+        local = np.repeat(np.arange(len(cs)), d)
+        pair_c = cs[local]
         offs = np.arange(len(pair_c)) - np.repeat(np.cumsum(d) - d, d)
-        pair_other = order[np.repeat(starts[corner_vertex[c0:c1]], d) + offs]
+        pair_other = order[np.repeat(starts[corner_vertex[cs]], d) + offs]
         nf = fn[corner_face[pair_c]]
         ng = fn[corner_face[pair_other]]
         keep = (np.sum(nf * ng, axis=1) >= cos_crease - 1e-12) | (pair_c == pair_other)
         contrib = ng[keep] * corner_w[pair_other[keep], None]
         for k in range(3):
-            acc[c0:c1, k] = np.bincount(
-                pair_c[keep] - c0, contrib[:, k], minlength=c1 - c0
-            )
-        c0 = c1
+            acc[cs, k] = np.bincount(local[keep], contrib[:, k], minlength=len(cs))
+        i0 = i1
     cn = _normalize_rows(acc)
     bad = np.linalg.norm(cn, axis=1) == 0
     cn[bad] = fn[corner_face[bad]]
@@ -498,7 +536,9 @@ def _object_normals(m: MeshData, obj: Object, where: str = "mesh"):
     if obj.weld is not None:
         positions, faces, kept = weld_vertices(positions, faces, obj.weld)
         colors = colors[kept]
-    pos, faces, n, src = vertex_normals(positions, faces, obj.normals, obj.crease_deg)
+    pos, faces, n, src = vertex_normals(
+        positions, faces, obj.normals, obj.crease_deg, where
+    )
     return pos, faces, n, colors[src]
 
 

@@ -384,3 +384,25 @@ def test_tristrip_head_and_welded_teapot_match_the_oracle(
         assert oracle.gbuffer.coverage.sum() > 1000
         edges = compare.oracle_edge_mask(scene, draw, TOL["edge_distance_px"])
         check_against_oracle(f"{name}-{backend}", result, oracle, edges)
+
+
+def test_crease_splitting_of_high_degree_vertices_is_fast_or_refused(monkeypatch):
+    import time
+
+    import gpu_shading.mesh as mesh_mod
+
+    # A cap centre joins 8,192 coplanar faces: the fast path, not 67M pairs.
+    cyl = trimesh.creation.cylinder(radius=1, height=1, sections=8192)
+    t0 = time.perf_counter()
+    P, F, N, _ = vertex_normals(
+        np.asarray(cyl.vertices), np.asarray(cyl.faces), "area", 45
+    )
+    assert time.perf_counter() - t0 < 5
+    caps = np.abs(np.abs(N[:, 2]) - 1) < 1e-9
+    assert caps.sum() >= 2 * 8192  # rims split from the side, caps flat
+    # Where the fast path does not apply, the pair count is bounded up front.
+    monkeypatch.setattr(mesh_mod, "MAX_CREASE_PAIRS", 1000)
+    ico = trimesh.creation.icosphere(subdivisions=2)
+    noisy = ico.vertices + np.random.default_rng(0).normal(0, 0.05, ico.vertices.shape)
+    with pytest.raises(MeshError, match=r"o\[0\]: crease splitting .* face pairs"):
+        vertex_normals(noisy, np.asarray(ico.faces), "area", 10, where="o[0]")
