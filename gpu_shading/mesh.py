@@ -393,9 +393,14 @@ def _inline(spec: MeshSpec, where: str) -> MeshData:
 
     pos = arr("positions", 3, np.float64)
     idx = arr("indices", 3, np.float64)
-    if idx is not None and np.any(idx != np.round(idx)):
-        i = int(np.argwhere(idx != np.round(idx))[0][0])
-        raise MeshError(f"{where}.mesh.indices[{i}] = {idx[i].tolist()}: not integers")
+    if idx is not None:
+        # inf == round(inf): finiteness first, so no NaN or inf reaches the int cast.
+        bad = ~np.isfinite(idx) | (idx != np.round(idx))
+        if bad.any():
+            i = int(np.argwhere(bad)[0][0])
+            raise MeshError(
+                f"{where}.mesh.indices[{i}] = {idx[i].tolist()}: not integers"
+            )
     return MeshData(
         pos if pos is not None else np.zeros((0, 3)),
         (idx if idx is not None else np.zeros((0, 3))).astype(np.int64),

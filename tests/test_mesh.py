@@ -406,3 +406,14 @@ def test_crease_splitting_of_high_degree_vertices_is_fast_or_refused(monkeypatch
     noisy = ico.vertices + np.random.default_rng(0).normal(0, 0.05, ico.vertices.shape)
     with pytest.raises(MeshError, match=r"o\[0\]: crease splitting .* face pairs"):
         vertex_normals(noisy, np.asarray(ico.faces), "area", 10, where="o[0]")
+
+
+def test_inline_indices_that_are_not_finite_integers():
+    for bad in (float("inf"), float("nan"), 1.5):
+        tri = spec(
+            "triangles",
+            positions=((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+            indices=((0, 1, bad),),
+        )
+        with pytest.raises(MeshError, match=r"indices\[0\] = .*: not integers"):
+            load_mesh(tri)
