@@ -25,17 +25,10 @@ from gpu_shading.backends.reference import raster as oracle_raster
 from gpu_shading.frame import SUBPIXEL
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
-    AmbientLight,
-    Camera,
-    DirectionalLight,
-    Material,
-    MeshSpec,
-    Object,
-    Output,
     Scene,
-    Shading,
     load_scene,
 )
+from gpu_shading.studies.visibility import id_scene, triangle_mesh
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 
@@ -194,36 +187,12 @@ def test_other_paths_are_exact_too(exact, opts):
 # difference), a perspective camera at `origin` + (0, 0, 4) looking down -z.
 
 
-def _mesh(p, faces) -> MeshSpec:
-    return MeshSpec(
-        "triangles",
-        (
-            ("indices", tuple(map(tuple, np.asarray(faces).tolist()))),
-            ("positions", tuple(map(tuple, np.asarray(p, float).tolist()))),
-        ),
-    )
+_mesh = triangle_mesh
 
 
 def _scene(meshes, origin=(0.0, 0.0, 0.0), size=(48, 40), mode="flat") -> Scene:
-    o = np.asarray(origin, float)
-    objs = tuple(
-        Object(
-            mesh=m,
-            material=Material(
-                ka=(0.1 + 0.8 * ((i * 37) % 11) / 11,) * 3, kd=(0.5,) * 3, ks=(0.0,) * 3
-            ),
-        )
-        for i, m in enumerate(meshes)
-    )
-    return Scene(
-        camera=Camera(eye=tuple(o + (0, 0, 4)), target=tuple(o), fov_deg=50),
-        lights=(
-            AmbientLight((1.0,) * 3),
-            DirectionalLight((0.3, 0.5, 1.0), (0.5,) * 3),
-        ),
-        objects=objs,
-        shading=Shading(mode=mode),
-        output=Output(width=size[0], height=size[1], gamma="none"),
+    return id_scene(
+        meshes, origin, size, mode, eye_offset=(0, 0, 4), ambient=1.0, gamma="none"
     )
 
 

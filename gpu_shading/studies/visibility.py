@@ -49,7 +49,8 @@ RULES = ("exact", "float32")
 DEMO_DIR = Path(__file__).resolve().parents[2] / "demos" / "scenes"
 
 
-def _mesh(p, faces) -> MeshSpec:
+def triangle_mesh(p, faces) -> MeshSpec:
+    """Inline triangles: positions float [N, 3], faces int [M, 3]."""
     return MeshSpec(
         "triangles",
         (
@@ -59,7 +60,18 @@ def _mesh(p, faces) -> MeshSpec:
     )
 
 
-def _scene(meshes, origin=(0.0, 0.0, 0.0), size=(320, 240), mode="flat") -> Scene:
+def id_scene(
+    meshes,
+    origin=(0.0, 0.0, 0.0),
+    size=(320, 240),
+    mode="flat",
+    *,
+    eye_offset=(0.3, 0.4, 4.0),
+    ambient: float = 0.5,
+    gamma="srgb",
+) -> Scene:
+    """Objects in distinct flat colours (an id difference shows as a colour
+    difference), seen from ``origin + eye_offset`` looking at ``origin``."""
     o = np.asarray(origin, float)
     objs = tuple(
         Object(
@@ -71,14 +83,14 @@ def _scene(meshes, origin=(0.0, 0.0, 0.0), size=(320, 240), mode="flat") -> Scen
         for i, m in enumerate(meshes)
     )
     return Scene(
-        camera=Camera(eye=tuple(o + (0.3, 0.4, 4.0)), target=tuple(o), fov_deg=50),
+        camera=Camera(eye=tuple(o + eye_offset), target=tuple(o), fov_deg=50),
         lights=(
-            AmbientLight((0.5,) * 3),
+            AmbientLight((ambient,) * 3),
             DirectionalLight((0.3, 0.5, 1.0), (0.5,) * 3),
         ),
         objects=objs,
         shading=Shading(mode=mode),
-        output=Output(width=size[0], height=size[1]),
+        output=Output(width=size[0], height=size[1], gamma=gamma),
     )
 
 
@@ -103,15 +115,15 @@ def coplanar_stack(n: int, seed: int = 0) -> Scene:
         ox, oy = rng.uniform(-0.6, 0.6, 2)
         x, y = c * gx - s * gy + ox, s * gx + c * gy + oy
         p = x.ravel()[:, None] * u + y.ravel()[:, None] * v
-        meshes.append(_mesh(p, faces))
-    return _scene(meshes)
+        meshes.append(triangle_mesh(p, faces))
+    return id_scene(meshes)
 
 
 def soup(n: int, origin=(0.0, 0.0, 0.0), seed: int = 1) -> Scene:
     """n random triangles in front of the camera (some crossing the near plane)."""
     rng = np.random.default_rng(seed)
     p = rng.uniform([-2, -2, -3], [2, 2, 4.5], (n, 3, 3)) + np.asarray(origin)
-    return _scene([_mesh(t, [[0, 1, 2]]) for t in p], origin)
+    return id_scene([triangle_mesh(t, [[0, 1, 2]]) for t in p], origin)
 
 
 def sphere(subdivisions: int, size: int = 256) -> Scene:
