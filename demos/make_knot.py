@@ -50,9 +50,17 @@ def knot_mesh(n_along: int = 180, n_around: int = 12, tube: float = 0.28):
     return pos, faces
 
 
-def write_obj(path: Path, pos: np.ndarray, faces: np.ndarray) -> None:
-    lines = ["# trefoil knot tube, written by demos/make_knot.py"]
-    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in pos]
+def write_obj(
+    path: Path,
+    pos: np.ndarray,
+    faces: np.ndarray,
+    header: str = "trefoil knot tube, written by demos/make_knot.py",
+    digits: int = 6,
+) -> None:
+    """A plain OBJ: one comment line, ``v`` lines with ``digits`` decimals, 1-based
+    ``f`` lines (the demo meshes' writer, shared by make_vase)."""
+    lines = [f"# {header}"]
+    lines += [f"v {x:.{digits}f} {y:.{digits}f} {z:.{digits}f}" for x, y, z in pos]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")

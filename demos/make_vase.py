@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from demos.make_knot import write_obj
+
 #: (height, outer radius) the outside passes through, bottom to lip.
 OUTLINE = [
     (0.0, 0.42),
@@ -53,17 +55,10 @@ def vase_mesh(n_profile: int = 48, sections: int = 64):
     return pos, np.asarray(m.faces)
 
 
-def write_obj(path: Path, pos: np.ndarray, faces: np.ndarray) -> None:
-    lines = ["# a lathe-turned vase, written by demos/make_vase.py"]
-    lines += [f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in pos]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
-
-
 def render(out_dir=None) -> Path:
     path = Path(__file__).parent / "scenes" / "meshes" / "vase.obj"
-    write_obj(path, *vase_mesh())
+    pos, faces = vase_mesh()
+    write_obj(path, pos, faces, "a lathe-turned vase, written by demos/make_vase.py", 5)
     return path
 
 
