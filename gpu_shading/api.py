@@ -179,6 +179,7 @@ def render(
     scene = effective_scene(scene, shading, size, interpolation)
     wanted = parse_outputs(outputs)
     result = _rendered(renderer._impl, scene, wanted)
-    if wanted != frozenset(OUTPUTS) and result._fetch is None:
+    missing = any(result.loaded(name) is None for name in OUTPUTS)
+    if missing and result._fetch is None:  # the reference backend has them all
         result._fetch = lambda: renderer._impl.render(scene, frozenset(OUTPUTS))
     return result
