@@ -305,7 +305,8 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     changed.render()
     changed.render(linear=False, gbuffer=False)  # shade is made on first use
     made = cache.compilations[-3:]
-    assert cache.count("compute") == n + 3  # shade, shade_extras, light_vertices
+    # shade, shade_extras, light_vertices (the gather passes are the same for all)
+    assert cache.count("compute") == n + 3
     assert {c.label for c in made} == {"shade", "shade_extras", "light_vertices"}
     assert all(c.constants["N_SPOT"] == 1 for c in made)
 

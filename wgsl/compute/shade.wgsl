@@ -2,8 +2,8 @@
 //   light_vertices  Gouraud: the illumination model at every vertex (clamped)
 //   light_faces     flat: the illumination model once per face, at its sample point
 //                   with the face normal (lecture 6.4: one colour per face)
-//   shade           per pixel from the visibility buffer (per chunk of the mesh: the
-//                   pixels won by the chunk's faces): the winning triangle's
+//   shade           per pixel listed by compute/gather.wgsl (per chunk of the mesh: the pixels won by the
+//                   chunk's faces): the winning triangle's
 //                   barycentrics recomputed from its snapped vertices with the exact
 //                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
 //                   then quantize + the gamma LUT into a packed RGBA8 buffer
@@ -128,61 +128,57 @@ fn pack_rgba8(c: vec3<f32>) -> u32 {
 @compute @workgroup_size(64)
 fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
          @builtin(num_workgroups) nwg: vec3<u32>) {
-    let pix = gid.x + gid.y * nwg.x * WG;
-    if (pix >= S.width * S.height) {
+    let i = gid.x + gid.y * nwg.x * WG;
+    if (i >= atomicLoad(&pix_count[0])) {
         return;
     }
-    let v = vis[pix];
-    let hit = (v.x | v.y) != 0u;
-    let key = ~v.x;
+    let pix = pixels[i];
+    let key = ~vis[pix].x;
     // The winning face in this chunk's numbering (wraps around below face_base).
     let face = (key >> FAN_BITS) - S.face_base;
-    if (select(S.face_base != 0u, face >= S.n_faces, hit)) {
+    if (face >= S.n_faces) {
         return;  // another chunk's pixel
     }
-    var c = S.background;
-    var B = vec3<f32>(0.0);
-    if (hit) {
-        let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
-        let x = i32(pix % S.width);
-        let y = i32(pix / S.width);
-        let h = pixel_hit(slot, x, y);
-        B = h.B;
-        if (MODE == MODE_FLAT) {
-            // One colour per face, lit once by light_faces.
-            c = lit[face].xyz;
-        } else if (MODE == MODE_GOURAUD) {
-            // Lighting at the vertices, colours interpolated.
-            let i0 = faces[3u * face];
-            let i1 = faces[3u * face + 1u];
-            let i2 = faces[3u * face + 2u];
-            c = interp(B, lit[i0].xyz, lit[i1].xyz, lit[i2].xyz);
-        } else {
-            let i0 = faces[3u * face];
-            let i1 = faces[3u * face + 1u];
-            let i2 = faces[3u * face + 2u];
-            // Phong: position, normal (renormalised) and colour interpolated; the
-            // perspective-correct position of a perspective camera as the unprojected
-            // pixel centre (an orthographic camera interpolates exactly on screen).
-            var ortho = PROJECTION == 1u;
-            if (PROJECTION == PROJECTION_UNIFORM) {
-                ortho = frame.orthographic != 0u;
-            }
-            var P: vec3<f32>;
-            if (PERSPECTIVE && !ortho) {
-                P = surface_point(x, y, h.z);
-            } else {
-                P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
-            }
-            let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
-                                          normals[i2].xyz));
-            let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);
-            c = shade_point(P, N, C, face_material[face]);
+    var c: vec3<f32>;
+    let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+    let x = i32(pix % S.width);
+    let y = i32(pix / S.width);
+    let h = pixel_hit(slot, x, y);
+    let B = h.B;
+    if (MODE == MODE_FLAT) {
+        // One colour per face, lit once by light_faces.
+        c = lit[face].xyz;
+    } else if (MODE == MODE_GOURAUD) {
+        // Lighting at the vertices, colours interpolated.
+        let i0 = faces[3u * face];
+        let i1 = faces[3u * face + 1u];
+        let i2 = faces[3u * face + 2u];
+        c = interp(B, lit[i0].xyz, lit[i1].xyz, lit[i2].xyz);
+    } else {
+        let i0 = faces[3u * face];
+        let i1 = faces[3u * face + 1u];
+        let i2 = faces[3u * face + 2u];
+        // Phong: position, normal (renormalised) and colour interpolated; the
+        // perspective-correct position of a perspective camera as the unprojected
+        // pixel centre (an orthographic camera interpolates exactly on screen).
+        var ortho = PROJECTION == 1u;
+        if (PROJECTION == PROJECTION_UNIFORM) {
+            ortho = frame.orthographic != 0u;
         }
+        var P: vec3<f32>;
+        if (PERSPECTIVE && !ortho) {
+            P = surface_point(x, y, h.z);
+        } else {
+            P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
+        }
+        let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
+                                      normals[i2].xyz));
+        let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);
+        c = shade_point(P, N, C, face_material[face]);
     }
     image[pix] = pack_rgba8(c);
     if (EXTRAS) {
-        linear_out[pix] = vec4<f32>(c, select(0.0, 1.0, hit));
+        linear_out[pix] = vec4<f32>(c, 1.0);
         bary_out[pix] = vec4<f32>(B, 0.0);
     }
 }

@@ -18,6 +18,7 @@ struct Shade {
     n_vertices: u32,
     background: vec3<f32>,   // linear, clamped to [0, 1] on the host
     face_base: u32,
+    background_rgba8: u32,   // the background's 8-bit pixel (gamma applied)
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -44,3 +45,10 @@ struct Shade {
 @group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
 @group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
+// The covered pixels (their indices), listed by gather for the shade pass, and their
+// number (word 0).
+@group(0) @binding(20) var<storage, read_write> pixels: array<u32>;
+@group(0) @binding(21) var<storage, read_write> pix_count: array<atomic<u32>>;
+// The shade pass's indirect dispatch size: a separate group, bound only in args_shade
+// (a buffer may not be both bound as storage and read as indirect arguments).
+@group(1) @binding(0) var<storage, read_write> shade_args: array<u32>;

@@ -65,6 +65,8 @@ class Shade(IntEnum):
     IMAGE = 17
     LINEAR = 18
     BARY = 19
+    PIXELS = 20  # the covered pixels, listed by gather
+    PIX_COUNT = 21  # their number (atomic counter)
 
 
 SHADE_KINDS = {b: "read" for b in Shade} | {
@@ -74,6 +76,8 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.IMAGE: "rw",
     Shade.LINEAR: "rw",
     Shade.BARY: "rw",
+    Shade.PIXELS: "rw",
+    Shade.PIX_COUNT: "rw",
 }
 
 #: Counter words the host reads (mirror C_CLIP, C_ITEMS in compute/common.wgsl).
@@ -132,10 +136,11 @@ SHADE_PARAMS_DTYPE = np.dtype(
             "n_vertices",
             "background",
             "face_base",
+            "background_rgba8",
         ],
-        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4", "<u4"],
-        "offsets": [0, 4, 8, 12, 16, 28],
-        "itemsize": 32,
+        "formats": ["<u4", "<u4", "<u4", "<u4", "3<f4", "<u4", "<u4"],
+        "offsets": [0, 4, 8, 12, 16, 28, 32],
+        "itemsize": 48,
     }
 )
 

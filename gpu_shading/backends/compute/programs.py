@@ -277,13 +277,29 @@ def shade_programs(
     )
 
 
+def _shade_layouts(device) -> tuple:
+    """The shading modules' bind group layouts (group 0, and group 1 of the
+    ``args_shade`` pass) and pipeline layouts over them, made once per device: the
+    gather passes and every shading key's passes bind the same groups."""
+
+    def make():
+        bgl = compute_layout(device, SHADE_KINDS)
+        bgl1 = compute_layout(device, ARGS_KINDS)
+        return (
+            (bgl, bgl1),
+            device.create_pipeline_layout(bind_group_layouts=[bgl]),
+            device.create_pipeline_layout(bind_group_layouts=[bgl, bgl1]),
+        )
+
+    return device_cache(device).get(("shade_layouts",), make)
+
+
 def _make_shade_programs(
     device, wide: str, key: FeatureKey, ckey, projection: int
 ) -> Programs:
     code = load(shade_entry(wide))
     module = _module(device, "compute_shade", code, ckey)
-    bgl = compute_layout(device, SHADE_KINDS)
-    layout = device.create_pipeline_layout(bind_group_layouts=[bgl])
+    layouts, layout, _ = _shade_layouts(device)
 
     def pipe(entry, extras, label):
         c = shade_constants(key, extras, projection)
@@ -297,7 +313,35 @@ def _make_shade_programs(
         make["light_vertices"] = lambda: pipe("light_vertices", False, "light_vertices")
     if key.shading.per_face:
         make["light_faces"] = lambda: pipe("light_faces", False, "light_faces")
-    return Programs((bgl,), LazyPipelines(make))
+    return Programs(layouts, LazyPipelines(make))
+
+
+#: The key of :func:`gather_programs` in the device cache.
+GATHER_KEY = ("gather",)
+
+
+def gather_programs(device) -> Programs:
+    """The passes before every shade pass (compute/gather.wgsl): ``gather`` (and
+    ``gather_extras``) and ``args_shade``, the same for every scene, compiled once
+    per device (each on first use)."""
+    return device_cache(device).get(GATHER_KEY, lambda: _make_gather_programs(device))
+
+
+def _make_gather_programs(device) -> Programs:
+    module = _module(device, "compute_gather", load("compute/gather.wgsl"), GATHER_KEY)
+    layouts, layout, layout01 = _shade_layouts(device)
+
+    def pipe(entry, layout, label, constants=None):
+        return pipeline(
+            device, layout, module, entry, constants, key=GATHER_KEY, label=label
+        )
+
+    make = {
+        "gather": lambda: pipe("gather", layout, "gather"),
+        "gather_extras": lambda: pipe("gather", layout, "gather_extras", {"EXTRAS": 1}),
+        "args_shade": lambda: pipe("args_shade", layout01, "args_shade"),
+    }
+    return Programs(layouts, LazyPipelines(make), module, key=GATHER_KEY)
 
 
 class LazyPipelines(dict):

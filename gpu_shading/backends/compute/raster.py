@@ -229,8 +229,9 @@ class RasterStage:
         self.chunks = chunks
         self.generation += 1
         if self.timestamps:
-            # At most 10 raster and 2 shading passes per chunk; 4096 queries per set.
-            need = min(4096, max(32, 2 * 12 * len(chunks)))
+            # At most 10 raster and 2 shading passes per chunk and the 2 gather
+            # passes; 4096 queries per set.
+            need = min(4096, max(32, 2 * (12 * len(chunks) + 2)))
             if need > self.n_queries:
                 self.n_queries = need
                 self.query_set = self.device.create_query_set(
@@ -372,13 +373,19 @@ class RasterStage:
             cp.dispatch_workgroups(*n)
         cp.end()
 
-    def _dispatch_with(self, encoder, pipeline, groups, n: int, name: str) -> None:
-        """A pass of another module (shading), timed like the raster passes."""
+    def _dispatch_with(
+        self, encoder, pipeline, groups, n: int, name: str, indirect=None
+    ) -> None:
+        """A pass of another module (shading), timed like the raster passes: ``n``
+        workgroups, or the indirect arguments at ``indirect`` = (buffer, offset)."""
         cp = self._pass(encoder, name)
         cp.set_pipeline(pipeline)
         for i, g in enumerate(groups):
             cp.set_bind_group(i, g)
-        cp.dispatch_workgroups(*dispatch_2d(n))
+        if indirect is not None:
+            cp.dispatch_workgroups_indirect(*indirect)
+        else:
+            cp.dispatch_workgroups(*dispatch_2d(n))
         cp.end()
 
     def encode(self, encoder) -> None:

@@ -39,15 +39,20 @@ from ..prepared import PreparedMeshes
 from .bindings import SHADE_PARAMS_DTYPE, VERTEX_BYTES, Shade
 from .chunks import Chunk, binding_limit
 from .programs import (
+    GATHER_KEY,
     check_device,
     check_rule,
     check_size,
+    gather_programs,
     raster_key,
     shade_key,
     shade_programs,
     shade_projection,
 )
 from .raster import FAN_BITS, WG, RasterStage
+
+#: Pixels per invocation of compute/shade.wgsl's gather (GATHER_RUN there).
+GATHER_RUN = 16
 
 
 def _vec4(a: np.ndarray, n: int) -> np.ndarray:
@@ -113,6 +118,10 @@ class Backend:
         self._placeholder = self.res.buffer(16, STORAGE, "unused")
         # Read-write bindings may not share a buffer: each unused one gets its own.
         self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
+        # The number of covered pixels gather lists, and the shade pass's indirect
+        # dispatch size made from it.
+        self.pix_count = self.res.buffer(16, STORAGE, "pix_count")
+        self.shade_args = self.res.buffer(16, STORAGE | U.INDIRECT, "shade_args")
 
     def stage(self, width: int, height: int) -> RasterStage:
         """The raster stage for one output size (made once)."""
@@ -156,7 +165,7 @@ class Backend:
         if scene is None:
             return [c for c in log if c.backend == "compute"]
         key = key_for(scene, self.specialize)
-        keys = {shade_key(self.wide, key, shade_projection(scene, key))}
+        keys = {shade_key(self.wide, key, shade_projection(scene, key)), GATHER_KEY}
         rkeys = {st.programs.key for st in self._stages.values()}
         rkeys.add(
             raster_key(self.vis, self.wide, self.count_hits, self._rows(), self.rule)
@@ -220,6 +229,8 @@ class _Frame:
         self.projection = shade_projection(scene, key)
         prog = shade_programs(self.device, self.stage.wide, key, self.projection)
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
+        self.gather = gather_programs(self.device).pipelines
+        self.args_group = res.bind_group(prog.layouts[1], {0: backend.shade_args})
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
         self._groups: dict = {}  # (chunk, extras, targets) -> bind group
         self._mesh_key = (id(draw), origin.tobytes())
@@ -252,7 +263,10 @@ class _Frame:
         sp = np.zeros(1, SHADE_PARAMS_DTYPE)
         sp["width"], sp["height"] = self.width, self.height
         sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
-        sp["background"] = np.clip(self.scene.output.background, 0.0, 1.0)
+        bg = np.clip(np.asarray(self.scene.output.background, np.float32), 0.0, 1.0)
+        sp["background"] = bg
+        rgb = color.apply_lut(bg, color.gamma_lut(self.scene.output.gamma))
+        sp["background_rgba8"] = int.from_bytes(bytes([*rgb, 255]), "little")
         inputs[Shade.PARAMS] = self.res.buffer_with(sp, U.UNIFORM)
         self._chunk_inputs_cache[ch] = inputs
         return inputs
@@ -304,7 +318,11 @@ class _Frame:
     def _targets(self, extras: bool) -> dict:
         npx = self.width * self.height
         b = self.backend
-        out = {Shade.IMAGE: b.target("image", 4, npx)}
+        out = {
+            Shade.IMAGE: b.target("image", 4, npx),
+            Shade.PIXELS: b.target("pixels", 4, npx),
+            Shade.PIX_COUNT: b.pix_count,
+        }
         if extras:
             out[Shade.LINEAR] = b.target("linear", 16, npx)
             out[Shade.BARY] = b.target("bary", 16, npx)
@@ -369,8 +387,21 @@ class _Frame:
         enc = self.device.create_command_encoder()
         st.encode(enc)
         npx = self.width * self.height
-        shade = self.pipelines["shade_extras" if extras else "shade"]
-        # Each chunk shades the pixels its faces won (the first also the background).
+        suffix = "_extras" if extras else ""
+        shade = self.pipelines["shade" + suffix]
+        # The background written and the covered pixels listed once; each chunk
+        # shades the listed pixels its faces won.
+        b = self.backend
+        enc.clear_buffer(b.pix_count)
+        first = chunk_groups[0][1]
+        st._dispatch_with(
+            enc, self.gather["gather" + suffix], [first],
+            -(-npx // (WG * GATHER_RUN)), "gather",
+        )  # fmt: skip
+        st._dispatch_with(
+            enc, self.gather["args_shade"], [first, self.args_group], 1,
+            "args_shade",
+        )  # fmt: skip
         for ch, bg in chunk_groups:
             if "light_vertices" in self.pipelines:
                 st._dispatch_with(
@@ -382,8 +413,7 @@ class _Frame:
                     enc, self.pipelines["light_faces"], [bg],
                     -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
-            st._dispatch_with(enc, shade, [bg], -(-npx // WG), "shade")
-        b = self.backend
+            st._dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
         for name, bpp in (("image", 4), ("linear", 16), ("bary", 16))[
             : 3 if extras else 1
         ]:
@@ -442,6 +472,7 @@ class _Frame:
         keys = {
             self.stage.programs.key,
             shade_key(self.stage.wide, self.key, self.projection),
+            GATHER_KEY,
         }
         return [c for c in device_cache(self.device).compilations if c.key in keys]
 
