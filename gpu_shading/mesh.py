@@ -1,5 +1,5 @@
-"""Meshes: loading (trimesh or primitives), vertex normals, crease splitting, and the
-world-space draw data every backend renders.
+"""Meshes: loading (mesh files, inline triangles, primitives), vertex normals, crease
+splitting, and the world-space draw data every backend renders.
 
 Vertex normals (lecture 6.4) are weighted averages of the adjacent face normals,
 normalised: ``N_v = normalize(sum_f w_f N_f)`` with ``w_f`` = 1 (``uniform``), the face
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import meshfiles
+from . import meshfiles, primitives
 from .errors import MeshError
 from .limits import GPU_MAX, check_clip_precision, check_triangles
 from .scene import Material, MeshSpec, Object, Scene, short_repr
@@ -229,46 +229,31 @@ def vertex_normals(
 # ------------------------------------------------------------------------ loading
 
 
-def _primitive(spec: MeshSpec):
-    import trimesh.creation as tc
-
+def _primitive(spec: MeshSpec) -> MeshData:
+    """A primitive built in numpy (:mod:`.primitives`: trimesh's meshes, without
+    importing trimesh)."""
     g = spec.get
     kind = spec.kind
     if kind == "icosphere":
-        m = tc.icosphere(subdivisions=g("subdivisions"), radius=g("radius"))
+        p, f = primitives.icosphere(g("subdivisions"), g("radius"))
     elif kind == "uv_sphere":
-        m = tc.uv_sphere(radius=g("radius"), count=[g("rings") + 1, g("segments") + 1])
+        p, f = primitives.uv_sphere(g("radius"), g("rings"), g("segments"))
     elif kind == "torus":
-        m = tc.torus(
-            major_radius=g("major_radius"),
-            minor_radius=g("minor_radius"),
-            major_sections=g("major_sections"),
-            minor_sections=g("minor_sections"),
+        p, f = primitives.torus(
+            g("major_radius"),
+            g("minor_radius"),
+            g("major_sections"),
+            g("minor_sections"),
         )
     elif kind == "box":
-        m = tc.box(extents=g("extents"))
+        p, f = primitives.box(g("extents"))
     elif kind == "cylinder":
-        m = tc.cylinder(radius=g("radius"), height=g("height"), sections=g("sections"))
+        p, f = primitives.cylinder(g("radius"), g("height"), g("sections"))
     elif kind == "plane":
-        return _plane(g("size"), g("subdivisions"))
+        return MeshData(*primitives.plane(g("size"), g("subdivisions")))
     else:  # pragma: no cover - guarded by scene validation
         raise MeshError(f"unknown primitive {kind!r}")
-    return MeshData(np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64))
-
-
-def _plane(size, n: int) -> MeshData:
-    """A grid of ``n x n`` quads in the z = 0 plane, facing +z."""
-    xs = np.linspace(-size[0] / 2, size[0] / 2, n + 1)
-    ys = np.linspace(-size[1] / 2, size[1] / 2, n + 1)
-    gx, gy = np.meshgrid(xs, ys)
-    pos = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
-    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    v00 = (i * (n + 1) + j).ravel()
-    v01, v10, v11 = v00 + 1, v00 + n + 1, v00 + n + 2
-    faces = np.concatenate([np.stack([v00, v01, v11], 1), np.stack([v00, v11, v10], 1)])
-    return MeshData(
-        pos, faces.astype(np.int64), np.tile([0.0, 0.0, 1.0], (len(pos), 1))
-    )
+    return MeshData(p, f)
 
 
 #: Largest mesh file read (bytes).
