@@ -539,7 +539,11 @@ def _check_world_range(pw: np.ndarray, faces: np.ndarray, where: str) -> None:
         return
     with np.errstate(over="ignore", invalid="ignore"):
         big = ~(np.abs(pw) <= GPU_MAX).all(axis=1)
-    big[np.setdiff1d(np.arange(len(pw)), faces.ravel())] = False
+    # Only vertices a face uses count. A mask rather than np.setdiff1d: np.unique
+    # without return_index imports numpy.ma (10-30 ms of a cold CLI render).
+    used = np.zeros(len(pw), bool)
+    used[faces.ravel()] = True
+    big &= used
     if big.any():
         i = int(np.argmax(big))
         raise MeshError(

@@ -84,6 +84,19 @@ def test_missing_file_and_bad_inline_data_name_the_problem(tmp_path):
         load_mesh(tri)
 
 
+def test_prepare_refuses_used_vertices_beyond_float32_reach_only():
+    # Vertex 3 lies beyond gpu_shading.limits.GPU_MAX but no face uses it: accepted.
+    far = spec(
+        "triangles",
+        positions=((0, 0, 0), (1, 0, 0), (0, 1, 0), (1e19, 0, 0)),
+        indices=((0, 1, 2),),
+    )
+    assert prepare(Scene(objects=(Object(mesh=far),))).n_faces == 1
+    used = spec("triangles", positions=far.get("positions"), indices=((0, 1, 3),))
+    with pytest.raises(MeshError, match=r"vertex 3 at \[1e\+19, 0.0, 0.0\]"):
+        prepare(Scene(objects=(Object(mesh=used),)))
+
+
 def test_prepare_transforms_positions_and_normals_to_world():
     t = make_transform(translate=(1, 2, 3), scale=(2, 1, 1))
     obj = Object(mesh=spec("icosphere", subdivisions=1, radius=1.0), transform=t)
