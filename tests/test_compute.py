@@ -634,3 +634,40 @@ def test_bench_backends_table(gpu, capsys, tmp_path):
     assert row["scene"] == "quad" and row["compute_ms"] > 0
     with pytest.raises(SystemExit):
         bench.main([])
+
+
+@pytest.mark.parametrize("size", [(1, 1), (3, 1), (7, 5), (13, 3)])
+def test_packed_rgb_readback_any_pixel_count(size):
+    """pack_rgb writes three words per four pixels: images whose pixel count is not a
+    multiple of four come back whole, writable, and as the RGBA8 pixels shaded (the
+    extras path's linear colour, quantised through the same LUT)."""
+    from gpu_shading import color
+    from gpu_shading.scene import load_scene
+
+    root = Path(__file__).resolve().parents[1]
+    scene = load_scene(root / "demos/scenes/lowpoly_sphere.toml", size=size)
+    r = api.Renderer("compute")
+    img = r.render(scene).image
+    full = r.render(scene, outputs=("image", "linear"))
+    W, H = size
+    assert img.shape == (H, W, 3) and img.dtype == np.uint8 and img.flags.writeable
+    assert np.array_equal(img, full.image)
+    lut = color.gamma_lut(scene.output.gamma)
+    assert np.array_equal(img, color.apply_lut(full.linear, lut))
+
+
+def test_gather_lists_every_covered_pixel_once(gpu):
+    """The shade pass runs over gather's list: its length is the number of covered
+    pixels, and every background pixel gets the background colour."""
+    scene = lights_scene("phong", "perspective", size=(48, 40))
+    r = verify.ComputeProbe(scene)
+    out = r.render()
+    b = r.backend
+    count = int(np.frombuffer(b.device.queue.read_buffer(b.pix_count), np.uint32)[0])
+    assert count == int(out.gbuffer.coverage.sum()) > 0
+    pixels = b.target("pixels", 4, 48 * 40)  # the one the frame used
+    listed = np.frombuffer(b.device.queue.read_buffer(pixels), np.uint32)[:count]
+    covered = np.flatnonzero(out.gbuffer.coverage.ravel())
+    assert np.array_equal(np.sort(listed), covered)
+    bg = out.image[~out.gbuffer.coverage]
+    assert (bg == bg[0]).all()

@@ -279,8 +279,8 @@ def test_split_timestamps_sum_over_chunks(gpu):
     r = verify.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), timestamps=True)
     out = r.render()
     assert len(r.stage.chunks) == 6
-    # 8 raster passes and 2 shading ones per chunk, gather and args_shade once
-    assert len(r.stage.pass_names) == 6 * 10 + 2
+    # 8 raster passes and 2 shading ones per chunk; gather, args_shade, pack_rgb once
+    assert len(r.stage.pass_names) == 6 * 10 + 3
     for name in ("transform", "setup", "gather", "light_vertices", "shade"):
         assert out.timings[name] > 0.0
 

@@ -5,6 +5,9 @@
 //                   shading code, so a background pixel shaded in place would cost as
 //                   much as a covered one)
 //   args_shade      the indirect dispatch size of the shade pass over that list
+// and the one after it:
+//   pack_rgb        the RGBA8 image as tightly packed RGB8 (what the host returns), so
+//                   the host reads back 3 bytes a pixel and copies nothing
 // Override constant: EXTRAS (also write the linear colour and barycentrics).
 //
 // #include compute/shade_bindings.wgsl
@@ -67,3 +70,24 @@ fn args_shade() {
     shade_args[2] = 1u;
 }
 
+
+// Four pixels a, b, c, d (RGBA8 words, red in the low byte) become three words of
+// packed RGB8: (a.rgb b.r) (b.gb c.rg) (c.b d.rgb). Pixels past the end repeat the last.
+@compute @workgroup_size(64)
+fn pack_rgb(@builtin(global_invocation_id) gid: vec3<u32>,
+            @builtin(num_workgroups) nwg: vec3<u32>) {
+    let j = gid.x + gid.y * nwg.x * WG;
+    let npx = S.width * S.height;
+    let p0 = 4u * j;
+    if (p0 >= npx) {
+        return;
+    }
+    let last = npx - 1u;
+    let a = image[p0];
+    let b = image[min(p0 + 1u, last)];
+    let c = image[min(p0 + 2u, last)];
+    let d = image[min(p0 + 3u, last)];
+    rgb_out[3u * j] = (a & 0xffffffu) | (b << 24u);
+    rgb_out[3u * j + 1u] = ((b >> 8u) & 0xffffu) | (c << 16u);
+    rgb_out[3u * j + 2u] = ((c >> 16u) & 0xffu) | (d << 8u);
+}

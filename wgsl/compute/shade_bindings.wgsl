@@ -49,6 +49,8 @@ struct Shade {
 // number (word 0).
 @group(0) @binding(20) var<storage, read_write> pixels: array<u32>;
 @group(0) @binding(21) var<storage, read_write> pix_count: array<atomic<u32>>;
+// The image as packed RGB8, 3 bytes a pixel (gather.wgsl's pack_rgb).
+@group(0) @binding(22) var<storage, read_write> rgb_out: array<u32>;
 // The shade pass's indirect dispatch size: a separate group, bound only in args_shade
 // (a buffer may not be both bound as storage and read as indirect arguments).
 @group(1) @binding(0) var<storage, read_write> shade_args: array<u32>;

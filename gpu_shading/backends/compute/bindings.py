@@ -67,6 +67,7 @@ class Shade(IntEnum):
     BARY = 19
     PIXELS = 20  # the covered pixels, listed by gather
     PIX_COUNT = 21  # their number (atomic counter)
+    RGB = 22  # the image as packed RGB8 (pack_rgb)
 
 
 SHADE_KINDS = {b: "read" for b in Shade} | {
@@ -78,6 +79,7 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.BARY: "rw",
     Shade.PIXELS: "rw",
     Shade.PIX_COUNT: "rw",
+    Shade.RGB: "rw",
 }
 
 #: Counter words the host reads (mirror C_CLIP, C_ITEMS in compute/common.wgsl).

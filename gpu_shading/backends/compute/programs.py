@@ -321,9 +321,9 @@ GATHER_KEY = ("gather",)
 
 
 def gather_programs(device) -> Programs:
-    """The passes before every shade pass (compute/gather.wgsl): ``gather`` (and
-    ``gather_extras``) and ``args_shade``, the same for every scene, compiled once
-    per device (each on first use)."""
+    """The passes around every shade pass (compute/gather.wgsl): ``gather`` (and
+    ``gather_extras``) and ``args_shade`` before it, ``pack_rgb`` after it; the same
+    for every scene, compiled once per device (each on first use)."""
     return device_cache(device).get(GATHER_KEY, lambda: _make_gather_programs(device))
 
 
@@ -340,6 +340,7 @@ def _make_gather_programs(device) -> Programs:
         "gather": lambda: pipe("gather", layout, "gather"),
         "gather_extras": lambda: pipe("gather", layout, "gather_extras", {"EXTRAS": 1}),
         "args_shade": lambda: pipe("args_shade", layout01, "args_shade"),
+        "pack_rgb": lambda: pipe("pack_rgb", layout, "pack_rgb"),
     }
     return Programs(layouts, LazyPipelines(make), module, key=GATHER_KEY)
 

@@ -229,9 +229,9 @@ class RasterStage:
         self.chunks = chunks
         self.generation += 1
         if self.timestamps:
-            # At most 10 raster and 2 shading passes per chunk and the 2 gather
+            # At most 10 raster and 2 shading passes per chunk and the 3 gather
             # passes; 4096 queries per set.
-            need = min(4096, max(32, 2 * (12 * len(chunks) + 2)))
+            need = min(4096, max(32, 2 * (12 * len(chunks) + 3)))
             if need > self.n_queries:
                 self.n_queries = need
                 self.query_set = self.device.create_query_set(

@@ -51,8 +51,14 @@ from .programs import (
 )
 from .raster import FAN_BITS, WG, RasterStage
 
-#: Pixels per invocation of compute/shade.wgsl's gather (GATHER_RUN there).
+#: Pixels per invocation of compute/gather.wgsl's gather (GATHER_RUN there).
 GATHER_RUN = 16
+
+
+def rgb_bytes(npx: int) -> int:
+    """Bytes of the packed RGB8 image of ``npx`` pixels as pack_rgb writes it: three
+    words per four pixels."""
+    return 12 * -(-npx // 4)
 
 
 def _vec4(a: np.ndarray, n: int) -> np.ndarray:
@@ -320,6 +326,7 @@ class _Frame:
         b = self.backend
         out = {
             Shade.IMAGE: b.target("image", 4, npx),
+            Shade.RGB: b.res.named("rgb", rgb_bytes(npx), STORAGE),
             Shade.PIXELS: b.target("pixels", 4, npx),
             Shade.PIX_COUNT: b.pix_count,
         }
@@ -414,11 +421,16 @@ class _Frame:
                     -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
             st._dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
-        for name, bpp in (("image", 4), ("linear", 16), ("bary", 16))[
-            : 3 if extras else 1
-        ]:
-            src, size = b.target(name, bpp, npx), bpp * npx
-            enc.copy_buffer_to_buffer(src, 0, b.staging(name, size), 0, size)
+        st._dispatch_with(
+            enc, self.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
+        )
+        size = rgb_bytes(npx)
+        src = b.res.named("rgb", size, STORAGE)
+        enc.copy_buffer_to_buffer(src, 0, b.staging("rgb", size), 0, size)
+        if extras:
+            for name in ("linear", "bary"):
+                src, size = b.target(name, 16, npx), 16 * npx
+                enc.copy_buffer_to_buffer(src, 0, b.staging(name, size), 0, size)
         st.encode_readback(enc, vis=gbuffer)
         return enc.finish()
 
@@ -438,9 +450,10 @@ class _Frame:
                 break
         H, W = self.height, self.width
         b = self.backend
-        rgba = map_array(b.staging("image", 4 * H * W), 4 * H * W, np.uint8)
+        size = rgb_bytes(H * W)
+        rgb = map_array(b.staging("rgb", size), size, np.uint8)
         t1 = time.perf_counter()
-        image = np.ascontiguousarray(rgba.reshape(H, W, 4)[..., :3])
+        image = rgb[: 3 * H * W].reshape(H, W, 3)
         lin = gb = None
         if extras:
             lin4 = map_array(b.staging("linear", 16 * H * W), 16 * H * W, np.float32)
