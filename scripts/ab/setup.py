@@ -8,6 +8,9 @@ vis_write, which setup's inline rasterization of small triangles calls per pixel
 
 R = "compute/raster.wgsl"
 V = "compute/vis64.wgsl"
+VIS_WRITE = (
+    "    if (v > atomicLoad(&vis[pix])) {\n        atomicMax(&vis[pix], v);\n    }"
+)
 
 VARIANTS = {
     # Small triangles classified, not rasterized.
@@ -24,8 +27,7 @@ VARIANTS = {
     "no vis_write": [
         (
             V,
-            "    if (v > atomicLoad(&vis[pix])) {\n"
-            "        atomicMax(&vis[pix], v);\n    }",
+            VIS_WRITE,
             "",
         )
     ],
@@ -67,6 +69,18 @@ VARIANTS = {
             "        emit(f, key, c0, c1, c2, e0, e1, e2, false);",
             "        slot0[f] = f;\n        if (P.r.width > 100000u) {\n"
             "            emit(f, key, c0, c1, c2, e0, e1, e2, false);\n        }",
+        )
+    ],
+    # The visibility write without its plain load first (every covered pixel takes
+    # the locked max) ...
+    "max without load": [(V, VIS_WRITE, "    atomicMax(&vis[pix], v);")],
+    # ... and the load alone (the max never taken: the image is empty).
+    "load, max never": [
+        (
+            V,
+            VIS_WRITE,
+            "    if (v == atomicLoad(&vis[pix]) + 12345lu) {\n"
+            "        atomicMax(&vis[pix], v);\n    }",
         )
     ],
 }

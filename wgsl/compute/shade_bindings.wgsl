@@ -1,7 +1,7 @@
-// Provides the bindings of the compute backend's shading passes (shade.wgsl;
-// _SHADE_BINDINGS in gpu_shading/backends/compute.py) and their uniform Shade, among
-// them the frame, lights and materials that common/lighting_loop.wgsl's shade_point()
-// reads.
+// Provides the bindings of the compute backend's shading passes (shade.wgsl and
+// gather.wgsl; Shade in gpu_shading/backends/compute/bindings.py) and their uniform
+// Shade, among them the frame, lights and materials that common/lighting_loop.wgsl's
+// shade_point() reads.
 //
 // #include common/camera.wgsl
 // #include common/lighting.wgsl
@@ -9,8 +9,8 @@
 
 // One chunk of the mesh (compute.py): faces [face_base, face_base + n_faces) and the
 // vertices they use, indexed locally in every per-face and per-vertex binding below.
-// Each chunk shades the pixels its faces won; the first chunk (face_base 0) also the
-// background. An unsplit mesh is one chunk with face_base 0.
+// Each chunk shades the listed pixels its faces won (gather writes the background).
+// An unsplit mesh is one chunk with face_base 0.
 struct Shade {
     width: u32,
     height: u32,

@@ -2,20 +2,24 @@
 
 After the raster stage (:mod:`.raster`) the shading passes remain::
 
+    gather         per pixel: the background written, each covered pixel listed
+    args_shade     the shade pass's indirect dispatch size from the list's length
     light_vertices Gouraud only: the illumination model at every vertex
     light_faces    flat only: the illumination model once per face (lecture 6.4)
-    shade          per pixel from the visibility buffer: barycentrics recomputed from
-                   the snapped vertices (Gouraud, Phong, and the extras), flat /
-                   Gouraud / Phong, quantize + gamma LUT into a packed RGBA8 buffer
-                   (read back without row padding)
+    shade          per listed pixel, from the visibility buffer: barycentrics
+                   recomputed from the snapped vertices (Gouraud, Phong, and the
+                   extras), flat / Gouraud / Phong, quantize + gamma LUT into a packed
+                   RGBA8 buffer
+    pack_rgb       the RGBA8 image packed into RGB8, read back as the result's image
 
 The shading passes are built from the scene's
 :class:`~gpu_shading.features.FeatureKey` (override constants), cached per device and
-key; inputs the key's shader never reads are not created (a 16-byte placeholder is
-bound). ``specialize=False`` takes the general path (every effect compiled in,
-uniforms decide), bit-identical in output. Each chunk of a split mesh shades the
-pixels its faces won (the first chunk also the background), so every pixel is written
-once, from the same data an unsplit render reads.
+key (gather, args_shade and pack_rgb are the same for every scene: once per device);
+inputs the key's shader never reads are not created (a 16-byte placeholder is bound).
+``specialize=False`` takes the general path (every effect compiled in, uniforms
+decide), bit-identical in output. Gather runs once per frame; each chunk of a split
+mesh shades the listed pixels its faces won, so every pixel is written once, from the
+same data an unsplit render reads.
 """
 
 from __future__ import annotations
