@@ -132,6 +132,9 @@ class Backend:
         # dispatch size made from it.
         self.pix_count = self.res.buffer(16, STORAGE, "pix_count")
         self.shade_args = self.res.buffer(16, STORAGE | U.INDIRECT, "shade_args")
+        gather = gather_programs(self.device)
+        self.gather = gather.pipelines
+        self.args_group = self.res.bind_group(gather.layouts[1], {0: self.shade_args})
 
     def stage(self, width: int, height: int) -> RasterStage:
         """The raster stage for one output size (made once)."""
@@ -239,8 +242,6 @@ class _Frame:
         self.projection = shade_projection(scene, key)
         prog = shade_programs(self.device, self.stage.wide, key, self.projection)
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
-        self.gather = gather_programs(self.device).pipelines
-        self.args_group = res.bind_group(prog.layouts[1], {0: backend.shade_args})
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
         self._groups: dict = {}  # (chunk, extras, targets) -> bind group
         self._mesh_key = (id(draw), origin.tobytes())
@@ -406,11 +407,11 @@ class _Frame:
         enc.clear_buffer(b.pix_count)
         first = chunk_groups[0][1]
         st._dispatch_with(
-            enc, self.gather["gather" + suffix], [first],
+            enc, b.gather["gather" + suffix], [first],
             -(-npx // (WG * GATHER_RUN)), "gather",
         )  # fmt: skip
         st._dispatch_with(
-            enc, self.gather["args_shade"], [first, self.args_group], 1,
+            enc, b.gather["args_shade"], [first, b.args_group], 1,
             "args_shade",
         )  # fmt: skip
         for ch, bg in chunk_groups:
@@ -426,7 +427,7 @@ class _Frame:
                 )  # fmt: skip
             st._dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
         st._dispatch_with(
-            enc, self.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
+            enc, b.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
         )
         size = rgb_bytes(npx)
         src = b.res.named("rgb", size, STORAGE)
