@@ -9,8 +9,10 @@ must occur). Each variant gets its own pipelines (one process, one device) and t
 frames of all variants are interleaved, so machine load moves all of them alike; the
 figures are medians of the GPU pass times (timestamp queries). A variant usually cuts
 a piece out (its result is wrong on purpose): the difference to ``base`` is what that
-piece costs. On llvmpipe this is the only way to see it -- a branch that skips code
-on all lanes of a SIMD group still runs it (docs/performance.md).
+piece costs. On llvmpipe a branch cannot show it: one that differs between the lanes
+of a SIMD group runs both sides (docs/performance.md). A variant some of whose
+replacements never applied (a file this adapter's modules do not load, such as
+vis64.wgsl under the two-pass visibility) is refused.
 
 Scenes: ``dense``, ``large``, ``quad`` (``gpu-shading bench --backends``) and
 ``sphere`` (the 81,920-triangle standard scene).
@@ -35,17 +37,18 @@ from gpu_shading.studies.speed import STANDARD_SUBDIVISIONS
 from gpu_shading.verify import ComputeProbe
 
 
-def patched(original, patch: list[tuple[str, str, str]], name: str):
+def patched(original, patch: list[tuple[str, str, str]], name: str, applied: set):
     """``original`` (``wgsl_source``) with ``patch`` applied (each ``old`` must be
-    there)."""
+    there); the index of every replacement made is added to ``applied``."""
 
     def source(file: str) -> str:
         text = original(file)
-        for f, old, new in patch:
+        for i, (f, old, new) in enumerate(patch):
             if f == file:
                 if old not in text:
                     raise SystemExit(f"variant {name!r}: {f} has no {old[:60]!r}")
                 text = text.replace(old, new)
+                applied.add(i)
         return text
 
     return source
@@ -59,7 +62,8 @@ def probes(scene, variants: dict) -> dict:
     out = {}
     try:
         for name, patch in variants.items():
-            shaders.wgsl_source = patched(original, patch, name)
+            applied: set[int] = set()
+            shaders.wgsl_source = patched(original, patch, name, applied)
             device_cache(device)._entries.clear()  # compile this variant's pipelines
             try:
                 p = ComputeProbe(scene, draw, timestamps=True)
@@ -70,6 +74,15 @@ def probes(scene, variants: dict) -> dict:
                 first = str(e).strip().splitlines()[-1].strip()
                 print(f"variant {name!r} skipped: its WGSL does not compile: {first}")
                 continue
+            missed = sorted(
+                {patch[i][0] for i in range(len(patch))}
+                - {patch[i][0] for i in applied}
+            )
+            if missed:
+                raise SystemExit(
+                    f"variant {name!r}: {', '.join(missed)} not in this adapter's "
+                    "modules: the variant would measure the base"
+                )
             out[name] = p
     finally:
         shaders.wgsl_source = original

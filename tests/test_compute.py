@@ -671,3 +671,23 @@ def test_gather_lists_every_covered_pixel_once(gpu):
     assert np.array_equal(np.sort(listed), covered)
     bg = out.image[~out.gbuffer.coverage]
     assert (bg == bg[0]).all()
+
+
+@pytest.mark.parametrize("gamma", ["none", "srgb"])
+def test_background_pixel_is_the_oracles_at_a_rounding_boundary(gamma):
+    """gather writes the background's 8-bit pixel as the host computed it: quantised
+    from the float64 colour like the oracle, also where float32 would round the
+    other way (128.5 / 255 is 129 in float64, 128 after a cast to float32)."""
+    from gpu_shading.scene import load_scene
+
+    root = Path(__file__).resolve().parents[1]
+    scene = load_scene(root / "demos/scenes/lowpoly_sphere.toml", size=(16, 12))
+    scene = replace(
+        scene,
+        output=replace(scene.output, background=(128.5 / 255, 0.25, 1.0), gamma=gamma),
+    )
+    got = api.Renderer("compute").render(scene).image
+    ref = api.Renderer("reference").render(scene, outputs=("image", "gbuffer"))
+    bg = ~ref.gbuffer.coverage
+    assert bg.any()
+    assert np.array_equal(got[bg], ref.image[bg])

@@ -453,8 +453,8 @@ def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]
     import gpu_shading
 
     out = []
-    # Flat: an empty frame's shade pass then runs the least code (llvmpipe runs the
-    # whole Phong code for background pixels too, masked).
+    # Flat: the least shading code (the compute shade pass runs over the covered
+    # pixels only, none here; the pipeline's fragment stage runs none either).
     empty = empty_scene(scene).with_shading(mode="flat")
     fns = {}
     for b in ("pipeline", "compute"):
@@ -482,8 +482,9 @@ def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]
                 + ", ".join(f"{k} {v:.2f}" for k, v in phong.items() if v >= 0.05)
                 + f"; shade pass: Phong {phong.get('shade', 0):.2f}, Gouraud "
                 f"{gouraud.get('shade', 0):.2f}, flat {flat.get('shade', 0):.2f}, "
-                f"no triangles {floor.get('shade', 0):.2f} (Phong code, masked) / "
-                f"{ms.get('sphere empty flat', {}).get('shade', 0):.2f} (flat) ms; "
+                f"no triangles {floor.get('shade', 0):.2f} (Phong, an empty list) / "
+                f"{ms.get('sphere empty flat', {}).get('shade', 0):.2f} (flat) ms, "
+                f"gather {floor.get('gather', 0):.2f} ms; "
                 "barycentrics, "
                 f"interpolation and lighting {1e6 * per_px:.0f} ns per covered pixel "
                 f"({covered:,} covered)"

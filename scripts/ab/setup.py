@@ -61,7 +61,8 @@ VARIANTS = {
             "    let s2 = vec2<i32>((c2.xy / c2.w + 1.0) * 65536.0);",
         )
     ],
-    # emit() behind a condition false on every lane: llvmpipe runs it anyway.
+    # emit() behind a condition false on every lane: llvmpipe skips a block no lane
+    # of the SIMD group enters.
     "emit behind false": [
         (
             R,

@@ -18,7 +18,7 @@ const WG: u32 = 64u;
 
 // Each invocation looks at a run of GATHER_RUN pixels, counts the covered ones, takes
 // a range of the list with one atomic and lists them there (llvmpipe runs workgroup
-// barriers and workgroup atomics slowly: a workgroup-wide count cost 4x this).
+// barriers and workgroup atomics slowly: a workgroup-wide count cost about 3x this).
 const GATHER_RUN: u32 = 16u;
 
 fn is_hit(v: vec2<u32>) -> bool {

@@ -1,12 +1,13 @@
-// Provides the shading passes of the compute backend (gpu_shading/backends/compute.py):
+// Provides the shading passes of the compute backend (gpu_shading/backends/compute/):
 //   light_vertices  Gouraud: the illumination model at every vertex (clamped)
 //   light_faces     flat: the illumination model once per face, at its sample point
 //                   with the face normal (lecture 6.4: one colour per face)
-//   shade           per pixel listed by compute/gather.wgsl (per chunk of the mesh: the pixels won by the
-//                   chunk's faces): the winning triangle's
-//                   barycentrics recomputed from its snapped vertices with the exact
-//                   integer edge functions (reference.gbuffer), flat / Gouraud / Phong,
-//                   then quantize + the gamma LUT into a packed RGBA8 buffer
+//   shade           per pixel listed by compute/gather.wgsl (per chunk of the mesh:
+//                   the listed pixels won by the chunk's faces): the winning
+//                   triangle's barycentrics recomputed from its snapped vertices with
+//                   the exact integer edge functions (reference.gbuffer), flat /
+//                   Gouraud / Phong, then quantize + the gamma LUT into a packed RGBA8
+//                   buffer
 // Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID,
 // GAMMA_LUT, EXTRAS here, the lighting terms and light counts in common/lighting.wgsl and
 // common/lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's

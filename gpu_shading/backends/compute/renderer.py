@@ -274,7 +274,8 @@ class _Frame:
         sp = np.zeros(1, SHADE_PARAMS_DTYPE)
         sp["width"], sp["height"] = self.width, self.height
         sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
-        bg = np.clip(np.asarray(self.scene.output.background, np.float32), 0.0, 1.0)
+        # The background's 8-bit pixel as the oracle quantises it (float64).
+        bg = np.clip(np.asarray(self.scene.output.background, np.float64), 0.0, 1.0)
         sp["background"] = bg
         rgb = color.apply_lut(bg, color.gamma_lut(self.scene.output.gamma))
         sp["background_rgba8"] = int.from_bytes(bytes([*rgb, 255]), "little")
@@ -359,7 +360,9 @@ class _Frame:
             for k in [k for k in b._chunk_inputs if k[-1] not in alive]:
                 del b._chunk_inputs[k]
         targets = self._targets(extras)
-        tkey = tuple(id(t) for t in targets.values())
+        # The buffers themselves (not their ids): a key keeps its buffers alive, so
+        # a grown buffer's id cannot be reused by another and match a stale group.
+        tkey = tuple(targets.values())
         out = []
         for ch in st.chunks:
             gkey = (ch, extras, tkey)
