@@ -43,9 +43,8 @@ from gpu_shading.scene import (
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 compute = pytest.importorskip("gpu_shading.backends.compute")
 
-DEMOS = sorted(
-    (Path(__file__).resolve().parents[1] / "demos" / "scenes").glob("*.toml")
-)
+DEMO_DIR = Path(__file__).resolve().parents[1] / "demos" / "scenes"
+DEMOS = sorted(DEMO_DIR.glob("*.toml"))
 
 
 def triangles(positions, indices, colors=None) -> MeshSpec:
@@ -644,8 +643,7 @@ def test_packed_rgb_readback_any_pixel_count(size):
     from gpu_shading import color
     from gpu_shading.scene import load_scene
 
-    root = Path(__file__).resolve().parents[1]
-    scene = load_scene(root / "demos/scenes/lowpoly_sphere.toml", size=size)
+    scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml", size=size)
     r = api.Renderer("compute")
     img = r.render(scene).image
     full = r.render(scene, outputs=("image", "linear"))
@@ -680,8 +678,7 @@ def test_background_pixel_is_the_oracles_at_a_rounding_boundary(gamma):
     other way (128.5 / 255 is 129 in float64, 128 after a cast to float32)."""
     from gpu_shading.scene import load_scene
 
-    root = Path(__file__).resolve().parents[1]
-    scene = load_scene(root / "demos/scenes/lowpoly_sphere.toml", size=(16, 12))
+    scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml", size=(16, 12))
     scene = replace(
         scene,
         output=replace(scene.output, background=(128.5 / 255, 0.25, 1.0), gamma=gamma),

@@ -24,6 +24,17 @@ const FLAG_FLIPPED: u32 = 1u;
 const TILE_BITS: u32 = 4u;
 const TILE: i32 = 16;
 
+// Invocations per workgroup of the 1-d passes (raster.WG in Python).
+const WG: u32 = 64u;
+// Width of the x dimension of a 2-d dispatch (dispatches are limited to 65535 per
+// dimension): workgroup index = id.x + id.y * DISPATCH_X (raster.dispatch_2d).
+const DISPATCH_X: u32 = 32768u;
+
+// The indirect dispatch size (x, y, z) of n workgroups in that 2-d layout.
+fn dispatch_size(n: u32) -> vec3<u32> {
+    return vec3<u32>(min(n, DISPATCH_X), (n + DISPATCH_X - 1u) / DISPATCH_X, 1u);
+}
+
 // Counters (atomic u32 words, cleared every frame; word 0 is unused).
 const C_LARGE: u32 = 1u;    // entries in the large list
 const C_CLIP: u32 = 2u;     // slots taken by clipped fans (beyond n_faces)

@@ -14,8 +14,6 @@
 
 override EXTRAS: bool = false;
 
-const WG: u32 = 64u;
-
 // Each invocation looks at a run of GATHER_RUN pixels, counts the covered ones, takes
 // a range of the list with one atomic and lists them there (llvmpipe runs workgroup
 // barriers and workgroup atomics slowly: a workgroup-wide count cost about 3x this).
@@ -59,15 +57,12 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
-// Width of the x dimension of a 2-d dispatch, as in raster.wgsl.
-const DISPATCH_X: u32 = 32768u;
-
 @compute @workgroup_size(1)
 fn args_shade() {
-    let n = (atomicLoad(&pix_count[0]) + WG - 1u) / WG;
-    shade_args[0] = min(n, DISPATCH_X);
-    shade_args[1] = (n + DISPATCH_X - 1u) / DISPATCH_X;
-    shade_args[2] = 1u;
+    let d = dispatch_size((atomicLoad(&pix_count[0]) + WG - 1u) / WG);
+    shade_args[0] = d.x;
+    shade_args[1] = d.y;
+    shade_args[2] = d.z;
 }
 
 

@@ -36,19 +36,15 @@
 // Test mode: count every covered pixel of every triangle (watertightness checks).
 override COUNT_HITS: bool = false;
 
-const WG: u32 = 64u;
-// Width of the x dimension of a 2-d dispatch (dispatches are limited to 65535 per
-// dimension): workgroup index = id.x + id.y * DISPATCH_X.
-const DISPATCH_X: u32 = 32768u;
-
 fn flat_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
 }
 
 fn put_dispatch(at: u32, n: u32) {
-    args[at] = min(n, DISPATCH_X);
-    args[at + 1u] = (n + DISPATCH_X - 1u) / DISPATCH_X;
-    args[at + 2u] = 1u;
+    let d = dispatch_size(n);
+    args[at] = d.x;
+    args[at + 1u] = d.y;
+    args[at + 2u] = d.z;
 }
 
 // d: the depth-test value of the rule file's pixel_depth (smaller is nearer).

@@ -40,8 +40,6 @@ override PROJECTION: u32 = PROJECTION_UNIFORM;
 // the identity) and no LUT is bound.
 override GAMMA_LUT: bool = true;
 
-const WG: u32 = 64u;
-
 @compute @workgroup_size(64)
 fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(num_workgroups) nwg: vec3<u32>) {

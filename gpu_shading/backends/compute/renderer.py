@@ -231,7 +231,8 @@ class _Frame:
             packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
         )
         placeholder = backend._placeholder
-        lut = color.gamma_lut(scene.output.gamma).astype(np.uint32)
+        self.gamma_lut = color.gamma_lut(scene.output.gamma)
+        lut = self.gamma_lut.astype(np.uint32)
         self.inputs = {
             Shade.MATERIALS: res.buffer_with(materials, STORAGE),
             Shade.LIGHTS: res.buffer_with(lights_packed, STORAGE),
@@ -277,7 +278,7 @@ class _Frame:
         # The background's 8-bit pixel as the oracle quantises it (float64).
         bg = np.clip(np.asarray(self.scene.output.background, np.float64), 0.0, 1.0)
         sp["background"] = bg
-        rgb = color.apply_lut(bg, color.gamma_lut(self.scene.output.gamma))
+        rgb = color.apply_lut(bg, self.gamma_lut)
         sp["background_rgba8"] = int.from_bytes(bytes([*rgb, 255]), "little")
         inputs[Shade.PARAMS] = self.res.buffer_with(sp, U.UNIFORM)
         self._chunk_inputs_cache[ch] = inputs
