@@ -107,7 +107,8 @@ class Renderer:
 
     ``backend``: ``reference``, ``pipeline`` or ``compute``; ``options`` go to the
     backend (GPU backends: ``specialize``, ``gpu``, ``timestamps``; compute also
-    ``vis``, ``wide``, ``tile_rows``, ``small``; pipeline ``screen_varyings``).
+    ``vis``, ``wide``, ``tile_rows``, ``small``, ``owned_max``; pipeline
+    ``screen_varyings``).
     """
 
     def __init__(self, backend: str = "reference", **options):

@@ -177,12 +177,13 @@ class ComputeRaster:
         wide: str = "auto",
         gpu: Gpu | None = None,
         rule: str = "auto",
+        owned_max: int | None = None,
     ):
         gpu = gpu or get_gpu()
         self.res = Resources(gpu.device)
         self.stage = _GivenTriangles(
             gpu, self.res, width, height, vis, count_hits, False, tile_rows, small,
-            wide, rule,
+            wide, rule, owned_max,
         )  # fmt: skip
 
     @property

@@ -279,8 +279,10 @@ def test_split_timestamps_sum_over_chunks(gpu):
     r = verify.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), timestamps=True)
     out = r.render()
     assert len(r.stage.chunks) == 6
-    # 8 raster passes and 2 shading ones per chunk; gather, args_shade, pack_rgb once
-    assert len(r.stage.pass_names) == 6 * 10 + 3
+    # 9 raster passes (raster_owned among them) and 2 shading ones per chunk;
+    # gather, args_shade, pack_rgb once
+    assert len(r.stage.pass_names) == 6 * 11 + 3
+    assert r.stage.pass_names.count("raster_owned") == 6
     for name in ("transform", "setup", "gather", "light_vertices", "shade"):
         assert out.timings[name] > 0.0
 

@@ -30,11 +30,16 @@ DEMOS = sorted(
 )
 W, H = 40, 32  # soup tests: small, and not a multiple of the 16-px tile
 # Both raster paths: one invocation per triangle (the default for triangles this
-# small) and 16 x 16 tiles for all (small=(0, 0)), with 16 or 1 rows per invocation.
-# Each also with the edge functions in pairs of i32 (adapters without shader-int64).
+# small) and 16 x 16 tiles for all (small=(0, 0)), with 16 or 1 rows per invocation;
+# tiles owned by one workgroup without atomics (the default with the one-pass
+# visibility), with atomics for every item (owned_max=0), or owned up to the first
+# item of a tile and the rest with atomics (owned_max=1). Each also with the edge
+# functions in pairs of i32 (adapters without shader-int64).
 PATHS = {
     "small": {},
     "tiles": {"small": (0, 0)},
+    "tiles_atomic": {"small": (0, 0), "owned_max": 0},
+    "tiles_spill": {"small": (0, 0), "owned_max": 1},
     "tiles_1row": {"small": (0, 0), "tile_rows": 1},
     "small_i32": {"wide": "i32"},
     "tiles_i32": {"small": (0, 0), "wide": "i32"},
@@ -227,10 +232,51 @@ def test_soup_sloped_depth(raster, soup, data):
             ref_t, got.tri_index, tris
         )
         assert np.array_equal(got.depth, ref_depth)
-    # Both paths interpolate depth with the same arithmetic: identical results.
-    tiles = raster(W, H, **PATHS["tiles"]).rasterize(tris)
-    assert np.array_equal(tiles.tri_index, got.tri_index)
-    assert np.array_equal(tiles.depth, got.depth)
+    # Every path computes the same depths (the tile paths step them down a column,
+    # the small path per pixel): identical results.
+    for name in ("tiles", "tiles_atomic", "tiles_spill", "tiles_1row"):
+        tiles = raster(W, H, **PATHS[name]).rasterize(tris)
+        assert np.array_equal(tiles.tri_index, got.tri_index), name
+        assert np.array_equal(tiles.depth, got.depth), name
+
+
+@pytest.mark.parametrize("path", ["small", "tiles", "tiles_atomic", "tiles_1row"])
+def test_far_slivers_exact_depth(raster, path):
+    """Slivers from vertices far outside the viewport (up to 2^23 sub-pixels away),
+    steep in depth: at the pixels where a tile column starts, outside the triangle,
+    floor(N / A) exceeds the i64 range; the column walk (compute/rule_exact.wgsl
+    floor_div) must still give every covered pixel the oracle's fixed-point depth."""
+    r = raster(W, H, **PATHS[path])
+    if r.rule != "exact":
+        pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
+    rng = np.random.default_rng(7)
+    T, far = 40, 8_000_000
+    X = rng.integers(0, W * S, (T, 3))
+    Y = rng.integers(0, H * S, (T, 3))
+    # One vertex far away; the other two a few pixels apart: long thin slivers.
+    X[:, 0] = rng.choice([-far, far], T) + rng.integers(-S, S, T)
+    Y[:, 0] = rng.integers(-far, far, T)
+    X[:, 2] = X[:, 1] + rng.integers(-3 * S, 3 * S, T)
+    Y[:, 2] = Y[:, 1] + rng.integers(-3 * S, 3 * S, T)
+    z = rng.uniform(0.0, 1.0, (T, 3))
+    z[:, 0] = rng.choice([0.0, 1.0], T)  # the far vertex at either end of the range
+    tris = screen_tris(X, Y, z)
+    ref_t, ref_depth, _ = reference.rasterize(tris, W, H)
+    assert (ref_t >= 0).sum() > 200, "the slivers should cover something"
+    got = r.rasterize(tris)
+    assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+        ref_t, got.tri_index, tris
+    )
+    assert np.array_equal(got.depth, ref_depth)
+
+
+def test_owned_max_checked(gpu):
+    """owned_max is an int in [0, 2048], and more than 0 only with the one-pass
+    visibility."""
+    with pytest.raises(ValueError, match="owned_max = 4096"):
+        verify.ComputeRaster(W, H, gpu=gpu, owned_max=4096)
+    with pytest.raises(ValueError, match="one-pass visibility"):
+        verify.ComputeRaster(W, H, gpu=gpu, vis="two-pass", owned_max=8)
 
 
 def _oracle_depth(tris, t, i, j) -> float:

@@ -38,8 +38,10 @@ fn dispatch_size(n: u32) -> vec3<u32> {
 // Counters (atomic u32 words, cleared every frame; word 0 is unused).
 const C_LARGE: u32 = 1u;    // entries in the large list
 const C_CLIP: u32 = 2u;     // slots taken by clipped fans (beyond n_faces)
-const C_ITEMS: u32 = 3u;    // (triangle, tile) work items
+const C_ITEMS: u32 = 3u;    // items raster_owned takes (stored from the start)
 const C_TO_CLIP: u32 = 4u;  // faces listed for the clip pass
+const C_TILES: u32 = 5u;    // tiles listed for raster_owned
+const C_SPILL: u32 = 6u;    // items left to raster_tiles (stored from the end back)
 const N_COUNTERS: u32 = 8u;
 
 // One chunk of the mesh (compute.py splits a mesh whose buffers exceed the device's
@@ -60,7 +62,7 @@ struct Raster {
     n_slots: u32,         // raster-only mode: the number of triangles given
     raster_only: u32,
     face_base: u32,       // global index of face 0 of this chunk (keys are global)
-    _pad: u32,
+    tiles_x: u32,         // tiles per row: ceil(width / TILE)
 }
 
 // One triangle after clipping, snapping and orientation (positive signed area).

@@ -9,17 +9,21 @@
 //   (setup, clip and classify rasterize each small triangle at once: one invocation,
 //   a loop over its pixel box; raster_small does it again for the two-pass id pass)
 //   bin_large       one workgroup per large triangle: emit the 16 x 16 tiles of its box
-//                   that it touches (a tile outside one edge at all 4 corners is skipped)
-//   args_tiles      indirect dispatch size for raster_tiles
-//   raster_tiles    one workgroup per (triangle, tile) item, TILE_ROWS pixels per
-//                   invocation
+//                   that it touches (a tile outside one edge at all 4 corners is
+//                   skipped), listed per tile (bin_item)
+//   args_tiles      indirect dispatch sizes for raster_owned and raster_tiles
+//   (raster_owned   one workgroup per listed tile, no atomics: compute/tiles.wgsl, a
+//                   module of its own, runs here with the one-pass visibility)
+//   raster_tiles    one workgroup per (triangle, tile) item raster_owned left,
+//                   TILE_ROWS pixels per invocation (compute/tile_column.wgsl)
 // All passes work on one chunk of the mesh (P.r: its faces and vertices, indexed
 // locally; keys carry the global face index P.r.face_base + f), so a mesh too large
 // for one storage binding is rasterized chunk by chunk into the same visibility buffer.
 // llvmpipe ends an invocation after 65,535 loop iterations in total, so no loop here
 // runs longer than that: a small triangle has at most small_max (<= 16384, host
 // checked) pixels, bin_large does ceil(tiles / 64) <= 16,384 iterations even for a
-// 16384^2 box, and raster_tiles loops over at most 16 rows.
+// 16384^2 box, raster_tiles loops over at most 16 rows and raster_owned over at most
+// OWNED_MAX (<= 2048) items of 16 rows.
 //
 // The raster rule, wide-integer and visibility files below come in two versions each;
 // a module's entry file (raster_wide64_vis64_exact.wgsl, ...) picks them. The rule
@@ -32,6 +36,7 @@
 // #include compute/rule_f32.wgsl | compute/rule_exact.wgsl
 // #include compute/wide32.wgsl | compute/wide64.wgsl
 // #include compute/vis32.wgsl | compute/vis64.wgsl
+// #include compute/tile_column.wgsl
 
 // Test mode: count every covered pixel of every triangle (watertightness checks).
 override COUNT_HITS: bool = false;
@@ -327,7 +332,8 @@ fn args_bins() {
 
 @compute @workgroup_size(1)
 fn args_tiles() {
-    put_dispatch(8u, min(atomicLoad(&counters[C_ITEMS]), P.r.item_capacity));
+    put_dispatch(8u, min(atomicLoad(&counters[C_SPILL]), P.r.item_capacity));
+    put_dispatch(16u, atomicLoad(&counters[C_TILES]));
 }
 
 // Two-pass visibility, id pass: the small triangles again (setup rasterized them for
@@ -380,43 +386,65 @@ fn bin_large(@builtin(local_invocation_index) lid: u32,
         if (tile_rejected(t, e, x0, y0, x1, y1)) {
             continue;
         }
-        let k = atomicAdd(&counters[C_ITEMS], 1u);
-        if (k < P.r.item_capacity) {
-            items[k] = vec2<u32>(slot, u32(tx) | (u32(ty) << 16u));
+        bin_item(slot, tx, ty);
+    }
+}
+
+// Tiles that at most OWNED_MAX triangles touch are rasterized by raster_owned, without
+// atomics; the items of a tile beyond its first OWNED_MAX (all of them when
+// OWNED_MAX = 0: the two-pass visibility scheme) go to raster_tiles, which runs after.
+// 2048 items of 16 rows each keep raster_owned's loops within llvmpipe's 65,535
+// iterations.
+override OWNED_MAX: u32 = 0u;
+
+// List a (triangle, tile) item: items raster_owned takes from the start of the items
+// buffer, linked into their tile's list; those left to raster_tiles from the end back.
+// When the two meet the host sees C_ITEMS + C_SPILL > item_capacity, grows the buffer
+// and renders again.
+fn bin_item(slot: u32, tx: i32, ty: i32) {
+    let at = u32(tx) | (u32(ty) << 16u);
+    var owned = false;
+    if (OWNED_MAX > 0u) {
+        let tile = u32(ty) * P.r.tiles_x + u32(tx);
+        let rank = atomicAdd(&tile_count[tile], 1u);
+        if (rank == 0u) {
+            tile_list[atomicAdd(&counters[C_TILES], 1u)] = tile;
+        }
+        owned = rank < OWNED_MAX;
+        if (owned) {
+            let k = atomicAdd(&counters[C_ITEMS], 1u);
+            if (k < P.r.item_capacity) {
+                let next = atomicExchange(&tile_head[tile], k + 1u);
+                items[k] = vec4<u32>(slot, at, next, 0u);
+            }
+        }
+    }
+    if (!owned) {
+        let j = atomicAdd(&counters[C_SPILL], 1u);
+        if (j < P.r.item_capacity) {
+            items[P.r.item_capacity - 1u - j] = vec4<u32>(slot, at, 0u, 0u);
         }
     }
 }
 
-// One workgroup per (triangle, tile) item; each invocation covers one column of
-// TILE_ROWS pixels, stepping its edge functions exactly from row to row, so that the
-// per-item set-up is shared by TILE_ROWS pixels. llvmpipe runs a workgroup as SIMD
-// groups of 8 and recomputes the set-up for each; the host picks 16 rows (2 groups
-// per tile) there and 1 row (256 invocations per tile) on hardware GPUs.
-override TILE_ROWS: u32 = 1u;
-
+// One workgroup per item left to it (compute/tile_column.wgsl), an atomic write per
+// covered pixel.
 @compute @workgroup_size(256u / TILE_ROWS)
 fn raster_tiles(@builtin(local_invocation_index) lid: u32,
                 @builtin(workgroup_id) wid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
     let ii = flat_index(wid, nwg);
-    if (ii >= min(atomicLoad(&counters[C_ITEMS]), P.r.item_capacity)) {
+    if (ii >= min(atomicLoad(&counters[C_SPILL]), P.r.item_capacity)) {
         return;
     }
-    let item = items[ii];
-    let t = tris[item.x];
-    let b = pixel_box(t, P.r.width, P.r.height);
-    let x = i32(item.y & 0xffffu) * TILE + i32(lid % u32(TILE));
-    let y0 = i32(item.y >> 16u) * TILE + i32(lid / u32(TILE) * TILE_ROWS);
-    let e = tri_edges(t);
-    let d = depth_plane(item.x, t);
-    var E = edge_at(t, e, pixel_centre(x), pixel_centre(y0));
-    let step_y = edge_step_y(e);
-    let in_x = x >= b.x0 && x <= b.x1;
-    for (var r = 0; r < i32(TILE_ROWS); r++) {
-        let y = y0 + r;
-        if (in_x && y >= b.y0 && y <= b.y1 && inside(E, e)) {
-            covered(u32(y) * P.r.width + u32(x), pixel_depth(d, E), t.key);
+    let item = items[P.r.item_capacity - 1u - ii];
+    let o = column_origin(item.y, lid);
+    var c = column_start(item.x, o.x, o.y);
+    for (var r = 0u; r < TILE_ROWS; r++) {
+        let y = o.y + i32(r);
+        if (column_covers(c, y)) {
+            covered(u32(y) * P.r.width + u32(o.x), column_depth(c), c.t.key);
         }
-        E = wide3_add(E, step_y);
+        c = column_next(c);
     }
 }

@@ -19,11 +19,18 @@ struct Params {
 @group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
 @group(0) @binding(8) var<storage, read_write> cls: array<u32>;
 @group(0) @binding(9) var<storage, read_write> large: array<u32>;
-@group(0) @binding(10) var<storage, read_write> items: array<vec2<u32>>;
+// (triangle slot, tile x | tile y << 16, next item + 1 in the tile's list, 0).
+@group(0) @binding(10) var<storage, read_write> items: array<vec4<u32>>;
 @group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
 @group(0) @binding(12) var<storage, read_write> clip_list: array<u32>;
 // Binding 13, the visibility buffer, is declared by vis64.wgsl or vis32.wgsl.
 @group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
+// Per 16 x 16 tile, indexed ty * tiles_x + tx (cleared for every chunk): the items
+// bin_large gave it, the head of the list of those raster_owned takes (item + 1;
+// 0 ends the list), and the tiles that have any, in any order (C_TILES of them).
+@group(0) @binding(16) var<storage, read_write> tile_count: array<atomic<u32>>;
+@group(0) @binding(17) var<storage, read_write> tile_head: array<atomic<u32>>;
+@group(0) @binding(18) var<storage, read_write> tile_list: array<u32>;
 // Indirect dispatch arguments: a separate group, bound only in the args_* passes
 // (a buffer may not be both bound as storage and read as indirect arguments).
 @group(1) @binding(0) var<storage, read_write> args: array<u32>;

@@ -119,24 +119,94 @@ fn depth_plane(slot: u32, t: ScreenTri) -> DepthPlane {
     return DepthPlane(tri_depth[slot].xyz, A, 1.0 / f64(A));
 }
 
+// floor(N / A) and the remainder N - A floor(N / A) in [0, A), for A > 0: q modulo
+// 2^64 (a depth needs its low 32 bits), r exactly. Given N exactly modulo 2^64 and nf,
+// N in float64 within 2^27 + 2^-52 |N| of it, |N| < 2^80. The float64 candidate
+// floor(nf / A) is within 2^28 / A + 1 of the quotient (taken modulo 2^64 through its
+// two 32-bit halves, so a quotient beyond the i64 range still works), so the
+// remainder of the candidate is below 2^29 + 2A < 2^50 in magnitude: exact in wrapping
+// i64 arithmetic, and a second float64 quotient of it is within 1.
+struct QR {
+    q: i64,
+    r: i64,
+}
+
+fn floor_div(n: i64, nf: f64, d: DepthPlane) -> QR {
+    let qf = floor(nf * d.inv_a);
+    let hi = floor(qf * (1.0 / 4294967296.0));
+    var q = (i64(hi) << 32u) + i64(qf - hi * 4294967296.0);
+    q += i64(floor(f64(n - q * d.A) * d.inv_a));
+    var r = n - q * d.A;
+    if (r < 0li) {
+        q -= 1li;
+        r += d.A;
+    } else if (r >= d.A) {
+        q += 1li;
+        r -= d.A;
+    }
+    return QR(q, r);
+}
+
 // Rule 7, per pixel: D = floor((E_0 Z_0 + E_1 Z_1 + E_2 Z_2) / A)
 // = Z_0 + floor(N / A), N = E_1 dZ_1 + E_2 dZ_2 = h 2^24 + l with each E split at
-// bit 24 (|h|, |l| < 2^53). A float64 candidate q is within 1 of floor(N / A); the
-// remainder N - q A is below 2^50 in magnitude, so it is exact in wrapping i64
-// arithmetic although N and q A are not; one correction each way. In Python:
+// bit 24 (|h| < 2^55, |l| < 2^53): N is exact modulo 2^64 in wrapping i64 arithmetic,
+// h 2^24 + l in float64 within 2^27 + 2^-52 |N| of it. In Python:
 // reference.raster.pixel_depth (there by long division).
-fn pixel_depth(d: DepthPlane, E: Wide3) -> u32 {
+struct SplitN {
+    n: i64,
+    nf: f64,
+}
+
+fn split_n(d: DepthPlane, E: Wide3) -> SplitN {
     let m = 0xffffffli;
     let dz1 = i64(d.dz.y);
     let dz2 = i64(d.dz.z);
     let h = (E.y >> 24u) * dz1 + (E.z >> 24u) * dz2;
     let l = (E.y & m) * dz1 + (E.z & m) * dz2;
-    var q = i64(floor((f64(h) * 16777216.0 + f64(l)) * d.inv_a));
-    let r = ((h << 24u) + l) - q * d.A;
+    return SplitN((h << 24u) + l, f64(h) * 16777216.0 + f64(l));
+}
+
+// D of a pixel centre inside the triangle: there N / A is a convex combination of
+// 0, dZ_1 and dZ_2, below 2^29 in magnitude, so the float64 candidate is within 1 of
+// floor(N / A) and one correction each way is enough (column walks start outside too:
+// floor_div).
+fn pixel_depth(d: DepthPlane, E: Wide3) -> u32 {
+    let s = split_n(d, E);
+    var q = i64(floor(s.nf * d.inv_a));
+    let r = s.n - q * d.A;
     if (r < 0li) {
         q -= 1li;
     } else if (r >= d.A) {
         q += 1li;
     }
     return u32(i64(d.dz.x) + q);
+}
+
+// The depths down a column of pixels (compute/tile_column.wgsl), exactly and without
+// a product per pixel: N changes by dN = dE_1 dZ_1 + dE_2 dZ_2 (|dE| < 2^33, so
+// |dN| < 2^62 is exact) from one pixel to the next, so floor(N / A) and its
+// remainder step by floor(dN / A) and its remainder, with one carry.
+struct DepthWalk {
+    at: QR,
+    step: QR,
+}
+
+fn depth_walk(d: DepthPlane, E: Wide3, step: Wide3) -> DepthWalk {
+    let dn = step.y * i64(d.dz.y) + step.z * i64(d.dz.z);
+    let s = split_n(d, E);
+    return DepthWalk(floor_div(s.n, s.nf, d), floor_div(dn, f64(dn), d));
+}
+
+fn walk_depth(d: DepthPlane, w: DepthWalk) -> u32 {
+    return u32(i64(d.dz.x) + w.at.q);
+}
+
+fn walk_next(d: DepthPlane, w: DepthWalk) -> DepthWalk {
+    var q = w.at.q + w.step.q;
+    var r = w.at.r + w.step.r;
+    if (r >= d.A) {
+        q += 1li;
+        r -= d.A;
+    }
+    return DepthWalk(QR(q, r), w.step);
 }

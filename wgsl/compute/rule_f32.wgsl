@@ -69,3 +69,22 @@ fn pixel_depth(d: DepthPlane, E: Wide3) -> u32 {
     let b = wide3_to_f32(E) * d.inv_area;
     return depth_order(d.z.x + (b.y * (d.z.y - d.z.x) + b.z * (d.z.z - d.z.x)));
 }
+
+// The depths down a column of pixels (compute/tile_column.wgsl), each from its edge
+// functions as pixel_depth computes it.
+struct DepthWalk {
+    E: Wide3,
+    step: Wide3,
+}
+
+fn depth_walk(d: DepthPlane, E: Wide3, step: Wide3) -> DepthWalk {
+    return DepthWalk(E, step);
+}
+
+fn walk_depth(d: DepthPlane, w: DepthWalk) -> u32 {
+    return pixel_depth(d, w.E);
+}
+
+fn walk_next(d: DepthPlane, w: DepthWalk) -> DepthWalk {
+    return DepthWalk(wide3_add(w.E, w.step), w.step);
+}

@@ -9,6 +9,7 @@
 // is the variant.
 //
 // #include compute/common.wgsl
+// #include compute/vis64_key.wgsl
 
 @group(0) @binding(13) var<storage, read_write> vis: array<atomic<u64>>;
 
@@ -16,7 +17,7 @@
 override VIS_PASS: u32 = 0u;
 
 fn vis_write(pix: u32, depth: u32, key: u32) {
-    let v = (u64(~depth) << 32u) | u64(~key);
+    let v = vis_value(depth, key);
     // A plain load first: most losing writes then skip the locked read-modify-write.
     if (v > atomicLoad(&vis[pix])) {
         atomicMax(&vis[pix], v);

@@ -31,6 +31,9 @@ class Raster(IntEnum):
     VIS = 13
     HITS = 14
     TRI_DEPTH = 15  # compute/rule_exact.wgsl only: fixed-point depths per slot
+    TILE_COUNT = 16  # per 16 x 16 tile: items binned to it
+    TILE_HEAD = 17  # per tile: the head of raster_owned's item list
+    TILE_LIST = 18  # the tiles raster_owned rasterizes
 
 
 RASTER_KINDS = {b: "rw" for b in Raster} | {
@@ -82,11 +85,14 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.RGB: "rw",
 }
 
-#: Counter words the host reads (mirror C_CLIP, C_ITEMS in compute/common.wgsl).
-C_CLIP, C_ITEMS = 2, 3
+#: Counter words the host reads (mirror C_CLIP, C_ITEMS, C_SPILL in
+#: compute/common.wgsl): clipped-fan slots, and the items raster_owned and raster_tiles
+#: take (stored from either end of one buffer).
+C_CLIP, C_ITEMS, C_SPILL = 2, 3, 6
 N_COUNTERS = 8
 #: Byte offsets of the indirect dispatch arguments in the ``args`` buffer.
-ARGS_SMALL_ID, ARGS_BINS, ARGS_TILES, ARGS_CLIP = 0, 16, 32, 48
+ARGS_SMALL_ID, ARGS_BINS, ARGS_TILES, ARGS_CLIP, ARGS_OWNED = 0, 16, 32, 48, 64
+ARGS_BYTES = 80
 
 #: ``struct Params`` (compute/raster.wgsl) = clip_from_gpu + ``struct Raster``
 #: (compute/common.wgsl); 128 bytes.
@@ -108,9 +114,27 @@ RASTER_PARAMS_DTYPE = np.dtype(
             "n_slots",
             "raster_only",
             "face_base",
+            "tiles_x",
         ],
-        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 5,
-        "offsets": [0, 64, 68, 72, 76, 80, 84, 88, 92, 96, 104, 108, 112, 116, 120],
+        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 6,
+        "offsets": [
+            0,
+            64,
+            68,
+            72,
+            76,
+            80,
+            84,
+            88,
+            92,
+            96,
+            104,
+            108,
+            112,
+            116,
+            120,
+            124,
+        ],
         "itemsize": 128,
     }
 )
@@ -155,5 +179,5 @@ SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize
 DEPTH_BYTES = 16
 #: Fractional bits of the exact rule's fixed-point depth (reference DEPTH_BITS).
 DEPTH_BITS = 28
-#: Bytes per (triangle, tile) work item.
-ITEM_BYTES = 8
+#: Bytes per (triangle, tile) work item (vec4<u32>: slot, tile, next, 0).
+ITEM_BYTES = 16

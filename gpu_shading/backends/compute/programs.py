@@ -179,27 +179,46 @@ def _module(device, label: str, code: str, key):
     )
 
 
+def tiles_entry(rule: str) -> str:
+    """The owned-tile module's WGSL entry file (``compute/tiles.wgsl`` has the
+    float32 rule, ``compute/tiles_exact.wgsl`` the exact one)."""
+    return "compute/tiles_exact.wgsl" if rule == "exact" else "compute/tiles.wgsl"
+
+
 def raster_key(
-    vis: str, wide: str, count_hits: bool, tile_rows: int, rule: str = "float32"
+    vis: str,
+    wide: str,
+    count_hits: bool,
+    tile_rows: int,
+    rule: str = "float32",
+    owned_max: int = 0,
 ) -> tuple:
-    return ("raster", vis, wide, count_hits, tile_rows, rule)
+    return ("raster", vis, wide, count_hits, tile_rows, rule, owned_max)
 
 
 def raster_programs(
-    device, vis: str, wide: str, count_hits: bool, tile_rows: int, rule: str = "float32"
+    device,
+    vis: str,
+    wide: str,
+    count_hits: bool,
+    tile_rows: int,
+    rule: str = "float32",
+    owned_max: int = 0,
 ) -> Programs:
-    """The geometry and raster pipelines for one configuration (cached per device)."""
-    key = raster_key(vis, wide, count_hits, tile_rows, rule)
+    """The geometry and raster pipelines for one configuration (cached per device);
+    ``owned_max`` > 0 (one-pass visibility only): tiles with at most that many large
+    triangles are rasterized by ``raster_owned`` (compute/tiles.wgsl)."""
+    key = raster_key(vis, wide, count_hits, tile_rows, rule, owned_max)
     return device_cache(device).get(
         key,
         lambda: _make_raster_programs(
-            device, key, vis, wide, count_hits, tile_rows, rule
+            device, key, vis, wide, count_hits, tile_rows, rule, owned_max
         ),
     )
 
 
 def _make_raster_programs(
-    device, key, vis, wide, count_hits, tile_rows, rule
+    device, key, vis, wide, count_hits, tile_rows, rule, owned_max
 ) -> Programs:
     code = load(raster_entry(wide, vis, rule))
     module = _module(device, "compute_raster", code, key)
@@ -210,16 +229,22 @@ def _make_raster_programs(
     hits = {"COUNT_HITS": 1} if count_hits else {}
     rows = {"TILE_ROWS": tile_rows}
 
-    def pipe(layout, entry, constants=None, label=None):
-        return pipeline(device, layout, module, entry, constants, key=key, label=label)
+    def pipe(layout, entry, constants=None, label=None, mod=module):
+        return pipeline(device, layout, mod, entry, constants, key=key, label=label)
 
     p = {"transform": pipe(pl0, "transform")}
     for name in ("args_clip", "args_bins", "args_tiles"):
         p[name] = pipe(pl01, name)
     # These rasterize (small triangles inline, or tiles): depth / one-pass key.
-    for name in ("setup", "clip", "bin_large"):
+    for name in ("setup", "clip"):
         p[name] = pipe(pl0, name, {"VIS_PASS": 0, **hits})
+    p["bin_large"] = pipe(pl0, "bin_large", {"OWNED_MAX": owned_max})
     p["raster_tiles"] = pipe(pl0, "raster_tiles", {"VIS_PASS": 0, **hits, **rows})
+    if owned_max:
+        tiles = _module(device, "compute_tiles", load(tiles_entry(rule)), key)
+        p["raster_owned"] = pipe(
+            pl0, "raster_owned", {"OWNED_MAX": owned_max, **hits, **rows}, mod=tiles
+        )
     if vis == "two-pass":
         p["raster_small_id"] = pipe(
             pl0, "raster_small", {"VIS_PASS": 1}, "raster_small_id"

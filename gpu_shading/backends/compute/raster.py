@@ -8,8 +8,14 @@ Passes per chunk of the mesh (WGSL in ``wgsl/compute/raster.wgsl``)::
                    (one invocation, a loop over the pixel box); list the others
     clip           per listed face: Sutherland-Hodgman against near/far/guard band,
                    fan from vertex 0, then as setup
-    bin_large      one workgroup per large triangle: the 16 x 16 tiles it touches
-    raster_tiles   one workgroup per (triangle, tile), TILE_ROWS pixels per invocation
+    bin_large      one workgroup per large triangle: the 16 x 16 tiles it touches,
+                   listed per tile
+    raster_owned   one workgroup per listed tile (one-pass visibility): each pixel's
+                   nearest triangle kept in registers, written once, no atomics
+                   (``wgsl/compute/tiles.wgsl``)
+    raster_tiles   one workgroup per (triangle, tile) item raster_owned left (beyond
+                   OWNED_MAX a tile; all of them with the two-pass visibility), an
+                   atomic write per covered pixel; TILE_ROWS pixels per invocation
 
 (plus one-invocation passes writing indirect dispatch sizes). The raster rules are
 the oracle's (:mod:`gpu_shading.backends.reference`): with ``rule="exact"``
@@ -32,11 +38,14 @@ from ...gpu.readback import map_array
 from ...gpu.resources import MAP_READ, STORAGE, Resources, U
 from .bindings import (
     ARGS_BINS,
+    ARGS_BYTES,
     ARGS_CLIP,
+    ARGS_OWNED,
     ARGS_SMALL_ID,
     ARGS_TILES,
     C_CLIP,
     C_ITEMS,
+    C_SPILL,
     CLIP_BARY_DTYPE,
     DEPTH_BITS,
     DEPTH_BYTES,
@@ -61,6 +70,10 @@ TILE = 16
 #: (llvmpipe repeats a workgroup's per-item set-up per SIMD group of 8 invocations);
 #: hardware adapters use one pixel per invocation.
 TILE_ROWS_SOFTWARE = 16
+#: At most this many large triangles of a tile are rasterized by raster_owned (16 rows
+#: each keep its loops within llvmpipe's 65,535 iterations); the rest of a tile's go
+#: through raster_tiles' atomics.
+OWNED_MAX = 2048
 FAN_BITS = 3
 WG = 64
 DISPATCH_X = 32768
@@ -71,6 +84,24 @@ def dispatch_2d(n: int) -> tuple[int, int, int]:
     if n <= 0:
         return (0, 1, 1)
     return (min(n, DISPATCH_X), -(-n // DISPATCH_X), 1)
+
+
+def check_owned(owned_max: int | None, vis: str) -> int:
+    """Resolve the owned-tile bound: OWNED_MAX by default with the one-pass
+    visibility, 0 (every tile item through raster_tiles' atomics) with the two-pass
+    one, which keeps only its nearest depth in the first pass."""
+    if owned_max is None:
+        return OWNED_MAX if vis == "atomic64" else 0
+    if not isinstance(owned_max, int) or not 0 <= owned_max <= OWNED_MAX:
+        raise ValueError(
+            f"owned_max = {owned_max!r}: must be an int in [0, {OWNED_MAX}]"
+        )
+    if owned_max and vis != "atomic64":
+        raise ValueError(
+            f"owned_max = {owned_max}: owned tiles need the one-pass visibility "
+            "(vis='atomic64'); the two-pass scheme takes owned_max=0"
+        )
+    return owned_max
 
 
 def ceil_pow2(n: int) -> int:
@@ -104,6 +135,7 @@ class RasterStage:
         small: tuple[int, int] | None = None,
         wide: str = "auto",
         rule: str = "auto",
+        owned_max: int | None = None,
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
         self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
@@ -123,9 +155,11 @@ class RasterStage:
         if tile_rows not in (1, 2, 4, 8, 16):
             raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
         self.tile_rows = tile_rows
+        self.owned_max = check_owned(owned_max, self.vis)
         prog = raster_programs(
-            self.device, self.vis, self.wide, count_hits, tile_rows, self.rule
-        )
+            self.device, self.vis, self.wide, count_hits, tile_rows, self.rule,
+            self.owned_max,
+        )  # fmt: skip
         self.programs = prog
         self.bgl0, self.bgl1 = prog.layouts
         self.pipelines = prog.pipelines
@@ -135,6 +169,11 @@ class RasterStage:
         npx = width * height
         self.vis_buf = res.buffer(8 * npx, STORAGE, "vis")
         self.hits = res.buffer(4 * npx if count_hits else 4, STORAGE, "hits")
+        self.tiles_x = -(-width // TILE)
+        n_tiles = self.tiles_x * -(-height // TILE) if self.owned_max else 1
+        self.tile_count = res.buffer(4 * n_tiles, STORAGE, "tile_count")
+        self.tile_head = res.buffer(4 * n_tiles, STORAGE, "tile_head")
+        self.tile_list = res.buffer(4 * n_tiles, STORAGE, "tile_list")
         self.vis_staging = None
         self.hits_staging = None
         self.counters_staging = None
@@ -218,7 +257,7 @@ class RasterStage:
         res = self.res
         ch.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, U.UNIFORM | U.COPY_DST)
         ch.counters = res.buffer(4 * N_COUNTERS, STORAGE, "counters")
-        ch.args = res.buffer(4 * 16, U.STORAGE | U.INDIRECT, "args")
+        ch.args = res.buffer(ARGS_BYTES, U.STORAGE | U.INDIRECT, "args")
         ch.bg1 = res.bind_group(self.bgl1, {0: ch.args})
 
     def _set_chunks(self, chunks: list[Chunk]) -> None:
@@ -229,9 +268,9 @@ class RasterStage:
         self.chunks = chunks
         self.generation += 1
         if self.timestamps:
-            # At most 10 raster and 2 shading passes per chunk and the 3 gather
+            # At most 11 raster and 2 shading passes per chunk and the 3 gather
             # passes; 4096 queries per set.
-            need = min(4096, max(32, 2 * (12 * len(chunks) + 3)))
+            need = min(4096, max(32, 2 * (13 * len(chunks) + 3)))
             if need > self.n_queries:
                 self.n_queries = need
                 self.query_set = self.device.create_query_set(
@@ -289,6 +328,9 @@ class RasterStage:
                     Raster.VIS: self.vis_buf,
                     Raster.HITS: self.hits,
                     Raster.TRI_DEPTH: ch.tri_depth,
+                    Raster.TILE_COUNT: self.tile_count,
+                    Raster.TILE_HEAD: self.tile_head,
+                    Raster.TILE_LIST: self.tile_list,
                 },
             )
             self.generation += 1
@@ -340,6 +382,7 @@ class RasterStage:
             1.0 + 2.0 * GUARD_PX / self.height,
         )
         h["small_max"], h["small_side"] = self.small
+        h["tiles_x"] = self.tiles_x
         for ch in self.chunks:
             h["n_faces"], h["n_vertices"] = ch.n_faces, ch.n_vertices
             h["item_capacity"] = ch.item_capacity
@@ -397,10 +440,15 @@ class RasterStage:
         one = (1, 1, 1)
         for ch in self.chunks:
             encoder.clear_buffer(ch.counters)
+            if self.owned_max:
+                encoder.clear_buffer(self.tile_count)
+                encoder.clear_buffer(self.tile_head)
             self._encode_geometry(encoder, ch)
             self._run(encoder, ch, "args_bins", one)
             self._run(encoder, ch, "bin_large", indirect=ARGS_BINS)
             self._run(encoder, ch, "args_tiles", one)
+            if self.owned_max:
+                self._run(encoder, ch, "raster_owned", indirect=ARGS_OWNED)
             self._run(encoder, ch, "raster_tiles", indirect=ARGS_TILES)
         if self.vis == "two-pass":
             # Every chunk's nearest depth is in before any chunk picks its keys.
@@ -457,7 +505,7 @@ class RasterStage:
         halve a chunk that cannot grow within the binding limit)."""
         chunks, changed = [], False
         for ch, c in zip(self.chunks, self.read_counters(), strict=True):
-            clips, items = int(c[C_CLIP]), int(c[C_ITEMS])
+            clips, items = int(c[C_CLIP]), int(c[C_ITEMS]) + int(c[C_SPILL])
             grow_clip = self.clips and clips > ch.clip_capacity
             grow_items = items > ch.item_capacity
             if not (grow_clip or grow_items):

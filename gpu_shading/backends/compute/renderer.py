@@ -53,7 +53,7 @@ from .programs import (
     shade_programs,
     shade_projection,
 )
-from .raster import FAN_BITS, WG, RasterStage
+from .raster import FAN_BITS, WG, RasterStage, check_owned
 
 #: Pixels per invocation of compute/gather.wgsl's gather (GATHER_RUN there).
 GATHER_RUN = 16
@@ -88,6 +88,8 @@ class Backend:
     ``tile_rows``: pixels per invocation in the tile pass (default: 16 on a CPU
     adapter, 1 on a GPU); ``small``: (max pixels, max side) of a triangle rasterized
     by one invocation ((0, 0) sends every triangle through the tiles);
+    ``owned_max``: large triangles per 16 x 16 tile rasterized without atomics
+    (default 2048 with the one-pass visibility; 0: every tile item with atomics);
     ``timestamps``: per-pass GPU times in the result's timings;
     ``gpu``: the adapter and device (default :func:`~gpu_shading.gpu.device.get_gpu`);
     ``specialize``: shading passes built from the scene's feature key (default) or
@@ -111,12 +113,14 @@ class Backend:
         specialize: bool = True,
         count_hits: bool = False,
         rule: str = "auto",
+        owned_max: int | None = None,
     ):
         self.gpu = gpu or get_gpu()
         self.device = self.gpu.device
         self.vis, self.wide = check_device(self.gpu, vis, wide)
         self.rule = check_rule(self.gpu, rule, self.wide)
         self.tile_rows, self.small = tile_rows, small
+        self.owned_max = check_owned(owned_max, self.vis)
         self.timestamps, self.specialize = timestamps, specialize
         self.count_hits = count_hits  # gpu_shading.verify: covering triangles per pixel
         self.res = Resources(self.device)
@@ -145,6 +149,7 @@ class Backend:
             st = RasterStage(
                 self.gpu, self.res, width, height, self.vis, self.count_hits,
                 self.timestamps, self.tile_rows, self.small, self.wide, self.rule,
+                self.owned_max,
             )  # fmt: skip
             self._stages[width, height] = st
         return st
@@ -181,7 +186,14 @@ class Backend:
         keys = {shade_key(self.wide, key, shade_projection(scene, key)), GATHER_KEY}
         rkeys = {st.programs.key for st in self._stages.values()}
         rkeys.add(
-            raster_key(self.vis, self.wide, self.count_hits, self._rows(), self.rule)
+            raster_key(
+                self.vis,
+                self.wide,
+                self.count_hits,
+                self._rows(),
+                self.rule,
+                self.owned_max,
+            )  # fmt: skip
         )
         return [c for c in log if c.key in keys or c.key in rkeys]
 
