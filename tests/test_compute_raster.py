@@ -31,13 +31,15 @@ DEMOS = sorted(
 W, H = 40, 32  # soup tests: small, and not a multiple of the 16-px tile
 # Both raster paths: one invocation per triangle (the default for triangles this
 # small) and 16 x 16 tiles for all (small=(0, 0)), with 16 or 1 rows per invocation;
-# tiles owned by one workgroup without atomics (the default with the one-pass
-# visibility), with atomics for every item (owned_max=0), or owned up to the first
-# item of a tile and the rest with atomics (owned_max=1). Each also with the edge
+# tiles owned by one workgroup without atomics (by default with the one-pass
+# visibility once a frame had large triangles; owned_max=2048: from the first
+# frame), with atomics for every item (owned_max=0), or owned up to the first item
+# of a tile and the rest with atomics (owned_max=1). Each also with the edge
 # functions in pairs of i32 (adapters without shader-int64).
 PATHS = {
     "small": {},
     "tiles": {"small": (0, 0)},
+    "tiles_owned": {"small": (0, 0), "owned_max": 2048},
     "tiles_atomic": {"small": (0, 0), "owned_max": 0},
     "tiles_spill": {"small": (0, 0), "owned_max": 1},
     "tiles_1row": {"small": (0, 0), "tile_rows": 1},
@@ -234,13 +236,13 @@ def test_soup_sloped_depth(raster, soup, data):
         assert np.array_equal(got.depth, ref_depth)
     # Every path computes the same depths (the tile paths step them down a column,
     # the small path per pixel): identical results.
-    for name in ("tiles", "tiles_atomic", "tiles_spill", "tiles_1row"):
+    for name in ("tiles", "tiles_owned", "tiles_atomic", "tiles_spill", "tiles_1row"):
         tiles = raster(W, H, **PATHS[name]).rasterize(tris)
         assert np.array_equal(tiles.tri_index, got.tri_index), name
         assert np.array_equal(tiles.depth, got.depth), name
 
 
-@pytest.mark.parametrize("path", ["small", "tiles", "tiles_atomic", "tiles_1row"])
+@pytest.mark.parametrize("path", ["small", "tiles_owned", "tiles_atomic", "tiles_1row"])
 def test_far_slivers_exact_depth(raster, path):
     """Slivers from vertices far outside the viewport (up to 2^23 sub-pixels away),
     steep in depth: at the pixels where a tile column starts, outside the triangle,
@@ -268,6 +270,28 @@ def test_far_slivers_exact_depth(raster, path):
         ref_t, got.tri_index, tris
     )
     assert np.array_equal(got.depth, ref_depth)
+
+
+def test_owned_tiles_from_the_frame_after_large_triangles(gpu):
+    """By default the owned-tile passes are compiled and used only once a frame had
+    large triangles (from the next frame on); the result is the same before and
+    after. Small triangles alone never compile them."""
+    X, Y = MESHES["grid_coarse"]  # 25-px cells: small triangles
+    small = screen_tris(X, Y)
+    # 8 rows: pipelines of their own (compiled per device and configuration).
+    r = verify.ComputeRaster(100, 80, gpu=gpu, tile_rows=8)
+    first = r.rasterize(small)
+    r.rasterize(small)
+    assert not r.stage.owned_active
+    assert "raster_owned" not in dict(r.stage.pipelines)  # not compiled
+    large = screen_tris([[0, 90 * S, 0]], [[0, 0, 70 * S]])
+    a = r.rasterize(large)  # through raster_tiles' atomics
+    assert r.stage.owned_active
+    b = r.rasterize(large)  # owned tiles
+    assert "raster_owned" in dict(r.stage.pipelines)
+    assert np.array_equal(a.tri_index, b.tri_index) and (a.tri_index >= 0).any()
+    assert np.array_equal(a.depth, b.depth)
+    assert np.array_equal(r.rasterize(small).tri_index, first.tri_index)
 
 
 def test_owned_max_checked(gpu):

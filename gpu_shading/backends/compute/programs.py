@@ -207,7 +207,8 @@ def raster_programs(
 ) -> Programs:
     """The geometry and raster pipelines for one configuration (cached per device);
     ``owned_max`` > 0 (one-pass visibility only): tiles with at most that many large
-    triangles are rasterized by ``raster_owned`` (compute/tiles.wgsl)."""
+    triangles can be rasterized by ``raster_owned`` (compute/tiles.wgsl, with
+    ``bin_large_owned`` listing them); those two are compiled on first use."""
     key = raster_key(vis, wide, count_hits, tile_rows, rule, owned_max)
     return device_cache(device).get(
         key,
@@ -238,13 +239,21 @@ def _make_raster_programs(
     # These rasterize (small triangles inline, or tiles): depth / one-pass key.
     for name in ("setup", "clip"):
         p[name] = pipe(pl0, name, {"VIS_PASS": 0, **hits})
-    p["bin_large"] = pipe(pl0, "bin_large", {"OWNED_MAX": owned_max})
+    p["bin_large"] = pipe(pl0, "bin_large", {"OWNED_MAX": 0})
     p["raster_tiles"] = pipe(pl0, "raster_tiles", {"VIS_PASS": 0, **hits, **rows})
+    lazy = {}
     if owned_max:
-        tiles = _module(device, "compute_tiles", load(tiles_entry(rule)), key)
-        p["raster_owned"] = pipe(
-            pl0, "raster_owned", {"OWNED_MAX": owned_max, **hits, **rows}, mod=tiles
+        constants = {"OWNED_MAX": owned_max}
+
+        def owned():
+            tiles = _module(device, "compute_tiles", load(tiles_entry(rule)), key)
+            c = {**constants, **hits, **rows}
+            return pipe(pl0, "raster_owned", c, mod=tiles)
+
+        lazy["bin_large_owned"] = lambda: pipe(
+            pl0, "bin_large", constants, "bin_large_owned"
         )
+        lazy["raster_owned"] = owned
     if vis == "two-pass":
         p["raster_small_id"] = pipe(
             pl0, "raster_small", {"VIS_PASS": 1}, "raster_small_id"
@@ -252,7 +261,9 @@ def _make_raster_programs(
         p["raster_tiles_id"] = pipe(
             pl0, "raster_tiles", {"VIS_PASS": 1, **rows}, "raster_tiles_id"
         )
-    return Programs((bgl0, bgl1), p, module, {"g0": pl0, "g01": pl01}, key)
+    pipelines = LazyPipelines(lazy)
+    pipelines.update(p)
+    return Programs((bgl0, bgl1), pipelines, module, {"g0": pl0, "g01": pl01}, key)
 
 
 #: compute/shade.wgsl's PROJECTION: the camera's, or the Frame uniform decides.
@@ -384,4 +395,4 @@ class LazyPipelines(dict):
         return pipeline
 
     def __contains__(self, name) -> bool:
-        return name in self._make
+        return name in self._make or super().__contains__(name)

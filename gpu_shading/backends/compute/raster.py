@@ -155,7 +155,11 @@ class RasterStage:
         if tile_rows not in (1, 2, 4, 8, 16):
             raise ValueError(f"tile_rows = {tile_rows!r}: must be 1, 2, 4, 8 or 16")
         self.tile_rows = tile_rows
+        # Owned tiles from the first frame when asked for, else from the frame after
+        # one that had large triangles (a scene without them never compiles the owned
+        # passes); both paths give the same image.
         self.owned_max = check_owned(owned_max, self.vis)
+        self.owned_active = bool(owned_max)
         prog = raster_programs(
             self.device, self.vis, self.wide, count_hits, tile_rows, self.rule,
             self.owned_max,
@@ -440,14 +444,17 @@ class RasterStage:
         one = (1, 1, 1)
         for ch in self.chunks:
             encoder.clear_buffer(ch.counters)
-            if self.owned_max:
+            if self.owned_active:
                 encoder.clear_buffer(self.tile_count)
                 encoder.clear_buffer(self.tile_head)
             self._encode_geometry(encoder, ch)
             self._run(encoder, ch, "args_bins", one)
-            self._run(encoder, ch, "bin_large", indirect=ARGS_BINS)
+            if self.owned_active:
+                self._run(encoder, ch, "bin_large_owned", indirect=ARGS_BINS)
+            else:
+                self._run(encoder, ch, "bin_large", indirect=ARGS_BINS)
             self._run(encoder, ch, "args_tiles", one)
-            if self.owned_max:
+            if self.owned_active:
                 self._run(encoder, ch, "raster_owned", indirect=ARGS_OWNED)
             self._run(encoder, ch, "raster_tiles", indirect=ARGS_TILES)
         if self.vis == "two-pass":
@@ -502,9 +509,14 @@ class RasterStage:
 
     def overflowed(self) -> bool:
         """Read the counters of the frame just submitted; grow what overflowed (or
-        halve a chunk that cannot grow within the binding limit)."""
+        halve a chunk that cannot grow within the binding limit). A frame with large
+        triangles turns the owned tiles on for the next ones (its result is the same
+        either way)."""
         chunks, changed = [], False
-        for ch, c in zip(self.chunks, self.read_counters(), strict=True):
+        counters = self.read_counters()
+        if self.owned_max and not self.owned_active and counters[:, C_SPILL].any():
+            self.owned_active = True  # large triangles: owned tiles from the next frame
+        for ch, c in zip(self.chunks, counters, strict=True):
             clips, items = int(c[C_CLIP]), int(c[C_ITEMS]) + int(c[C_SPILL])
             grow_clip = self.clips and clips > ch.clip_capacity
             grow_items = items > ch.item_capacity

@@ -89,7 +89,9 @@ class Backend:
     adapter, 1 on a GPU); ``small``: (max pixels, max side) of a triangle rasterized
     by one invocation ((0, 0) sends every triangle through the tiles);
     ``owned_max``: large triangles per 16 x 16 tile rasterized without atomics
-    (default 2048 with the one-pass visibility; 0: every tile item with atomics);
+    (default: 2048 with the one-pass visibility, from the frame after the first one
+    that has large triangles; a number: from the first frame; 0: every tile item with
+    atomics);
     ``timestamps``: per-pass GPU times in the result's timings;
     ``gpu``: the adapter and device (default :func:`~gpu_shading.gpu.device.get_gpu`);
     ``specialize``: shading passes built from the scene's feature key (default) or
