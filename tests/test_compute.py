@@ -20,6 +20,7 @@ from tolerances import TOLERANCES
 
 from gpu_shading import api, verify
 from gpu_shading.backends import reference
+from gpu_shading.backends.compute.bindings import C_ITEMS, C_SPILL
 from gpu_shading.compare import compare_images
 from gpu_shading.errors import DeviceError, SceneError
 from gpu_shading.gpu.device import Gpu
@@ -688,3 +689,19 @@ def test_background_pixel_is_the_oracles_at_a_rounding_boundary(gamma):
     bg = ~ref.gbuffer.coverage
     assert bg.any()
     assert np.array_equal(got[bg], ref.image[bg])
+
+
+def test_owned_tiles_from_the_second_frame(gpu):
+    """The renderer rasterizes a first frame's large triangles with raster_tiles'
+    atomics and turns the owned tiles on from the next frame (compiling them only
+    then): the counters show which path ran, and the images are identical."""
+    scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml")
+    p = verify.ComputeProbe(scene, gpu=gpu)
+    first = p.render(linear=False, gbuffer=False).image.copy()
+    c = p.stage.read_counters()[0]
+    assert c[C_SPILL] > 0 and c[C_ITEMS] == 0, "first frame: every item with atomics"
+    assert p.stage.owned_active
+    second = p.render(linear=False, gbuffer=False).image
+    c = p.stage.read_counters()[0]
+    assert c[C_ITEMS] > 0 and c[C_SPILL] == 0, "then: owned tiles"
+    assert np.array_equal(first, second)

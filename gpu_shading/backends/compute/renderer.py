@@ -123,6 +123,7 @@ class Backend:
         self.rule = check_rule(self.gpu, rule, self.wide)
         self.tile_rows, self.small = tile_rows, small
         self.owned_max = check_owned(owned_max, self.vis)
+        self._owned_option = owned_max  # None: owned tiles once large triangles came
         self.timestamps, self.specialize = timestamps, specialize
         self.count_hits = count_hits  # gpu_shading.verify: covering triangles per pixel
         self.res = Resources(self.device)
@@ -151,7 +152,7 @@ class Backend:
             st = RasterStage(
                 self.gpu, self.res, width, height, self.vis, self.count_hits,
                 self.timestamps, self.tile_rows, self.small, self.wide, self.rule,
-                self.owned_max,
+                self._owned_option,
             )  # fmt: skip
             self._stages[width, height] = st
         return st
