@@ -9,8 +9,8 @@ must occur). Each variant gets its own pipelines (one process, one device) and t
 frames of all variants are interleaved, so machine load moves all of them alike; the
 figures are medians of the GPU pass times (timestamp queries). A variant usually cuts
 a piece out (its result is wrong on purpose): the difference to ``base`` is what that
-piece costs. On llvmpipe a branch cannot show it: one that differs between the lanes
-of a SIMD group runs both sides (docs/performance.md). A variant some of whose
+piece costs. On llvmpipe a branch cannot show it: a block's arithmetic runs for the
+whole SIMD group whatever its condition (docs/performance.md). A variant some of whose
 replacements never applied (a file this adapter's modules do not load, such as
 vis64.wgsl under the two-pass visibility) is refused.
 
