@@ -20,7 +20,8 @@ from tolerances import TOLERANCES
 
 from gpu_shading import api, verify
 from gpu_shading.backends import reference
-from gpu_shading.backends.compute.bindings import C_ITEMS, C_SPILL
+from gpu_shading.backends.compute.bindings import C_ITEMS, C_SPILL, TABLE_SIZE
+from gpu_shading.backends.compute.programs import TABLES_STORAGE, TABLES_UNIFORM
 from gpu_shading.compare import compare_images
 from gpu_shading.errors import DeviceError, SceneError
 from gpu_shading.gpu.device import Gpu
@@ -705,3 +706,23 @@ def test_owned_tiles_from_the_second_frame(gpu):
     c = p.stage.read_counters()[0]
     assert c[C_ITEMS] > 0 and c[C_SPILL] == 0, "then: owned tiles"
     assert np.array_equal(first, second)
+
+
+@pytest.mark.parametrize("mode", ["gouraud", "phong"])
+def test_light_tables_beyond_the_uniform_buffer(gpu, mode):
+    """Lights and materials are read from uniform buffers of TABLE_SIZE entries;
+    a scene with more lights gets them from storage buffers. Dark point lights
+    (intensity 0) add exact zeros, so the scene with 1,100 lights renders the same
+    bits as without them, through the other tables."""
+    scene = lights_scene(mode, "perspective")
+    dark = tuple(
+        PointLight(position=(0.1 * k, 2.0, 1.0), intensity=(0.0, 0.0, 0.0))
+        for k in range(1100 - len(scene.lights))
+    )
+    many = replace(scene, lights=scene.lights + dark)
+    assert len(many.lights) > TABLE_SIZE
+    a, b = verify.ComputeProbe(scene), verify.ComputeProbe(many)
+    assert a.frame.tables == TABLES_UNIFORM and b.frame.tables == TABLES_STORAGE
+    out_a, out_b = a.render(), b.render()
+    assert np.array_equal(out_a.image, out_b.image)
+    assert np.array_equal(out_a.linear, out_b.linear)

@@ -279,10 +279,12 @@ def test_split_timestamps_sum_over_chunks(gpu):
     r = verify.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), timestamps=True)
     out = r.render()
     assert len(r.stage.chunks) == 6
-    # 9 raster passes (raster_owned among them) and 2 shading ones per chunk;
-    # gather, args_shade, pack_rgb once
-    assert len(r.stage.pass_names) == 6 * 11 + 3
-    assert r.stage.pass_names.count("raster_owned") == 6
+    # 8 raster passes and 2 shading ones per chunk; gather, args_shade, pack_rgb once
+    assert len(r.stage.pass_names) == 6 * 10 + 3
+    if r.stage.owned_active:  # the frame had large triangles: raster_owned from now
+        r.render()
+        assert len(r.stage.pass_names) == 6 * 11 + 3
+        assert r.stage.pass_names.count("raster_owned") == 6
     for name in ("transform", "setup", "gather", "light_vertices", "shade"):
         assert out.timings[name] > 0.0
 
@@ -321,14 +323,15 @@ def test_what_cannot_be_split_is_refused_before_any_gpu_work(gpu):
     assert r.created == created
     image = r.render(linear=False, gbuffer=False).image
     assert np.array_equal(image, verify.ComputeProbe(scene).render().image)
-    # More materials (64 bytes each: packing.MATERIAL_DTYPE) than one binding holds.
+    # More materials (64 bytes each: packing.MATERIAL_DTYPE) than the uniform table
+    # (TABLE_SIZE) and one storage binding hold.
     many = unlit(
-        [triangles([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])] * 430,
+        [triangles([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])] * 1100,
         Camera(eye=(0, 0, 3)),
         W,
         H,
     )
-    with pytest.raises(SceneError, match=r"430 materials need 27520 bytes"):
+    with pytest.raises(SceneError, match=r"1100 materials need 70400 bytes"):
         verify.ComputeProbe(many, gpu=limited(gpu, MIN_LIMIT))
 
 

@@ -31,9 +31,10 @@ from wgsl_compute import requires_gpu
 
 from gpu_shading import features, verify
 from gpu_shading.backends import compute, pipeline
+from gpu_shading.backends.compute.bindings import TABLE_SIZE
 from gpu_shading.gpu import packing
 from gpu_shading.gpu.cache import device_cache
-from gpu_shading.gpu.resources import STORAGE
+from gpu_shading.gpu.resources import U
 from gpu_shading.gpu.shaders import load
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import (
@@ -242,7 +243,8 @@ def test_a_spot_light_the_key_does_not_count_is_not_evaluated(gpu):
     origin = np.asarray(scene.camera.eye)
     lights = features.shader_lights(with_spot.lights, features.general_key(with_spot))
     assert [li.kind for li in lights][-1] == "spot"
-    r.inputs[14] = r.res.buffer_with(packing.pack_lights(lights, origin), STORAGE)
+    table = packing.pad_rows(packing.pack_lights(lights, origin), TABLE_SIZE)
+    r.inputs[14] = r.res.buffer_with(table, U.UNIFORM)
     r.frame._groups = {}  # bind the new light buffer
     np.testing.assert_array_equal(r.render().linear, plain.linear)
     lit = verify.ComputeProbe(with_spot, specialize=False).render()

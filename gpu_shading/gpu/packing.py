@@ -201,6 +201,14 @@ def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
     return out
 
 
+def pad_rows(table: np.ndarray, n: int) -> np.ndarray:
+    """``table`` (a structured array of at most ``n`` rows) with zero rows after it
+    up to ``n``: a uniform buffer holds a fixed-size array."""
+    out = np.zeros(n, table.dtype)
+    out[: len(table)] = table
+    return out
+
+
 def clip_from_gpu(scene: Scene, origin=None) -> np.ndarray:
     """``clip_from_world @ translate(origin)`` in float64 [4, 4]: the camera matrix
     for positions uploaded relative to ``origin`` (both GPU backends)."""

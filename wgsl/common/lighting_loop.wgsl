@@ -2,10 +2,11 @@
 // point, shared by both GPU backends, and its specialisation overrides GENERAL,
 // N_AMBIENT, N_DIRECTIONAL, N_POINT and N_SPOT (gpu_shading.features.FeatureKey).
 //
-// It reads the module-scope bindings `frame: Frame`, `lights: array<Light>` and
-// `materials: array<Material>` from the bindings file of the backend it runs in, named
-// below as alternatives: WGSL cannot pass a storage array to a function (naga rejects
-// storage pointer arguments), and each backend numbers its bindings its own way.
+// It reads the module-scope binding `frame: Frame` and the light and material tables,
+// through `light_at(i)` and `material_at(i)`, from the bindings file of the backend it
+// runs in, named below as alternatives: WGSL cannot pass a storage array to a function
+// (naga rejects storage pointer arguments), and each backend numbers its bindings and
+// keeps its tables its own way (the compute backend in uniform buffers where they fit).
 //
 // #include common/lighting.wgsl
 // #include common/camera.wgsl
@@ -36,14 +37,14 @@ override N_SPOT: u32 = 0u;
 // vertex colour; material: index into materials.
 fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
     -> vec3<f32> {
-    let m = materials[material];
+    let m = material_at(material);
     let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
     let ka = vertex_colored(m.ka, m, color);
     let kd = vertex_colored(m.kd, m, color);
     var I = vec3<f32>(0.0);
     if (GENERAL) {
         for (var l = 0u; l < frame.n_lights; l++) {
-            let light = lights[l];
+            let light = light_at(l);
             if (light.kind == LIGHT_AMBIENT) {
                 I += ambient_term(light, ka);
             } else {
@@ -54,19 +55,19 @@ fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
     }
     var l = 0u;
     for (var i = 0u; i < N_AMBIENT; i++) {
-        I += ambient_term(lights[l], ka);
+        I += ambient_term(light_at(l), ka);
         l++;
     }
     for (var i = 0u; i < N_DIRECTIONAL; i++) {
-        I += directional_contribution(lights[l], N, V, m, kd);
+        I += directional_contribution(light_at(l), N, V, m, kd);
         l++;
     }
     for (var i = 0u; i < N_POINT; i++) {
-        I += point_contribution(lights[l], P, N, V, m, kd);
+        I += point_contribution(light_at(l), P, N, V, m, kd);
         l++;
     }
     for (var i = 0u; i < N_SPOT; i++) {
-        I += spot_contribution(lights[l], P, N, V, m, kd);
+        I += spot_contribution(light_at(l), P, N, V, m, kd);
         l++;
     }
     return shade_clamp(I);

@@ -35,8 +35,31 @@ struct Shade {
 @group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
 @group(0) @binding(11) var<storage, read> face_normals: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read> face_material: array<u32>;
-@group(0) @binding(13) var<storage, read> materials: array<Material>;
-@group(0) @binding(14) var<storage, read> lights: array<Light>;
+// The material and light tables: in uniform buffers of TABLE_SIZE entries where both
+// fit (TABLES = 0), else in storage buffers (TABLES = 1; the other pair is bound to
+// placeholders). llvmpipe loads storage data lane by lane, uniform data once for the
+// SIMD group: with the tables in uniform buffers the large-triangle shade pass took
+// 32.4 ms instead of 38.2 (docs/performance.md).
+const TABLE_SIZE: u32 = 1024u;  // 64 KiB of 64-byte entries: WebGPU's least limit
+override TABLES: u32 = 0u;
+@group(0) @binding(13) var<uniform> materials: array<Material, TABLE_SIZE>;
+@group(0) @binding(14) var<uniform> lights: array<Light, TABLE_SIZE>;
+@group(0) @binding(23) var<storage, read> materials_big: array<Material>;
+@group(0) @binding(24) var<storage, read> lights_big: array<Light>;
+
+fn light_at(i: u32) -> Light {
+    if (TABLES == 0u) {
+        return lights[i];
+    }
+    return lights_big[i];
+}
+
+fn material_at(i: u32) -> Material {
+    if (TABLES == 0u) {
+        return materials[i];
+    }
+    return materials_big[i];
+}
 // The illumination model's result where it is evaluated less often than per pixel:
 // per vertex (Gouraud, light_vertices) or per face (flat, light_faces).
 @group(0) @binding(15) var<storage, read_write> lit: array<vec4<f32>>;

@@ -8,3 +8,14 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
 @group(0) @binding(2) var<storage, read> materials: array<Material>;
+
+// The tables as common/lighting_loop.wgsl reads them. (Uniform buffers, as the compute
+// backend has them, made this backend's frames about 10 % slower on lavapipe:
+// docs/performance.md.)
+fn light_at(i: u32) -> Light {
+    return lights[i];
+}
+
+fn material_at(i: u32) -> Material {
+    return materials[i];
+}

@@ -61,8 +61,8 @@ class Shade(IntEnum):
     VERTEX_MATERIAL = 10
     FACE_NORMALS = 11
     FACE_MATERIAL = 12
-    MATERIALS = 13
-    LIGHTS = 14
+    MATERIALS = 13  # uniform, TABLE_SIZE entries (TABLES = 0)
+    LIGHTS = 14  # uniform, TABLE_SIZE entries (TABLES = 0)
     LIT = 15  # per-vertex (Gouraud) or per-face (flat) colours
     LUT = 16
     IMAGE = 17
@@ -71,11 +71,15 @@ class Shade(IntEnum):
     PIXELS = 20  # the covered pixels, listed by gather
     PIX_COUNT = 21  # their number (atomic counter)
     RGB = 22  # the image as packed RGB8 (pack_rgb)
+    MATERIALS_BIG = 23  # storage: the materials when a table exceeds TABLE_SIZE
+    LIGHTS_BIG = 24  # storage: the lights, likewise
 
 
 SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.FRAME: "uniform",
     Shade.PARAMS: "uniform",
+    Shade.MATERIALS: "uniform",
+    Shade.LIGHTS: "uniform",
     Shade.LIT: "rw",
     Shade.IMAGE: "rw",
     Shade.LINEAR: "rw",
@@ -84,6 +88,12 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.PIX_COUNT: "rw",
     Shade.RGB: "rw",
 }
+
+#: Entries of the uniform light and material tables of the shade module
+#: (compute/shade_bindings.wgsl TABLE_SIZE: 64 KiB of 64-byte entries, WebGPU's least
+#: max-uniform-buffer-binding-size); a scene with more lights or materials gets them
+#: in storage buffers (TABLES = 1).
+TABLE_SIZE = 1024
 
 #: Counter words the host reads (mirror C_CLIP, C_ITEMS, C_SPILL in
 #: compute/common.wgsl): clipped-fan slots, and the items raster_owned and raster_tiles

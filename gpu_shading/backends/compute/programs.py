@@ -14,7 +14,7 @@ from ...gpu.device import Gpu
 from ...gpu.resources import compute_layout
 from ...gpu.shaders import load
 from ...scene import Scene
-from .bindings import ARGS_KINDS, RASTER_KINDS, SHADE_KINDS
+from .bindings import ARGS_KINDS, RASTER_KINDS, SHADE_KINDS, TABLE_SIZE
 
 #: Visibility-buffer schemes: ``auto`` picks ``atomic64`` where the adapter offers
 #: ``shader-int64-atomic-min-max``, else ``two-pass``.
@@ -281,13 +281,28 @@ def shade_projection(scene: Scene, key: FeatureKey) -> int:
     return PROJECTION_PERSPECTIVE
 
 
+#: compute/shade_bindings.wgsl's TABLES: lights and materials in uniform buffers of
+#: TABLE_SIZE entries, or (a scene with more) in storage buffers.
+TABLES_UNIFORM, TABLES_STORAGE = 0, 1
+
+
+def shade_tables(n_lights: int, n_materials: int) -> int:
+    """The TABLES constant for tables of these sizes."""
+    fits = max(n_lights, n_materials) <= TABLE_SIZE
+    return TABLES_UNIFORM if fits else TABLES_STORAGE
+
+
 def shade_constants(
-    key: FeatureKey, extras: bool, projection: int = PROJECTION_UNIFORM
+    key: FeatureKey,
+    extras: bool,
+    projection: int = PROJECTION_UNIFORM,
+    tables: int = TABLES_UNIFORM,
 ) -> dict[str, int]:
     """Every override constant of the shading module for ``key``: the lighting ones
     (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own."""
     return {
         "PROJECTION": projection,
+        "TABLES": tables,
         **key.constants(),
         "MODE": key.shading.index,
         "PERSPECTIVE": int(key.interpolation == "perspective"),
@@ -298,18 +313,26 @@ def shade_constants(
 
 
 def shade_key(
-    wide: str, key: FeatureKey, projection: int = PROJECTION_UNIFORM
+    wide: str,
+    key: FeatureKey,
+    projection: int = PROJECTION_UNIFORM,
+    tables: int = TABLES_UNIFORM,
 ) -> tuple:
-    return ("shade", wide, key, projection)
+    return ("shade", wide, key, projection, tables)
 
 
 def shade_programs(
-    device, wide: str, key: FeatureKey, projection: int = PROJECTION_UNIFORM
+    device,
+    wide: str,
+    key: FeatureKey,
+    projection: int = PROJECTION_UNIFORM,
+    tables: int = TABLES_UNIFORM,
 ) -> Programs:
-    """Shading pipelines for one feature key and projection (cached per device)."""
-    ckey = shade_key(wide, key, projection)
+    """Shading pipelines for one feature key, projection and table kind (cached per
+    device)."""
+    ckey = shade_key(wide, key, projection, tables)
     return device_cache(device).get(
-        ckey, lambda: _make_shade_programs(device, wide, key, ckey, projection)
+        ckey, lambda: _make_shade_programs(device, wide, key, ckey, projection, tables)
     )
 
 
@@ -331,14 +354,14 @@ def _shade_layouts(device) -> tuple:
 
 
 def _make_shade_programs(
-    device, wide: str, key: FeatureKey, ckey, projection: int
+    device, wide: str, key: FeatureKey, ckey, projection: int, tables: int
 ) -> Programs:
     code = load(shade_entry(wide))
     module = _module(device, "compute_shade", code, ckey)
     layouts, layout, _ = _shade_layouts(device)
 
     def pipe(entry, extras, label):
-        c = shade_constants(key, extras, projection)
+        c = shade_constants(key, extras, projection, tables)
         return pipeline(device, layout, module, entry, c, key=ckey, label=label)
 
     make = {

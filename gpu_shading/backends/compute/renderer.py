@@ -40,10 +40,12 @@ from ...gpu.resources import MAP_READ, STORAGE, Resources, U
 from ...mesh import DrawData
 from ...scene import Scene
 from ..prepared import PreparedMeshes
-from .bindings import SHADE_PARAMS_DTYPE, VERTEX_BYTES, Shade
+from .bindings import SHADE_PARAMS_DTYPE, TABLE_SIZE, VERTEX_BYTES, Shade
 from .chunks import Chunk, binding_limit
 from .programs import (
     GATHER_KEY,
+    TABLES_STORAGE,
+    TABLES_UNIFORM,
     check_device,
     check_rule,
     check_size,
@@ -52,6 +54,7 @@ from .programs import (
     shade_key,
     shade_programs,
     shade_projection,
+    shade_tables,
 )
 from .raster import FAN_BITS, WG, RasterStage, check_owned
 
@@ -133,6 +136,9 @@ class Backend:
         # (mesh, mode, vertex colours, chunk) -> shading inputs (_Frame.chunk_inputs)
         self._chunk_inputs: dict = {}
         self._placeholder = self.res.buffer(16, STORAGE, "unused")
+        # For the storage tables when unused: a runtime-sized array of 64-byte
+        # structs binds at least one.
+        self._table_placeholder = self.res.buffer(64, STORAGE, "unused_table")
         # Read-write bindings may not share a buffer: each unused one gets its own.
         self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
         # The number of covered pixels gather lists, and the shade pass's indirect
@@ -186,7 +192,9 @@ class Backend:
         if scene is None:
             return [c for c in log if c.backend == "compute"]
         key = key_for(scene, self.specialize)
-        keys = {shade_key(self.wide, key, shade_projection(scene, key)), GATHER_KEY}
+        projection = shade_projection(scene, key)
+        keys = {shade_key(self.wide, key, projection, t) for t in (0, 1)}
+        keys.add(GATHER_KEY)
         rkeys = {st.programs.key for st in self._stages.values()}
         rkeys.add(
             raster_key(
@@ -232,14 +240,17 @@ class _Frame:
         lights = shader_lights(scene.lights, key)
         materials = packing.pack_materials(draw.materials)
         lights_packed = packing.pack_lights(lights, origin)
-        limit = binding_limit(backend.gpu)
-        for what, data in (("materials", materials), ("lights", lights_packed)):
-            if data.nbytes > limit:
-                raise SceneError(
-                    f"{scene.source}: {len(data)} {what} need {data.nbytes} bytes, "
-                    "more than this device's max-storage-buffer-binding-size "
-                    f"({limit})"
-                )
+        # In uniform buffers where both tables fit, else in storage buffers.
+        self.tables = shade_tables(len(lights_packed), len(materials))
+        if self.tables == TABLES_STORAGE:
+            limit = binding_limit(backend.gpu)
+            for what, data in (("materials", materials), ("lights", lights_packed)):
+                if data.nbytes > limit:
+                    raise SceneError(
+                        f"{scene.source}: {len(data)} {what} need {data.nbytes} "
+                        "bytes, more than this device's "
+                        f"max-storage-buffer-binding-size ({limit})"
+                    )
         self.stage = backend.stage(W, H)
         self.clip_from_gpu = packing.clip_from_gpu(scene, origin)
         self.frame_uniform = res.buffer_with(
@@ -249,18 +260,44 @@ class _Frame:
         self.gamma_lut = color.gamma_lut(scene.output.gamma)
         lut = self.gamma_lut.astype(np.uint32)
         self.inputs = {
-            Shade.MATERIALS: res.buffer_with(materials, STORAGE),
-            Shade.LIGHTS: res.buffer_with(lights_packed, STORAGE),
+            **self._tables(materials, lights_packed),
             Shade.LUT: res.buffer_with(lut, STORAGE, "lut")
             if key.needs_gamma_pass
             else placeholder,
         }
         self.projection = shade_projection(scene, key)
-        prog = shade_programs(self.device, self.stage.wide, key, self.projection)
+        prog = shade_programs(
+            self.device, self.stage.wide, key, self.projection, self.tables
+        )
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
         self._groups: dict = {}  # (chunk, extras, targets) -> bind group
         self._mesh_key = (id(draw), origin.tobytes())
+
+    def _tables(self, materials: np.ndarray, lights: np.ndarray) -> dict:
+        """The buffers of the material and light bindings for this frame's TABLES:
+        the tables in uniform buffers of TABLE_SIZE entries (placeholders for the
+        storage pair), or in storage buffers (a 64 KiB placeholder for the uniform
+        pair, shared by the backend's frames)."""
+        b, res = self.backend, self.backend.res
+        if self.tables == TABLES_UNIFORM:
+            return {
+                Shade.MATERIALS: res.buffer_with(
+                    packing.pad_rows(materials, TABLE_SIZE), U.UNIFORM
+                ),
+                Shade.LIGHTS: res.buffer_with(
+                    packing.pad_rows(lights, TABLE_SIZE), U.UNIFORM
+                ),
+                Shade.MATERIALS_BIG: b._table_placeholder,
+                Shade.LIGHTS_BIG: b._table_placeholder,
+            }
+        table = b.res.named("unused_tables", TABLE_SIZE * lights.itemsize, U.UNIFORM)
+        return {
+            Shade.MATERIALS: table,
+            Shade.LIGHTS: table,
+            Shade.MATERIALS_BIG: res.buffer_with(materials, STORAGE),
+            Shade.LIGHTS_BIG: res.buffer_with(lights, STORAGE),
+        }
 
     def _ensure_mesh(self) -> None:
         """The stage holds this frame's mesh at this frame's origin (the same mesh
@@ -508,7 +545,7 @@ class _Frame:
         on this device -- compiled now or by an earlier renderer (cached)."""
         keys = {
             self.stage.programs.key,
-            shade_key(self.stage.wide, self.key, self.projection),
+            shade_key(self.stage.wide, self.key, self.projection, self.tables),
             GATHER_KEY,
         }
         return [c for c in device_cache(self.device).compilations if c.key in keys]
