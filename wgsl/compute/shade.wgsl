@@ -118,9 +118,12 @@ fn pack_rgba8(c: vec3<f32>) -> u32 {
         return quantize(c.x) | (quantize(c.y) << 8u) | (quantize(c.z) << 16u)
             | 0xff000000u;
     }
-    let r = lut[quantize(c.x)];
-    let g = lut[256u + quantize(c.y)];
-    let b = lut[512u + quantize(c.z)];
+    let ir = quantize(c.x);
+    let ig = 256u + quantize(c.y);
+    let ib = 512u + quantize(c.z);
+    let r = lut[ir >> 2u][ir & 3u];
+    let g = lut[ig >> 2u][ig & 3u];
+    let b = lut[ib >> 2u][ib & 3u];
     return r | (g << 8u) | (b << 16u) | 0xff000000u;
 }
 

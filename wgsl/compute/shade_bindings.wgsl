@@ -63,8 +63,10 @@ fn material_at(i: u32) -> Material {
 // The illumination model's result where it is evaluated less often than per pixel:
 // per vertex (Gouraud, light_vertices) or per face (flat, light_faces).
 @group(0) @binding(15) var<storage, read_write> lit: array<vec4<f32>>;
-// color.gamma_lut, [3, 256]; a placeholder when GAMMA_LUT is false.
-@group(0) @binding(16) var<storage, read> lut: array<u32>;
+// color.gamma_lut, [3, 256] (entry i in lut[i / 4][i % 4]: a uniform array's stride is
+// 16 bytes); a placeholder when GAMMA_LUT is false. Uniform rather than storage for the
+// same reason as the tables: 1.3 ms less of the large-triangle shade pass.
+@group(0) @binding(16) var<uniform> lut: array<vec4<u32>, 192>;
 @group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
 @group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;

@@ -80,6 +80,7 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.PARAMS: "uniform",
     Shade.MATERIALS: "uniform",
     Shade.LIGHTS: "uniform",
+    Shade.LUT: "uniform",
     Shade.LIT: "rw",
     Shade.IMAGE: "rw",
     Shade.LINEAR: "rw",

@@ -139,6 +139,9 @@ class Backend:
         # For the storage tables when unused: a runtime-sized array of 64-byte
         # structs binds at least one.
         self._table_placeholder = self.res.buffer(64, STORAGE, "unused_table")
+        # The LUT binding's when a scene has no gamma table (a uniform array of its
+        # full size).
+        self._lut_placeholder = self.res.buffer(4 * 768, U.UNIFORM, "unused_lut")
         # Read-write bindings may not share a buffer: each unused one gets its own.
         self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
         # The number of covered pixels gather lists, and the shade pass's indirect
@@ -256,14 +259,13 @@ class _Frame:
         self.frame_uniform = res.buffer_with(
             packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
         )
-        placeholder = backend._placeholder
         self.gamma_lut = color.gamma_lut(scene.output.gamma)
         lut = self.gamma_lut.astype(np.uint32)
         self.inputs = {
             **self._tables(materials, lights_packed),
-            Shade.LUT: res.buffer_with(lut, STORAGE, "lut")
+            Shade.LUT: res.buffer_with(lut, U.UNIFORM, "lut")
             if key.needs_gamma_pass
-            else placeholder,
+            else backend._lut_placeholder,
         }
         self.projection = shade_projection(scene, key)
         prog = shade_programs(
