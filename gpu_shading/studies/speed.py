@@ -144,7 +144,9 @@ def empty_scene(scene: Scene) -> Scene:
 
 #: Run with ``python -c`` in a fresh process (so that nothing is imported yet):
 #: seconds to import gpu_shading, import wgpu-native (its cffi parses wgpu.h), create
-#: the adapter and device, render the first frame (compiles) and a second one.
+#: the adapter and device, render the first frame (compiles) and a second one (the
+#: compute backend compiles its owned-tile passes there when the first frame had large
+#: triangles).
 _COLD_CHILD = """
 import json, sys, time
 t0 = time.perf_counter()
@@ -162,9 +164,9 @@ r = gpu_shading.Renderer(backend=backend)
 scene = gpu_shading.load_scene(path)
 r.render(scene)
 t4 = time.perf_counter()
+made = r.compilations()  # what the first frame (the CLI's only one) compiled
 r.render(scene)
 t5 = time.perf_counter()
-made = r.compilations()
 print(json.dumps({
     "import_s": t1 - t0, "wgpu_import_s": t2 - t1, "device_s": t3 - t2,
     "first_s": t4 - t3, "second_s": t5 - t4,
