@@ -185,26 +185,13 @@ def tiles_entry(rule: str) -> str:
     return "compute/tiles_exact.wgsl" if rule == "exact" else "compute/tiles.wgsl"
 
 
-def raster_key(
-    vis: str,
-    wide: str,
-    count_hits: bool,
-    tile_rows: int,
-    rule: str = "float32",
-    owned_max: int = 0,
-) -> tuple:
+def raster_key(vis: str, wide: str, count_hits: bool, tile_rows: int,
+               rule: str = "float32", owned_max: int = 0) -> tuple:  # fmt: skip
     return ("raster", vis, wide, count_hits, tile_rows, rule, owned_max)
 
 
-def raster_programs(
-    device,
-    vis: str,
-    wide: str,
-    count_hits: bool,
-    tile_rows: int,
-    rule: str = "float32",
-    owned_max: int = 0,
-) -> Programs:
+def raster_programs(device, vis: str, wide: str, count_hits: bool, tile_rows: int,
+                    rule: str = "float32", owned_max: int = 0) -> Programs:  # fmt: skip
     """The geometry and raster pipelines for one configuration (cached per device);
     ``owned_max`` > 0 (one-pass visibility only): tiles with at most that many large
     triangles can be rasterized by ``raster_owned`` (compute/tiles.wgsl, with

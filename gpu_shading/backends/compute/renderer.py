@@ -196,19 +196,12 @@ class Backend:
             return [c for c in log if c.backend == "compute"]
         key = key_for(scene, self.specialize)
         projection = shade_projection(scene, key)
-        keys = {shade_key(self.wide, key, projection, t) for t in (0, 1)}
+        tables = (TABLES_UNIFORM, TABLES_STORAGE)
+        keys = {shade_key(self.wide, key, projection, t) for t in tables}
         keys.add(GATHER_KEY)
         rkeys = {st.programs.key for st in self._stages.values()}
-        rkeys.add(
-            raster_key(
-                self.vis,
-                self.wide,
-                self.count_hits,
-                self._rows(),
-                self.rule,
-                self.owned_max,
-            )  # fmt: skip
-        )
+        config = (self.vis, self.wide, self.count_hits, self._rows(), self.rule)
+        rkeys.add(raster_key(*config, self.owned_max))
         return [c for c in log if c.key in keys or c.key in rkeys]
 
     def _rows(self) -> int:
