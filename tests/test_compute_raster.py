@@ -242,29 +242,77 @@ def test_soup_sloped_depth(raster, soup, data):
         assert np.array_equal(tiles.depth, got.depth), name
 
 
+def _egcd(a: int, b: int) -> tuple[int, int, int]:
+    """(g, s, t) with s a + t b = g = gcd(a, b) (up to sign)."""
+    if b == 0:
+        return a, 1, 0
+    g, s, t = _egcd(b, a % b)
+    return g, t, s - (a // b) * t
+
+
+def thin_slivers(width: int, height: int, n: int, seed: int = 7):
+    """Triangles of twice-area 3 that hold one pixel centre p strictly inside (their
+    edge functions are 1, 1, 1 there), with vertices a million sub-pixels and more
+    away: p + D, p + w and p - w - D for D coprime and D x w = 1. p is never in the
+    top row of its 16 x 16 tile, so a tile column's walk starts above it, outside."""
+    rng = np.random.default_rng(seed)
+    X, Y = np.zeros((n, 3), np.int64), np.zeros((n, 3), np.int64)
+    k = 0
+    while k < n:
+        i, j = int(rng.integers(0, width)), int(rng.integers(1, height))
+        if j % 16 == 0:
+            continue
+        p = (i * S + S // 2, j * S + S // 2)
+        dx = int(rng.integers(1_000_000, 2_000_000)) * int(rng.choice([-1, 1]))
+        dy = int(rng.integers(1, 1_000_000)) * int(rng.choice([-1, 1]))
+        g, a, b = _egcd(dx, dy)
+        if abs(g) != 1:
+            continue
+        w = (-b * g, a * g)  # dx w_y - dy w_x = 1
+        v = [(p[0] + dx, p[1] + dy), (p[0] + w[0], p[1] + w[1]),
+             (p[0] - w[0] - dx, p[1] - w[1] - dy)]  # fmt: skip
+        if max(abs(c) for q in v for c in q) >= 1 << 23:
+            continue
+        X[k], Y[k] = [q[0] for q in v], [q[1] for q in v]
+        k += 1
+    return X, Y
+
+
+def _walk_start_quotient(tris, ref_t) -> int:
+    """The largest |floor(N / A)| (compute/rule_exact.wgsl) at the top pixel of the
+    16-row tile column above a covered pixel, in Python integers."""
+    most = 0
+    for j, i in np.argwhere(ref_t >= 0):
+        t = ref_t[j, i]
+        X, Y = [int(v) for v in tris.X[t]], [int(v) for v in tris.Y[t]]
+        Z = [int(np.floor(float(z) * (1 << 28))) for z in tris.z[t]]
+        A = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0])
+        px, py = i * S + S // 2, (j // 16) * 16 * S + S // 2
+        E = [(X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a])
+             for a, b in ((1, 2), (2, 0), (0, 1))]  # fmt: skip
+        most = max(most, abs((E[1] * (Z[1] - Z[0]) + E[2] * (Z[2] - Z[0])) // A))
+    return most
+
+
 @pytest.mark.parametrize("path", ["small", "tiles_owned", "tiles_atomic", "tiles_1row"])
 def test_far_slivers_exact_depth(raster, path):
-    """Slivers from vertices far outside the viewport (up to 2^23 sub-pixels away),
-    steep in depth: at the pixels where a tile column starts, outside the triangle,
-    floor(N / A) exceeds the i64 range; the column walk (compute/rule_exact.wgsl
-    floor_div) must still give every covered pixel the oracle's fixed-point depth."""
+    """Thin slivers (twice-area 3) from vertices millions of sub-pixels away, random
+    depths: where a tile column's walk starts, above the covered pixel, floor(N / A)
+    is near 2^60, and the float64 candidate is hundreds off; the walk
+    (compute/rule_exact.wgsl floor_div, two float64 stages) must still give every
+    covered pixel the oracle's fixed-point depth. (With one stage 162 of the 258
+    covered pixels got another depth on the 16-row tile paths; the default path
+    rasterizes these boxes, clipped to 40 x 32, per pixel.)"""
     r = raster(W, H, **PATHS[path])
     if r.rule != "exact":
         pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
-    rng = np.random.default_rng(7)
-    T, far = 40, 8_000_000
-    X = rng.integers(0, W * S, (T, 3))
-    Y = rng.integers(0, H * S, (T, 3))
-    # One vertex far away; the other two a few pixels apart: long thin slivers.
-    X[:, 0] = rng.choice([-far, far], T) + rng.integers(-S, S, T)
-    Y[:, 0] = rng.integers(-far, far, T)
-    X[:, 2] = X[:, 1] + rng.integers(-3 * S, 3 * S, T)
-    Y[:, 2] = Y[:, 1] + rng.integers(-3 * S, 3 * S, T)
-    z = rng.uniform(0.0, 1.0, (T, 3))
-    z[:, 0] = rng.choice([0.0, 1.0], T)  # the far vertex at either end of the range
+    X, Y = thin_slivers(W, H, 300)
+    z = np.random.default_rng(3).uniform(0.0, 1.0, (300, 3))
     tris = screen_tris(X, Y, z)
+    assert len(tris.X) == 300
     ref_t, ref_depth, _ = reference.rasterize(tris, W, H)
-    assert (ref_t >= 0).sum() > 200, "the slivers should cover something"
+    assert (ref_t >= 0).sum() > 200, "each sliver should cover its pixel"
+    assert _walk_start_quotient(tris, ref_t) > 1 << 58
     got = r.rasterize(tris)
     assert np.array_equal(got.tri_index, ref_t), mismatch_message(
         ref_t, got.tri_index, tris
