@@ -3,7 +3,12 @@ plane.
 
 The first five are the meshes ``trimesh.creation`` builds (trimesh 4.x-5.x), vertex for
 vertex: the same vertex order, the same faces and the same float64 values, by the same
-operations in the same order, so that renders stay byte-identical. Importing trimesh
+operations in the same order, so that renders stay byte-identical. One deliberate
+difference: trimesh judges a revolution's faces (area above 1e-8) and merges its
+vertices (to 8 decimals) in absolute units, so a uv_sphere, torus or cylinder below
+unit size loses faces (one of radius 1e-3 all of them) and one beyond ~1e11 overflows
+the merge; here both are relative to the primitive's size below unit size and beyond
+1e10, and trimesh's in between. Importing trimesh
 costs ~90 ms of a ~0.8 s cold CLI render (docs/performance.md, "Cold start"), so it is
 imported for mesh files only; ``tests/test_primitives.py`` compares every primitive with
 trimesh's.
@@ -168,16 +173,17 @@ def _unique_rows_ordered(keys: np.ndarray):
     return group_first[rank], inverse
 
 
-def _merge_vertices(positions: np.ndarray, faces: np.ndarray):
-    """Merge vertices equal to ``MERGE_DIGITS`` decimals and drop unreferenced ones,
-    keeping first occurrences in order (what ``trimesh.Trimesh(...)`` does with its
-    default ``process=True``; without faces, every vertex counts as referenced)."""
+def _merge_vertices(positions: np.ndarray, faces: np.ndarray, unit: float = 1.0):
+    """Merge vertices equal to ``MERGE_DIGITS`` decimals of ``unit`` and drop
+    unreferenced ones, keeping first occurrences in order (what ``trimesh.Trimesh(...)``
+    does with its default ``process=True``, for ``unit`` 1; without faces, every vertex
+    counts as referenced)."""
     referenced = np.zeros(len(positions), bool)
     referenced[faces] = True
     if len(faces) == 0:
         referenced[:] = True
-    with np.errstate(invalid="ignore"):  # |x| > 9.2e10 wraps, in trimesh too
-        keys = (positions * (10**MERGE_DIGITS)).round().astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        keys = (positions / unit * (10**MERGE_DIGITS)).round().astype(np.int64)
     first, inv = _unique_rows_ordered(keys[referenced])
     inverse = np.zeros(len(positions), np.int64)
     inverse[referenced] = inv
@@ -191,6 +197,10 @@ def _revolve(linestring, sections: int) -> tuple[np.ndarray, np.ndarray]:
     constructor merges): counter-clockwise seen from +z, so a polyline running
     upwards at positive r gives outward faces."""
     linestring = np.asanyarray(linestring, dtype=np.float64)
+    # trimesh's tolerances are absolute: from unit size to 1e10 they are used as they
+    # are, outside that range relative to the size (module docstring).
+    size = float(np.abs(linestring).max())
+    unit = size if size < 1.0 or size > 1e10 else 1.0
     theta = np.linspace(0, np.pi * 2.0, sections + 1)
     points = np.column_stack((np.cos(theta), np.sin(theta)))
     per = len(linestring)
@@ -212,11 +222,11 @@ def _revolve(linestring, sections: int) -> tuple[np.ndarray, np.ndarray]:
     tri = positions[single]
     v = tri[:, 1:, :] - tri[:, :2, :]
     cross = np.cross(v[:, 0], v[:, 1])
-    single = single[np.sqrt((cross**2).sum(axis=1)) / 2.0 > MERGE_TOL]
+    single = single[np.sqrt((cross**2).sum(axis=1)) / 2.0 > MERGE_TOL * unit * unit]
     offset = np.tile(np.arange(slices) * per, (len(single), 1)).T.reshape((-1, 1))
     stacked = np.tile(single.ravel(), slices).reshape((-1, 3))
     faces = (stacked + offset) % len(positions)
-    return _merge_vertices(positions, faces)
+    return _merge_vertices(positions, faces, unit)
 
 
 def uv_sphere(radius: float, rings: int, segments: int):

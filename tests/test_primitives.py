@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import trimesh.creation as tc
 
-from gpu_shading import primitives
+from gpu_shading import api, compare, primitives
+from gpu_shading.scene import scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,14 +27,25 @@ def same_mesh(mine, theirs) -> None:
     np.testing.assert_allclose(positions, np.asarray(theirs.vertices), rtol=0, atol=0)
 
 
+def scaled_unit_mesh(mine, unit, factor: float) -> None:
+    """A revolution below unit size (or beyond 1e10): the faces of the same
+    primitive at unit size and its vertices scaled (trimesh's absolute tolerances
+    would drop faces or overflow here; primitives' are relative to the size)."""
+    positions, faces = mine
+    np.testing.assert_array_equal(faces, unit[1])
+    np.testing.assert_allclose(positions, unit[0] * factor, rtol=1e-12,
+                               atol=1e-12 * factor)  # fmt: skip
+
+
 def signed_volume(positions, faces) -> float:
     p = positions[faces]
     return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6)
 
 
 # Edge values are the bounds gpu_shading.scene's validation allows (counts) and radii
-# from tiny to large; 1e-3 makes revolutions whose triangles straddle trimesh's 1e-8
-# area threshold, so some or all are dropped.
+# from tiny to large; below unit size trimesh's 1e-8 area threshold drops some or all
+# of a revolution's triangles (holes, or an empty mesh at 1e-3), where primitives
+# keeps them: there the revolutions are the unit-size ones, scaled.
 @pytest.mark.parametrize("subdivisions", [0, 1, 2, 3, 5])
 @pytest.mark.parametrize("radius", [1.0, 0.37, 1e-3, 2.5e4])
 def test_icosphere(subdivisions, radius):
@@ -54,9 +66,25 @@ def test_icosphere_largest():  # subdivisions = 8: 1.3 M faces, ~3 s for both
 )
 @pytest.mark.parametrize("radius", [1.0, 0.05, 1e-3, 3e4])
 def test_uv_sphere(segments, rings, radius):
-    same_mesh(
-        primitives.uv_sphere(radius, rings, segments),
-        tc.uv_sphere(radius=radius, count=[rings + 1, segments + 1]),
+    mine = primitives.uv_sphere(radius, rings, segments)
+    if radius < 1.0:
+        scaled_unit_mesh(mine, primitives.uv_sphere(1.0, rings, segments), radius)
+        return
+    same_mesh(mine, tc.uv_sphere(radius=radius, count=[rings + 1, segments + 1]))
+
+
+def test_small_and_huge_revolutions_keep_their_faces():
+    """trimesh's uv_sphere of radius 1e-3 has no faces (every one is under its 1e-8
+    area threshold) and one of radius 1e12 overflows its vertex merge; these have
+    the unit sphere's faces."""
+    assert len(tc.uv_sphere(radius=1e-3, count=[17, 33]).faces) == 0
+    unit = primitives.uv_sphere(1.0, 16, 32)
+    for radius in (1e-3, 1e-9, 1e12):
+        scaled_unit_mesh(primitives.uv_sphere(radius, 16, 32), unit, radius)
+    scaled_unit_mesh(
+        primitives.torus(1e-4, 3.5e-5, 48, 24),
+        primitives.torus(1.0, 0.35, 48, 24),
+        1e-4,
     )
 
 
@@ -80,10 +108,12 @@ def test_torus(major_sections, minor_sections, major_radius, minor_radius):
 @pytest.mark.parametrize("sections", [3, 16, 17, 8192])
 @pytest.mark.parametrize("radius, height", [(1.0, 2.0), (0.3, 7.0), (1e-3, 1e-5)])
 def test_cylinder(sections, radius, height):
-    same_mesh(
-        primitives.cylinder(radius, height, sections),
-        tc.cylinder(radius=radius, height=height, sections=sections),
-    )
+    mine = primitives.cylinder(radius, height, sections)
+    if max(radius, height / 2) < 1.0:
+        unit = primitives.cylinder(1.0, height / radius, sections)
+        scaled_unit_mesh(mine, unit, radius)
+        return
+    same_mesh(mine, tc.cylinder(radius=radius, height=height, sections=sections))
 
 
 @pytest.mark.parametrize(
@@ -138,3 +168,19 @@ print(sorted(m for m in sys.modules if m.split(".")[0] in ("trimesh", "scipy")))
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert r.stdout.strip() == "[]", r.stdout
+
+
+def test_a_millimetre_sphere_renders(gpu):
+    """A scene framed on a uv_sphere of radius 1e-3 renders it (trimesh's mesh of it
+    has no faces), on the GPU as in the oracle."""
+    scene = scene_from_dict(
+        {
+            "output": {"size": [64, 48]},
+            "lights": [{"type": "directional", "direction": [0.3, 0.5, 1.0]}],
+            "objects": [{"mesh": {"primitive": "uv_sphere", "radius": 1e-3}}],
+        }
+    )
+    ref = api.render(scene, backend="reference")
+    assert ref.gbuffer.coverage.sum() > 0.2 * 64 * 48
+    out = api.render(scene, backend="compute")
+    assert compare.compare_images(out, ref).coverage_mismatch == 0
