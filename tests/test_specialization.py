@@ -341,7 +341,7 @@ def test_compute_creates_only_the_inputs_the_key_reads(gpu):
     inputs = r.bound_inputs()
     for binding in (8, 9, 10):  # normals, colors, vertex_material
         assert inputs[binding].size == 16, binding
-    assert inputs[16] is r.backend._lut_placeholder  # no LUT
+    assert inputs[16] is r.backend._uniform_placeholder  # no LUT
     assert inputs[11].size >= 16 * r.draw.n_faces  # face normals
     assert inputs[15].size == 16 * r.draw.n_faces  # lit once per face (light_faces)
     g = verify.ComputeProbe(scene, specialize=False).bound_inputs()

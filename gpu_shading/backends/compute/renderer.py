@@ -139,9 +139,12 @@ class Backend:
         # For the storage tables when unused: a runtime-sized array of 64-byte
         # structs binds at least one.
         self._table_placeholder = self.res.buffer(64, STORAGE, "unused_table")
-        # The LUT binding's when a scene has no gamma table (a uniform array of its
-        # full size).
-        self._lut_placeholder = self.res.buffer(4 * 768, U.UNIFORM, "unused_lut")
+        # For the uniform bindings when unused (the light and material tables of a
+        # scene that has them in storage buffers, the LUT of one without gamma): as
+        # large as the largest of those uniform arrays.
+        self._uniform_placeholder = self.res.buffer(
+            TABLE_SIZE * packing.LIGHT_DTYPE.itemsize, U.UNIFORM, "unused_uniform"
+        )
         # Read-write bindings may not share a buffer: each unused one gets its own.
         self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
         # The number of covered pixels gather lists, and the shade pass's indirect
@@ -258,7 +261,7 @@ class _Frame:
             **self._tables(materials, lights_packed),
             Shade.LUT: res.buffer_with(lut, U.UNIFORM, "lut")
             if key.needs_gamma_pass
-            else backend._lut_placeholder,
+            else backend._uniform_placeholder,
         }
         self.projection = shade_projection(scene, key)
         prog = shade_programs(
@@ -272,8 +275,8 @@ class _Frame:
     def _tables(self, materials: np.ndarray, lights: np.ndarray) -> dict:
         """The buffers of the material and light bindings for this frame's TABLES:
         the tables in uniform buffers of TABLE_SIZE entries (placeholders for the
-        storage pair), or in storage buffers (a 64 KiB placeholder for the uniform
-        pair, shared by the backend's frames)."""
+        storage pair), or in storage buffers (the backend's uniform placeholder for
+        the uniform pair)."""
         b, res = self.backend, self.backend.res
         if self.tables == TABLES_UNIFORM:
             return {
@@ -286,10 +289,9 @@ class _Frame:
                 Shade.MATERIALS_BIG: b._table_placeholder,
                 Shade.LIGHTS_BIG: b._table_placeholder,
             }
-        table = b.res.named("unused_tables", TABLE_SIZE * lights.itemsize, U.UNIFORM)
         return {
-            Shade.MATERIALS: table,
-            Shade.LIGHTS: table,
+            Shade.MATERIALS: b._uniform_placeholder,
+            Shade.LIGHTS: b._uniform_placeholder,
             Shade.MATERIALS_BIG: res.buffer_with(materials, STORAGE),
             Shade.LIGHTS_BIG: res.buffer_with(lights, STORAGE),
         }
