@@ -210,7 +210,7 @@ class ComputeRaster:
         order = stage.set_screen_triangles(tris)
         while True:
             stage.write_params(np.eye(4), False)
-            enc = stage.device.create_command_encoder()
+            enc = stage.encoder()
             stage.encode(enc)
             stage.encode_readback(enc, vis=True)
             stage.device.queue.submit([enc.finish()])
@@ -302,7 +302,7 @@ class ComputeProbe:
         st = self.stage
         while True:
             self.frame._bind_groups(False)  # (re)writes the parameters after a growth
-            enc = self.device.create_command_encoder()
+            enc = st.encoder()
             st.encode(enc)
             st.encode_readback(enc)
             self.device.queue.submit([enc.finish()])

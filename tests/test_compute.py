@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scenes import ortho_pixels
 from test_compute_raster import assert_faces_same_or_depth_tie
 from tolerances import TOLERANCES
@@ -726,3 +728,123 @@ def test_light_tables_beyond_the_uniform_buffer(gpu, mode):
     out_a, out_b = a.render(), b.render()
     assert np.array_equal(out_a.image, out_b.image)
     assert np.array_equal(out_a.linear, out_b.linear)
+
+
+# ----------------------------------------------------------- clipped-fan mapping
+
+
+def _clip_case(case: str) -> Scene:
+    return unlit(
+        [triangles(NEAR_CASES[case], [[0, 1, 2]])],
+        Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_deg=60, near=0.5, far=50),
+        96,
+        64,
+    )
+
+
+@pytest.mark.parametrize("case", sorted(NEAR_CASES))
+def test_clipped_fan_mapping_where_a_face_may_clip(gpu, case):
+    """A frame whose mesh box crosses a plane of raster rule 2 keeps the shade
+    pass's clipped-fan mapping; its faces do make fans (C_CLIP)."""
+    scene = _clip_case(case)
+    scene = replace(scene, shading=replace(scene.shading, mode="phong"))
+    p = verify.ComputeProbe(scene)
+    assert p.frame.clips
+    out = p.render()
+    assert out.timings["frames"] == 1
+    assert p.stage.clipped()
+
+
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+def test_unclipped_shader_bit_identical(gpu, mode):
+    """A scene inside every plane is shaded without the clipped-fan mapping (its
+    own pipeline), to the same bits as with it."""
+    scene = lights_scene(mode, "perspective")
+    p = verify.ComputeProbe(scene)
+    assert not p.frame.clips
+    without = p.render()
+    assert not p.stage.clipped() and without.timings["frames"] == 1
+    assert "shade_extras_unclipped" in p.frame.pipelines
+    p.frame.clips = True
+    with_it = p.render()
+    assert np.array_equal(without.image, with_it.image)
+    assert np.array_equal(without.linear, with_it.linear)
+    assert np.array_equal(without.gbuffer.bary, with_it.gbuffer.bary)
+
+
+def test_frame_rendered_again_when_its_faces_clip_after_all(gpu):
+    """may_clip's bound is conservative; should a frame it passed make clipped fans
+    all the same, the counters show it and the frame is rendered again with the
+    mapping: the image is the one rendered with it from the start."""
+    scene = replace(_clip_case("one_behind"), shading=Shading(mode="phong"))
+    ref = verify.ComputeProbe(scene).render()
+    p = verify.ComputeProbe(scene)
+    p.frame.clips = False  # as if the bound had missed it
+    out = p.render()
+    assert out.timings["frames"] == 2 and p.frame.clips
+    assert np.array_equal(out.image, ref.image)
+    assert np.array_equal(out.gbuffer.bary, ref.gbuffer.bary)
+
+
+def test_may_clip_cases():
+    """The box test on its own: inside, across each kind of plane, at a plane within
+    the margin, not finite."""
+    from gpu_shading.backends.compute.raster import may_clip
+    from gpu_shading.gpu.packing import clip_from_gpu
+
+    cam = Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_deg=60, near=0.5, far=50)
+    scene = unlit([], cam, 96, 64)
+    m = clip_from_gpu(scene, np.zeros(3))
+
+    def clips(lo, hi):
+        return may_clip(np.array(lo, float), np.array(hi, float), m, 96, 64)
+
+    assert not clips([-1, -1, -4], [1, 1, -2])
+    assert clips([-1, -1, -4], [1, 1, -0.3])  # the near plane
+    assert clips([-1, -1, -4], [1, 1, 0.5])  # behind the eye
+    assert clips([-1, -1, -80], [1, 1, -2])  # the far plane
+    assert clips([-5000, -1, -4], [1, 1, -2])  # the guard band
+    assert clips([-1, -1, -4], [1, 1, -0.5 + 1e-9])  # within the margin
+    assert clips([-1, -1, -4], [1, np.nan, -2])
+    assert clips([-1, -1, -4], [1, np.inf, -2])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    centre=st.tuples(*[st.floats(-1e4, 1e4)] * 3),
+    size=st.tuples(*[st.floats(1e-3, 1e3)] * 3),
+    towards=st.tuples(*[st.floats(-1, 1)] * 3),
+    distance=st.floats(0.6, 20),
+    u=st.lists(st.tuples(*[st.floats(0, 1)] * 3), min_size=1, max_size=16),
+    near=st.floats(1e-3, 1.0),
+    width=st.integers(1, 4096),
+)
+def test_may_clip_false_means_every_point_inside(
+    centre, size, towards, distance, u, near, width
+):
+    """Where may_clip says no, every point of the box, transformed as the GPU does
+    (float32 positions, float32 matrix, reference.raster.transform's rounding), is
+    inside every plane: no face of such a mesh can be clipped. Boxes seen from near
+    them, the nearest just beyond the near plane or inside it."""
+    from hypothesis import assume
+
+    from gpu_shading.backends.compute.raster import may_clip
+    from gpu_shading.backends.reference.raster import transform
+    from gpu_shading.frame import guard, plane_distances
+    from gpu_shading.gpu.packing import clip_from_gpu
+
+    c, half = np.array(centre), np.array(size) / 2
+    d = np.array(towards)
+    assume(np.linalg.norm(d) > 0.1 and abs(d[1]) < 0.9 * np.linalg.norm(d))  # up: +y
+    eye = c + d / np.linalg.norm(d) * distance * np.linalg.norm(half)
+    cam = Camera(eye=tuple(eye), target=tuple(c), fov_deg=50, near=near, far=1e6)
+    scene = unlit([], cam, width, 64)
+    m = clip_from_gpu(scene, eye)
+    lo, hi = c - half, c + half
+    assume(not may_clip(lo - eye, hi - eye, m, width, 64))
+    corners = np.stack(np.meshgrid(*zip(lo, hi, strict=True), indexing="ij"), -1)
+    corners = corners.reshape(8, 3)
+    pts = np.concatenate([corners, lo + np.array(u) * (hi - lo)])
+    p32 = (pts - eye).astype(np.float32)
+    clip = transform(p32, m.astype(np.float32))
+    assert (plane_distances(clip, guard(width, 64)) >= 0).all()

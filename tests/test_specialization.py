@@ -32,6 +32,7 @@ from wgsl_compute import requires_gpu
 from gpu_shading import features, verify
 from gpu_shading.backends import compute, pipeline
 from gpu_shading.backends.compute.bindings import TABLE_SIZE
+from gpu_shading.backends.compute.programs import shade_pipeline
 from gpu_shading.gpu import packing
 from gpu_shading.gpu.cache import device_cache
 from gpu_shading.gpu.resources import U
@@ -223,7 +224,9 @@ def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     r.render(linear=False, gbuffer=False)
     shade = [c for c in r.compilations() if c.key[0] == "shade"]
     pipes = [c for c in shade if c.kind == "pipeline"]
-    assert {c.label for c in pipes} >= {"shade", "shade_extras"}
+    used = {shade_pipeline(r.frame.key, e, r.frame.clips) for e in (False, True)}
+    assert used == {"shade_unclipped", "shade_extras_unclipped"}  # no face clipped
+    assert {c.label for c in pipes} >= used
     assert ("light_vertices" in {c.label for c in pipes}) == (mode == "gouraud")
     for c in pipes:
         assert c.constants["N_SPOT"] == 0 and c.constants["GENERAL"] == 0
@@ -309,7 +312,9 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     made = cache.compilations[-3:]
     # shade, shade_extras, light_vertices (the gather passes are the same for all)
     assert cache.count("compute") == n + 3
-    assert {c.label for c in made} == {"shade", "shade_extras", "light_vertices"}
+    f = changed.frame
+    shades = {shade_pipeline(f.key, e, f.clips) for e in (False, True)}
+    assert {c.label for c in made} == shades | {"light_vertices"}
     assert all(c.constants["N_SPOT"] == 1 for c in made)
 
 
@@ -362,7 +367,7 @@ def test_cli_explain_lists_features_and_compiled_pipelines(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "features: FeatureKey(shading='flat'" in out
     assert "left out:" in out and "spot cones" in out
-    assert re.search(r"pipeline +compute +shade +[\d.]+ ms .*N_SPOT=0", out)
+    assert re.search(r"pipeline +compute +shade(_unclipped)? +[\d.]+ ms .*N_SPOT=0", out)
     assert "pipelines:" in out and "compiled now" in out
     assert main([*args, "--backend", "pipeline", "--no-specialize"]) == 0
     out = capsys.readouterr().out

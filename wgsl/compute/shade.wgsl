@@ -9,10 +9,10 @@
 //                   Gouraud / Phong, then quantize + the gamma LUT into a packed RGBA8
 //                   buffer
 // Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID,
-// GAMMA_LUT, EXTRAS here, the lighting terms and light counts in common/lighting.wgsl and
-// common/lighting_loop.wgsl (gpu_shading.features.FeatureKey; backends/compute.py's
-// shade_constants). The wide-integer file comes in two versions; a module's entry
-// file (shade_wide64.wgsl, shade_wide32.wgsl) picks one.
+// CLIPPED, GAMMA_LUT, EXTRAS here, the lighting terms and light counts in
+// common/lighting.wgsl and common/lighting_loop.wgsl (gpu_shading.features.FeatureKey;
+// backends/compute/programs.py's shade_constants). The wide-integer file comes in two
+// versions; a module's entry file (shade_wide64.wgsl, shade_wide32.wgsl) picks one.
 //
 // #include compute/shade_bindings.wgsl
 // #include common/camera.wgsl
@@ -36,6 +36,11 @@ override EXTRAS: bool = false;
 // positions per pixel (llvmpipe would evaluate both sides of a uniform branch).
 const PROJECTION_UNIFORM: u32 = 2u;
 override PROJECTION: u32 = PROJECTION_UNIFORM;
+// false: no face of the frame is clipped (the host's bound, compute/raster.py may_clip;
+// the raster stage's C_CLIP counter confirms it): the clipped-fan mapping of pixel_hit is
+// compiled out (llvmpipe would run its arithmetic for every pixel), and a face's slot
+// is the face itself (no slot0 read).
+override CLIPPED: bool = true;
 // false: gamma = "none", the 8-bit value is the quantised linear one (the LUT would be
 // the identity) and no LUT is bound.
 override GAMMA_LUT: bool = true;
@@ -92,7 +97,7 @@ fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
         let q = b / t.w;
         b = q / (q.x + q.y + q.z);
     }
-    if (slot >= S.n_faces) {
+    if (CLIPPED && slot >= S.n_faces) {
         let cb = clip_bary[slot - S.n_faces];
         return PixelHit(b.x * cb.b0.xyz + b.y * cb.b1.xyz + b.z * cb.b2.xyz, z);
     }
@@ -142,7 +147,12 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
         return;  // another chunk's pixel
     }
     var c: vec3<f32>;
-    let slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+    // A face inside every plane is its own slot (raster.wgsl's setup: slot0[f] = f);
+    // only a clipped face's fans take slots beyond n_faces.
+    var slot = face;
+    if (CLIPPED) {
+        slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+    }
     let x = i32(pix % S.width);
     let y = i32(pix / S.width);
     let h = pixel_hit(slot, x, y);

@@ -284,12 +284,15 @@ def shade_constants(
     extras: bool,
     projection: int = PROJECTION_UNIFORM,
     tables: int = TABLES_UNIFORM,
+    clipped: bool = True,
 ) -> dict[str, int]:
     """Every override constant of the shading module for ``key``: the lighting ones
-    (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own."""
+    (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own (``clipped``: the
+    frame may have clipped fans)."""
     return {
         "PROJECTION": projection,
         "TABLES": tables,
+        "CLIPPED": int(clipped),
         **key.constants(),
         "MODE": key.shading.index,
         "PERSPECTIVE": int(key.interpolation == "perspective"),
@@ -323,6 +326,14 @@ def shade_programs(
     )
 
 
+def shade_pipeline(key: FeatureKey, extras: bool, clipped: bool) -> str:
+    """The name of the shade pass's pipeline in :func:`shade_programs`: the
+    clipped-fan mapping compiled out where the frame has no clipped faces and the key
+    is specialised (the general path keeps every branch)."""
+    name = "shade_extras" if extras else "shade"
+    return name if clipped or key.general else name + "_unclipped"
+
+
 def _shade_layouts(device) -> tuple:
     """The shading modules' bind group layouts (group 0, and group 1 of the
     ``args_shade`` pass) and pipeline layouts over them, made once per device: the
@@ -347,14 +358,20 @@ def _make_shade_programs(
     module = _module(device, "compute_shade", code, ckey)
     layouts, layout, _ = _shade_layouts(device)
 
-    def pipe(entry, extras, label):
-        c = shade_constants(key, extras, projection, tables)
+    def pipe(entry, extras, label, clipped=True):
+        c = shade_constants(key, extras, projection, tables, clipped)
         return pipeline(device, layout, module, entry, c, key=ckey, label=label)
 
+    # shade_pipeline's names: with the clipped-fan mapping, and without it for a
+    # frame without clipped faces (specialised keys only).
     make = {
         "shade": lambda: pipe("shade", False, "shade"),
         "shade_extras": lambda: pipe("shade", True, "shade_extras"),
     }
+    if not key.general:
+        for name, extras in (("shade", False), ("shade_extras", True)):
+            unclipped = name + "_unclipped"
+            make[unclipped] = lambda e=extras, n=unclipped: pipe("shade", e, n, False)
     if key.needs_vertex_lighting:
         make["light_vertices"] = lambda: pipe("light_vertices", False, "light_vertices")
     if key.shading.per_face:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import DeviceError
-from ...frame import GUARD_PX
+from ...frame import guard, plane_distances
 from ...gpu.device import Gpu
 from ...gpu.readback import map_array
 from ...gpu.resources import MAP_READ, STORAGE, Resources, U
@@ -77,6 +77,86 @@ OWNED_MAX = 2048
 FAN_BITS = 3
 WG = 64
 DISPATCH_X = 32768
+#: may_clip's margin, relative to the magnitude of the terms of a plane distance: far
+#: above float32's rounding of the positions, the matrix and the transform (a few
+#: units of 2^-24 of those terms).
+CLIP_MARGIN = 1e-4
+
+
+class Recorder:
+    """A frame's command encoder that records consecutive dispatches into one compute
+    pass (WebGPU runs a pass's dispatches in order, each seeing the writes of those
+    before it) and ends it at the next copy or clear: on lavapipe each pass costs
+    about 35 us more than a dispatch in an open one. With timestamp queries each
+    dispatch is a pass of its own, timed (``timestamp_writes(name)`` gives the
+    descriptor entry, None when untimed)."""
+
+    def __init__(self, encoder, timestamp_writes):
+        self.encoder = encoder
+        self._timestamp_writes = timestamp_writes
+        self._open = None  # the compute pass of the last dispatch
+        self._shared = False  # whether the next untimed dispatch may go into it
+
+    def compute(self, name: str):
+        """The compute pass for the next dispatch, named ``name``."""
+        writes = self._timestamp_writes(name)
+        if writes is None and self._shared:
+            return self._open
+        self.end()
+        desc = {"label": name}
+        if writes is not None:
+            desc["timestamp_writes"] = writes
+        self._open = self.encoder.begin_compute_pass(**desc)
+        self._shared = writes is None
+        return self._open
+
+    def end(self) -> None:
+        """End the open compute pass, if any."""
+        if self._open is not None:
+            self._open.end()
+        self._open, self._shared = None, False
+
+    def clear_buffer(self, *args) -> None:
+        self.end()
+        self.encoder.clear_buffer(*args)
+
+    def copy_buffer_to_buffer(self, *args) -> None:
+        self.end()
+        self.encoder.copy_buffer_to_buffer(*args)
+
+    def resolve_query_set(self, *args) -> None:
+        self.end()
+        self.encoder.resolve_query_set(*args)
+
+    def finish(self):
+        self.end()
+        return self.encoder.finish()
+
+
+def may_clip(lo, hi, clip_from_gpu: np.ndarray, width: int, height: int) -> bool:
+    """Whether a face with its vertices in the box [lo, hi] (float64 [3], the
+    positions the GPU gets) may cross a plane of raster rule 2 on the GPU, i.e. set
+    C_CLIP. False only where every corner of the box is inside every plane by
+    CLIP_MARGIN of the magnitude of the distance's terms (``|M| |p|`` per clip
+    coordinate, G-weighted as the plane weighs them): the distances are affine, so
+    every point of the box is then inside too, and the float32 transform cannot move
+    a vertex across. Conservative: True for a box near a plane, or not finite."""
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    corners = np.stack(np.meshgrid(*zip(lo, hi, strict=True), indexing="ij"), -1)
+    p = np.concatenate([corners.reshape(8, 3), np.ones((8, 1))], axis=1)
+    m = np.asarray(clip_from_gpu, np.float64)
+    g = guard(width, height)
+    with np.errstate(all="ignore"):
+        d = plane_distances(p @ m.T, g)
+        # The same sums over the terms' magnitudes bound each distance's error
+        # (plane_distances of |terms| with the signs made positive).
+        t = np.abs(p) @ np.abs(m).T
+        tx, ty, tz, tw = t.T
+        gx, gy = g
+        scale = np.stack(
+            [tz, tw + tz, tx + gx * tw, tx + gx * tw, ty + gy * tw, ty + gy * tw], -1
+        )
+        return not bool((d > CLIP_MARGIN * scale).all())
 
 
 def dispatch_2d(n: int) -> tuple[int, int, int]:
@@ -160,6 +240,7 @@ class RasterStage:
         # passes); both paths give the same image.
         self.owned_max = check_owned(owned_max, self.vis)
         self.owned_active = bool(owned_max)
+        self.counters = np.zeros((0, N_COUNTERS), np.uint32)  # of the last frame read
         prog = raster_programs(
             self.device, self.vis, self.wide, count_hits, tile_rows, self.rule,
             self.owned_max,
@@ -364,7 +445,7 @@ class RasterStage:
         h["face_base"] = ch.face_base
         h["raster_only"] = 0
 
-    def _encode_geometry(self, encoder, ch: Chunk) -> None:
+    def _encode_geometry(self, encoder: Recorder, ch: Chunk) -> None:
         """transform, setup and clip: the faces' screen triangles, small ones
         rasterized at once."""
         nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
@@ -380,11 +461,7 @@ class RasterStage:
         h["clip_from_gpu"][0] = np.asarray(clip_from_gpu, np.float64).T
         h["width"], h["height"] = self.width, self.height
         h["cull_backfaces"] = int(cull_backfaces)
-        # reference.raster.guard: G = 1 + 2 GUARD_PX / size (float64, then cast).
-        h["guard"] = (
-            1.0 + 2.0 * GUARD_PX / self.width,
-            1.0 + 2.0 * GUARD_PX / self.height,
-        )
+        h["guard"] = guard(self.width, self.height)
         h["small_max"], h["small_side"] = self.small
         h["tiles_x"] = self.tiles_x
         for ch in self.chunks:
@@ -396,20 +473,25 @@ class RasterStage:
 
     # ------------------------------------------------------------------ passes
 
-    def _pass(self, encoder, name: str):
-        desc = {"label": name}
-        if self.timestamps and len(self.pass_names) < self.n_queries // 2:
-            i = len(self.pass_names)
-            desc["timestamp_writes"] = {
-                "query_set": self.query_set,
-                "beginning_of_pass_write_index": 2 * i,
-                "end_of_pass_write_index": 2 * i + 1,
-            }
-            self.pass_names.append(name)
-        return encoder.begin_compute_pass(**desc)
+    def encoder(self) -> Recorder:
+        """A new command encoder for a frame, as a :class:`Recorder`."""
+        return Recorder(self.device.create_command_encoder(), self._timestamp_writes)
 
-    def _run(self, encoder, ch: Chunk, name: str, n=None, indirect=None):
-        cp = self._pass(encoder, name)
+    def _timestamp_writes(self, name: str) -> dict | None:
+        """The timestamp writes of the next pass, named ``name`` (None without
+        timestamp queries, or when they are all taken)."""
+        if not (self.timestamps and len(self.pass_names) < self.n_queries // 2):
+            return None
+        i = len(self.pass_names)
+        self.pass_names.append(name)
+        return {
+            "query_set": self.query_set,
+            "beginning_of_pass_write_index": 2 * i,
+            "end_of_pass_write_index": 2 * i + 1,
+        }
+
+    def _run(self, encoder: Recorder, ch: Chunk, name: str, n=None, indirect=None):
+        cp = encoder.compute(name)
         cp.set_pipeline(self.pipelines[name])
         cp.set_bind_group(0, ch.bg0)
         if name.startswith("args_"):
@@ -418,14 +500,13 @@ class RasterStage:
             cp.dispatch_workgroups_indirect(ch.args, indirect)
         else:
             cp.dispatch_workgroups(*n)
-        cp.end()
 
     def _dispatch_with(
         self, encoder, pipeline, groups, n: int, name: str, indirect=None
     ) -> None:
         """A pass of another module (shading), timed like the raster passes: ``n``
         workgroups, or the indirect arguments at ``indirect`` = (buffer, offset)."""
-        cp = self._pass(encoder, name)
+        cp = encoder.compute(name)
         cp.set_pipeline(pipeline)
         for i, g in enumerate(groups):
             cp.set_bind_group(i, g)
@@ -433,9 +514,8 @@ class RasterStage:
             cp.dispatch_workgroups_indirect(*indirect)
         else:
             cp.dispatch_workgroups(*dispatch_2d(n))
-        cp.end()
 
-    def encode(self, encoder) -> None:
+    def encode(self, encoder: Recorder) -> None:
         """Record clear + geometry + raster passes of every chunk into ``encoder``."""
         self.pass_names = []
         encoder.clear_buffer(self.vis_buf)
@@ -463,7 +543,7 @@ class RasterStage:
                 self._run(encoder, ch, "raster_small_id", indirect=ARGS_SMALL_ID)
                 self._run(encoder, ch, "raster_tiles_id", indirect=ARGS_TILES)
 
-    def encode_readback(self, encoder, vis: bool = False) -> None:
+    def encode_readback(self, encoder: Recorder, vis: bool = False) -> None:
         for i, ch in enumerate(self.chunks):
             size = 4 * N_COUNTERS
             encoder.copy_buffer_to_buffer(
@@ -501,6 +581,10 @@ class RasterStage:
         self._params_generation = self.generation
         return changed
 
+    def clipped(self) -> bool:
+        """Whether the frame :meth:`overflowed` read made clipped fans (C_CLIP)."""
+        return bool(self.counters[:, C_CLIP].any())
+
     def read_counters(self) -> np.ndarray:
         """The last frame's counters, uint32 [chunks, N_COUNTERS]."""
         n = len(self.chunks)
@@ -513,7 +597,7 @@ class RasterStage:
         triangles turns the owned tiles on for the next ones (its result is the same
         either way)."""
         chunks, changed = [], False
-        counters = self.read_counters()
+        self.counters = counters = self.read_counters()
         if self.owned_max and not self.owned_active and counters[:, C_SPILL].any():
             self.owned_active = True  # large triangles: owned tiles from the next frame
         for ch, c in zip(self.chunks, counters, strict=True):

@@ -52,11 +52,12 @@ from .programs import (
     gather_programs,
     raster_key,
     shade_key,
+    shade_pipeline,
     shade_programs,
     shade_projection,
     shade_tables,
 )
-from .raster import FAN_BITS, WG, RasterStage, check_owned
+from .raster import FAN_BITS, WG, RasterStage, check_owned, may_clip
 
 #: Pixels per invocation of compute/gather.wgsl's gather (GATHER_RUN there).
 GATHER_RUN = 16
@@ -133,6 +134,7 @@ class Backend:
         self._meshes = PreparedMeshes()
         self._stages: dict[tuple[int, int], RasterStage] = {}
         self._frames: list[tuple[tuple, _Frame]] = []
+        self._bounds: list[tuple[DrawData, np.ndarray, np.ndarray]] = []
         # (mesh, mode, vertex colours, chunk) -> shading inputs (_Frame.chunk_inputs)
         self._chunk_inputs: dict = {}
         self._placeholder = self.res.buffer(16, STORAGE, "unused")
@@ -183,6 +185,17 @@ class Backend:
         self._frames.insert(0, (key, f))
         del self._frames[self.KEEP_FRAMES :]
         return f
+
+    def bounds(self, draw: DrawData) -> tuple[np.ndarray, np.ndarray]:
+        """The box of ``draw``'s vertices (world, float64 [3] each), kept for the last
+        few meshes (a viewer's every frame is a new scene of the same mesh)."""
+        for d, lo, hi in self._bounds:
+            if d is draw:
+                return lo, hi
+        p = draw.positions
+        lo, hi = (p.min(axis=0), p.max(axis=0)) if len(p) else (np.zeros(3),) * 2
+        self._bounds = [(draw, lo, hi), *self._bounds[: self.KEEP_FRAMES - 1]]
+        return lo, hi
 
     def render(
         self, scene: Scene, outputs=OUTPUTS, *, draw: DrawData | None = None
@@ -252,6 +265,10 @@ class _Frame:
                     )
         self.stage = backend.stage(W, H)
         self.clip_from_gpu = packing.clip_from_gpu(scene, origin)
+        # The shade pass maps clipped fans' barycentrics only where a face may cross
+        # a plane of raster rule 2; each frame's C_CLIP counter confirms it (render).
+        lo, hi = backend.bounds(draw)
+        self.clips = may_clip(lo - origin, hi - origin, self.clip_from_gpu, W, H)
         self.frame_uniform = res.buffer_with(
             packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
         )
@@ -449,11 +466,11 @@ class _Frame:
         """The command buffer of one frame: raster stage, shading, copies."""
         st = self.stage
         chunk_groups = self._bind_groups(extras)
-        enc = self.device.create_command_encoder()
+        enc = st.encoder()
         st.encode(enc)
         npx = self.width * self.height
         suffix = "_extras" if extras else ""
-        shade = self.pipelines["shade" + suffix]
+        shade = self.pipelines[shade_pipeline(self.key, extras, self.clips)]
         # The background written and the covered pixels listed once; each chunk
         # shades the listed pixels its faces won.
         b = self.backend
@@ -504,8 +521,15 @@ class _Frame:
         while True:
             frames += 1
             self.device.queue.submit([self.encode(extras, gbuffer)])
-            if not self.stage.overflowed():
-                break
+            if self.stage.overflowed():
+                continue  # grown or split: rendered again
+            if not self.clips and self.stage.clipped():
+                # may_clip's bound is conservative, so this is not expected; the
+                # shader without the clipped-fan mapping would have shaded such
+                # pixels wrongly: rendered again with it.
+                self.clips = True
+                continue
+            break
         H, W = self.height, self.width
         b = self.backend
         size = rgb_bytes(H * W)

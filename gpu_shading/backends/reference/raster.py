@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import camera
-from ...frame import GUARD_PX, SUBPIXEL, GBuffer, ScreenTriangles
+from ...frame import SUBPIXEL, GBuffer, ScreenTriangles, guard, plane_distances
 from ...mesh import DrawData
 from ...scene import Scene
 
@@ -53,24 +53,6 @@ def transform(p32: np.ndarray, m32: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- geometry
-
-
-def guard(width: int, height: int) -> tuple[float, float]:
-    """(G_x, G_y) of the guard-band planes: 1 + 2 GUARD_PX / size, rounded to float32
-    (so that G w is exact in float64 for a float32 w)."""
-    return (
-        float(np.float32(1.0 + 2.0 * GUARD_PX / width)),
-        float(np.float32(1.0 + 2.0 * GUARD_PX / height)),
-    )
-
-
-def plane_distances(v: np.ndarray, g: tuple[float, float]) -> np.ndarray:
-    """Signed distances [..., 6] of clip-space points v [..., 4] (float32 values) to
-    near z >= 0, far z <= w, x >= -G_x w, x <= G_x w, y >= -G_y w, y <= G_y w; in
-    float64, where each is one rounded sum of exact terms (its sign is exact)."""
-    x, y, z, w = v[..., 0], v[..., 1], v[..., 2], v[..., 3]
-    gx, gy = g
-    return np.stack([z, w - z, x + gx * w, gx * w - x, y + gy * w, gy * w - y], axis=-1)
 
 
 def _clip_polygons(clip: np.ndarray, bary: np.ndarray, g: tuple[float, float]):
