@@ -658,21 +658,46 @@ def test_packed_rgb_readback_any_pixel_count(size):
     assert np.array_equal(img, color.apply_lut(full.linear, lut))
 
 
-def test_gather_lists_every_covered_pixel_once(gpu):
-    """The shade pass runs over gather's list: its length is the number of covered
-    pixels, and every background pixel gets the background colour."""
-    scene = lights_scene("phong", "perspective", size=(48, 40))
+@pytest.mark.parametrize("quads", [True, False], ids=["quads", "pixels"])
+def test_gather_lists_every_covered_pixel_once(gpu, quads):
+    """The shade pass runs over gather's list: the covered pixels (per-pixel path), or
+    the quads of four pixels that hold one (an unsplit mesh's quads), each once; every
+    background pixel gets the background colour."""
+    scene = lights_scene("phong", "perspective", size=(48, 41))
     r = verify.ComputeProbe(scene)
+    r.frame.quads = quads
     out = r.render()
     b = r.backend
     count = int(np.frombuffer(b.device.queue.read_buffer(b.pix_count), np.uint32)[0])
-    assert count == int(out.gbuffer.coverage.sum()) > 0
-    pixels = b.target("pixels", 4, 48 * 40)  # the one the frame used
+    pixels = b.target("pixels", 4, 48 * 41)  # the one the frame used
     listed = np.frombuffer(b.device.queue.read_buffer(pixels), np.uint32)[:count]
     covered = np.flatnonzero(out.gbuffer.coverage.ravel())
-    assert np.array_equal(np.sort(listed), covered)
+    want = np.unique(covered // 4) if quads else covered
+    assert count == len(want) > 0
+    assert np.array_equal(np.sort(listed), want)
     bg = out.image[~out.gbuffer.coverage]
     assert (bg == bg[0]).all()
+
+
+@pytest.mark.parametrize("size", [(1, 1), (3, 1), (7, 5), (13, 3), (48, 41)])
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+def test_quads_and_pixels_bit_identical(gpu, mode, size):
+    """An unsplit mesh is shaded by quads of four pixels straight into the packed RGB8
+    image (background pixels of a quad shaded as face 0 and dropped); a split mesh
+    per pixel. Both give the same bits: image, linear colour, barycentrics, and the
+    extras' background, at pixel counts that are not multiples of four."""
+    scene = lights_scene(mode, "perspective", size=size)
+    r = verify.ComputeProbe(scene, timestamps=True)
+    r.frame.quads = False
+    pixels = r.render()
+    assert "pack_rgb" in r.stage.pass_names
+    r.frame.quads = True
+    quads = r.render()
+    assert "pack_rgb" not in r.stage.pass_names
+    assert np.array_equal(quads.image, pixels.image)
+    assert np.array_equal(quads.linear, pixels.linear)
+    assert np.array_equal(quads.gbuffer.bary, pixels.gbuffer.bary)
+    assert quads.gbuffer.coverage.any() or size[0] * size[1] < 16
 
 
 @pytest.mark.parametrize("gamma", ["none", "srgb"])

@@ -224,8 +224,10 @@ def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     r.render(linear=False, gbuffer=False)
     shade = [c for c in r.compilations() if c.key[0] == "shade"]
     pipes = [c for c in shade if c.kind == "pipeline"]
-    used = {shade_pipeline(r.frame.key, e, r.frame.clips) for e in (False, True)}
-    assert used == {"shade_unclipped", "shade_extras_unclipped"}  # no face clipped
+    f = r.frame
+    used = {shade_pipeline(f.key, e, f.clips, f.quads) for e in (False, True)}
+    # No face clipped, an unsplit mesh: shaded by quads.
+    assert used == {"shade_quads_unclipped", "shade_quads_extras_unclipped"}
     assert {c.label for c in pipes} >= used
     assert ("light_vertices" in {c.label for c in pipes}) == (mode == "gouraud")
     for c in pipes:
@@ -313,7 +315,7 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     # shade, shade_extras, light_vertices (the gather passes are the same for all)
     assert cache.count("compute") == n + 3
     f = changed.frame
-    shades = {shade_pipeline(f.key, e, f.clips) for e in (False, True)}
+    shades = {shade_pipeline(f.key, e, f.clips, f.quads) for e in (False, True)}
     assert {c.label for c in made} == shades | {"light_vertices"}
     assert all(c.constants["N_SPOT"] == 1 for c in made)
 
@@ -367,7 +369,7 @@ def test_cli_explain_lists_features_and_compiled_pipelines(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "features: FeatureKey(shading='flat'" in out
     assert "left out:" in out and "spot cones" in out
-    assert re.search(r"pipeline +compute +shade(_unclipped)? +[\d.]+ ms .*N_SPOT=0", out)
+    assert re.search(r"pipeline +compute +shade\w* +[\d.]+ ms .*N_SPOT=0", out)
     assert "pipelines:" in out and "compiled now" in out
     assert main([*args, "--backend", "pipeline", "--no-specialize"]) == 0
     out = capsys.readouterr().out

@@ -8,7 +8,7 @@
 // and the one after it:
 //   pack_rgb        the RGBA8 image as tightly packed RGB8 (what the host returns), so
 //                   the host reads back 3 bytes a pixel and copies nothing
-// Override constant: EXTRAS (also write the linear colour and barycentrics).
+// Override constants: EXTRAS (also write the linear colour and barycentrics), QUADS.
 //
 // #include compute/shade_bindings.wgsl
 
@@ -17,11 +17,11 @@ override EXTRAS: bool = false;
 // Each invocation looks at a run of GATHER_RUN pixels, counts the covered ones, takes
 // a range of the list with one atomic and lists them there (llvmpipe runs workgroup
 // barriers and workgroup atomics slowly: a workgroup-wide count cost about 3x this).
+// With QUADS (an unsplit mesh) it lists the run's quads -- four consecutive pixels,
+// three words of the packed RGB8 image -- that hold a covered pixel, for shade_quads,
+// and writes the background quads' words itself; no RGBA8 image, no pack_rgb.
 const GATHER_RUN: u32 = 16u;
-
-fn is_hit(v: vec2<u32>) -> bool {
-    return (v.x | v.y) != 0u;
-}
+override QUADS: bool = false;
 
 @compute @workgroup_size(64)
 fn gather(@builtin(global_invocation_id) gid: vec3<u32>,
@@ -38,22 +38,41 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>,
         if (is_hit(vis[pix])) {
             covered |= 1u << (pix - p0);
         } else {
-            image[pix] = S.background_rgba8;
+            if (!QUADS) {
+                image[pix] = S.background_rgba8;
+            }
             if (EXTRAS) {
                 linear_out[pix] = vec4<f32>(S.background, 0.0);
                 bary_out[pix] = vec4<f32>(0.0);
             }
         }
     }
-    if (covered == 0u) {
+    // What is listed: bit j of `listed` is item first + j (a pixel, or with QUADS a
+    // quad: p0 / 4 is a multiple of 4).
+    var listed = covered;
+    var first = p0;
+    if (QUADS) {
+        listed = 0u;
+        first = p0 / 4u;
+        let bg = S.background_rgba8;
+        let words = rgb_words(bg, bg, bg, bg);
+        for (var q = 0u; 4u * q < p1 - p0; q++) {
+            if (((covered >> (4u * q)) & 0xfu) != 0u) {
+                listed |= 1u << q;
+            } else {
+                put_rgb_words(first + q, words);
+            }
+        }
+    }
+    if (listed == 0u) {
         return;
     }
-    var k = atomicAdd(&pix_count[0], countOneBits(covered));
-    while (covered != 0u) {
-        let j = firstTrailingBit(covered);
-        pixels[k] = p0 + j;
+    var k = atomicAdd(&pix_count[0], countOneBits(listed));
+    while (listed != 0u) {
+        let j = firstTrailingBit(listed);
+        pixels[k] = first + j;
         k++;
-        covered &= covered - 1u;
+        listed &= listed - 1u;
     }
 }
 
@@ -66,8 +85,8 @@ fn args_shade() {
 }
 
 
-// Four pixels a, b, c, d (RGBA8 words, red in the low byte) become three words of
-// packed RGB8: (a.rgb b.r) (b.gb c.rg) (c.b d.rgb). Pixels past the end repeat the last.
+// One workgroup's invocation j packs pixels 4j .. 4j + 3 of the RGBA8 image (the
+// per-pixel path; pixels past the end repeat the last).
 @compute @workgroup_size(64)
 fn pack_rgb(@builtin(global_invocation_id) gid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -78,11 +97,6 @@ fn pack_rgb(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let last = npx - 1u;
-    let a = image[p0];
-    let b = image[min(p0 + 1u, last)];
-    let c = image[min(p0 + 2u, last)];
-    let d = image[min(p0 + 3u, last)];
-    rgb_out[3u * j] = (a & 0xffffffu) | (b << 24u);
-    rgb_out[3u * j + 1u] = ((b >> 8u) & 0xffffu) | (c << 16u);
-    rgb_out[3u * j + 2u] = ((c >> 16u) & 0xffu) | (d << 8u);
+    put_rgb_words(j, rgb_words(image[p0], image[min(p0 + 1u, last)],
+                               image[min(p0 + 2u, last)], image[min(p0 + 3u, last)]));
 }

@@ -3,11 +3,12 @@
 //   light_faces     flat: the illumination model once per face, at its sample point
 //                   with the face normal (lecture 6.4: one colour per face)
 //   shade           per pixel listed by compute/gather.wgsl (per chunk of the mesh:
-//                   the listed pixels won by the chunk's faces): the winning
+//                   the listed pixels won by the chunk's faces), or per listed quad
+//                   of four pixels (shade_quads, an unsplit mesh): the winning
 //                   triangle's barycentrics recomputed from its snapped vertices with
 //                   the exact integer edge functions (reference.gbuffer), flat /
 //                   Gouraud / Phong, then quantize + the gamma LUT into a packed RGBA8
-//                   buffer
+//                   buffer (shade_quads: straight into the packed RGB8 image)
 // Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID,
 // CLIPPED, GAMMA_LUT, EXTRAS here, the lighting terms and light counts in
 // common/lighting.wgsl and common/lighting_loop.wgsl (gpu_shading.features.FeatureKey;
@@ -132,20 +133,14 @@ fn pack_rgba8(c: vec3<f32>) -> u32 {
     return r | (g << 8u) | (b << 16u) | 0xff000000u;
 }
 
-@compute @workgroup_size(64)
-fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
-         @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = gid.x + gid.y * nwg.x * WG;
-    if (i >= atomicLoad(&pix_count[0])) {
-        return;
-    }
-    let pix = pixels[i];
-    let key = ~vis[pix].x;
-    // The winning face in this chunk's numbering (wraps around below face_base).
-    let face = (key >> FAN_BITS) - S.face_base;
-    if (face >= S.n_faces) {
-        return;  // another chunk's pixel
-    }
+// Pixel pix shaded as seen on this chunk's face `face` (visibility key `key`): its
+// linear colour and the barycentrics it was interpolated with.
+struct Shaded {
+    c: vec3<f32>,
+    B: vec3<f32>,
+}
+
+fn shade_at(pix: u32, face: u32, key: u32) -> Shaded {
     var c: vec3<f32>;
     // A face inside every plane is its own slot (raster.wgsl's setup: slot0[f] = f);
     // only a clipped face's fans take slots beyond n_faces.
@@ -188,9 +183,71 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
         let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);
         c = shade_point(P, N, C, face_material[face]);
     }
-    image[pix] = pack_rgba8(c);
-    if (EXTRAS) {
-        linear_out[pix] = vec4<f32>(c, 1.0);
-        bary_out[pix] = vec4<f32>(B, 0.0);
+    return Shaded(c, B);
+}
+
+fn put_extras(pix: u32, s: Shaded) {
+    linear_out[pix] = vec4<f32>(s.c, 1.0);
+    bary_out[pix] = vec4<f32>(s.B, 0.0);
+}
+
+// Per pixel listed by gather (each chunk of a split mesh: the pixels its faces won),
+// into the RGBA8 image that pack_rgb packs.
+@compute @workgroup_size(64)
+fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
+         @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = gid.x + gid.y * nwg.x * WG;
+    if (i >= atomicLoad(&pix_count[0])) {
+        return;
     }
+    let pix = pixels[i];
+    let key = ~vis[pix].x;
+    // The winning face in this chunk's numbering (wraps around below face_base).
+    let face = (key >> FAN_BITS) - S.face_base;
+    if (face >= S.n_faces) {
+        return;  // another chunk's pixel
+    }
+    let s = shade_at(pix, face, key);
+    image[pix] = pack_rgba8(s.c);
+    if (EXTRAS) {
+        put_extras(pix, s);
+    }
+}
+
+// The RGBA8 value of pixel i of a listed quad (the last pixel for i past it). A
+// background pixel is shaded too, as if face 0 covered it, and its colour dropped: a
+// branch around the shading would cost more (llvmpipe runs its arithmetic anyway, and
+// masks every load and store in it: shade 37 ms against 29 on the large-triangle
+// scene, docs/performance.md).
+fn quad_pixel(i: u32, last: u32) -> u32 {
+    let pix = min(i, last);
+    let v = vis[pix];
+    let hit = is_hit(v);
+    let key = select(0u, ~v.x, hit);
+    let s = shade_at(pix, key >> FAN_BITS, key);
+    if (EXTRAS && hit) {
+        put_extras(pix, s);
+    }
+    return select(S.background_rgba8, pack_rgba8(s.c), hit);
+}
+
+// Per quad listed by gather with QUADS (an unsplit mesh): its four pixels shaded in
+// turn, the background where no triangle covers one (pixels past the end repeat the
+// last), written as the quad's three words of packed RGB8. Four calls, not a loop:
+// on llvmpipe the loop made the pass 36 ms instead of 26 (large-triangle scene); the
+// four copies of the shading code take its pipeline 58 ms to create instead of 17.
+@compute @workgroup_size(64)
+fn shade_quads(@builtin(global_invocation_id) gid: vec3<u32>,
+               @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = gid.x + gid.y * nwg.x * WG;
+    if (i >= atomicLoad(&pix_count[0])) {
+        return;
+    }
+    let q = pixels[i];
+    let last = S.width * S.height - 1u;
+    let p0 = quad_pixel(4u * q, last);
+    let p1 = quad_pixel(4u * q + 1u, last);
+    let p2 = quad_pixel(4u * q + 2u, last);
+    let p3 = quad_pixel(4u * q + 3u, last);
+    put_rgb_words(q, rgb_words(p0, p1, p2, p3));
 }

@@ -76,6 +76,25 @@ fn material_at(i: u32) -> Material {
 @group(0) @binding(21) var<storage, read_write> pix_count: array<atomic<u32>>;
 // The image as packed RGB8, 3 bytes a pixel (gather.wgsl's pack_rgb).
 @group(0) @binding(22) var<storage, read_write> rgb_out: array<u32>;
+// Whether a visibility entry holds a triangle (the cleared buffer is zero).
+fn is_hit(v: vec2<u32>) -> bool {
+    return (v.x | v.y) != 0u;
+}
+
+// Four RGBA8 pixels a, b, c, d (red in the low byte) as three words of packed RGB8:
+// (a.rgb b.r) (b.gb c.rg) (c.b d.rgb).
+fn rgb_words(a: u32, b: u32, c: u32, d: u32) -> vec3<u32> {
+    return vec3<u32>((a & 0xffffffu) | (b << 24u), ((b >> 8u) & 0xffffu) | (c << 16u),
+                     ((c >> 16u) & 0xffu) | (d << 8u));
+}
+
+// The words of quad q (pixels 4q .. 4q + 3) of the packed RGB8 image.
+fn put_rgb_words(q: u32, w: vec3<u32>) {
+    rgb_out[3u * q] = w.x;
+    rgb_out[3u * q + 1u] = w.y;
+    rgb_out[3u * q + 2u] = w.z;
+}
+
 // The shade pass's indirect dispatch size: a separate group, bound only in args_shade
 // (a buffer may not be both bound as storage and read as indirect arguments).
 @group(1) @binding(0) var<storage, read_write> shade_args: array<u32>;

@@ -326,11 +326,16 @@ def shade_programs(
     )
 
 
-def shade_pipeline(key: FeatureKey, extras: bool, clipped: bool) -> str:
-    """The name of the shade pass's pipeline in :func:`shade_programs`: the
-    clipped-fan mapping compiled out where the frame has no clipped faces and the key
-    is specialised (the general path keeps every branch)."""
-    name = "shade_extras" if extras else "shade"
+def shade_pipeline(
+    key: FeatureKey, extras: bool, clipped: bool, quads: bool = False
+) -> str:
+    """The name of the shade pass's pipeline in :func:`shade_programs`: per quad of
+    pixels into the packed RGB8 image (``quads``, an unsplit mesh) or per pixel, the
+    extras written or not, the clipped-fan mapping compiled out where the frame has
+    no clipped faces and the key is specialised (the general path keeps every
+    branch)."""
+    name = "shade_quads" if quads else "shade"
+    name += "_extras" if extras else ""
     return name if clipped or key.general else name + "_unclipped"
 
 
@@ -362,16 +367,17 @@ def _make_shade_programs(
         c = shade_constants(key, extras, projection, tables, clipped)
         return pipeline(device, layout, module, entry, c, key=ckey, label=label)
 
-    # shade_pipeline's names: with the clipped-fan mapping, and without it for a
-    # frame without clipped faces (specialised keys only).
-    make = {
-        "shade": lambda: pipe("shade", False, "shade"),
-        "shade_extras": lambda: pipe("shade", True, "shade_extras"),
-    }
-    if not key.general:
-        for name, extras in (("shade", False), ("shade_extras", True)):
-            unclipped = name + "_unclipped"
-            make[unclipped] = lambda e=extras, n=unclipped: pipe("shade", e, n, False)
+    # shade_pipeline's names: per pixel or per quad, with the extras or not, with the
+    # clipped-fan mapping or (specialised keys only) without it.
+    make = {}
+    for quads in (False, True):
+        for extras in (False, True):
+            for clipped in (True, False) if not key.general else (True,):
+                name = shade_pipeline(key, extras, clipped, quads)
+                entry = "shade_quads" if quads else "shade"
+                make[name] = lambda e=entry, x=extras, n=name, c=clipped: pipe(
+                    e, x, n, c
+                )
     if key.needs_vertex_lighting:
         make["light_vertices"] = lambda: pipe("light_vertices", False, "light_vertices")
     if key.shading.per_face:
@@ -381,6 +387,12 @@ def _make_shade_programs(
 
 #: The key of :func:`gather_programs` in the device cache.
 GATHER_KEY = ("gather",)
+
+
+def gather_pipeline(extras: bool, quads: bool) -> str:
+    """The name of the gather pass's pipeline in :func:`gather_programs`: pixels or
+    (``quads``) quads listed, the extras' background written or not."""
+    return "gather" + ("_quads" if quads else "") + ("_extras" if extras else "")
 
 
 def gather_programs(device) -> Programs:
@@ -400,8 +412,13 @@ def _make_gather_programs(device) -> Programs:
         )
 
     make = {
-        "gather": lambda: pipe("gather", layout, "gather"),
-        "gather_extras": lambda: pipe("gather", layout, "gather_extras", {"EXTRAS": 1}),
+        gather_pipeline(extras, quads): lambda e=extras, q=quads: pipe(
+            "gather", layout, gather_pipeline(e, q), {"EXTRAS": int(e), "QUADS": int(q)}
+        )
+        for extras in (False, True)
+        for quads in (False, True)
+    }
+    make |= {
         "args_shade": lambda: pipe("args_shade", layout01, "args_shade"),
         "pack_rgb": lambda: pipe("pack_rgb", layout, "pack_rgb"),
     }

@@ -49,6 +49,7 @@ from .programs import (
     check_device,
     check_rule,
     check_size,
+    gather_pipeline,
     gather_programs,
     raster_key,
     shade_key,
@@ -269,6 +270,9 @@ class _Frame:
         # a plane of raster rule 2; each frame's C_CLIP counter confirms it (render).
         lo, hi = backend.bounds(draw)
         self.clips = may_clip(lo - origin, hi - origin, self.clip_from_gpu, W, H)
+        # An unsplit mesh shaded by quads of pixels (False: per pixel, as a split
+        # one is; the same image).
+        self.quads = True
         self.frame_uniform = res.buffer_with(
             packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
         )
@@ -469,15 +473,18 @@ class _Frame:
         enc = st.encoder()
         st.encode(enc)
         npx = self.width * self.height
-        suffix = "_extras" if extras else ""
-        shade = self.pipelines[shade_pipeline(self.key, extras, self.clips)]
-        # The background written and the covered pixels listed once; each chunk
-        # shades the listed pixels its faces won.
+        # An unsplit mesh is shaded by quads of four pixels straight into the packed
+        # RGB8 image; a split one per pixel (a quad's pixels may be different
+        # chunks'), into the RGBA8 image that pack_rgb packs.
+        quads = self.quads and len(chunk_groups) == 1
+        shade = self.pipelines[shade_pipeline(self.key, extras, self.clips, quads)]
+        # The background written and the covered pixels (or quads) listed once; each
+        # chunk shades the listed pixels its faces won.
         b = self.backend
         enc.clear_buffer(b.pix_count)
         first = chunk_groups[0][1]
         st._dispatch_with(
-            enc, b.gather["gather" + suffix], [first],
+            enc, b.gather[gather_pipeline(extras, quads)], [first],
             -(-npx // (WG * GATHER_RUN)), "gather",
         )  # fmt: skip
         st._dispatch_with(
@@ -496,9 +503,10 @@ class _Frame:
                     -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
             st._dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
-        st._dispatch_with(
-            enc, b.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
-        )
+        if not quads:
+            st._dispatch_with(
+                enc, b.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
+            )
         size = rgb_bytes(npx)
         src = b.res.named("rgb", size, STORAGE)
         enc.copy_buffer_to_buffer(src, 0, b.staging("rgb", size), 0, size)
