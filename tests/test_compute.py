@@ -692,11 +692,13 @@ def test_quads_and_pixels_bit_identical(gpu, mode, size):
     pixels = r.render()
     assert "pack_rgb" in r.stage.pass_names
     r.frame.quads = True
-    quads = r.render()
-    assert "pack_rgb" not in r.stage.pass_names
-    assert np.array_equal(quads.image, pixels.image)
-    assert np.array_equal(quads.linear, pixels.linear)
-    assert np.array_equal(quads.gbuffer.bary, pixels.gbuffer.bary)
+    for reuse in (False, True):  # a neighbour's triangle data reused or read again
+        r.frame.reuse = reuse
+        quads = r.render()
+        assert "pack_rgb" not in r.stage.pass_names
+        assert np.array_equal(quads.image, pixels.image)
+        assert np.array_equal(quads.linear, pixels.linear)
+        assert np.array_equal(quads.gbuffer.bary, pixels.gbuffer.bary)
     assert quads.gbuffer.coverage.any() or size[0] * size[1] < 16
 
 

@@ -225,7 +225,7 @@ def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     shade = [c for c in r.compilations() if c.key[0] == "shade"]
     pipes = [c for c in shade if c.kind == "pipeline"]
     f = r.frame
-    used = {shade_pipeline(f.key, e, f.clips, f.quads) for e in (False, True)}
+    used = {shade_pipeline(f.key, e, f.clips, f.quads, f.reuse) for e in (False, True)}
     # No face clipped, an unsplit mesh: shaded by quads.
     assert used == {"shade_quads_unclipped", "shade_quads_extras_unclipped"}
     assert {c.label for c in pipes} >= used
@@ -315,7 +315,9 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     # shade, shade_extras, light_vertices (the gather passes are the same for all)
     assert cache.count("compute") == n + 3
     f = changed.frame
-    shades = {shade_pipeline(f.key, e, f.clips, f.quads) for e in (False, True)}
+    shades = {
+        shade_pipeline(f.key, e, f.clips, f.quads, f.reuse) for e in (False, True)
+    }
     assert {c.label for c in made} == shades | {"light_vertices"}
     assert all(c.constants["N_SPOT"] == 1 for c in made)
 

@@ -110,9 +110,8 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
 // flat loop (llvmpipe runs a SIMD group's loop until its longest lane is done, so one
 // loop of nx * ny steps beats nested loops), edge functions stepped exactly: one pixel
 // right adds -dY * 256, one row down adds dX * 256.
-fn raster_box(slot: u32, t: ScreenTri) {
+fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     let e = tri_edges(t);
-    let d = depth_plane(slot, t);
     let b = pixel_box(t, P.r.width, P.r.height);
     let step_x = edge_step_x(e);
     let step_y = edge_step_y(e);
@@ -136,11 +135,12 @@ fn raster_box(slot: u32, t: ScreenTri) {
     }
 }
 
-// Classify, then rasterize at once if small (saves re-reading the triangle). In the
-// two-pass visibility scheme the id pass runs raster_small over the slots instead.
-fn classify_and_raster(slot: u32, t: ScreenTri) {
+// Classify, then rasterize at once if small (saves re-reading the triangle and its
+// depth plane d). In the two-pass visibility scheme the id pass runs raster_small
+// over the slots instead.
+fn classify_and_raster(slot: u32, t: ScreenTri, d: DepthPlane) {
     if (classify_tri(slot, t) == CLASS_SMALL) {
-        raster_box(slot, t);
+        raster_box(slot, t, d);
     }
 }
 
@@ -174,7 +174,6 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         t.flags = FLAG_FLIPPED;
         t.inv_area = -1.0 / wide_to_f32(area);
         bb = array<vec3<f32>, 3>(b0, b2, b1);
-        store_depth(slot, c0, c2, c1);
     } else {
         t.X = vec3<i32>(s0.x, s1.x, s2.x);
         t.Y = vec3<i32>(s0.y, s1.y, s2.y);
@@ -182,16 +181,21 @@ fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
         t.w = vec3<f32>(c0.w, c1.w, c2.w);
         t.flags = 0u;
         t.inv_area = 1.0 / wide_to_f32(area);
-        store_depth(slot, c0, c1, c2);
     }
     t.key = key;
     tris[slot] = t;
+    var d: DepthPlane;
+    if (sign < 0) {
+        d = store_depth(slot, t, c0, c2, c1);
+    } else {
+        d = store_depth(slot, t, c0, c1, c2);
+    }
     if (clipped) {
         let r = slot - P.r.n_faces;
         clip_bary[r] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
                                 vec4<f32>(bb[2], 0.0));
     }
-    classify_and_raster(slot, t);
+    classify_and_raster(slot, t, d);
 }
 
 @compute @workgroup_size(64)
@@ -312,7 +316,7 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
     var t = tris[s];
     t.inv_area = 1.0 / wide_to_f32(twice_area(t.X, t.Y));
     tris[s] = t;
-    classify_and_raster(s, t);
+    classify_and_raster(s, t, depth_plane(s, t));
 }
 
 // --------------------------------------------------------------------- raster
@@ -346,7 +350,8 @@ fn raster_small(@builtin(local_invocation_index) lid: u32,
     if (s >= live_slots() || cls[s] != CLASS_SMALL) {
         return;
     }
-    raster_box(s, tris[s]);
+    let t = tris[s];
+    raster_box(s, t, depth_plane(s, t));
 }
 
 fn tile_rejected(t: ScreenTri, e: Edges, x0: i32, y0: i32, x1: i32, y1: i32) -> bool {

@@ -102,10 +102,15 @@ fn vertex_depth(c: vec4<f32>) -> i32 {
     return i32(clamp(q, 0.0, DEPTH_ONE));
 }
 
-// Called with the oriented vertices of the triangle in `slot`.
-fn store_depth(slot: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>) {
+// Called with the oriented triangle in `slot` and its vertices; returns its depth
+// plane (what depth_plane would read back), for setup's inline rasterization.
+fn store_depth(slot: u32, t: ScreenTri, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>)
+    -> DepthPlane {
     let z = vec3<i32>(vertex_depth(c0), vertex_depth(c1), vertex_depth(c2));
-    tri_depth[slot] = vec4<i32>(z.x, z.y - z.x, z.z - z.x, 0);
+    let dz = vec3<i32>(z.x, z.y - z.x, z.z - z.x);
+    tri_depth[slot] = vec4<i32>(dz, 0);
+    let A = twice_area(t.X, t.Y);
+    return DepthPlane(dz, A, 1.0 / f64(A));
 }
 
 struct DepthPlane {

@@ -49,14 +49,16 @@ fn snap_xy(c: vec4<f32>, size: vec2<u32>) -> vec2<i32> {
     return vec2<i32>(floor(vec2<f32>(x_win, y_win) * f32(SUBPIXEL) + 0.5));
 }
 
-// Nothing to store per triangle: the depth is interpolated from ScreenTri.z.
-fn store_depth(slot: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>) {
-}
-
 // What the depth of a pixel needs, read once per invocation.
 struct DepthPlane {
     z: vec3<f32>,
     inv_area: f32,
+}
+
+// Nothing to store per triangle: the depth is interpolated from ScreenTri.z.
+fn store_depth(slot: u32, t: ScreenTri, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>)
+    -> DepthPlane {
+    return DepthPlane(t.z, t.inv_area);
 }
 
 fn depth_plane(slot: u32, t: ScreenTri) -> DepthPlane {

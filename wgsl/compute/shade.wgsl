@@ -10,7 +10,7 @@
 //                   Gouraud / Phong, then quantize + the gamma LUT into a packed RGBA8
 //                   buffer (shade_quads: straight into the packed RGB8 image)
 // Specialised by override constants: MODE, PERSPECTIVE, PROJECTION, FLAT_CENTROID,
-// CLIPPED, GAMMA_LUT, EXTRAS here, the lighting terms and light counts in
+// CLIPPED, REUSE, GAMMA_LUT, EXTRAS here, the lighting terms and light counts in
 // common/lighting.wgsl and common/lighting_loop.wgsl (gpu_shading.features.FeatureKey;
 // backends/compute/programs.py's shade_constants). The wide-integer file comes in two
 // versions; a module's entry file (shade_wide64.wgsl, shade_wide32.wgsl) picks one.
@@ -42,6 +42,11 @@ override PROJECTION: u32 = PROJECTION_UNIFORM;
 // compiled out (llvmpipe would run its arithmetic for every pixel), and a face's slot
 // is the face itself (no slot0 read).
 override CLIPPED: bool = true;
+// shade_quads: a pixel that sees its left neighbour's triangle reuses its data (true,
+// for meshes of large triangles: the host's choice, renderer.REUSE_PIXELS); false:
+// every pixel reads its own (small triangles: there the masked reloads cost more than
+// they save).
+override REUSE: bool = false;
 // false: gamma = "none", the 8-bit value is the quantised linear one (the LUT would be
 // the identity) and no LUT is bound.
 override GAMMA_LUT: bool = true;
@@ -79,18 +84,96 @@ fn light_faces(@builtin(global_invocation_id) gid: vec3<u32>,
                                       face_material[face]), 1.0);
 }
 
-// Pixel (x, y) seen on the triangle in `slot`: the barycentrics in its original face
-// (reference.gbuffer: screen-space b = E / area, optionally perspective-corrected with
-// the clip w of the screen triangle's vertices, then mapped through the clipped
-// triangle's vertex barycentrics or the vertex permutation of an unclipped one) and
-// the screen-space depth z_ndc.
 struct PixelHit {
     B: vec3<f32>,
     z: f32,
 }
 
-fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
-    let t = tris[slot];
+// What shading a pixel reads of the triangle it sees: the screen triangle in `slot`
+// (with a clipped fan's barycentric map), the corner values the mode interpolates and
+// the material. Read once for the pixels of a quad that see the same triangle.
+struct FaceData {
+    face: u32,
+    slot: u32,
+    t: ScreenTri,
+    cb: ClipBary,
+    // flat: the face's lit colour (a0); Gouraud: the corners' lit colours; Phong:
+    // the corners' normals.
+    a0: vec3<f32>,
+    a1: vec3<f32>,
+    a2: vec3<f32>,
+    // Phong: the corners' vertex colours (where a material uses them) and positions
+    // (where the surface point is interpolated, not unprojected).
+    c0: vec3<f32>,
+    c1: vec3<f32>,
+    c2: vec3<f32>,
+    p0: vec3<f32>,
+    p1: vec3<f32>,
+    p2: vec3<f32>,
+    material: u32,
+}
+
+// Whether the Phong surface point is interpolated from the corners (an orthographic
+// camera, or screen-space interpolation) rather than unprojected.
+fn interpolated_point() -> bool {
+    var ortho = PROJECTION == 1u;
+    if (PROJECTION == PROJECTION_UNIFORM) {
+        ortho = frame.orthographic != 0u;
+    }
+    return !PERSPECTIVE || ortho;
+}
+
+// The data of this chunk's face `face`, seen with visibility key `key`.
+fn face_data(face: u32, key: u32) -> FaceData {
+    var d: FaceData;
+    d.face = face;
+    // A face inside every plane is its own slot (raster.wgsl's setup: slot0[f] = f);
+    // only a clipped face's fans take slots beyond n_faces.
+    d.slot = face;
+    if (CLIPPED) {
+        d.slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+        if (d.slot >= S.n_faces) {
+            d.cb = clip_bary[d.slot - S.n_faces];
+        }
+    }
+    d.t = tris[d.slot];
+    if (MODE == MODE_FLAT) {
+        d.a0 = lit[face].xyz;  // one colour per face, lit once by light_faces
+        return d;
+    }
+    let i0 = faces[3u * face];
+    let i1 = faces[3u * face + 1u];
+    let i2 = faces[3u * face + 2u];
+    if (MODE == MODE_GOURAUD) {
+        d.a0 = lit[i0].xyz;
+        d.a1 = lit[i1].xyz;
+        d.a2 = lit[i2].xyz;
+        return d;
+    }
+    d.a0 = normals[i0].xyz;
+    d.a1 = normals[i1].xyz;
+    d.a2 = normals[i2].xyz;
+    if (VERTEX_COLORS) {
+        d.c0 = colors[i0].xyz;
+        d.c1 = colors[i1].xyz;
+        d.c2 = colors[i2].xyz;
+    }
+    if (interpolated_point()) {
+        d.p0 = positions[i0].xyz;
+        d.p1 = positions[i1].xyz;
+        d.p2 = positions[i2].xyz;
+    }
+    d.material = face_material[face];
+    return d;
+}
+
+// Pixel (x, y) seen on the triangle of `d`: the barycentrics in its original face
+// (reference.gbuffer: screen-space b = E / area, optionally perspective-corrected with
+// the clip w of the screen triangle's vertices, then mapped through the clipped
+// triangle's vertex barycentrics or the vertex permutation of an unclipped one) and
+// the screen-space depth z_ndc.
+fn pixel_hit(d: FaceData, x: i32, y: i32) -> PixelHit {
+    let t = d.t;
     let E = edge_at(t, tri_edges(t), pixel_centre(x), pixel_centre(y));
     let z = screen_depth(t, E);
     var b = screen_bary(t, E);
@@ -98,8 +181,8 @@ fn pixel_hit(slot: u32, x: i32, y: i32) -> PixelHit {
         let q = b / t.w;
         b = q / (q.x + q.y + q.z);
     }
-    if (CLIPPED && slot >= S.n_faces) {
-        let cb = clip_bary[slot - S.n_faces];
+    if (CLIPPED && d.slot >= S.n_faces) {
+        let cb = d.cb;
         return PixelHit(b.x * cb.b0.xyz + b.y * cb.b1.xyz + b.z * cb.b2.xyz, z);
     }
     if ((t.flags & FLAG_FLIPPED) != 0u) {
@@ -133,57 +216,37 @@ fn pack_rgba8(c: vec3<f32>) -> u32 {
     return r | (g << 8u) | (b << 16u) | 0xff000000u;
 }
 
-// Pixel pix shaded as seen on this chunk's face `face` (visibility key `key`): its
-// linear colour and the barycentrics it was interpolated with.
+// Pixel pix shaded as seen on the triangle of `d`: its linear colour and the
+// barycentrics it was interpolated with.
 struct Shaded {
     c: vec3<f32>,
     B: vec3<f32>,
 }
 
-fn shade_at(pix: u32, face: u32, key: u32) -> Shaded {
-    var c: vec3<f32>;
-    // A face inside every plane is its own slot (raster.wgsl's setup: slot0[f] = f);
-    // only a clipped face's fans take slots beyond n_faces.
-    var slot = face;
-    if (CLIPPED) {
-        slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
-    }
+fn shade_at(pix: u32, d: FaceData) -> Shaded {
     let x = i32(pix % S.width);
     let y = i32(pix / S.width);
-    let h = pixel_hit(slot, x, y);
+    let h = pixel_hit(d, x, y);
     let B = h.B;
     if (MODE == MODE_FLAT) {
-        // One colour per face, lit once by light_faces.
-        c = lit[face].xyz;
-    } else if (MODE == MODE_GOURAUD) {
-        // Lighting at the vertices, colours interpolated.
-        let i0 = faces[3u * face];
-        let i1 = faces[3u * face + 1u];
-        let i2 = faces[3u * face + 2u];
-        c = interp(B, lit[i0].xyz, lit[i1].xyz, lit[i2].xyz);
-    } else {
-        let i0 = faces[3u * face];
-        let i1 = faces[3u * face + 1u];
-        let i2 = faces[3u * face + 2u];
-        // Phong: position, normal (renormalised) and colour interpolated; the
-        // perspective-correct position of a perspective camera as the unprojected
-        // pixel centre (an orthographic camera interpolates exactly on screen).
-        var ortho = PROJECTION == 1u;
-        if (PROJECTION == PROJECTION_UNIFORM) {
-            ortho = frame.orthographic != 0u;
-        }
-        var P: vec3<f32>;
-        if (PERSPECTIVE && !ortho) {
-            P = surface_point(x, y, h.z);
-        } else {
-            P = interp(B, positions[i0].xyz, positions[i1].xyz, positions[i2].xyz);
-        }
-        let N = safe_normalize(interp(B, normals[i0].xyz, normals[i1].xyz,
-                                      normals[i2].xyz));
-        let C = interp(B, colors[i0].xyz, colors[i1].xyz, colors[i2].xyz);
-        c = shade_point(P, N, C, face_material[face]);
+        return Shaded(d.a0, B);
     }
-    return Shaded(c, B);
+    if (MODE == MODE_GOURAUD) {
+        // Lighting at the vertices, colours interpolated.
+        return Shaded(interp(B, d.a0, d.a1, d.a2), B);
+    }
+    // Phong: position, normal (renormalised) and colour interpolated; the
+    // perspective-correct position of a perspective camera as the unprojected pixel
+    // centre (an orthographic camera interpolates exactly on screen).
+    var P: vec3<f32>;
+    if (interpolated_point()) {
+        P = interp(B, d.p0, d.p1, d.p2);
+    } else {
+        P = surface_point(x, y, h.z);
+    }
+    let N = safe_normalize(interp(B, d.a0, d.a1, d.a2));
+    let C = interp(B, d.c0, d.c1, d.c2);
+    return Shaded(shade_point(P, N, C, d.material), B);
 }
 
 fn put_extras(pix: u32, s: Shaded) {
@@ -207,35 +270,50 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
     if (face >= S.n_faces) {
         return;  // another chunk's pixel
     }
-    let s = shade_at(pix, face, key);
+    let s = shade_at(pix, face_data(face, key));
     image[pix] = pack_rgba8(s.c);
     if (EXTRAS) {
         put_extras(pix, s);
     }
 }
 
-// The RGBA8 value of pixel i of a listed quad (the last pixel for i past it). A
-// background pixel is shaded too, as if face 0 covered it, and its colour dropped: a
-// branch around the shading would cost more (llvmpipe runs its arithmetic anyway, and
-// masks every load and store in it: shade 37 ms against 29 on the large-triangle
-// scene, docs/performance.md).
-fn quad_pixel(i: u32, last: u32) -> u32 {
-    let pix = min(i, last);
-    let v = vis[pix];
-    let hit = is_hit(v);
-    let key = select(0u, ~v.x, hit);
-    let s = shade_at(pix, key >> FAN_BITS, key);
+// The RGBA8 value of pixel pix of a listed quad, seen on the triangle of `d` where
+// `hit`. A background pixel is shaded too (with face 0's data) and its colour
+// dropped: a branch around the shading would cost more (llvmpipe runs its arithmetic
+// anyway, and masks every load and store in it: shade 37 ms against 26 on the
+// large-triangle scene, docs/performance.md).
+fn quad_value(pix: u32, hit: bool, d: FaceData) -> u32 {
+    let s = shade_at(pix, d);
     if (EXTRAS && hit) {
         put_extras(pix, s);
     }
     return select(S.background_rgba8, pack_rgba8(s.c), hit);
 }
 
+// A quad's pixel (pixels past the end repeat the last), its visibility key (0 where
+// no triangle covers it) and whether one does.
+struct QuadPixel {
+    pix: u32,
+    key: u32,
+    hit: bool,
+}
+
+fn quad_pixel(i: u32, last: u32) -> QuadPixel {
+    let pix = min(i, last);
+    let low = vis[pix].x;
+    let hit = is_hit(low);
+    return QuadPixel(pix, select(0u, ~low, hit), hit);
+}
+
 // Per quad listed by gather with QUADS (an unsplit mesh): its four pixels shaded in
-// turn, the background where no triangle covers one (pixels past the end repeat the
-// last), written as the quad's three words of packed RGB8. Four calls, not a loop:
-// on llvmpipe the loop made the pass 36 ms instead of 26 (large-triangle scene); the
-// four copies of the shading code take its pipeline 58 ms to create instead of 17.
+// turn, the background where no triangle covers one, written as the quad's three
+// words of packed RGB8. With REUSE a pixel that sees the triangle its left neighbour
+// sees reuses its data: only the lanes whose triangle changed load (llvmpipe skips the
+// loads of the others: the large-triangle scene's pass 25.1 -> 20.5 ms; the
+// 81,920-triangle sphere's 5.1 -> 9.8 ms, where neighbours see different triangles and
+// the masked loads cost more). Four calls, not a loop: on llvmpipe the loop made the pass 36 ms
+// instead of 26 (large-triangle scene); the four copies of the shading code take its
+// pipeline 58 ms to create instead of 17.
 @compute @workgroup_size(64)
 fn shade_quads(@builtin(global_invocation_id) gid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -245,9 +323,22 @@ fn shade_quads(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let q = pixels[i];
     let last = S.width * S.height - 1u;
-    let p0 = quad_pixel(4u * q, last);
-    let p1 = quad_pixel(4u * q + 1u, last);
-    let p2 = quad_pixel(4u * q + 2u, last);
-    let p3 = quad_pixel(4u * q + 3u, last);
-    put_rgb_words(q, rgb_words(p0, p1, p2, p3));
+    let a = quad_pixel(4u * q, last);
+    let b = quad_pixel(4u * q + 1u, last);
+    let c = quad_pixel(4u * q + 2u, last);
+    let e = quad_pixel(4u * q + 3u, last);
+    var d = face_data(a.key >> FAN_BITS, a.key);
+    let va = quad_value(a.pix, a.hit, d);
+    if (!REUSE || b.key != a.key) {
+        d = face_data(b.key >> FAN_BITS, b.key);
+    }
+    let vb = quad_value(b.pix, b.hit, d);
+    if (!REUSE || c.key != b.key) {
+        d = face_data(c.key >> FAN_BITS, c.key);
+    }
+    let vc = quad_value(c.pix, c.hit, d);
+    if (!REUSE || e.key != c.key) {
+        d = face_data(e.key >> FAN_BITS, e.key);
+    }
+    put_rgb_words(q, rgb_words(va, vb, vc, quad_value(e.pix, e.hit, d)));
 }

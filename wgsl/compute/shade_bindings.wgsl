@@ -76,9 +76,12 @@ fn material_at(i: u32) -> Material {
 @group(0) @binding(21) var<storage, read_write> pix_count: array<atomic<u32>>;
 // The image as packed RGB8, 3 bytes a pixel (gather.wgsl's pack_rgb).
 @group(0) @binding(22) var<storage, read_write> rgb_out: array<u32>;
-// Whether a visibility entry holds a triangle (the cleared buffer is zero).
-fn is_hit(v: vec2<u32>) -> bool {
-    return (v.x | v.y) != 0u;
+// Whether a pixel is covered, from the low word of its visibility entry: ~key, where
+// key = face << FAN_BITS | fan index is never 0xffffffff (a fan has at most 7
+// triangles), so the word is nonzero for a triangle and 0 in the cleared buffer (both
+// visibility schemes). Reading this word alone halves the loads of gather and shade.
+fn is_hit(low: u32) -> bool {
+    return low != 0u;
 }
 
 // Four RGBA8 pixels a, b, c, d (red in the low byte) as three words of packed RGB8:

@@ -285,14 +285,17 @@ def shade_constants(
     projection: int = PROJECTION_UNIFORM,
     tables: int = TABLES_UNIFORM,
     clipped: bool = True,
+    reuse: bool = False,
 ) -> dict[str, int]:
     """Every override constant of the shading module for ``key``: the lighting ones
     (:meth:`FeatureKey.constants`) and compute/shade.wgsl's own (``clipped``: the
-    frame may have clipped fans)."""
+    frame may have clipped fans; ``reuse``: shade_quads reuses a neighbour's triangle
+    data)."""
     return {
         "PROJECTION": projection,
         "TABLES": tables,
         "CLIPPED": int(clipped),
+        "REUSE": int(reuse),
         **key.constants(),
         "MODE": key.shading.index,
         "PERSPECTIVE": int(key.interpolation == "perspective"),
@@ -327,14 +330,20 @@ def shade_programs(
 
 
 def shade_pipeline(
-    key: FeatureKey, extras: bool, clipped: bool, quads: bool = False
+    key: FeatureKey,
+    extras: bool,
+    clipped: bool,
+    quads: bool = False,
+    reuse: bool = False,
 ) -> str:
     """The name of the shade pass's pipeline in :func:`shade_programs`: per quad of
-    pixels into the packed RGB8 image (``quads``, an unsplit mesh) or per pixel, the
-    extras written or not, the clipped-fan mapping compiled out where the frame has
-    no clipped faces and the key is specialised (the general path keeps every
+    pixels into the packed RGB8 image (``quads``, an unsplit mesh; ``reuse``: a
+    neighbour's triangle data reused, for large triangles) or per pixel, the extras
+    written or not, the clipped-fan mapping compiled out where the frame has no
+    clipped faces and the key is specialised (the general path keeps every
     branch)."""
     name = "shade_quads" if quads else "shade"
+    name += "_reuse" if quads and reuse else ""
     name += "_extras" if extras else ""
     return name if clipped or key.general else name + "_unclipped"
 
@@ -363,20 +372,21 @@ def _make_shade_programs(
     module = _module(device, "compute_shade", code, ckey)
     layouts, layout, _ = _shade_layouts(device)
 
-    def pipe(entry, extras, label, clipped=True):
-        c = shade_constants(key, extras, projection, tables, clipped)
+    def pipe(entry, extras, label, clipped=True, reuse=False):
+        c = shade_constants(key, extras, projection, tables, clipped, reuse)
         return pipeline(device, layout, module, entry, c, key=ckey, label=label)
 
-    # shade_pipeline's names: per pixel or per quad, with the extras or not, with the
-    # clipped-fan mapping or (specialised keys only) without it.
+    # shade_pipeline's names: per pixel or per quad (reusing a neighbour's data or
+    # not), with the extras or not, with the clipped-fan mapping or (specialised keys
+    # only) without it.
     make = {}
-    for quads in (False, True):
+    for quads, reuse in ((False, False), (True, False), (True, True)):
         for extras in (False, True):
             for clipped in (True, False) if not key.general else (True,):
-                name = shade_pipeline(key, extras, clipped, quads)
+                name = shade_pipeline(key, extras, clipped, quads, reuse)
                 entry = "shade_quads" if quads else "shade"
-                make[name] = lambda e=entry, x=extras, n=name, c=clipped: pipe(
-                    e, x, n, c
+                make[name] = lambda e=entry, x=extras, n=name, c=clipped, r=reuse: pipe(
+                    e, x, n, c, r
                 )
     if key.needs_vertex_lighting:
         make["light_vertices"] = lambda: pipe("light_vertices", False, "light_vertices")

@@ -62,6 +62,11 @@ from .raster import FAN_BITS, WG, RasterStage, check_owned, may_clip
 
 #: Pixels per invocation of compute/gather.wgsl's gather (GATHER_RUN there).
 GATHER_RUN = 16
+#: shade_quads reuses a neighbour's triangle data (compute/shade.wgsl REUSE) where the
+#: output has at least this many pixels per face of the mesh (large triangles).
+#: Measured on lavapipe (scripts/wgsl_ab.py, spheres at 512^2 and the bench scenes):
+#: 2-6 ms saved at 205-3,256 pixels a face, 0.35-4.7 ms lost at 51 and fewer.
+REUSE_PIXELS = 128
 
 
 def rgb_bytes(npx: int) -> int:
@@ -271,8 +276,10 @@ class _Frame:
         lo, hi = backend.bounds(draw)
         self.clips = may_clip(lo - origin, hi - origin, self.clip_from_gpu, W, H)
         # An unsplit mesh shaded by quads of pixels (False: per pixel, as a split
-        # one is; the same image).
+        # one is; the same image), reusing a neighbour's triangle data where the
+        # mesh's triangles are large (the same image again).
         self.quads = True
+        self.reuse = W * H >= REUSE_PIXELS * max(draw.n_faces, 1)
         self.frame_uniform = res.buffer_with(
             packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
         )
@@ -477,7 +484,8 @@ class _Frame:
         # RGB8 image; a split one per pixel (a quad's pixels may be different
         # chunks'), into the RGBA8 image that pack_rgb packs.
         quads = self.quads and len(chunk_groups) == 1
-        shade = self.pipelines[shade_pipeline(self.key, extras, self.clips, quads)]
+        name = shade_pipeline(self.key, extras, self.clips, quads, self.reuse)
+        shade = self.pipelines[name]
         # The background written and the covered pixels (or quads) listed once; each
         # chunk shades the listed pixels its faces won.
         b = self.backend
