@@ -54,9 +54,17 @@ def available_backends() -> list[str]:
 def _backend_class(name: str):
     if name not in BACKENDS:
         raise SceneError(f"backend = {name!r}: must be one of {', '.join(BACKENDS)}")
-    if name not in available_backends():
-        raise SceneError(f"backend = {name!r}: not available in this installation")
-    return importlib.import_module(BACKENDS[name]).Backend
+    cls = _backend_classes.get(name)
+    if cls is None:
+        if importlib.util.find_spec(BACKENDS[name]) is None:
+            raise SceneError(f"backend = {name!r}: not available in this installation")
+        cls = _backend_classes[name] = importlib.import_module(BACKENDS[name]).Backend
+    return cls
+
+
+#: The backend classes looked up so far (every render() asks: finding the modules
+#: again took 0.2 ms a call).
+_backend_classes: dict[str, type] = {}
 
 
 def effective_scene(

@@ -11,6 +11,14 @@ import numpy as np
 from .scene import Camera
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, the same products and differences (np.cross
+    costs ~15 us a call in its axis handling; a viewer makes a camera every frame)."""
+    x = a[1] * b[2] - a[2] * b[1]
+    y = a[2] * b[0] - a[0] * b[2]
+    return np.array([x, y, a[0] * b[1] - a[1] * b[0]])
+
+
 def view_from_world(cam: Camera) -> np.ndarray:
     """Look-at matrix ``float64 [4, 4]``."""
     eye = np.asarray(cam.eye, dtype=np.float64)
@@ -19,9 +27,9 @@ def view_from_world(cam: Camera) -> np.ndarray:
     # up is scaled to a unit max-component first: its length is irrelevant, and a
     # huge or tiny one must not overflow or underflow the cross product.
     up = np.asarray(cam.up, dtype=np.float64)
-    s = np.cross(f, up / np.max(np.abs(up)))
+    s = _cross(f, up / np.max(np.abs(up)))
     s /= np.linalg.norm(s)
-    u = np.cross(s, f)
+    u = _cross(s, f)
     m = np.eye(4)
     m[0, :3], m[1, :3], m[2, :3] = s, u, -f
     m[:3, 3] = -m[:3, :3] @ eye

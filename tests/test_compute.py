@@ -843,7 +843,7 @@ def test_may_clip_cases():
     towards=st.tuples(*[st.floats(-1, 1)] * 3),
     distance=st.floats(0.6, 20),
     u=st.lists(st.tuples(*[st.floats(0, 1)] * 3), min_size=1, max_size=16),
-    near=st.floats(1e-3, 1.0),
+    near=st.floats(1e-3, 0.6),
     width=st.integers(1, 4096),
 )
 def test_may_clip_false_means_every_point_inside(
@@ -852,7 +852,7 @@ def test_may_clip_false_means_every_point_inside(
     """Where may_clip says no, every point of the box, transformed as the GPU does
     (float32 positions, float32 matrix, reference.raster.transform's rounding), is
     inside every plane: no face of such a mesh can be clipped. Boxes seen from near
-    them, the nearest just beyond the near plane or inside it."""
+    them, their nearest corner just beyond the near plane or before it."""
     from hypothesis import assume
 
     from gpu_shading.backends.compute.raster import may_clip
@@ -863,8 +863,12 @@ def test_may_clip_false_means_every_point_inside(
     c, half = np.array(centre), np.array(size) / 2
     d = np.array(towards)
     assume(np.linalg.norm(d) > 0.1 and abs(d[1]) < 0.9 * np.linalg.norm(d))  # up: +y
-    eye = c + d / np.linalg.norm(d) * distance * np.linalg.norm(half)
-    cam = Camera(eye=tuple(eye), target=tuple(c), fov_deg=50, near=near, far=1e6)
+    reach = distance * np.linalg.norm(half)
+    eye = c + d / np.linalg.norm(d) * reach
+    # near relative to the distance: the nearest corner is just beyond it, or inside.
+    cam = Camera(
+        eye=tuple(eye), target=tuple(c), fov_deg=50, near=near * reach, far=1e6
+    )
     scene = unlit([], cam, width, 64)
     m = clip_from_gpu(scene, eye)
     lo, hi = c - half, c + half

@@ -218,16 +218,19 @@ def clip_from_gpu(scene: Scene, origin=None) -> np.ndarray:
     return camera.clip_from_world(scene.camera, W, H) @ world_from_gpu
 
 
-def pack_frame(scene: Scene, origin=None, n_lights: int | None = None) -> np.ndarray:
+def pack_frame(
+    scene: Scene, origin=None, n_lights: int | None = None, clip_from=None
+) -> np.ndarray:
     """``FRAME_DTYPE [1]``: the camera matrix ``clip_from_gpu = clip_from_world @
     translate(origin)`` (float64 product, then cast; the field keeps the name
     ``clip_from_world``), the eye relative to ``origin``, the orthographic flag with
     its constant view direction, the light count (``n_lights``: the length of the
     packed light array, default ``len(scene.lights)``), the viewport size in pixels
-    and the inverse matrix ``gpu_from_clip`` (inverted in float64)."""
+    and the inverse matrix ``gpu_from_clip`` (inverted in float64). ``clip_from``:
+    ``clip_from_gpu(scene, origin)`` where the caller has it already."""
     W, H = scene.output.width, scene.output.height
     out = np.zeros(1, FRAME_DTYPE)
-    m = clip_from_gpu(scene, origin)
+    m = clip_from_gpu(scene, origin) if clip_from is None else clip_from
     out["clip_from_world"][0] = m.T  # row c of the transpose = column c
     out["gpu_from_clip"][0] = np.linalg.inv(m).T
     out["eye"] = np.asarray(scene.camera.eye) - _origin(origin)

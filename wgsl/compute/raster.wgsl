@@ -69,7 +69,7 @@ fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= P.r.n_vertices) {
         return;
     }
-    clip_pos[v] = transform_point(P.clip_from_gpu, positions[v].xyz);
+    clip_pos[v] = transform_point(P.clip_from_gpu, position(v));
 }
 
 // --------------------------------------------------------------------- setup

@@ -11,7 +11,9 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
-@group(0) @binding(2) var<storage, read> positions: array<vec4<f32>>;
+// Three floats a vertex (x, y, z), packed: the host writes them from the float64
+// positions without a fourth component (a viewer's every camera writes them again).
+@group(0) @binding(2) var<storage, read> positions: array<f32>;
 @group(0) @binding(3) var<storage, read> faces: array<u32>;
 @group(0) @binding(4) var<storage, read_write> clip_pos: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
@@ -34,3 +36,8 @@ struct Params {
 // Indirect dispatch arguments: a separate group, bound only in the args_* passes
 // (a buffer may not be both bound as storage and read as indirect arguments).
 @group(1) @binding(0) var<storage, read_write> args: array<u32>;
+
+// Vertex v's position (camera-relative).
+fn position(v: u32) -> vec3<f32> {
+    return vec3<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u]);
+}

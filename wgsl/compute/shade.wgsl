@@ -58,7 +58,7 @@ fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= S.n_vertices) {
         return;
     }
-    let c = shade_point(positions[v].xyz, normals[v].xyz, colors[v].xyz,
+    let c = shade_point(position(v), normals[v].xyz, colors[v].xyz,
                         vertex_material[v]);
     lit[v] = vec4<f32>(c, 1.0);
 }
@@ -72,12 +72,12 @@ fn light_faces(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     // The face normal at the sample point (shading.flat_samples).
     let i0 = faces[3u * face];
-    var P = positions[i0].xyz;
+    var P = position(i0);
     var C = colors[i0].xyz;
     if (FLAT_CENTROID) {
         let i1 = faces[3u * face + 1u];
         let i2 = faces[3u * face + 2u];
-        P = (positions[i0].xyz + positions[i1].xyz + positions[i2].xyz) / 3.0;
+        P = (position(i0) + position(i1) + position(i2)) / 3.0;
         C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
     }
     lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C,
@@ -159,9 +159,9 @@ fn face_data(face: u32, key: u32) -> FaceData {
         d.c2 = colors[i2].xyz;
     }
     if (interpolated_point()) {
-        d.p0 = positions[i0].xyz;
-        d.p1 = positions[i1].xyz;
-        d.p2 = positions[i2].xyz;
+        d.p0 = position(i0);
+        d.p1 = position(i1);
+        d.p2 = position(i2);
     }
     d.material = face_material[face];
     return d;

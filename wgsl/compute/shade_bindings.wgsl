@@ -29,7 +29,8 @@ struct Shade {
 @group(0) @binding(5) var<storage, read> slot0: array<u32>;
 @group(0) @binding(6) var<storage, read> faces: array<u32>;
 // Positions, lights and Frame.eye are relative to the eye (camera-relative).
-@group(0) @binding(7) var<storage, read> positions: array<vec4<f32>>;
+// The raster stage's packed positions: three floats a vertex (raster_bindings.wgsl).
+@group(0) @binding(7) var<storage, read> positions: array<f32>;
 @group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
@@ -76,6 +77,11 @@ fn material_at(i: u32) -> Material {
 @group(0) @binding(21) var<storage, read_write> pix_count: array<atomic<u32>>;
 // The image as packed RGB8, 3 bytes a pixel (gather.wgsl's pack_rgb).
 @group(0) @binding(22) var<storage, read_write> rgb_out: array<u32>;
+// Vertex v's position (camera-relative).
+fn position(v: u32) -> vec3<f32> {
+    return vec3<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u]);
+}
+
 // Whether a pixel is covered, from the low word of its visibility entry: ~key, where
 // key = face << FAN_BITS | fan index is never 0xffffffff (a fan has at most 7
 // triangles), so the word is nonzero for a triangle and 0 in the cleared buffer (both

@@ -133,6 +133,10 @@ class Recorder:
         return self.encoder.finish()
 
 
+#: Which coordinates of each of a box's 8 corners are the upper bound's.
+_CORNERS = (np.arange(8)[:, None] >> np.arange(3) & 1).astype(bool)
+
+
 def may_clip(lo, hi, clip_from_gpu: np.ndarray, width: int, height: int) -> bool:
     """Whether a face with its vertices in the box [lo, hi] (float64 [3], the
     positions the GPU gets) may cross a plane of raster rule 2 on the GPU, i.e. set
@@ -142,8 +146,8 @@ def may_clip(lo, hi, clip_from_gpu: np.ndarray, width: int, height: int) -> bool
     every point of the box is then inside too, and the float32 transform cannot move
     a vertex across. Conservative: True for a box near a plane, or not finite."""
     lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
-    corners = np.stack(np.meshgrid(*zip(lo, hi, strict=True), indexing="ij"), -1)
-    p = np.concatenate([corners.reshape(8, 3), np.ones((8, 1))], axis=1)
+    p = np.ones((8, 4))
+    p[:, :3] = np.where(_CORNERS, hi, lo)
     m = np.asarray(clip_from_gpu, np.float64)
     g = guard(width, height)
     with np.errstate(all="ignore"):
@@ -267,7 +271,7 @@ class RasterStage:
         self._params_generation = -1
         self._params_for = None  # (clip_from_gpu bytes, cull) last written
         self.n_vertices = self.n_faces = 0
-        self._mesh = None  # (positions float32 [N, 4], faces uint32 [M, 3]) on the host
+        self._mesh = None  # (positions float32 [N, 3], faces uint32 [M, 3]) on the host
         self.mesh_key = None  # what the renderer uploaded (its mesh and origin)
         self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
         self.n_queries = 0
@@ -290,43 +294,45 @@ class RasterStage:
         n, m = len(positions), len(faces)
         if m >= 1 << (32 - FAN_BITS):
             raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
-        p4 = np.zeros((max(n, 1), 4), np.float32)
-        p4[:n, :3] = positions
-        p4[:n, 3] = 1.0
+        p3 = np.zeros((max(n, 1), 3), np.float32)
+        p3[:n] = positions
         f = np.ascontiguousarray(faces, np.uint32).reshape(m, 3)
-        self._mesh = (p4, f)
+        self._mesh = (p3, f)
         self.n_vertices, self.n_faces = n, m
         ranges, own_vertices = plan_chunks(m, n, self.limit)
         self._set_chunks([self._mesh_chunk(a, b, own_vertices) for a, b in ranges])
 
-    def move_mesh(self, positions: np.ndarray) -> bool:
-        """New positions float [N, 3] for the faces uploaded last (a camera that
-        moved: the positions are camera-relative), written into the chunks' own
-        buffers, so that buffers, chunks and bind groups stay. False (nothing done)
-        when the vertex count differs from the mesh uploaded."""
-        if self._mesh is None or len(positions) != self.n_vertices:
+    def move_mesh(self, world: np.ndarray, origin: np.ndarray) -> bool:
+        """New positions for the faces uploaded last (a camera that moved: the GPU's
+        positions are ``world - origin``, float64 [N, 3] minus [3], rounded to
+        float32), written into the chunks' own buffers, so that buffers, chunks and
+        bind groups stay. False (nothing done) when the vertex count differs from the
+        mesh uploaded."""
+        if self._mesh is None or len(world) != self.n_vertices:
             return False
-        p4 = self._mesh[0]
-        p4[: len(positions), :3] = positions
+        p3 = self._mesh[0]
+        # float64 difference, rounded once into the packed float32 rows (0.06 ms for
+        # 41k vertices; into rows of four it took 0.4).
+        np.subtract(world, origin, out=p3[: len(world)], casting="same_kind")
         for ch in self.chunks:
-            pos = p4 if ch.vertex_ids is None else p4[ch.vertex_ids]
+            pos = p3 if ch.vertex_ids is None else p3[ch.vertex_ids]
             self.device.queue.write_buffer(ch.positions, 0, np.ascontiguousarray(pos))
         return True
 
     def _mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
         """A chunk of faces [start, stop) with its buffers; ``own_vertices``: with
         only the vertices they use (re-indexed), else all of them."""
-        p4, f = self._mesh
+        p3, f = self._mesh
         faces = f[start:stop]
         if own_vertices:
-            used = np.zeros(len(p4), bool)
+            used = np.zeros(len(p3), bool)
             used[faces.ravel()] = True
             ids = np.flatnonzero(used)
-            local = np.zeros(len(p4), np.uint32)
+            local = np.zeros(len(p3), np.uint32)
             local[ids] = np.arange(len(ids), dtype=np.uint32)
-            faces, pos, n = local[faces], p4[ids], len(ids)
+            faces, pos, n = local[faces], p3[ids], len(ids)
         else:
-            ids, pos, n = None, p4, self.n_vertices
+            ids, pos, n = None, p3, self.n_vertices
         k, res = stop - start, self.res
         ch = Chunk(start, k, ids, n)
         ch.positions = res.buffer_with(pos, STORAGE, "positions")

@@ -3,18 +3,22 @@
 After the raster stage (:mod:`.raster`) the shading passes remain::
 
     gather         per pixel: the background written, each covered pixel listed
+                   (an unsplit mesh: each quad of four pixels that holds one)
     args_shade     the shade pass's indirect dispatch size from the list's length
     light_vertices Gouraud only: the illumination model at every vertex
     light_faces    flat only: the illumination model once per face (lecture 6.4)
     shade          per listed pixel, from the visibility buffer: barycentrics
                    recomputed from the snapped vertices (Gouraud, Phong, and the
                    extras), flat / Gouraud / Phong, quantize + gamma LUT into a packed
-                   RGBA8 buffer
-    pack_rgb       the RGBA8 image packed into RGB8, read back as the result's image
+                   RGBA8 buffer; an unsplit mesh's shade_quads per listed quad,
+                   straight into the packed RGB8 image
+    pack_rgb       a split mesh's RGBA8 image packed into RGB8 (what is read back)
 
 The shading passes are built from the scene's
 :class:`~gpu_shading.features.FeatureKey` (override constants), cached per device and
-key (gather, args_shade and pack_rgb are the same for every scene: once per device);
+key (gather, args_shade and pack_rgb are the same for every scene: once per device;
+the shade pipeline also by whether the frame's faces may be clipped, by pixel or quad,
+and whether a quad's pixels reuse a neighbour's triangle data);
 inputs the key's shader never reads are not created (a 16-byte placeholder is bound).
 ``specialize=False`` takes the general path (every effect compiled in, uniforms
 decide), bit-identical in output. Gather runs once per frame; each chunk of a split
@@ -141,6 +145,18 @@ class Backend:
         self._stages: dict[tuple[int, int], RasterStage] = {}
         self._frames: list[tuple[tuple, _Frame]] = []
         self._bounds: list[tuple[DrawData, np.ndarray, np.ndarray]] = []
+        self._uniforms: dict[bytes, object] = {}  # uniform_with's buffers
+        # The frame uniform and the uniform light table: camera-relative, so new with
+        # every camera. One pair of buffers serves every frame, each writing its own
+        # before it renders (_Frame.render), so that a viewer's new camera makes no
+        # buffers and no bind group: shade_group's groups are shared by frames.
+        uniform = U.UNIFORM | U.COPY_DST
+        self.frame_buf = self.res.buffer(packing.FRAME_DTYPE.itemsize, uniform, "frame")
+        self.lights_buf = self.res.buffer(
+            TABLE_SIZE * packing.LIGHT_DTYPE.itemsize, uniform, "lights"
+        )
+        self._written = None  # the frame whose uniforms those buffers hold
+        self._shade_groups: dict[tuple, object] = {}
         # (mesh, mode, vertex colours, chunk) -> shading inputs (_Frame.chunk_inputs)
         self._chunk_inputs: dict = {}
         self._placeholder = self.res.buffer(16, STORAGE, "unused")
@@ -191,6 +207,32 @@ class Backend:
         self._frames.insert(0, (key, f))
         del self._frames[self.KEEP_FRAMES :]
         return f
+
+    def shade_group(self, layout, buffers: dict):
+        """The shading bind group over ``buffers`` ({binding: buffer}), made once for
+        every frame that binds the same buffers (a few kept per raster stage's
+        chunks: the key holds its buffers, so their ids stay unique)."""
+        key = tuple(sorted(buffers.items(), key=lambda kv: int(kv[0])))
+        group = self._shade_groups.pop(key, None)
+        if group is None:
+            group = self.res.bind_group(layout, buffers)
+        self._shade_groups[key] = group
+        while len(self._shade_groups) > 8 * self.KEEP_FRAMES:
+            del self._shade_groups[next(iter(self._shade_groups))]
+        return group
+
+    def uniform_with(self, data: np.ndarray, label: str):
+        """A uniform buffer holding ``data``, shared by the frames that upload the
+        same bytes (a viewer's every frame has the same materials and LUT); the
+        last few kept."""
+        key = label.encode() + b":" + data.tobytes()
+        buf = self._uniforms.pop(key, None)
+        if buf is None:
+            buf = self.res.buffer_with(data, U.UNIFORM, label)
+        self._uniforms[key] = buf  # the most recent last
+        while len(self._uniforms) > 2 * self.KEEP_FRAMES:
+            del self._uniforms[next(iter(self._uniforms))]
+        return buf
 
     def bounds(self, draw: DrawData) -> tuple[np.ndarray, np.ndarray]:
         """The box of ``draw``'s vertices (world, float64 [3] each), kept for the last
@@ -247,7 +289,7 @@ class _Frame:
 
     def __init__(self, backend: Backend, scene: Scene, draw: DrawData):
         self.backend, self.scene, self.draw = backend, scene, draw
-        self.res = res = backend.res
+        self.res = backend.res
         self.device = backend.device
         self.width, self.height = W, H = scene.output.width, scene.output.height
         self.key = key = key_for(scene, backend.specialize)
@@ -280,14 +322,16 @@ class _Frame:
         # mesh's triangles are large (the same image again).
         self.quads = True
         self.reuse = W * H >= REUSE_PIXELS * max(draw.n_faces, 1)
-        self.frame_uniform = res.buffer_with(
-            packing.pack_frame(scene, origin, n_lights=len(lights)), U.UNIFORM
-        )
+        # Written into the backend's frame and light buffers before each render.
+        self.frame_bytes = packing.pack_frame(
+            scene, origin, len(lights), self.clip_from_gpu
+        ).tobytes()
+        self.lights_bytes = b""
         self.gamma_lut = color.gamma_lut(scene.output.gamma)
         lut = self.gamma_lut.astype(np.uint32)
         self.inputs = {
             **self._tables(materials, lights_packed),
-            Shade.LUT: res.buffer_with(lut, U.UNIFORM, "lut")
+            Shade.LUT: backend.uniform_with(lut, "lut")
             if key.needs_gamma_pass
             else backend._uniform_placeholder,
         }
@@ -307,13 +351,12 @@ class _Frame:
         the uniform pair)."""
         b, res = self.backend, self.backend.res
         if self.tables == TABLES_UNIFORM:
+            self.lights_bytes = packing.pad_rows(lights, TABLE_SIZE).tobytes()
             return {
-                Shade.MATERIALS: res.buffer_with(
-                    packing.pad_rows(materials, TABLE_SIZE), U.UNIFORM
+                Shade.MATERIALS: b.uniform_with(
+                    packing.pad_rows(materials, TABLE_SIZE), "materials"
                 ),
-                Shade.LIGHTS: res.buffer_with(
-                    packing.pad_rows(lights, TABLE_SIZE), U.UNIFORM
-                ),
+                Shade.LIGHTS: b.lights_buf,
                 Shade.MATERIALS_BIG: b._table_placeholder,
                 Shade.LIGHTS_BIG: b._table_placeholder,
             }
@@ -329,10 +372,10 @@ class _Frame:
         seen from elsewhere: only its camera-relative positions are written again)."""
         st = self.stage
         if st.mesh_key != self._mesh_key:
-            pos = self.draw.positions - self.origin
+            world = self.draw.positions
             same = st.mesh_key is not None and st.mesh_key[0] == self._mesh_key[0]
-            if not (same and st.move_mesh(pos)):
-                st.set_mesh(pos, self.draw.faces)
+            if not (same and st.move_mesh(world, self.origin)):
+                st.set_mesh(world - self.origin, self.draw.faces)
             st.mesh_key = self._mesh_key
 
     def chunk_inputs(self, ch: Chunk) -> dict:
@@ -357,7 +400,7 @@ class _Frame:
         sp["background"] = bg
         rgb = color.apply_lut(bg, self.gamma_lut)
         sp["background_rgba8"] = int.from_bytes(bytes([*rgb, 255]), "little")
-        inputs[Shade.PARAMS] = self.res.buffer_with(sp, U.UNIFORM)
+        inputs[Shade.PARAMS] = self.backend.uniform_with(sp, "shade_params")
         self._chunk_inputs_cache[ch] = inputs
         return inputs
 
@@ -446,7 +489,7 @@ class _Frame:
             gkey = (ch, extras, tkey)
             if gkey not in self._groups:
                 buffers = {
-                    Shade.FRAME: self.frame_uniform,
+                    Shade.FRAME: self.backend.frame_buf,
                     Shade.VIS: st.vis_buf,
                     Shade.TRIS: ch.tris,
                     Shade.CLIP_BARY: ch.clip_bary,
@@ -457,7 +500,7 @@ class _Frame:
                     **self.inputs,
                     **self.chunk_inputs(ch),
                 }
-                self._groups[gkey] = self.res.bind_group(self.bgl, buffers)
+                self._groups[gkey] = self.backend.shade_group(self.bgl, buffers)
             out.append((ch, self._groups[gkey]))
         return out
 
@@ -533,6 +576,12 @@ class _Frame:
         extras = linear or gbuffer
         if extras:
             self._check_extras()
+        b = self.backend
+        if b._written is not self:  # another frame's uniforms are in the buffers
+            self.device.queue.write_buffer(b.frame_buf, 0, self.frame_bytes)
+            if self.lights_bytes:
+                self.device.queue.write_buffer(b.lights_buf, 0, self.lights_bytes)
+            b._written = self
         frames = 0
         while True:
             frames += 1
@@ -547,7 +596,6 @@ class _Frame:
                 continue
             break
         H, W = self.height, self.width
-        b = self.backend
         size = rgb_bytes(H * W)
         rgb = map_array(b.staging("rgb", size), size, np.uint8)
         t1 = time.perf_counter()
