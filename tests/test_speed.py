@@ -58,3 +58,18 @@ def test_repeated_runs_report_the_median_run_and_the_range():
     a, b = speed.merge_runs(runs)
     assert a.ratio == 1.1 and a.figure == "1.1 ms" and "1.00-1.30x" in a.note
     assert b.ratio is None
+
+
+def test_an_even_number_of_runs_reports_the_worse_middle_run():
+    """Of two runs the one that is worse for the target is shown: the higher ratio
+    for a bound from above, the lower for a bound from below."""
+
+    def runs(at_most):
+        return [
+            [speed.Target("a", f"{r}", r, 1.5, at_most=at_most)] for r in (1.2, 1.4)
+        ]
+
+    (upper,) = speed.merge_runs(runs(True))
+    (lower,) = speed.merge_runs(runs(False))
+    assert upper.ratio == 1.4 and "1.20-1.40x" in upper.note
+    assert lower.ratio == 1.2

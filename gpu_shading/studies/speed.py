@@ -552,8 +552,10 @@ def run(
 
 
 def merge_runs(runs: list[list[Target]]) -> list[Target]:
-    """One target per name: the run with the median ratio, the range over the runs
-    added to its note (one run: as measured)."""
+    """One target per name: the run with the median ratio (of an even number of
+    runs, the worse of the middle two for the target: the higher where it bounds the
+    ratio from above), the range over the runs added to its note (one run: as
+    measured)."""
     if len(runs) <= 1:
         return runs[0] if runs else []
     out = []
@@ -563,7 +565,8 @@ def merge_runs(runs: list[list[Target]]) -> list[Target]:
             out.append(same[0])
             continue
         measured.sort(key=lambda t: t.ratio)
-        mid = measured[(len(measured) - 1) // 2]
+        n = len(measured)
+        mid = measured[n // 2 if measured[0].at_most else (n - 1) // 2]
         lo, hi = measured[0].ratio, measured[-1].ratio
         spread = f"ratio over {len(measured)} runs: {lo:.2f}-{hi:.2f}{mid.unit}"
         mid.note = f"{spread}; {mid.note}" if mid.note else spread
