@@ -879,3 +879,54 @@ def test_may_clip_false_means_every_point_inside(
     p32 = (pts - eye).astype(np.float32)
     clip = transform(p32, m.astype(np.float32))
     assert (plane_distances(clip, guard(width, 64)) >= 0).all()
+
+
+def _spikes(n: int = 600) -> MeshSpec:
+    """n triangles side by side, each with one vertex behind the origin, and below
+    them n in front of it."""
+    x = np.arange(n) * 0.5 - n * 0.25
+    lo, hi = np.full(n, -0.5), np.full(n, 0.5)
+    spikes = [[x - 0.2, lo, np.full(n, -3.0)], [x + 0.2, lo, np.full(n, -3.0)]]
+    spikes.append([x, hi, np.full(n, 1.0)])
+    flat = [[x - 0.2, lo - 1, np.full(n, -3.0)], [x + 0.2, lo - 1, np.full(n, -3.0)]]
+    flat.append([x, hi - 1, np.full(n, -3.0)])
+    p = np.concatenate(
+        [np.stack([np.stack(c, 1) for c in tri], 1) for tri in (spikes, flat)]
+    ).reshape(-1, 3)
+    return triangles(p, np.arange(6 * n).reshape(2 * n, 3))
+
+
+def test_a_frame_rebinds_after_another_grew_the_shared_buffers(gpu):
+    """Two scenes of one mesh and size share the raster stage's buffers. One whose
+    clipped fans outgrow them grows them in place; the other, rendered again, binds
+    the new buffers (its barycentrics are the ones it had)."""
+    mesh = _spikes()
+    far = unlit([mesh], Camera(eye=(0, 0, 6), target=(0, 0, 0), fov_deg=80), 96, 64)
+    near = replace(far, camera=Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_deg=80))
+    b = compute.Backend(gpu)
+    first = b.render(far).gbuffer.bary  # shaded from the screen triangles
+    assert np.abs(first).sum() > 0
+    st = b.stage(96, 64)
+    generation = st.generation
+    assert b.render(near).timings["frames"] > 1  # grown, rendered again
+    assert st.generation > generation
+    assert np.array_equal(b.render(far).gbuffer.bary, first)
+
+
+def test_a_new_camera_makes_no_buffers_and_no_bind_groups(gpu):
+    """The viewer's path: each frame a new scene, the camera moved. After the first
+    two, a new camera writes the mesh's positions and the frame's uniforms into the
+    buffers there are, and binds them with the bind groups there are."""
+    scene = lights_scene("phong", "perspective")
+    b = compute.Backend(gpu)
+
+    def moved(k):
+        eye = (0.1 * k, 1.2, 4.0)
+        return replace(scene, camera=replace(scene.camera, eye=eye))
+
+    for k in range(2):
+        b.render(moved(k), ("image",))
+    made = dict(b.res.created)
+    images = [b.render(moved(k), ("image",)).image.copy() for k in range(2, 5)]
+    assert dict(b.res.created) == made
+    assert not np.array_equal(images[0], images[1])  # the camera did move

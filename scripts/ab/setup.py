@@ -18,7 +18,7 @@ VARIANTS = {
         (
             R,
             "    if (classify_tri(slot, t) == CLASS_SMALL) {\n"
-            "        raster_box(slot, t);\n    }",
+            "        raster_box(slot, t, d);\n    }",
             "    classify_tri(slot, t);",
         )
     ],
@@ -61,8 +61,8 @@ VARIANTS = {
             "    let s2 = vec2<i32>((c2.xy / c2.w + 1.0) * 65536.0);",
         )
     ],
-    # emit() behind a condition false on every lane: llvmpipe skips a block no lane
-    # of the SIMD group enters.
+    # emit() behind a condition false on every lane: what llvmpipe skips of a block
+    # no lane enters (its memory operations and loops, not its arithmetic).
     "emit behind false": [
         (
             R,

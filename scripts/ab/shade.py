@@ -3,7 +3,10 @@
     python scripts/wgsl_ab.py large scripts/ab/shade.py
 
 
-Each variant replaces one piece of compute/shade.wgsl's Phong path by a constant."""
+Each variant replaces one piece of compute/shade.wgsl's Phong path (shade_at and
+pixel_hit, which the per-pixel and the quad entry share) by a constant. The clipped-fan
+mapping is compiled out where no face can be clipped (CLIPPED = false: the bench
+scenes), so its variant changes nothing there."""
 
 S = "compute/shade.wgsl"
 
@@ -12,7 +15,7 @@ VARIANTS = {
     "no pixel_hit": [
         (
             S,
-            "    let h = pixel_hit(slot, x, y);",
+            "    let h = pixel_hit(d, x, y);",
             "    let h = PixelHit(vec3<f32>(0.3, f32(x & 1), 0.4), f32(y) * 1e-3);",
         )
     ],
@@ -20,8 +23,8 @@ VARIANTS = {
     "no clip_bary": [
         (
             S,
-            "    if (slot >= S.n_faces) {\n"
-            "        let cb = clip_bary[slot - S.n_faces];\n"
+            "    if (CLIPPED && d.slot >= S.n_faces) {\n"
+            "        let cb = d.cb;\n"
             "        return PixelHit(b.x * cb.b0.xyz + b.y * cb.b1.xyz"
             " + b.z * cb.b2.xyz, z);\n    }",
             "",
@@ -31,16 +34,16 @@ VARIANTS = {
     "no unprojection": [
         (
             S,
-            "            P = surface_point(x, y, h.z);",
-            "            P = vec3<f32>(0.0, 0.0, -2.0);",
+            "        P = surface_point(x, y, h.z);",
+            "        P = vec3<f32>(0.0, 0.0, -2.0);",
         )
     ],
     # The illumination model.
     "no lighting": [
         (
             S,
-            "        c = shade_point(P, N, C, face_material[face]);",
-            "        c = N * 0.5 + P * 0.1 + C;",
+            "    return Shaded(shade_point(P, N, C, d.material), B);",
+            "    return Shaded(N * 0.5 + P * 0.1 + C, B);",
         )
     ],
 }

@@ -3,9 +3,11 @@
 //   gather          per pixel: the background written at once, each covered pixel
 //                   listed (llvmpipe runs every lane of a SIMD group through the
 //                   shading code, so a background pixel shaded in place would cost as
-//                   much as a covered one)
+//                   much as a covered one); with QUADS (an unsplit mesh) each quad of
+//                   four pixels that holds a covered one, the other quads' packed RGB8
+//                   words written
 //   args_shade      the indirect dispatch size of the shade pass over that list
-// and the one after it:
+// and, for the per-pixel path, the one after it:
 //   pack_rgb        the RGBA8 image as tightly packed RGB8 (what the host returns), so
 //                   the host reads back 3 bytes a pixel and copies nothing
 // Override constants: EXTRAS (also write the linear colour and barycentrics), QUADS.

@@ -34,7 +34,7 @@ fn transform_point(m: mat4x4<f32>, p: vec3<f32>) -> vec4<f32> {
     return c;
 }
 
-// Rule 2's distances (reference.raster.plane_distances) in float64 from float32
+// Rule 2's distances (gpu_shading.frame.plane_distances) in float64 from float32
 // coordinates and float32 G: one rounded sum of exact terms each, so its sign is exact.
 fn plane_dist(c: vec4<f32>, p: u32, g: vec2<f32>) -> Real {
     let v = vec4<f64>(c);

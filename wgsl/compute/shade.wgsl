@@ -37,10 +37,10 @@ override EXTRAS: bool = false;
 // positions per pixel (llvmpipe would evaluate both sides of a uniform branch).
 const PROJECTION_UNIFORM: u32 = 2u;
 override PROJECTION: u32 = PROJECTION_UNIFORM;
-// false: no face of the frame is clipped (the host's bound, compute/raster.py may_clip;
-// the raster stage's C_CLIP counter confirms it): the clipped-fan mapping of pixel_hit is
-// compiled out (llvmpipe would run its arithmetic for every pixel), and a face's slot
-// is the face itself (no slot0 read).
+// false: no face of the frame is clipped (the host's bound, compute/raster.py
+// may_clip; the raster stage's C_CLIP counter confirms it): the clipped-fan mapping of
+// pixel_hit is compiled out (llvmpipe would run its arithmetic for every pixel), and
+// a face's slot is the face itself (no slot0 read).
 override CLIPPED: bool = true;
 // shade_quads: a pixel that sees its left neighbour's triangle reuses its data (true,
 // for meshes of large triangles: the host's choice, renderer.REUSE_PIXELS); false:
@@ -278,10 +278,10 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
 }
 
 // The RGBA8 value of pixel pix of a listed quad, seen on the triangle of `d` where
-// `hit`. A background pixel is shaded too (with face 0's data) and its colour
-// dropped: a branch around the shading would cost more (llvmpipe runs its arithmetic
-// anyway, and masks every load and store in it: shade 37 ms against 26 on the
-// large-triangle scene, docs/performance.md).
+// `hit`. A background pixel is shaded too, with a covered pixel's triangle (every
+// listed quad has one), and its colour dropped: a branch around the shading would
+// cost more (llvmpipe runs its arithmetic anyway, and masks every load and store in
+// it: shade 37 ms against 26 on the large-triangle scene, docs/performance.md).
 fn quad_value(pix: u32, hit: bool, d: FaceData) -> u32 {
     let s = shade_at(pix, d);
     if (EXTRAS && hit) {
@@ -290,8 +290,8 @@ fn quad_value(pix: u32, hit: bool, d: FaceData) -> u32 {
     return select(S.background_rgba8, pack_rgba8(s.c), hit);
 }
 
-// A quad's pixel (pixels past the end repeat the last), its visibility key (0 where
-// no triangle covers it) and whether one does.
+// A quad's pixel (pixels past the end repeat the last), its visibility key (as read:
+// ~0 where no triangle covers it) and whether one does.
 struct QuadPixel {
     pix: u32,
     key: u32,
@@ -301,8 +301,13 @@ struct QuadPixel {
 fn quad_pixel(i: u32, last: u32) -> QuadPixel {
     let pix = min(i, last);
     let low = vis[pix].x;
-    let hit = is_hit(low);
-    return QuadPixel(pix, select(0u, ~low, hit), hit);
+    return QuadPixel(pix, ~low, is_hit(low));
+}
+
+// The key a quad's pixel is shaded with: its own, or for a background pixel the
+// quad's covered one `any`.
+fn shading_key(p: QuadPixel, any: u32) -> u32 {
+    return select(any, p.key, p.hit);
 }
 
 // Per quad listed by gather with QUADS (an unsplit mesh): its four pixels shaded in
@@ -311,9 +316,9 @@ fn quad_pixel(i: u32, last: u32) -> QuadPixel {
 // sees reuses its data: only the lanes whose triangle changed load (llvmpipe skips the
 // loads of the others: the large-triangle scene's pass 25.1 -> 20.5 ms; the
 // 81,920-triangle sphere's 5.1 -> 9.8 ms, where neighbours see different triangles and
-// the masked loads cost more). Four calls, not a loop: on llvmpipe the loop made the pass 36 ms
-// instead of 26 (large-triangle scene); the four copies of the shading code take its
-// pipeline 58 ms to create instead of 17.
+// the masked loads cost more). Four calls, not a loop: on llvmpipe the loop made the
+// pass 36 ms instead of 26 (large-triangle scene); the four copies of the shading code
+// take its pipeline 58 ms to create instead of 17.
 @compute @workgroup_size(64)
 fn shade_quads(@builtin(global_invocation_id) gid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -327,18 +332,24 @@ fn shade_quads(@builtin(global_invocation_id) gid: vec3<u32>,
     let b = quad_pixel(4u * q + 1u, last);
     let c = quad_pixel(4u * q + 2u, last);
     let e = quad_pixel(4u * q + 3u, last);
-    var d = face_data(a.key >> FAN_BITS, a.key);
+    // The first covered pixel's key (gather lists a quad only if one is covered).
+    let any = select(select(select(e.key, c.key, c.hit), b.key, b.hit), a.key, a.hit);
+    let ka = shading_key(a, any);
+    let kb = shading_key(b, any);
+    let kc = shading_key(c, any);
+    let ke = shading_key(e, any);
+    var d = face_data(ka >> FAN_BITS, ka);
     let va = quad_value(a.pix, a.hit, d);
-    if (!REUSE || b.key != a.key) {
-        d = face_data(b.key >> FAN_BITS, b.key);
+    if (!REUSE || kb != ka) {
+        d = face_data(kb >> FAN_BITS, kb);
     }
     let vb = quad_value(b.pix, b.hit, d);
-    if (!REUSE || c.key != b.key) {
-        d = face_data(c.key >> FAN_BITS, c.key);
+    if (!REUSE || kc != kb) {
+        d = face_data(kc >> FAN_BITS, kc);
     }
     let vc = quad_value(c.pix, c.hit, d);
-    if (!REUSE || e.key != c.key) {
-        d = face_data(e.key >> FAN_BITS, e.key);
+    if (!REUSE || ke != kc) {
+        d = face_data(ke >> FAN_BITS, ke);
     }
     put_rgb_words(q, rgb_words(va, vb, vc, quad_value(e.pix, e.hit, d)));
 }

@@ -68,14 +68,16 @@ fn material_at(i: u32) -> Material {
 // 16 bytes); a placeholder when GAMMA_LUT is false. Uniform rather than storage for the
 // same reason as the tables: 1.3 ms less of the large-triangle shade pass.
 @group(0) @binding(16) var<uniform> lut: array<vec4<u32>, 192>;
-@group(0) @binding(17) var<storage, read_write> image: array<u32>;  // RGBA8 per pixel
+// RGBA8 per pixel (the per-pixel path of a split mesh; pack_rgb packs it).
+@group(0) @binding(17) var<storage, read_write> image: array<u32>;
 @group(0) @binding(18) var<storage, read_write> linear_out: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read_write> bary_out: array<vec4<f32>>;
-// The covered pixels (their indices), listed by gather for the shade pass, and their
-// number (word 0).
+// The covered pixels (their indices), or with QUADS the quads that hold one (quad q:
+// pixels 4q .. 4q + 3), listed by gather for the shade pass, and their number (word 0).
 @group(0) @binding(20) var<storage, read_write> pixels: array<u32>;
 @group(0) @binding(21) var<storage, read_write> pix_count: array<atomic<u32>>;
-// The image as packed RGB8, 3 bytes a pixel (gather.wgsl's pack_rgb).
+// The image as packed RGB8, 3 bytes a pixel: written by pack_rgb (per-pixel path), or
+// by gather and shade_quads (QUADS).
 @group(0) @binding(22) var<storage, read_write> rgb_out: array<u32>;
 // Vertex v's position (camera-relative).
 fn position(v: u32) -> vec3<f32> {

@@ -181,8 +181,8 @@ SHADE_PARAMS_DTYPE = np.dtype(
     }
 )
 
-#: Bytes per vertex of the largest per-vertex buffers (positions, clip-space positions,
-#: normals, colours, Gouraud colours: vec4<f32>).
+#: Bytes per vertex of the largest per-vertex buffers (clip-space positions, normals,
+#: colours, Gouraud colours: vec4<f32>; the positions are 12).
 VERTEX_BYTES = 16
 #: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
 SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize

@@ -406,9 +406,10 @@ def gather_pipeline(extras: bool, quads: bool) -> str:
 
 
 def gather_programs(device) -> Programs:
-    """The passes around every shade pass (compute/gather.wgsl): ``gather`` (and
-    ``gather_extras``) and ``args_shade`` before it, ``pack_rgb`` after it; the same
-    for every scene, compiled once per device (each on first use)."""
+    """The passes around every shade pass (compute/gather.wgsl): ``gather`` (pixels
+    or quads listed, the extras' background written or not: :func:`gather_pipeline`)
+    and ``args_shade`` before it, ``pack_rgb`` after the per-pixel one; the same for
+    every scene, compiled once per device (each on first use)."""
     return device_cache(device).get(GATHER_KEY, lambda: _make_gather_programs(device))
 
 

@@ -184,7 +184,7 @@ class Backend:
         st = self._stages.get((width, height))
         if st is None:
             if len(self._stages) >= 2:  # keep the memory of two sizes at most
-                self._stages.pop(next(iter(self._stages)))
+                self.forget_groups(self._stages.pop(next(iter(self._stages))))
             st = RasterStage(
                 self.gpu, self.res, width, height, self.vis, self.count_hits,
                 self.timestamps, self.tile_rows, self.small, self.wide, self.rule,
@@ -210,9 +210,10 @@ class Backend:
 
     def shade_group(self, layout, buffers: dict):
         """The shading bind group over ``buffers`` ({binding: buffer}), made once for
-        every frame that binds the same buffers (a few kept per raster stage's
-        chunks: the key holds its buffers, so their ids stay unique)."""
-        key = tuple(sorted(buffers.items(), key=lambda kv: int(kv[0])))
+        every frame that binds the same buffers (the last few kept; the key holds its
+        buffers, so their ids stay unique; a raster stage's are dropped with its
+        buffers, :meth:`forget_groups`)."""
+        key = (layout, *sorted(buffers.items(), key=lambda kv: int(kv[0])))
         group = self._shade_groups.pop(key, None)
         if group is None:
             group = self.res.bind_group(layout, buffers)
@@ -220,6 +221,14 @@ class Backend:
         while len(self._shade_groups) > 8 * self.KEEP_FRAMES:
             del self._shade_groups[next(iter(self._shade_groups))]
         return group
+
+    def forget_groups(self, stage: RasterStage) -> None:
+        """Drop the shading bind groups over ``stage``'s buffers (the stage is gone,
+        or its buffers changed): they would keep its buffers alive."""
+        groups, vis = self._shade_groups, stage.vis_buf
+        self._shade_groups = {
+            k: g for k, g in groups.items() if dict(k[1:])[Shade.VIS] is not vis
+        }
 
     def uniform_with(self, data: np.ndarray, label: str):
         """A uniform buffer holding ``data``, shared by the frames that upload the
@@ -341,7 +350,7 @@ class _Frame:
         )
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
-        self._groups: dict = {}  # (chunk, extras, targets) -> bind group
+        self._groups: dict = {}  # (chunk, extras, targets, generation) -> group
         self._mesh_key = (id(draw), origin.tobytes())
 
     def _tables(self, materials: np.ndarray, lights: np.ndarray) -> dict:
@@ -473,6 +482,7 @@ class _Frame:
         self._ensure_mesh()
         if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
             self._groups = {}
+            self.backend.forget_groups(st)
             live = set(st.chunks)
             for ch in [ch for ch in self._chunk_inputs_cache if ch not in live]:
                 del self._chunk_inputs_cache[ch]
@@ -486,7 +496,9 @@ class _Frame:
         tkey = tuple(targets.values())
         out = []
         for ch in st.chunks:
-            gkey = (ch, extras, tkey)
+            # The stage's generation too: another frame of the same stage may have
+            # grown this chunk's buffers in place (sync_params tells only the first).
+            gkey = (ch, extras, tkey, st.generation)
             if gkey not in self._groups:
                 buffers = {
                     Shade.FRAME: self.backend.frame_buf,
@@ -571,7 +583,7 @@ class _Frame:
     def render(self, *, linear: bool = True, gbuffer: bool = True) -> RenderResult:
         """One frame. ``linear``: also read back the linear float colour (float32
         [H, W, 3]); ``gbuffer``: also coverage, depth, triangle id and barycentrics.
-        With both off only the packed RGBA8 image is read back."""
+        With both off only the packed RGB8 image is read back."""
         t0 = time.perf_counter()
         extras = linear or gbuffer
         if extras:
