@@ -669,7 +669,7 @@ def test_gather_lists_every_covered_pixel_once(gpu, quads):
     out = r.render()
     b = r.backend
     count = int(np.frombuffer(b.device.queue.read_buffer(b.pix_count), np.uint32)[0])
-    pixels = b.target("pixels", 4, 48 * 41)  # the one the frame used
+    pixels = b.res._named["pixels"]  # the one the frame used
     listed = np.frombuffer(b.device.queue.read_buffer(pixels), np.uint32)[:count]
     covered = np.flatnonzero(out.gbuffer.coverage.ravel())
     want = np.unique(covered // 4) if quads else covered
@@ -691,6 +691,9 @@ def test_quads_and_pixels_bit_identical(gpu, mode, size):
     r.frame.quads = False
     pixels = r.render()
     assert "pack_rgb" in r.stage.pass_names
+    fresh = verify.ComputeProbe(scene)  # by quads from its first frame
+    fresh.render()
+    assert "image" not in fresh.backend.res._named  # no RGBA8 image made
     r.frame.quads = True
     for reuse in (False, True):  # a neighbour's triangle data reused or read again
         r.frame.reuse = reuse

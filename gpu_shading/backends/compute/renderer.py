@@ -170,7 +170,7 @@ class Backend:
             TABLE_SIZE * packing.LIGHT_DTYPE.itemsize, U.UNIFORM, "unused_uniform"
         )
         # Read-write bindings may not share a buffer: each unused one gets its own.
-        self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(3)]
+        self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(4)]
         # The number of covered pixels gather lists, and the shade pass's indirect
         # dispatch size made from it.
         self.pix_count = self.res.buffer(16, STORAGE, "pix_count")
@@ -457,15 +457,21 @@ class _Frame:
             inputs[Shade.LIT] = self.backend._dummies[2]
         return inputs
 
-    def _targets(self, extras: bool) -> dict:
+    def _targets(self, extras: bool, quads: bool) -> dict:
         npx = self.width * self.height
         b = self.backend
         out = {
-            Shade.IMAGE: b.target("image", 4, npx),
             Shade.RGB: b.res.named("rgb", rgb_bytes(npx), STORAGE),
-            Shade.PIXELS: b.target("pixels", 4, npx),
             Shade.PIX_COUNT: b.pix_count,
         }
+        if quads:
+            # Shaded by quads straight into the RGB8 image: a quarter of the list, no
+            # RGBA8 image (the shaders never write it; a small buffer stands in).
+            out[Shade.IMAGE] = b._dummies[3]
+            out[Shade.PIXELS] = b.target("pixels", 1, rgb_bytes(npx) // 3)
+        else:
+            out[Shade.IMAGE] = b.target("image", 4, npx)
+            out[Shade.PIXELS] = b.target("pixels", 4, npx)
         if extras:
             out[Shade.LINEAR] = b.target("linear", 16, npx)
             out[Shade.BARY] = b.target("bary", 16, npx)
@@ -490,7 +496,7 @@ class _Frame:
             alive = {ch for s in b._stages.values() for ch in s.chunks}
             for k in [k for k in b._chunk_inputs if k[-1] not in alive]:
                 del b._chunk_inputs[k]
-        targets = self._targets(extras)
+        targets = self._targets(extras, self.quads and len(st.chunks) == 1)
         # The buffers themselves (not their ids): a key keeps its buffers alive, so
         # a grown buffer's id cannot be reused by another and match a stale group.
         tkey = tuple(targets.values())
