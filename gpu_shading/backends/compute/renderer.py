@@ -457,18 +457,24 @@ class _Frame:
             inputs[Shade.LIT] = self.backend._dummies[2]
         return inputs
 
-    def _targets(self, extras: bool, quads: bool) -> dict:
+    def by_quads(self) -> bool:
+        """Whether this frame is shaded by quads of four pixels straight into the
+        packed RGB8 image: an unsplit mesh (a split one per pixel, a quad's pixels may
+        be different chunks', into the RGBA8 image that pack_rgb packs)."""
+        return self.quads and len(self.stage.chunks) == 1
+
+    def _targets(self, extras: bool) -> dict:
         npx = self.width * self.height
         b = self.backend
         out = {
             Shade.RGB: b.res.named("rgb", rgb_bytes(npx), STORAGE),
             Shade.PIX_COUNT: b.pix_count,
         }
-        if quads:
-            # Shaded by quads straight into the RGB8 image: a quarter of the list, no
-            # RGBA8 image (the shaders never write it; a small buffer stands in).
+        if self.by_quads():
+            # One list entry a quad, no RGBA8 image (the shaders never write it; a
+            # small buffer stands in).
             out[Shade.IMAGE] = b._dummies[3]
-            out[Shade.PIXELS] = b.target("pixels", 1, rgb_bytes(npx) // 3)
+            out[Shade.PIXELS] = b.target("pixels", 4, -(-npx // 4))
         else:
             out[Shade.IMAGE] = b.target("image", 4, npx)
             out[Shade.PIXELS] = b.target("pixels", 4, npx)
@@ -496,7 +502,7 @@ class _Frame:
             alive = {ch for s in b._stages.values() for ch in s.chunks}
             for k in [k for k in b._chunk_inputs if k[-1] not in alive]:
                 del b._chunk_inputs[k]
-        targets = self._targets(extras, self.quads and len(st.chunks) == 1)
+        targets = self._targets(extras)
         # The buffers themselves (not their ids): a key keeps its buffers alive, so
         # a grown buffer's id cannot be reused by another and match a stale group.
         tkey = tuple(targets.values())
@@ -541,10 +547,7 @@ class _Frame:
         enc = st.encoder()
         st.encode(enc)
         npx = self.width * self.height
-        # An unsplit mesh is shaded by quads of four pixels straight into the packed
-        # RGB8 image; a split one per pixel (a quad's pixels may be different
-        # chunks'), into the RGBA8 image that pack_rgb packs.
-        quads = self.quads and len(chunk_groups) == 1
+        quads = self.by_quads()  # the chunks _bind_groups bound
         name = shade_pipeline(self.key, extras, self.clips, quads, self.reuse)
         shade = self.pipelines[name]
         # The background written and the covered pixels (or quads) listed once; each
