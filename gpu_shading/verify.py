@@ -81,7 +81,7 @@ class _GivenTriangles(RasterStage):
     def _slots_chunk(self, start: int, stop: int) -> Chunk:
         res = self.res
         ch = Chunk(start, stop - start, None, 0)
-        for name in ("positions", "faces", "clip_pos", "slot0", "clip_list"):
+        for name in ("positions", "faces", "screen", "vert_z", "slot0", "clip_list"):
             setattr(ch, name, res.buffer(16, STORAGE, name))
         self._chunk_common(ch)
         self._ensure(ch, 1, None)
@@ -300,14 +300,20 @@ class ComputeProbe:
         in (face, fan index) order; w from float32, z the fixed-point depth Z / 2^28
         (exact rule, as the oracle's setup gives it) or float32 z_ndc."""
         st = self.stage
-        while True:
-            self.frame._bind_groups(False)  # (re)writes the parameters after a growth
-            enc = st.encoder()
-            st.encode(enc)
-            st.encode_readback(enc)
-            self.device.queue.submit([enc.finish()])
-            if not st.overflowed():
-                break
+        st.record_all = True  # setup stores the small triangles' records too
+        try:
+            while True:
+                self.frame._bind_groups(
+                    False
+                )  # (re)writes the parameters after a growth
+                enc = st.encoder()
+                st.encode(enc)
+                st.encode_readback(enc)
+                self.device.queue.submit([enc.finish()])
+                if not st.overflowed():
+                    break
+        finally:
+            st.record_all = False
         dev = self.device
         recs, barys, depths = [], [], []
         for ch, c in zip(st.chunks, st.read_counters(), strict=True):

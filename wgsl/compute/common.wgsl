@@ -79,6 +79,17 @@ struct ScreenTri {
     _pad: f32,
 }
 
+// A mesh vertex after raster rules 1-4, as raster.wgsl's transform writes it for
+// setup and the shade pass: snapped window coordinates X, Y in 1/256 px, z_ndc and
+// clip w. Meaningful only for a vertex inside every plane of rule 2 (its vert_z entry
+// is then >= 0); the faces of other vertices are clipped or dropped.
+struct ScreenVertex {
+    X: i32,
+    Y: i32,
+    z: f32,
+    w: f32,
+}
+
 // Barycentrics of a clipped triangle's vertices in its original face (rows b[k]).
 struct ClipBary {
     b0: vec4<f32>,

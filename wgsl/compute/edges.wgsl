@@ -36,6 +36,31 @@ fn twice_area(X: vec3<i32>, Y: vec3<i32>) -> Wide {
     return wide_mul_sub(X.y - X.x, Y.z - Y.x, Y.y - Y.x, X.z - X.x);
 }
 
+// Raster rule 5 (reference.orient): the snapped triangle (X, Y) of twice the signed
+// area `area` (nonzero) as a ScreenTri of positive area, its vertices taken as
+// (0, 2, 1) where the area is negative (FLAG_FLIPPED). Its z and w are the caller's,
+// put in the same order by oriented(). Setup (raster.wgsl) and the shade pass, which
+// rebuilds an unclipped face's triangle from its vertices, both make it here.
+fn screen_tri(X: vec3<i32>, Y: vec3<i32>, area: Wide, key: u32) -> ScreenTri {
+    let flip = wide_sign(area) < 0;
+    var t: ScreenTri;
+    t.X = select(X, X.xzy, flip);
+    t.Y = select(Y, Y.xzy, flip);
+    t.flags = select(0u, FLAG_FLIPPED, flip);
+    t.inv_area = select(1.0, -1.0, flip) / wide_to_f32(area);
+    t.key = key;
+    return t;
+}
+
+// Per-vertex values v of t's triangle in t's vertex order.
+fn oriented(t: ScreenTri, v: vec3<f32>) -> vec3<f32> {
+    return select(v, v.xzy, (t.flags & FLAG_FLIPPED) != 0u);
+}
+
+fn oriented_i(t: ScreenTri, v: vec3<i32>) -> vec3<i32> {
+    return select(v, v.xzy, (t.flags & FLAG_FLIPPED) != 0u);
+}
+
 // Screen-space barycentrics of the pixel centre: b_k = E_k / area, as
 // reference.rasterize computes them (there in float64).
 fn screen_bary(t: ScreenTri, E: Wide3) -> vec3<f32> {

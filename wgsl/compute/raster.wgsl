@@ -1,8 +1,9 @@
 // Provides the geometry passes of the compute rasterizer (gpu_shading/backends/
 // compute.py), in dispatch order:
-//   transform       clip = clip_from_gpu (P, 1) per vertex            (raster rule 1)
-//   setup           per face: cull; snap, orient (rules 2-6) and classify small /
-//                   large the faces inside every plane; list the others for clip
+//   transform       per vertex: clip = clip_from_gpu (P, 1) (raster rule 1), its
+//                   planes (rule 2), snapped X, Y (rules 3-4) and depth (rule 7)
+//   setup           per face: cull; orient (rules 5-6) and classify small / large
+//                   the faces inside every plane; list the others for clip
 //   args_clip, clip per listed face: Sutherland-Hodgman, fan, snap, orient, classify
 //   classify        raster-only mode: classify given snapped triangles
 //   args_bins       indirect dispatch sizes for raster_small and bin_large
@@ -40,6 +41,13 @@
 
 // Test mode: count every covered pixel of every triangle (watertightness checks).
 override COUNT_HITS: bool = false;
+// Store the record (tris, tri_depth) of every triangle setup keeps. Else setup stores
+// only the large ones', which bin_large and the tile passes read: a small triangle is
+// rasterized at once, and the shade pass rebuilds an unclipped face's triangle from
+// its vertices (compute/shade.wgsl face_tri), so its 80 bytes would never be read.
+// On for the two-pass visibility (raster_small reads them) and for
+// gpu_shading.verify.ComputeProbe.screen_triangles. (Clipped fans always are stored.)
+override RECORD_ALL: bool = false;
 
 fn flat_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
@@ -62,18 +70,6 @@ fn covered(pix: u32, d: u32, key: u32) {
 
 // --------------------------------------------------------------------- transform
 
-@compute @workgroup_size(64)
-fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
-             @builtin(num_workgroups) nwg: vec3<u32>) {
-    let v = gid.x + gid.y * nwg.x * WG;
-    if (v >= P.r.n_vertices) {
-        return;
-    }
-    clip_pos[v] = transform_point(P.clip_from_gpu, position(v));
-}
-
-// --------------------------------------------------------------------- setup
-
 // Bit p set: outside plane p of raster rule 2 (the rule file's plane_dist).
 fn outcode(c: vec4<f32>) -> u32 {
     var o = 0u;
@@ -84,6 +80,28 @@ fn outcode(c: vec4<f32>) -> u32 {
     }
     return o;
 }
+
+fn clip_at(v: u32) -> vec4<f32> {
+    return transform_point(P.clip_from_gpu, position(v));
+}
+
+// Each vertex once, for the six faces or so that share it: its outcode, snapped
+// position and depth (setup would otherwise compute them per face corner).
+@compute @workgroup_size(64)
+fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
+             @builtin(num_workgroups) nwg: vec3<u32>) {
+    let v = gid.x + gid.y * nwg.x * WG;
+    if (v >= P.r.n_vertices) {
+        return;
+    }
+    let c = clip_at(v);
+    let o = outcode(c);
+    let s = snap_xy(c, vec2<u32>(P.r.width, P.r.height));
+    screen[v] = ScreenVertex(s.x, s.y, c.z / c.w, c.w);
+    vert_z[v] = select(vertex_depth(c), ~i32(o), o != 0u);
+}
+
+// --------------------------------------------------------------------- setup
 
 fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
     let b = pixel_box(t, P.r.width, P.r.height);
@@ -144,57 +162,72 @@ fn classify_and_raster(slot: u32, t: ScreenTri, d: DepthPlane) {
     }
 }
 
-// Snap, orient (rule 5) and store one triangle; classify it. c: clip-space vertices,
-// b: their barycentrics in the original face (stored for clipped fans only).
-fn emit(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
-        b0: vec3<f32>, b1: vec3<f32>, b2: vec3<f32>, clipped: bool) {
+// Whether a triangle of twice the signed area `area` is kept (rule 6: degenerate
+// ones never are; with culling, only front faces).
+fn kept(area: Wide) -> bool {
+    let sign = wide_sign(area);
+    if (P.r.cull_backfaces != 0u) {
+        return sign < 0;
+    }
+    return sign != 0;
+}
+
+// An unclipped face f with corners i and their vert_z entries Z (all >= 0): oriented
+// (rule 5) from its vertices' snapped positions, classified, rasterized at once if
+// small; its record stored where a later pass reads it (RECORD_ALL).
+fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
+    let X = vec3<i32>(screen[i.x].X, screen[i.y].X, screen[i.z].X);
+    let Y = vec3<i32>(screen[i.x].Y, screen[i.y].Y, screen[i.z].Y);
+    let area = twice_area(X, Y);
+    if (!kept(area)) {
+        cls[f] = CLASS_NONE;
+        return;
+    }
+    var t = screen_tri(X, Y, area, key);
+    let c = classify_tri(f, t);
+    let record = RECORD_ALL || c == CLASS_LARGE;
+    // (Loaded only by the lanes that need them: llvmpipe masks a branch's loads.)
+    if (record || DEPTH_FROM_Z) {
+        t.z = oriented(t, vec3<f32>(screen[i.x].z, screen[i.y].z, screen[i.z].z));
+        t.w = oriented(t, vec3<f32>(screen[i.x].w, screen[i.y].w, screen[i.z].w));
+    }
+    if (record) {
+        tris[f] = t;
+    }
+    let d = store_depth(f, t, oriented_i(t, Z), record);
+    if (c == CLASS_SMALL) {
+        raster_box(f, t, d);
+    }
+}
+
+// A triangle of a clipped face's fan in `slot`: snapped (rules 3-4), oriented and
+// stored with its vertices' barycentrics b in the original face (the shade pass reads
+// both), classified, rasterized at once if small. c: its clip-space vertices.
+fn emit_fan(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
+            b0: vec3<f32>, b1: vec3<f32>, b2: vec3<f32>) {
     let size = vec2<u32>(P.r.width, P.r.height);
     let s0 = snap_xy(c0, size);
     let s1 = snap_xy(c1, size);
     let s2 = snap_xy(c2, size);
-    let area = twice_area(vec3<i32>(s0.x, s1.x, s2.x), vec3<i32>(s0.y, s1.y, s2.y));
-    let sign = wide_sign(area);
-    var keep = sign != 0;
-    if (P.r.cull_backfaces != 0u) {
-        keep = sign < 0;
-    }
-    if (!keep) {
+    let X = vec3<i32>(s0.x, s1.x, s2.x);
+    let Y = vec3<i32>(s0.y, s1.y, s2.y);
+    let area = twice_area(X, Y);
+    if (!kept(area)) {
         cls[slot] = CLASS_NONE;
         return;
     }
-    var t: ScreenTri;
-    let z = vec3<f32>(c0.z / c0.w, c1.z / c1.w, c2.z / c2.w);
-    var bb = array<vec3<f32>, 3>(b0, b1, b2);
-    if (sign < 0) {
-        // Reorder to (0, 2, 1): positive area, as reference.orient does.
-        t.X = vec3<i32>(s0.x, s2.x, s1.x);
-        t.Y = vec3<i32>(s0.y, s2.y, s1.y);
-        t.z = z.xzy;
-        t.w = vec3<f32>(c0.w, c2.w, c1.w);
-        t.flags = FLAG_FLIPPED;
-        t.inv_area = -1.0 / wide_to_f32(area);
-        bb = array<vec3<f32>, 3>(b0, b2, b1);
-    } else {
-        t.X = vec3<i32>(s0.x, s1.x, s2.x);
-        t.Y = vec3<i32>(s0.y, s1.y, s2.y);
-        t.z = z;
-        t.w = vec3<f32>(c0.w, c1.w, c2.w);
-        t.flags = 0u;
-        t.inv_area = 1.0 / wide_to_f32(area);
-    }
-    t.key = key;
+    var t = screen_tri(X, Y, area, key);
+    t.z = oriented(t, vec3<f32>(c0.z / c0.w, c1.z / c1.w, c2.z / c2.w));
+    t.w = oriented(t, vec3<f32>(c0.w, c1.w, c2.w));
     tris[slot] = t;
-    var d: DepthPlane;
-    if (sign < 0) {
-        d = store_depth(slot, t, c0, c2, c1);
-    } else {
-        d = store_depth(slot, t, c0, c1, c2);
+    let Z = vec3<i32>(vertex_depth(c0), vertex_depth(c1), vertex_depth(c2));
+    let d = store_depth(slot, t, oriented_i(t, Z), true);
+    var bb = array<vec3<f32>, 3>(b0, b1, b2);
+    if ((t.flags & FLAG_FLIPPED) != 0u) {
+        bb = array<vec3<f32>, 3>(b0, b2, b1);
     }
-    if (clipped) {
-        let r = slot - P.r.n_faces;
-        clip_bary[r] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
-                                vec4<f32>(bb[2], 0.0));
-    }
+    clip_bary[slot - P.r.n_faces] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
+                                             vec4<f32>(bb[2], 0.0));
     classify_and_raster(slot, t, d);
 }
 
@@ -205,32 +238,27 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
     if (f >= P.r.n_faces) {
         return;
     }
-    let c0 = clip_pos[faces[3u * f]];
-    let c1 = clip_pos[faces[3u * f + 1u]];
-    let c2 = clip_pos[faces[3u * f + 2u]];
-    let o0 = outcode(c0);
-    let o1 = outcode(c1);
-    let o2 = outcode(c2);
+    let i = vec3<u32>(faces[3u * f], faces[3u * f + 1u], faces[3u * f + 2u]);
+    let Z = vec3<i32>(vert_z[i.x], vert_z[i.y], vert_z[i.z]);
+    // The corners' outcodes (0 inside every plane).
+    let o = select(vec3<u32>(0u), vec3<u32>(~Z), Z < vec3<i32>(0));
     let key = (P.r.face_base + f) << FAN_BITS;
-    if ((o0 & o1 & o2) != 0u) {
+    if ((o.x & o.y & o.z) != 0u) {
         cls[f] = CLASS_NONE;  // entirely outside one plane: dropped
         return;
     }
-    let e0 = vec3<f32>(1.0, 0.0, 0.0);
-    let e1 = vec3<f32>(0.0, 1.0, 0.0);
-    let e2 = vec3<f32>(0.0, 0.0, 1.0);
-    if ((o0 | o1 | o2) == 0u) {
+    if ((o.x | o.y | o.z) == 0u) {
         slot0[f] = f;
-        emit(f, key, c0, c1, c2, e0, e1, e2, false);
+        emit_face(f, key, i, Z);
         return;
     }
     // Crossing a plane: clipped in a separate pass over a compact list. (llvmpipe runs
     // both sides of a branch for a whole SIMD group, so the rare clipping code would
     // otherwise cost every face its full price.)
     cls[f] = CLASS_NONE;
-    let i = atomicAdd(&counters[C_TO_CLIP], 1u);
+    let n = atomicAdd(&counters[C_TO_CLIP], 1u);
     slot0[f] = 0xffffffffu;
-    clip_list[i] = f;
+    clip_list[n] = f;
 }
 
 @compute @workgroup_size(1)
@@ -247,9 +275,10 @@ fn clip(@builtin(local_invocation_index) lid: u32,
         return;
     }
     let f = clip_list[i];
-    let c0 = clip_pos[faces[3u * f]];
-    let c1 = clip_pos[faces[3u * f + 1u]];
-    let c2 = clip_pos[faces[3u * f + 2u]];
+    // transform's clip-space vertices again (the same arithmetic, the same bits).
+    let c0 = clip_at(faces[3u * f]);
+    let c1 = clip_at(faces[3u * f + 1u]);
+    let c2 = clip_at(faces[3u * f + 2u]);
     let key = (P.r.face_base + f) << FAN_BITS;
     let e0 = vec3<f32>(1.0, 0.0, 0.0);
     let e1 = vec3<f32>(0.0, 1.0, 0.0);
@@ -298,14 +327,14 @@ fn clip(@builtin(local_invocation_index) lid: u32,
     slot0[f] = first;
     // Fan from vertex 0: (0, k + 1, k + 2).
     for (var k = 0u; k + 2u < n; k++) {
-        emit(first + k, key | k, pv[0], pv[k + 1u], pv[k + 2u], pb[0], pb[k + 1u],
-             pb[k + 2u], true);
+        emit_fan(first + k, key | k, pv[0], pv[k + 1u], pv[k + 2u], pb[0], pb[k + 1u],
+                 pb[k + 2u]);
     }
 }
 
 // Raster-only mode: the host uploaded snapped triangles of positive area into slots
 // [0, n_slots) (and, for rule_exact.wgsl, their fixed-point depths); the reciprocal
-// area is computed here, exactly as emit() does.
+// area is computed here, as screen_tri computes it.
 @compute @workgroup_size(64)
 fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
             @builtin(num_workgroups) nwg: vec3<u32>) {

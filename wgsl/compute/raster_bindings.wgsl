@@ -15,7 +15,10 @@ struct Params {
 // positions without a fourth component (a viewer's every camera writes them again).
 @group(0) @binding(2) var<storage, read> positions: array<f32>;
 @group(0) @binding(3) var<storage, read> faces: array<u32>;
-@group(0) @binding(4) var<storage, read_write> clip_pos: array<vec4<f32>>;
+// Per vertex, written by transform: the vertex after rules 1-4 (setup reads X, Y of
+// every face's vertices; the shade pass rebuilds an unclipped face's triangle from
+// them) ...
+@group(0) @binding(4) var<storage, read_write> screen: array<ScreenVertex>;
 @group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
 @group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
 @group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
@@ -25,6 +28,10 @@ struct Params {
 @group(0) @binding(10) var<storage, read_write> items: array<vec4<u32>>;
 @group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
 @group(0) @binding(12) var<storage, read_write> clip_list: array<u32>;
+// ... and, for a vertex inside every plane of rule 2, its fixed-point depth Z
+// (rule_exact.wgsl; 0 with the float32 rule), else ~outcode (negative: bit p set
+// outside plane p).
+@group(0) @binding(19) var<storage, read_write> vert_z: array<i32>;
 // Binding 13, the visibility buffer, is declared by vis64.wgsl or vis32.wgsl.
 @group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
 // Per 16 x 16 tile, indexed ty * tiles_x + tx (cleared for every chunk): the items

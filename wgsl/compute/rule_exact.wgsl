@@ -102,16 +102,20 @@ fn vertex_depth(c: vec4<f32>) -> i32 {
     return i32(clamp(q, 0.0, DEPTH_ONE));
 }
 
-// Called with the oriented triangle in `slot` and its vertices; returns its depth
-// plane (what depth_plane would read back), for setup's inline rasterization.
-fn store_depth(slot: u32, t: ScreenTri, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>)
-    -> DepthPlane {
-    let z = vec3<i32>(vertex_depth(c0), vertex_depth(c1), vertex_depth(c2));
-    let dz = vec3<i32>(z.x, z.y - z.x, z.z - z.x);
-    tri_depth[slot] = vec4<i32>(dz, 0);
+// The depth plane of the oriented triangle t in `slot` with its vertices' depths Z
+// (vertex_depth, in t's vertex order), for setup's inline rasterization; stored for
+// the passes that read it back (depth_plane) where `store`.
+fn store_depth(slot: u32, t: ScreenTri, Z: vec3<i32>, store: bool) -> DepthPlane {
+    let dz = vec3<i32>(Z.x, Z.y - Z.x, Z.z - Z.x);
+    if (store) {
+        tri_depth[slot] = vec4<i32>(dz, 0);
+    }
     let A = twice_area(t.X, t.Y);
     return DepthPlane(dz, A, 1.0 / f64(A));
 }
+
+// This rule's depth test reads the fixed-point depths, not ScreenTri.z.
+const DEPTH_FROM_Z: bool = false;
 
 struct DepthPlane {
     dz: vec3<i32>,  // Z_0, Z_1 - Z_0, Z_2 - Z_0

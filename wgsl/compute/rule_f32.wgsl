@@ -55,11 +55,19 @@ struct DepthPlane {
     inv_area: f32,
 }
 
-// Nothing to store per triangle: the depth is interpolated from ScreenTri.z.
-fn store_depth(slot: u32, t: ScreenTri, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>)
-    -> DepthPlane {
+// Nothing to store per triangle: the depth is interpolated from ScreenTri.z (Z is
+// vertex_depth's, unused).
+fn store_depth(slot: u32, t: ScreenTri, Z: vec3<i32>, store: bool) -> DepthPlane {
     return DepthPlane(t.z, t.inv_area);
 }
+
+// No fixed-point vertex depth in this rule (the depth test interpolates z_ndc).
+fn vertex_depth(c: vec4<f32>) -> i32 {
+    return 0;
+}
+
+// This rule's depth test reads ScreenTri.z.
+const DEPTH_FROM_Z: bool = true;
 
 fn depth_plane(slot: u32, t: ScreenTri) -> DepthPlane {
     return DepthPlane(t.z, t.inv_area);

@@ -123,6 +123,21 @@ fn interpolated_point() -> bool {
     return !PERSPECTIVE || ortho;
 }
 
+// The screen triangle of an unclipped face with corners i, as raster.wgsl's setup
+// made it from the same snapped vertices (setup stores no record for a small one):
+// 12 words read against the record's 16, and none stored.
+fn face_tri(i: vec3<u32>) -> ScreenTri {
+    let a = screen[i.x];
+    let b = screen[i.y];
+    let c = screen[i.z];
+    let X = vec3<i32>(a.X, b.X, c.X);
+    let Y = vec3<i32>(a.Y, b.Y, c.Y);
+    var t = screen_tri(X, Y, twice_area(X, Y), 0u);
+    t.z = oriented(t, vec3<f32>(a.z, b.z, c.z));
+    t.w = oriented(t, vec3<f32>(a.w, b.w, c.w));
+    return t;
+}
+
 // The data of this chunk's face `face`, seen with visibility key `key`.
 fn face_data(face: u32, key: u32) -> FaceData {
     var d: FaceData;
@@ -130,20 +145,22 @@ fn face_data(face: u32, key: u32) -> FaceData {
     // A face inside every plane is its own slot (raster.wgsl's setup: slot0[f] = f);
     // only a clipped face's fans take slots beyond n_faces.
     d.slot = face;
+    let i0 = faces[3u * face];
+    let i1 = faces[3u * face + 1u];
+    let i2 = faces[3u * face + 2u];
     if (CLIPPED) {
         d.slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
-        if (d.slot >= S.n_faces) {
-            d.cb = clip_bary[d.slot - S.n_faces];
-        }
     }
-    d.t = tris[d.slot];
+    if (CLIPPED && d.slot >= S.n_faces) {
+        d.t = tris[d.slot];
+        d.cb = clip_bary[d.slot - S.n_faces];
+    } else {
+        d.t = face_tri(vec3<u32>(i0, i1, i2));
+    }
     if (MODE == MODE_FLAT) {
         d.a0 = lit[face].xyz;  // one colour per face, lit once by light_faces
         return d;
     }
-    let i0 = faces[3u * face];
-    let i1 = faces[3u * face + 1u];
-    let i2 = faces[3u * face + 2u];
     if (MODE == MODE_GOURAUD) {
         d.a0 = lit[i0].xyz;
         d.a1 = lit[i1].xyz;

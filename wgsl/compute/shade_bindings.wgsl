@@ -24,7 +24,11 @@ struct Shade {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> S: Shade;
 @group(0) @binding(2) var<storage, read> vis: array<vec2<u32>>;
+// The raster stage's records of the triangles it stored: clipped fans and large
+// triangles (an unclipped face's triangle is rebuilt from `screen`: face_tri).
 @group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
+// The raster stage's snapped vertices (raster_bindings.wgsl).
+@group(0) @binding(25) var<storage, read> screen: array<ScreenVertex>;
 @group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
 @group(0) @binding(5) var<storage, read> slot0: array<u32>;
 @group(0) @binding(6) var<storage, read> faces: array<u32>;

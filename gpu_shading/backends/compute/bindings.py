@@ -19,7 +19,7 @@ class Raster(IntEnum):
     PARAMS = 0
     POSITIONS = 2
     FACES = 3
-    CLIP_POS = 4
+    SCREEN = 4  # per vertex: ScreenVertex (snapped X, Y, z_ndc, w)
     TRIS = 5
     CLIP_BARY = 6
     SLOT0 = 7
@@ -34,6 +34,7 @@ class Raster(IntEnum):
     TILE_COUNT = 16  # per 16 x 16 tile: items binned to it
     TILE_HEAD = 17  # per tile: the head of raster_owned's item list
     TILE_LIST = 18  # the tiles raster_owned rasterizes
+    VERT_Z = 19  # per vertex: fixed-point depth, or ~outcode outside a plane
 
 
 RASTER_KINDS = {b: "rw" for b in Raster} | {
@@ -73,6 +74,7 @@ class Shade(IntEnum):
     RGB = 22  # the image as packed RGB8 (pack_rgb)
     MATERIALS_BIG = 23  # storage: the materials when a table exceeds TABLE_SIZE
     LIGHTS_BIG = 24  # storage: the lights, likewise
+    SCREEN = 25  # the raster stage's snapped vertices (Raster.SCREEN)
 
 
 SHADE_KINDS = {b: "read" for b in Shade} | {
@@ -181,8 +183,8 @@ SHADE_PARAMS_DTYPE = np.dtype(
     }
 )
 
-#: Bytes per vertex of the largest per-vertex buffers (clip-space positions, normals,
-#: colours, Gouraud colours: vec4<f32>; the positions are 12).
+#: Bytes per vertex of the largest per-vertex buffers (snapped vertices, normals,
+#: colours, Gouraud colours: 16 bytes; the positions are 12).
 VERTEX_BYTES = 16
 #: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
 SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize

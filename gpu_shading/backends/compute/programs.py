@@ -223,12 +223,18 @@ def _make_raster_programs(
     p = {"transform": pipe(pl0, "transform")}
     for name in ("args_clip", "args_bins", "args_tiles"):
         p[name] = pipe(pl01, name)
-    # These rasterize (small triangles inline, or tiles): depth / one-pass key.
-    for name in ("setup", "clip"):
-        p[name] = pipe(pl0, name, {"VIS_PASS": 0, **hits})
+    # These rasterize (small triangles inline, or tiles): depth / one-pass key. setup
+    # stores every triangle's record for the two-pass id pass (raster_small), else
+    # only the large ones'; "setup_records" stores them all for
+    # gpu_shading.verify.ComputeProbe.screen_triangles.
+    every = {"VIS_PASS": 0, **hits, "RECORD_ALL": 1}
+    p["setup"] = pipe(
+        pl0, "setup", every if vis == "two-pass" else every | {"RECORD_ALL": 0}
+    )
+    p["clip"] = pipe(pl0, "clip", {"VIS_PASS": 0, **hits})
     p["bin_large"] = pipe(pl0, "bin_large", {"OWNED_MAX": 0})
     p["raster_tiles"] = pipe(pl0, "raster_tiles", {"VIS_PASS": 0, **hits, **rows})
-    lazy = {}
+    lazy = {"setup_records": lambda: pipe(pl0, "setup", every, "setup_records")}
     if owned_max:
         constants = {"OWNED_MAX": owned_max}
 

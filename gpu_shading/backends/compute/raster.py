@@ -233,6 +233,9 @@ class RasterStage:
         check_output(gpu, width, height)
         self.rule = check_rule(gpu, rule, self.wide)
         self.count_hits = count_hits
+        # Test mode (gpu_shading.verify): setup stores every triangle's record, not
+        # only the large ones' (raster.wgsl RECORD_ALL).
+        self.record_all = False
         self.timestamps = timestamps and gpu.has("timestamp-query")
         if tile_rows is None:
             tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
@@ -337,7 +340,8 @@ class RasterStage:
         ch = Chunk(start, k, ids, n)
         ch.positions = res.buffer_with(pos, STORAGE, "positions")
         ch.faces = res.buffer_with(faces.ravel(), STORAGE, "faces")
-        ch.clip_pos = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "clip_pos")
+        ch.screen = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "screen")
+        ch.vert_z = res.buffer(4 * max(n, 1), STORAGE, "vert_z")
         ch.slot0 = res.buffer(4 * max(k, 1), STORAGE, "slot0")
         ch.clip_list = res.buffer(4 * max(k, 1), STORAGE, "clip_list")
         self._chunk_common(ch)
@@ -407,7 +411,8 @@ class RasterStage:
                     Raster.PARAMS: ch.params,
                     Raster.POSITIONS: ch.positions,
                     Raster.FACES: ch.faces,
-                    Raster.CLIP_POS: ch.clip_pos,
+                    Raster.SCREEN: ch.screen,
+                    Raster.VERT_Z: ch.vert_z,
                     Raster.TRIS: ch.tris,
                     Raster.CLIP_BARY: ch.clip_bary,
                     Raster.SLOT0: ch.slot0,
@@ -456,7 +461,8 @@ class RasterStage:
         rasterized at once."""
         nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
         self._run(encoder, ch, "transform", dispatch_2d(nv))
-        self._run(encoder, ch, "setup", dispatch_2d(nf))
+        setup = "setup_records" if self.record_all else "setup"
+        self._run(encoder, ch, setup, dispatch_2d(nf))
         self._run(encoder, ch, "args_clip", (1, 1, 1))
         self._run(encoder, ch, "clip", indirect=ARGS_CLIP)
 

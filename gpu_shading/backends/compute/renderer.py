@@ -516,6 +516,7 @@ class _Frame:
                     Shade.FRAME: self.backend.frame_buf,
                     Shade.VIS: st.vis_buf,
                     Shade.TRIS: ch.tris,
+                    Shade.SCREEN: ch.screen,
                     Shade.CLIP_BARY: ch.clip_bary,
                     Shade.SLOT0: ch.slot0,
                     Shade.FACES: ch.faces,
