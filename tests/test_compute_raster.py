@@ -320,6 +320,39 @@ def test_far_slivers_exact_depth(raster, path):
     assert np.array_equal(got.depth, ref_depth)
 
 
+def test_small_boxes_at_the_side_limit_exact_depth(gpu):
+    """Small triangles whose boxes reach the largest side ``small`` allows (256 px;
+    256 x 64 and 64 x 256 boxes, 16,384 pixels) with depths from 0 to 1: the inline
+    rasterization computes each pixel's N = E_1 dZ_1 + E_2 dZ_2 in plain 64-bit
+    integers (compute/rule_exact.wgsl pixel_depth; |N| reaches 2^57 here) and must
+    give every covered pixel the oracle's triangle and fixed-point depth."""
+    w, h = 300, 300
+    r = verify.ComputeRaster(w, h, gpu=gpu, small=(16384, 256))
+    if r.rule != "exact":
+        pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
+    rng = np.random.default_rng(11)
+    X, Y, z = [], [], []
+    for k in range(40):
+        wide, tall = (65535, 16383) if k % 2 else (16383, 65535)
+        x0, y0 = rng.integers(0, 20 * S, 2)
+        # Corners of the box and a random third vertex; both orientations.
+        xs = [x0, x0 + wide, x0 + rng.integers(0, wide + 1)]
+        ys = [y0, y0 + rng.integers(0, tall + 1), y0 + tall]
+        X.append(xs if k % 4 < 2 else xs[::-1])
+        Y.append(ys if k % 4 < 2 else ys[::-1])
+        z.append(rng.permutation([0.0, 1.0, rng.uniform()]))
+    tris = screen_tris(X, Y, z)
+    ref_t, ref_depth, _ = reference.rasterize(tris, w, h)
+    got = r.rasterize(tris)
+    assert not r.stage.owned_active, "every triangle should be small"
+    assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+        ref_t, got.tri_index, tris
+    )
+    assert np.array_equal(got.depth, ref_depth)
+    with pytest.raises(ValueError, match=r"small = \(64, 257\).*\[0, 256\]"):
+        verify.ComputeRaster(w, h, gpu=gpu, small=(64, 257))
+
+
 def test_owned_tiles_from_the_frame_after_large_triangles(gpu):
     """By default the owned-tile passes are compiled and used only once a frame had
     large triangles (from the next frame on); the result is the same before and

@@ -41,11 +41,11 @@
 
 // Test mode: count every covered pixel of every triangle (watertightness checks).
 override COUNT_HITS: bool = false;
-// Store the record (tris, tri_depth) of every triangle setup keeps. Else setup stores
-// only the large ones', which bin_large and the tile passes read: a small triangle is
-// rasterized at once, and the shade pass rebuilds an unclipped face's triangle from
-// its vertices (compute/shade.wgsl face_tri), so its 80 bytes would never be read.
-// On for the two-pass visibility (raster_small reads them) and for
+// Store the record (cls, tris, tri_depth) of every face setup sees. Else setup stores
+// only the large triangles', which bin_large and the tile passes read: a small
+// triangle is rasterized at once, and the shade pass rebuilds an unclipped face's
+// triangle from its vertices (compute/shade.wgsl face_tri), so its 84 bytes would
+// never be read. On for the two-pass visibility (raster_small reads them) and for
 // gpu_shading.verify.ComputeProbe.screen_triangles. (Clipped fans always are stored.)
 override RECORD_ALL: bool = false;
 
@@ -120,7 +120,6 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
             }
         }
     }
-    cls[slot] = c;
     return c;
 }
 
@@ -153,11 +152,13 @@ fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     }
 }
 
-// Classify, then rasterize at once if small (saves re-reading the triangle and its
-// depth plane d). In the two-pass visibility scheme the id pass runs raster_small
-// over the slots instead.
+// Classify (the class stored), then rasterize at once if small (saves re-reading the
+// triangle and its depth plane d). In the two-pass visibility scheme the id pass runs
+// raster_small over the slots instead.
 fn classify_and_raster(slot: u32, t: ScreenTri, d: DepthPlane) {
-    if (classify_tri(slot, t) == CLASS_SMALL) {
+    let c = classify_tri(slot, t);
+    cls[slot] = c;
+    if (c == CLASS_SMALL) {
         raster_box(slot, t, d);
     }
 }
@@ -174,13 +175,16 @@ fn kept(area: Wide) -> bool {
 
 // An unclipped face f with corners i and their vert_z entries Z (all >= 0): oriented
 // (rule 5) from its vertices' snapped positions, classified, rasterized at once if
-// small; its record stored where a later pass reads it (RECORD_ALL).
+// small; its record (class, ScreenTri, depth plane) stored where a later pass reads
+// it (RECORD_ALL).
 fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
     let X = vec3<i32>(screen[i.x].X, screen[i.y].X, screen[i.z].X);
     let Y = vec3<i32>(screen[i.x].Y, screen[i.y].Y, screen[i.z].Y);
     let area = twice_area(X, Y);
     if (!kept(area)) {
-        cls[f] = CLASS_NONE;
+        if (RECORD_ALL) {
+            cls[f] = CLASS_NONE;
+        }
         return;
     }
     var t = screen_tri(X, Y, area, key);
@@ -192,6 +196,7 @@ fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
         t.w = oriented(t, vec3<f32>(screen[i.x].w, screen[i.y].w, screen[i.z].w));
     }
     if (record) {
+        cls[f] = c;
         tris[f] = t;
     }
     let d = store_depth(f, t, oriented_i(t, Z), record);
@@ -244,18 +249,22 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
     let o = select(vec3<u32>(0u), vec3<u32>(~Z), Z < vec3<i32>(0));
     let key = (P.r.face_base + f) << FAN_BITS;
     if ((o.x & o.y & o.z) != 0u) {
-        cls[f] = CLASS_NONE;  // entirely outside one plane: dropped
+        if (RECORD_ALL) {
+            cls[f] = CLASS_NONE;  // entirely outside one plane: dropped
+        }
         return;
     }
     if ((o.x | o.y | o.z) == 0u) {
-        slot0[f] = f;
         emit_face(f, key, i, Z);
         return;
     }
     // Crossing a plane: clipped in a separate pass over a compact list. (llvmpipe runs
     // both sides of a branch for a whole SIMD group, so the rare clipping code would
-    // otherwise cost every face its full price.)
-    cls[f] = CLASS_NONE;
+    // otherwise cost every face its full price.) Its fans' slots start at slot0[f]
+    // (the shade pass reads it for a face with a corner outside, vert_z < 0).
+    if (RECORD_ALL) {
+        cls[f] = CLASS_NONE;
+    }
     let n = atomicAdd(&counters[C_TO_CLIP], 1u);
     slot0[f] = 0xffffffffu;
     clip_list[n] = f;

@@ -21,6 +21,7 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> screen: array<ScreenVertex>;
 @group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
 @group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
+// Per clipped face (setup and clip write it for those alone): its fans' first slot.
 @group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
 @group(0) @binding(8) var<storage, read_write> cls: array<u32>;
 @group(0) @binding(9) var<storage, read_write> large: array<u32>;

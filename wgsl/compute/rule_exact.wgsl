@@ -177,14 +177,18 @@ fn split_n(d: DepthPlane, E: Wide3) -> SplitN {
     return SplitN((h << 24u) + l, f64(h) * 16777216.0 + f64(l));
 }
 
-// D of a pixel centre inside the triangle: there N / A is a convex combination of
-// 0, dZ_1 and dZ_2, below 2^29 in magnitude, so the float64 candidate is within 1 of
-// floor(N / A) and one correction each way is enough (column walks start outside too:
-// floor_div).
+// D of a pixel centre inside a small triangle (raster.wgsl's raster_box, its only
+// caller): its box has at most SMALL_SIDE_MAX = 256 pixels a side (the host checks),
+// so the triangle's bounding box spans less than 256 (256 + 1) sub-pixels each way,
+// every |E_k| over the box is below 2^17 257^2 and |N| below 2^46 257^2 < 2^62.02:
+// exact in i64, no split. Inside the triangle N / A is a convex combination of 0,
+// dZ_1 and dZ_2, at most 2^28 in magnitude, so the float64 candidate is within 1 of
+// floor(N / A) and one correction each way is enough (column walks start outside and
+// over larger triangles: split_n, floor_div).
 fn pixel_depth(d: DepthPlane, E: Wide3) -> u32 {
-    let s = split_n(d, E);
-    var q = i64(floor(s.nf * d.inv_a));
-    let r = s.n - q * d.A;
+    let n = E.y * i64(d.dz.y) + E.z * i64(d.dz.z);
+    var q = i64(floor(f64(n) * d.inv_a));
+    let r = n - q * d.A;
     if (r < 0li) {
         q -= 1li;
     } else if (r >= d.A) {

@@ -142,14 +142,18 @@ fn face_tri(i: vec3<u32>) -> ScreenTri {
 fn face_data(face: u32, key: u32) -> FaceData {
     var d: FaceData;
     d.face = face;
-    // A face inside every plane is its own slot (raster.wgsl's setup: slot0[f] = f);
-    // only a clipped face's fans take slots beyond n_faces.
+    // A face inside every plane is its own slot; only a clipped face's fans take
+    // slots beyond n_faces, from slot0[face] on. raster.wgsl's setup clipped the
+    // faces with a corner outside a plane of rule 2 (vert_z < 0).
     d.slot = face;
     let i0 = faces[3u * face];
     let i1 = faces[3u * face + 1u];
     let i2 = faces[3u * face + 2u];
     if (CLIPPED) {
-        d.slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+        let Z = vec3<i32>(vert_z[i0], vert_z[i1], vert_z[i2]);
+        if (any(Z < vec3<i32>(0))) {
+            d.slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
+        }
     }
     if (CLIPPED && d.slot >= S.n_faces) {
         d.t = tris[d.slot];

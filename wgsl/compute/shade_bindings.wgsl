@@ -27,8 +27,9 @@ struct Shade {
 // The raster stage's records of the triangles it stored: clipped fans and large
 // triangles (an unclipped face's triangle is rebuilt from `screen`: face_tri).
 @group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
-// The raster stage's snapped vertices (raster_bindings.wgsl).
+// The raster stage's snapped vertices and their vert_z (raster_bindings.wgsl).
 @group(0) @binding(25) var<storage, read> screen: array<ScreenVertex>;
+@group(0) @binding(26) var<storage, read> vert_z: array<i32>;
 @group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
 @group(0) @binding(5) var<storage, read> slot0: array<u32>;
 @group(0) @binding(6) var<storage, read> faces: array<u32>;

@@ -75,6 +75,7 @@ class Shade(IntEnum):
     MATERIALS_BIG = 23  # storage: the materials when a table exceeds TABLE_SIZE
     LIGHTS_BIG = 24  # storage: the lights, likewise
     SCREEN = 25  # the raster stage's snapped vertices (Raster.SCREEN)
+    VERT_Z = 26  # their depth or outcode (Raster.VERT_Z): which faces were clipped
 
 
 SHADE_KINDS = {b: "read" for b in Shade} | {

@@ -65,6 +65,10 @@ from .programs import check_device, check_output, check_rule, raster_programs
 #: ends an invocation after 65,535 loop iterations). Measurements: docs/decisions.md.
 SMALL_MAX = 2048
 SMALL_SIDE = 64
+#: The most ``small`` may allow: pixels per box (llvmpipe's loop limit) and pixels a
+#: side (the exact rule computes a small triangle's pixel depths in 64-bit integers,
+#: exact for boxes up to 256 px a side: compute/rule_exact.wgsl pixel_depth).
+SMALL_MAX_LIMIT, SMALL_SIDE_LIMIT = 16384, 256
 TILE = 16
 #: Pixels per invocation (a column of the tile) in raster_tiles on a CPU adapter
 #: (llvmpipe repeats a workgroup's per-item set-up per SIMD group of 8 invocations);
@@ -223,10 +227,17 @@ class RasterStage:
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
         self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
-        if not (0 <= self.small[0] <= 16384 and 0 <= self.small[1] <= 16384):
+        if not (
+            len(self.small) == 2
+            and all(isinstance(v, int) for v in self.small)
+            and 0 <= self.small[0] <= SMALL_MAX_LIMIT
+            and 0 <= self.small[1] <= SMALL_SIDE_LIMIT
+        ):
             raise ValueError(
-                f"small = {small!r}: (max pixels, max side) must be in [0, 16384] "
-                "(llvmpipe ends an invocation after 65,535 loop iterations)"
+                f"small = {small!r}: (max pixels, max side) must be ints in "
+                f"[0, {SMALL_MAX_LIMIT}] (llvmpipe ends an invocation after 65,535 "
+                f"loop iterations) and [0, {SMALL_SIDE_LIMIT}] (a small triangle's "
+                "exact pixel depths are 64-bit integers, exact up to that side)"
             )
         self.width, self.height = width, height
         self.vis, self.wide = check_device(gpu, vis, wide)

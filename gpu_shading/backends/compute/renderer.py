@@ -517,6 +517,7 @@ class _Frame:
                     Shade.VIS: st.vis_buf,
                     Shade.TRIS: ch.tris,
                     Shade.SCREEN: ch.screen,
+                    Shade.VERT_Z: ch.vert_z,
                     Shade.CLIP_BARY: ch.clip_bary,
                     Shade.SLOT0: ch.slot0,
                     Shade.FACES: ch.faces,
