@@ -301,8 +301,8 @@ def test_far_slivers_exact_depth(raster, path):
     is near 2^60, and the float64 candidate is hundreds off; the walk
     (compute/rule_exact.wgsl floor_div, two float64 stages) must still give every
     covered pixel the oracle's fixed-point depth. (With one stage 162 of the 258
-    covered pixels got another depth on the 16-row tile paths; the default path
-    rasterizes these boxes, clipped to 40 x 32, per pixel.)"""
+    covered pixels got another depth on the 16-row tile paths. Spanning more than
+    64 px, they are never small: compute/raster.wgsl classify_tri.)"""
     r = raster(W, H, **PATHS[path])
     if r.rule != "exact":
         pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
@@ -321,23 +321,23 @@ def test_far_slivers_exact_depth(raster, path):
 
 
 def test_small_boxes_at_the_side_limit_exact_depth(gpu):
-    """Small triangles whose boxes reach the largest side ``small`` allows (256 px;
-    256 x 64 and 64 x 256 boxes, 16,384 pixels) with depths from 0 to 1: the inline
-    rasterization computes each pixel's N = E_1 dZ_1 + E_2 dZ_2 in plain 64-bit
-    integers (compute/rule_exact.wgsl pixel_depth; |N| reaches 2^57 here) and must
-    give every covered pixel the oracle's triangle and fixed-point depth."""
-    w, h = 300, 300
-    r = verify.ComputeRaster(w, h, gpu=gpu, small=(16384, 256))
+    """Small triangles whose boxes reach the largest side ``small`` allows (64 x 64
+    pixels) with depths from 0 to 1: the inline rasterization computes each pixel's
+    N = E_1 dZ_1 + E_2 dZ_2 in plain i64 (compute/rule_exact.wgsl pixel_depth; up to
+    2^57 here) and must give every covered pixel the oracle's triangle and
+    fixed-point depth."""
+    w, h = 100, 100
+    r = verify.ComputeRaster(w, h, gpu=gpu, small=(4096, 64))
     if r.rule != "exact":
         pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
     rng = np.random.default_rng(11)
+    side = 64 * S - 1  # pixel centres 0 .. 63 of the box
     X, Y, z = [], [], []
     for k in range(40):
-        wide, tall = (65535, 16383) if k % 2 else (16383, 65535)
-        x0, y0 = rng.integers(0, 20 * S, 2)
+        x0, y0 = rng.integers(0, 30 * S, 2)
         # Corners of the box and a random third vertex; both orientations.
-        xs = [x0, x0 + wide, x0 + rng.integers(0, wide + 1)]
-        ys = [y0, y0 + rng.integers(0, tall + 1), y0 + tall]
+        xs = [x0, x0 + side, x0 + rng.integers(0, side + 1)]
+        ys = [y0, y0 + rng.integers(0, side + 1), y0 + side]
         X.append(xs if k % 4 < 2 else xs[::-1])
         Y.append(ys if k % 4 < 2 else ys[::-1])
         z.append(rng.permutation([0.0, 1.0, rng.uniform()]))
@@ -349,8 +349,34 @@ def test_small_boxes_at_the_side_limit_exact_depth(gpu):
         ref_t, got.tri_index, tris
     )
     assert np.array_equal(got.depth, ref_depth)
-    with pytest.raises(ValueError, match=r"small = \(64, 257\).*\[0, 256\]"):
-        verify.ComputeRaster(w, h, gpu=gpu, small=(64, 257))
+    with pytest.raises(ValueError, match=r"small = \(64, 65\).*\[0, 64\]"):
+        verify.ComputeRaster(w, h, gpu=gpu, small=(64, 65))
+
+
+@pytest.mark.parametrize("path", ["small", "tiles_atomic"])
+def test_huge_triangles_over_a_corner_exact_depth(raster, path):
+    """Triangles a million sub-pixels across whose box clipped to the image is a
+    small corner of it, with depths from 0 to 1: their N = E_1 dZ_1 + E_2 dZ_2
+    (about 2^70) exceeds the plain i64 of the small path's pixel depth, so they must
+    not be classified small (compute/raster.wgsl classify_tri: a triangle spanning
+    64 px or more never is); every covered pixel gets the oracle's triangle and
+    fixed-point depth. (Classified by their box alone, all 378 covered pixels got
+    another depth.)"""
+    r = raster(W, H, **PATHS[path])
+    if r.rule != "exact":
+        pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
+    far = 1 << 21
+    # Each with an edge across the image near one corner.
+    X = [[-far, 20 * S + far, -far], [W * S + far, W * S - 25 * S - far, W * S + far]]
+    Y = [[-far, -far, 18 * S + far], [H * S + far, H * S + far, H * S - 15 * S - far]]
+    tris = screen_tris(X, Y, [[0.0, 1.0, 0.3], [1.0, 0.0, 0.6]])
+    ref_t, ref_depth, _ = reference.rasterize(tris, W, H)
+    assert (ref_t >= 0).sum() > 200
+    got = r.rasterize(tris)
+    assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+        ref_t, got.tri_index, tris
+    )
+    assert np.array_equal(got.depth, ref_depth)
 
 
 def test_owned_tiles_from_the_frame_after_large_triangles(gpu):

@@ -103,14 +103,22 @@ fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
 
 // --------------------------------------------------------------------- setup
 
+// A small triangle's bounding box spans less than SMALL_SPAN sub-pixels (64 pixels)
+// each way, also where its pixel box is clipped to the image: the edge functions over
+// its box are then below 2^29, and raster_box's pixel depths exact in plain i64
+// (rule_exact.wgsl pixel_depth).
+const SMALL_SPAN: i32 = 64 * SUBPIXEL;
+
 fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
     let b = pixel_box(t, P.r.width, P.r.height);
     let nx = b.x1 - b.x0 + 1;
     let ny = b.y1 - b.y0 + 1;
+    let span_x = max(t.X.x, max(t.X.y, t.X.z)) - min(t.X.x, min(t.X.y, t.X.z));
+    let span_y = max(t.Y.x, max(t.Y.y, t.Y.z)) - min(t.Y.x, min(t.Y.y, t.Y.z));
     var c = CLASS_EMPTY;
     if (nx > 0 && ny > 0) {
         if (u32(nx * ny) <= P.r.small_max && u32(nx) <= P.r.small_side
-            && u32(ny) <= P.r.small_side) {
+            && u32(ny) <= P.r.small_side && span_x < SMALL_SPAN && span_y < SMALL_SPAN) {
             c = CLASS_SMALL;
         } else {
             c = CLASS_LARGE;

@@ -177,11 +177,10 @@ fn split_n(d: DepthPlane, E: Wide3) -> SplitN {
     return SplitN((h << 24u) + l, f64(h) * 16777216.0 + f64(l));
 }
 
-// D of a pixel centre inside a small triangle (raster.wgsl's raster_box, its only
-// caller): its box has at most SMALL_SIDE_MAX = 256 pixels a side (the host checks),
-// so the triangle's bounding box spans less than 256 (256 + 1) sub-pixels each way,
-// every |E_k| over the box is below 2^17 257^2 and |N| below 2^46 257^2 < 2^62.02:
-// exact in i64, no split. Inside the triangle N / A is a convex combination of 0,
+// D of a pixel centre of a small triangle's box (raster.wgsl's raster_box, its only
+// caller): there every |E_k| is below 2 (2^14)^2 = 2^29 (the triangle spans less
+// than 2^14 sub-pixels each way, and so do the box's pixel centres from its
+// vertices: classify_tri), so |N| is below 2^58: exact in i64, no split. Inside the triangle N / A is a convex combination of 0,
 // dZ_1 and dZ_2, at most 2^28 in magnitude, so the float64 candidate is within 1 of
 // floor(N / A) and one correction each way is enough (column walks start outside and
 // over larger triangles: split_n, floor_div).

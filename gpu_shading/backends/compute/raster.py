@@ -66,9 +66,10 @@ from .programs import check_device, check_output, check_rule, raster_programs
 SMALL_MAX = 2048
 SMALL_SIDE = 64
 #: The most ``small`` may allow: pixels per box (llvmpipe's loop limit) and pixels a
-#: side (the exact rule computes a small triangle's pixel depths in 64-bit integers,
-#: exact for boxes up to 256 px a side: compute/rule_exact.wgsl pixel_depth).
-SMALL_MAX_LIMIT, SMALL_SIDE_LIMIT = 16384, 256
+#: side (a triangle spanning 64 px or more is never small: the exact pixel depths of
+#: a small one are computed in plain i64, exact below that span:
+#: compute/raster.wgsl classify_tri, compute/rule_exact.wgsl pixel_depth).
+SMALL_MAX_LIMIT, SMALL_SIDE_LIMIT = 16384, 64
 TILE = 16
 #: Pixels per invocation (a column of the tile) in raster_tiles on a CPU adapter
 #: (llvmpipe repeats a workgroup's per-item set-up per SIMD group of 8 invocations);
@@ -236,8 +237,8 @@ class RasterStage:
             raise ValueError(
                 f"small = {small!r}: (max pixels, max side) must be ints in "
                 f"[0, {SMALL_MAX_LIMIT}] (llvmpipe ends an invocation after 65,535 "
-                f"loop iterations) and [0, {SMALL_SIDE_LIMIT}] (a small triangle's "
-                "exact pixel depths are 64-bit integers, exact up to that side)"
+                f"loop iterations) and [0, {SMALL_SIDE_LIMIT}] (a triangle spanning "
+                "more is never small: its pixel depths are 64-bit integers)"
             )
         self.width, self.height = width, height
         self.vis, self.wide = check_device(gpu, vis, wide)
