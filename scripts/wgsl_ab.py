@@ -12,7 +12,8 @@ a piece out (its result is wrong on purpose): the difference to ``base`` is what
 piece costs. On llvmpipe a branch cannot show it: a block's arithmetic runs for the
 whole SIMD group whatever its condition (docs/performance.md). A variant some of whose
 replacements never applied (a file this adapter's modules do not load, such as
-vis64.wgsl under the two-pass visibility) is refused.
+vis64.wgsl under the two-pass visibility) is refused, unless the variant file names
+that file in ``OPTIONAL_FILES`` (scripts/ab/revision.py: another revision's shaders).
 
 Scenes: ``dense``, ``large``, ``quad`` (``gpu-shading bench --backends``) and
 ``sphere`` (the 81,920-triangle standard scene).
@@ -54,8 +55,10 @@ def patched(original, patch: list[tuple[str, str, str]], name: str, applied: set
     return source
 
 
-def probes(scene, variants: dict) -> dict:
-    """One compute probe per variant, each with pipelines built from its WGSL."""
+def probes(scene, variants: dict, optional=frozenset()) -> dict:
+    """One compute probe per variant, each with pipelines built from its WGSL
+    (``optional``: files a variant may replace that this adapter's modules need not
+    load)."""
     draw = prepare(scene)
     device = get_gpu().device
     original = shaders.wgsl_source
@@ -77,6 +80,7 @@ def probes(scene, variants: dict) -> dict:
             missed = sorted(
                 {patch[i][0] for i in range(len(patch))}
                 - {patch[i][0] for i in applied}
+                - set(optional)
             )
             if missed:
                 raise SystemExit(
@@ -97,13 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frames", type=int, default=9)
     ap.add_argument("--top", type=int, default=5, help="passes shown per variant")
     args = ap.parse_args(argv)
-    variants = {"base": [], **runpy.run_path(args.variants)["VARIANTS"]}
+    defs = runpy.run_path(args.variants)
+    variants = {"base": [], **defs["VARIANTS"]}
     scene = (
         sphere_scene(STANDARD_SUBDIVISIONS)
         if args.scene == "sphere"
         else bench_scene(args.scene)
     )
-    ps = probes(scene, variants)
+    ps = probes(scene, variants, defs.get("OPTIONAL_FILES", frozenset()))
     samples: dict[str, list[dict]] = {v: [] for v in ps}
     for _ in range(args.frames):
         for v, p in ps.items():

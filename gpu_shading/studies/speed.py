@@ -22,11 +22,13 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..diagnose import BackgroundOnlyWarning
 from ..scene import Camera, MeshSpec, Object, Output, Scene, Shading
 from . import machine
 from .scenes import STANDARD_SUBDIVISIONS, sphere_scene
@@ -463,7 +465,9 @@ def limits(scene: Scene, frames: int, warmup: int, passes: dict) -> list[Target]
         r, f = gpu_shading.Renderer(backend=b), gpu_shading.Renderer(backend=b)
         fns[b] = lambda r=r: r.render(scene)
         fns[b + " floor"] = lambda f=f: f.render(empty)
-    times = time_interleaved(fns, frames, warmup)
+    with warnings.catch_warnings():  # the floor's empty image is deliberate
+        warnings.simplefilter("ignore", BackgroundOnlyWarning)
+        times = time_interleaved(fns, frames, warmup)
     t = {k: float(np.median(v)) for k, v in times.items()}
     covered = int(
         np.count_nonzero(
