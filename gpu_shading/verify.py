@@ -303,9 +303,8 @@ class ComputeProbe:
         st.record_all = True  # setup stores the small triangles' records too
         try:
             while True:
-                self.frame._bind_groups(
-                    False
-                )  # (re)writes the parameters after a growth
+                # (Re)writes the parameters after a growth.
+                self.frame._bind_groups(False)
                 enc = st.encoder()
                 st.encode(enc)
                 st.encode_readback(enc)

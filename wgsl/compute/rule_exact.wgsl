@@ -180,10 +180,11 @@ fn split_n(d: DepthPlane, E: Wide3) -> SplitN {
 // D of a pixel centre of a small triangle's box (raster.wgsl's raster_box, its only
 // caller): there every |E_k| is below 2 (2^14)^2 = 2^29 (the triangle spans less
 // than 2^14 sub-pixels each way, and so do the box's pixel centres from its
-// vertices: classify_tri), so |N| is below 2^58: exact in i64, no split. Inside the triangle N / A is a convex combination of 0,
-// dZ_1 and dZ_2, at most 2^28 in magnitude, so the float64 candidate is within 1 of
-// floor(N / A) and one correction each way is enough (column walks start outside and
-// over larger triangles: split_n, floor_div).
+// vertices: classify_tri), so |N| is below 2^58: exact in i64, no split. Inside the
+// triangle N / A is a convex combination of 0, dZ_1 and dZ_2, at most 2^28 in
+// magnitude, so the float64 candidate is within 1 of floor(N / A) and one correction
+// each way is enough (column walks start outside and over larger triangles:
+// split_n, floor_div).
 fn pixel_depth(d: DepthPlane, E: Wide3) -> u32 {
     let n = E.y * i64(d.dz.y) + E.z * i64(d.dz.z);
     var q = i64(floor(f64(n) * d.inv_a));

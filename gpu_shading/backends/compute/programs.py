@@ -227,13 +227,12 @@ def _make_raster_programs(
     # stores every triangle's record for the two-pass id pass (raster_small), else
     # only the large ones'; "setup_records" stores them all for
     # gpu_shading.verify.ComputeProbe.screen_triangles.
-    every = {"VIS_PASS": 0, **hits, "RECORD_ALL": 1}
-    p["setup"] = pipe(
-        pl0, "setup", every if vis == "two-pass" else every | {"RECORD_ALL": 0}
-    )
-    p["clip"] = pipe(pl0, "clip", {"VIS_PASS": 0, **hits})
+    setup = {"VIS_PASS": 0, **hits}
+    p["setup"] = pipe(pl0, "setup", {**setup, "RECORD_ALL": int(vis == "two-pass")})
+    p["clip"] = pipe(pl0, "clip", setup)
     p["bin_large"] = pipe(pl0, "bin_large", {"OWNED_MAX": 0})
     p["raster_tiles"] = pipe(pl0, "raster_tiles", {"VIS_PASS": 0, **hits, **rows})
+    every = {**setup, "RECORD_ALL": 1}
     lazy = {"setup_records": lambda: pipe(pl0, "setup", every, "setup_records")}
     if owned_max:
         constants = {"OWNED_MAX": owned_max}
