@@ -77,6 +77,10 @@ class FeatureKey:
     # Some material uses Cook-Torrance (with a non-ambient light). Last, with a
     # default, so that keys written before it still construct.
     cook_torrance_model: bool = False
+    # Every object has the same material: the shaders read its table entry once for
+    # every pixel, not a per-face index and then that entry (lighting_loop.wgsl
+    # ONE_MATERIAL). A default, like cook_torrance_model.
+    one_material: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "shading", ShadingMode(self.shading))
@@ -123,6 +127,7 @@ class FeatureKey:
                 "COOK_TORRANCE_MODEL": 1,
                 "ATTENUATION": 1,
                 "VERTEX_COLORS": 1,
+                "ONE_MATERIAL": 0,
             }
         return {
             "GENERAL": 0,
@@ -136,6 +141,7 @@ class FeatureKey:
             "COOK_TORRANCE_MODEL": int(self.cook_torrance_model),
             "ATTENUATION": int(self.attenuation),
             "VERTEX_COLORS": int(self.vertex_colors),
+            "ONE_MATERIAL": int(self.one_material),
         }
 
     def enabled(self) -> dict[str, object]:
@@ -204,6 +210,8 @@ class FeatureKey:
             out.append("Cook-Torrance")
         if not self.vertex_colors:
             out.append("vertex colours")
+        if self.one_material:
+            out.append("per-face material lookup (one material)")
         if not self.needs_normals:
             out.append("normal interpolation")
         if not self.needs_vertex_lighting:
@@ -263,6 +271,7 @@ def feature_key(scene: Scene) -> FeatureKey:
         gamma=_gamma_kind(scene.output.gamma),
         cull_backfaces=scene.shading.cull_backfaces,
         cook_torrance_model=direct and any(m.model == "cook_torrance" for m in mats),
+        one_material=all(m == mats[0] for m in mats),
     )
 
 
@@ -285,6 +294,7 @@ def general_key(scene: Scene) -> FeatureKey:
         blinn_model=True,
         cook_torrance_model=True,
         vertex_colors=True,
+        one_material=False,
         gamma="lut",  # the LUT pass always runs, with the scene's table as data
         general=True,
     )

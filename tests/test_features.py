@@ -111,6 +111,23 @@ def test_models_count_only_shiny_materials():
     assert k.specular and k.phong_model and not k.blinn_model
 
 
+def test_one_material_when_every_object_has_the_same():
+    def two(a, b):
+        return feature_key(Scene(lights=(DirectionalLight(),),
+                                 objects=(Object(BOX, a), Object(BOX, b))))  # fmt: skip
+
+    one = feature_key(scene([DirectionalLight()]))
+    assert one.one_material and one.constants()["ONE_MATERIAL"] == 1
+    assert "per-face material lookup (one material)" in one.left_out()
+    assert two(Material(ks=0.3), Material(ks=0.3)).one_material  # equal values
+    for b in (Material(ks=0.4), Material(ks=0.3, vertex_colors=True),
+              Material(ks=0.3, model="blinn")):  # fmt: skip
+        k = two(Material(ks=0.3), b)
+        assert not k.one_material and k.constants()["ONE_MATERIAL"] == 0, b
+    g = general_key(scene([DirectionalLight()]))
+    assert not g.one_material and g.constants()["ONE_MATERIAL"] == 0
+
+
 def test_zero_ambient_is_not_counted_and_not_packed():
     lights = [AmbientLight(intensity=0.0), DirectionalLight(), AmbientLight(0.2)]
     s = scene(lights)

@@ -51,6 +51,7 @@ from gpu_shading.scene import (
     Shading,
     SpotLight,
     load_scene,
+    make_transform,
 )
 
 pytestmark = requires_gpu
@@ -122,6 +123,47 @@ def test_specialised_equals_general(renderer, backend, path):
             _assert_bit_identical(
                 f"{backend}-{path.stem}-{variant}-{mode}", spec, general
             )
+
+
+def _two_objects(kd_right) -> Scene:
+    ball = MeshSpec("icosphere", (("radius", 0.6), ("subdivisions", 2)))
+    return Scene(
+        camera=Camera(eye=(0.0, 0.0, 4.0), fov_deg=40.0),
+        lights=(AmbientLight(0.1), PointLight((2.0, 2.0, 3.0))),
+        objects=(
+            Object(
+                ball,
+                Material(kd=(0.7, 0.2, 0.2), ks=0.3),
+                transform=make_transform(translate=(-0.7, 0.0, 0.0)),
+            ),
+            Object(
+                ball,
+                Material(kd=kd_right, ks=0.3),
+                transform=make_transform(translate=(0.7, 0.0, 0.0)),
+            ),
+        ),
+        output=Output(width=SIZE[0], height=SIZE[1]),
+    )
+
+
+@pytest.mark.parametrize("backend", ["pipeline", "compute"])
+def test_one_material_reads_entry_0_only_when_all_are_equal(renderer, backend):
+    """Two objects with equal materials: ONE_MATERIAL on, the same bits as the
+    general path (which reads each face's index); with different materials it is off
+    and the two objects keep their own colours."""
+    for kd, one in (((0.7, 0.2, 0.2), True), ((0.2, 0.2, 0.7), False)):
+        for mode in MODES:
+            scene = _two_objects(kd).with_shading(mode=mode)
+            assert features.feature_key(scene).one_material == one
+            draw = prepare(scene)
+            spec = _render(backend, renderer, scene, draw, True)
+            general = _render(backend, renderer, scene, draw, False)
+            _assert_bit_identical(f"{backend}-{mode}-one={one}", spec, general)
+            left, right = spec.linear[:, : SIZE[0] // 2], spec.linear[:, SIZE[0] // 2 :]
+            lit = (left.sum(-1) > 0).any() and (right.sum(-1) > 0).any()
+            assert lit, f"{backend}-{mode}: an object is missing"
+            blue = right[..., 2].max() > right[..., 0].max()
+            assert blue == (not one), f"{backend}-{mode}: the right object's colour"
 
 
 # ------------------------------------------------------------------ what is compiled
@@ -348,13 +390,14 @@ def test_compute_creates_only_the_inputs_the_key_reads(gpu):
     r = verify.ComputeProbe(scene)
     n = len(r.draw.positions)
     inputs = r.bound_inputs()
-    for binding in (8, 9, 10):  # normals, colors, vertex_material
+    for binding in (8, 9, 10, 12):  # normals, colors, vertex and face materials
         assert inputs[binding].size == 16, binding
     assert inputs[16] is r.backend._uniform_placeholder  # no LUT
     assert inputs[11].size >= 16 * r.draw.n_faces  # face normals
     assert inputs[15].size == 16 * r.draw.n_faces  # lit once per face (light_faces)
     g = verify.ComputeProbe(scene, specialize=False).bound_inputs()
     assert g[9].size >= 16 * n and g[16].size >= 4 * 768
+    assert g[12].size >= 4 * r.draw.n_faces  # the general path reads the index
     assert "light_vertices" not in r.pipelines
 
 

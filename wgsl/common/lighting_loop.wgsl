@@ -1,6 +1,7 @@
 // Provides shade_point(): the light loop of gpu_shading.lighting.shade for one surface
 // point, shared by both GPU backends, and its specialisation overrides GENERAL,
-// N_AMBIENT, N_DIRECTIONAL, N_POINT and N_SPOT (gpu_shading.features.FeatureKey).
+// N_AMBIENT, N_DIRECTIONAL, N_POINT, N_SPOT and ONE_MATERIAL
+// (gpu_shading.features.FeatureKey).
 //
 // It reads the module-scope binding `frame: Frame` and the light and material tables,
 // through `light_at(i)` and `material_at(i)`, from the bindings file of the backend it
@@ -30,14 +31,21 @@ override N_AMBIENT: u32 = 0u;
 override N_DIRECTIONAL: u32 = 0u;
 override N_POINT: u32 = 0u;
 override N_SPOT: u32 = 0u;
+// true: every object of the scene has the same material (FeatureKey.one_material), so
+// shade_point reads entry 0 whatever index it is given, and the callers need not
+// load a per-face or per-vertex index at all. On llvmpipe a table entry at an index
+// that is the same for every lane is loaded once for the SIMD group instead of lane
+// by lane, and the arithmetic on its fields is done once too (the dense scene's shade
+// pass 7.0 -> 6.0 ms, docs/performance.md).
+override ONE_MATERIAL: bool = false;
 
 // Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by
 // kind, which changes only the float32 rounding of the sum), one clamp at the end.
 // P: position (camera-relative, like the lights); N: unit normal or zero; color: the
-// vertex colour; material: index into materials.
+// vertex colour; material: index into materials (ignored with ONE_MATERIAL).
 fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
     -> vec3<f32> {
-    let m = material_at(material);
+    let m = material_at(select(material, 0u, ONE_MATERIAL));
     let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
     let ka = vertex_colored(m.ka, m, color);
     let kd = vertex_colored(m.kd, m, color);

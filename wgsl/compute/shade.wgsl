@@ -58,8 +58,11 @@ fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= S.n_vertices) {
         return;
     }
-    let c = shade_point(position(v), normals[v].xyz, colors[v].xyz,
-                        vertex_material[v]);
+    var material = 0u;
+    if (!ONE_MATERIAL) {
+        material = vertex_material[v];
+    }
+    let c = shade_point(position(v), normals[v].xyz, colors[v].xyz, material);
     lit[v] = vec4<f32>(c, 1.0);
 }
 
@@ -80,8 +83,11 @@ fn light_faces(@builtin(global_invocation_id) gid: vec3<u32>,
         P = (position(i0) + position(i1) + position(i2)) / 3.0;
         C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
     }
-    lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C,
-                                      face_material[face]), 1.0);
+    var material = 0u;
+    if (!ONE_MATERIAL) {
+        material = face_material[face];
+    }
+    lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C, material), 1.0);
 }
 
 struct PixelHit {
@@ -184,7 +190,9 @@ fn face_data(face: u32, key: u32) -> FaceData {
         d.p1 = position(i1);
         d.p2 = position(i2);
     }
-    d.material = face_material[face];
+    if (!ONE_MATERIAL) {
+        d.material = face_material[face];  // (else 0: shade_point reads entry 0)
+    }
     return d;
 }
 

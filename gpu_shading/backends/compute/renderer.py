@@ -422,6 +422,9 @@ class _Frame:
         def per_vertex(a):
             return a if ids is None else a[ids]
 
+        # One material: the shaders read table entry 0, no index (ONE_MATERIAL).
+        indexed = not self.key.one_material
+
         make = {
             Shade.NORMALS: (
                 mode.uses_vertex_normals,
@@ -432,7 +435,7 @@ class _Frame:
                 lambda: _vec4(per_vertex(draw.colors), n),
             ),
             Shade.VERTEX_MATERIAL: (
-                mode.per_vertex,  # light_vertices
+                indexed and mode.per_vertex,  # light_vertices
                 lambda: np.asarray(per_vertex(draw.vertex_material), np.uint32),
             ),
             Shade.FACE_NORMALS: (
@@ -440,7 +443,7 @@ class _Frame:
                 lambda: _vec4(draw.face_normals[faces], m),
             ),
             Shade.FACE_MATERIAL: (
-                not mode.per_vertex,
+                indexed and not mode.per_vertex,
                 lambda: np.asarray(draw.face_material[faces], np.uint32),
             ),
         }
