@@ -353,6 +353,45 @@ def test_small_boxes_at_the_side_limit_exact_depth(gpu):
         verify.ComputeRaster(w, h, gpu=gpu, small=(64, 65))
 
 
+@pytest.mark.parametrize("path", ["small", "small_i32"])
+def test_small_boxes_of_every_shape_around_the_mask(raster, path):
+    """Small triangles whose pixel boxes are every shape from 1 x 1 to 9 x 5 pixels,
+    overlapping, some over the image's edges: compute/raster.wgsl's raster_box takes
+    boxes up to 2 x 2 through mask_2x2, up to MASK_W x MASK_H = 8 x 4 through mask_box
+    (a coverage mask, then one write per set bit) and larger ones through its
+    writing loop; every pixel must get the oracle's triangle and depth."""
+    w, h = 48, 40
+    r = raster(w, h, **PATHS[path])
+    rng = np.random.default_rng(5)
+    X, Y, z = [], [], []
+    for nx in range(1, 10):
+        for ny in range(1, 6):
+            for k in range(12):
+                x0 = int(rng.integers(-3, w - nx + 3))
+                y0 = int(rng.integers(-3, h - ny + 3))
+                # Extents that take in exactly the pixel centres x0 .. x0 + nx - 1
+                # (and y0 .. y0 + ny - 1): a vertex on each side of the box.
+                lo_x = x0 * S + S // 2 - int(rng.integers(0, S))
+                hi_x = (x0 + nx - 1) * S + S // 2 + int(rng.integers(0, S))
+                lo_y = y0 * S + S // 2 - int(rng.integers(0, S))
+                hi_y = (y0 + ny - 1) * S + S // 2 + int(rng.integers(0, S))
+                xs = [lo_x, hi_x, int(rng.integers(lo_x, hi_x + 1))]
+                ys = [int(rng.integers(lo_y, hi_y + 1)), lo_y, hi_y]
+                X.append(xs if k % 2 else xs[::-1])
+                Y.append(ys if k % 2 else ys[::-1])
+                z.append(rng.uniform(0.0, 1.0, 3))
+    tris = screen_tris(X, Y, z)
+    assert len(tris.X) > 500
+    ref_t, ref_depth, _ = reference.rasterize(tris, w, h)
+    got = r.rasterize(tris)
+    assert not r.stage.owned_active, "every triangle should be small"
+    assert np.array_equal(got.tri_index, ref_t), mismatch_message(
+        ref_t, got.tri_index, tris
+    )
+    if r.rule == "exact":
+        assert np.array_equal(got.depth, ref_depth)
+
+
 @pytest.mark.parametrize("path", ["small", "tiles_atomic"])
 def test_huge_triangles_over_a_corner_exact_depth(raster, path):
     """Triangles a million sub-pixels across whose box clipped to the image is a

@@ -31,15 +31,28 @@ VARIANTS = {
             "",
         )
     ],
-    # The exact fixed-point pixel depth replaced by a constant.
+    # The exact fixed-point pixel depth replaced by a constant (both of raster_box's
+    # writes: per set bit of a coverage mask, and in the loop over a larger box).
     "no pixel depth": [
+        (
+            R,
+            "            covered(u32(py) * P.r.width + u32(px), pixel_depth(d, E), "
+            "t.key);",
+            "            covered(u32(py) * P.r.width + u32(px), 7u + u32(E.x & 1li), "
+            "t.key);",
+        ),
         (
             R,
             "            covered(u32(y) * P.r.width + u32(x), pixel_depth(d, E), "
             "t.key);\n        }\n        x++;",
             "            covered(u32(y) * P.r.width + u32(x), 7u + u32(E.x & 1li), "
             "t.key);\n        }\n        x++;",
-        )
+        ),
+    ],
+    # raster_box without its coverage masks: every box through the loop that writes
+    # as it goes (what it was before the seventh round).
+    "no coverage mask": [
+        (R, "    if (nx <= MASK_W && ny <= MASK_H) {", "    if (false) {"),
     ],
     # The transform's exact float64 snapping (rules 3-4, once per vertex) replaced by
     # a float32 scale.

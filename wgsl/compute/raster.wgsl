@@ -131,20 +131,92 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
     return c;
 }
 
-// Rasterize a small triangle with one invocation: all pixel centres of its box in one
-// flat loop (llvmpipe runs a SIMD group's loop until its longest lane is done, so one
-// loop of nx * ny steps beats nested loops), edge functions stepped exactly: one pixel
-// right adds -dY * 256, one row down adds dX * 256.
+// A box of at most MASK_W x MASK_H pixels is rasterized through a coverage mask
+// (raster_box): bit MASK_W r + c for the pixel centre in row r, column c.
+const MASK_W: i32 = 8;
+const MASK_H: i32 = 4;
+
+// The coverage mask of a box of nx x ny <= 2 x 2 pixels (most triangles of about a
+// pixel), without a loop; E: the edge functions at its first pixel centre.
+fn mask_2x2(E: Wide3, e: Edges, step_x: Wide3, step_y: Wide3, nx: i32, ny: i32)
+    -> u32 {
+    let Ex = wide3_add(E, step_x);
+    let Ey = wide3_add(E, step_y);
+    let Exy = wide3_add(Ex, step_y);
+    let down = u32(1 << u32(MASK_W));
+    return select(0u, 1u, inside(E, e))
+        | select(0u, 2u, nx == 2 && inside(Ex, e))
+        | select(0u, down, ny == 2 && inside(Ey, e))
+        | select(0u, down << 1u, nx == 2 && ny == 2 && inside(Exy, e));
+}
+
+// The coverage mask of a box of nx columns and n = nx ny pixels (nx <= MASK_W,
+// ny <= MASK_H): one flat loop over its pixel centres (llvmpipe runs a SIMD group's
+// loop until its longest lane is done, so one loop of nx * ny steps beats nested
+// loops), the edge functions stepped exactly: one pixel right adds -dY * 256, one row
+// down dX * 256.
+fn mask_box(E0: Wide3, e: Edges, step_x: Wide3, step_y: Wide3, nx: i32, n: i32)
+    -> u32 {
+    var row = E0;
+    var E = E0;
+    var mask = 0u;
+    var bit = 0u;
+    var x = 0;
+    for (var i = 0; i < n; i++) {
+        if (inside(E, e)) {
+            mask |= 1u << bit;
+        }
+        bit++;
+        x++;
+        E = wide3_add(E, step_x);
+        if (x == nx) {
+            x = 0;
+            bit += u32(MASK_W - nx);
+            row = wide3_add(row, step_y);
+            E = row;
+        }
+    }
+    return mask;
+}
+
+// Rasterize a small triangle with one invocation. llvmpipe runs a SIMD group's loop
+// until its longest lane is done, and each visibility write there costs about the same
+// however few of the group's lanes make it, so the writes are taken out of the loop
+// over the box where it fits a coverage mask (nearly every triangle of about a pixel):
+// the mask first, then one write per set bit, its pixel's edge functions anew from
+// edge_at (the same integers as stepping). On the dense mesh (327,680 triangles,
+// 512^2) a group's writes take 72,936 loop steps instead of 157,402; setup 10.0 ms
+// instead of 11.1 (docs/performance.md). A larger box is one flat loop over its pixel
+// centres, writing as it goes.
 fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     let e = tri_edges(t);
     let b = pixel_box(t, P.r.width, P.r.height);
     let step_x = edge_step_x(e);
     let step_y = edge_step_y(e);
+    let nx = b.x1 - b.x0 + 1;
+    let ny = b.y1 - b.y0 + 1;
+    let n = nx * ny;
     var row = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0));
+    if (nx <= MASK_W && ny <= MASK_H) {
+        var mask: u32;
+        if (nx <= 2 && ny <= 2) {
+            mask = mask_2x2(row, e, step_x, step_y, nx, ny);
+        } else {
+            mask = mask_box(row, e, step_x, step_y, nx, n);
+        }
+        while (mask != 0u) {
+            let k = firstTrailingBit(mask);
+            mask &= mask - 1u;
+            let px = b.x0 + i32(k % u32(MASK_W));
+            let py = b.y0 + i32(k / u32(MASK_W));
+            let E = edge_at(t, e, pixel_centre(px), pixel_centre(py));
+            covered(u32(py) * P.r.width + u32(px), pixel_depth(d, E), t.key);
+        }
+        return;
+    }
     var E = row;
     var x = b.x0;
     var y = b.y0;
-    let n = (b.x1 - b.x0 + 1) * (b.y1 - b.y0 + 1);
     for (var i = 0; i < n; i++) {
         if (inside(E, e)) {
             covered(u32(y) * P.r.width + u32(x), pixel_depth(d, E), t.key);
