@@ -8,7 +8,8 @@
 //   classify        raster-only mode: classify given snapped triangles
 //   args_bins       indirect dispatch sizes for raster_small and bin_large
 //   (setup, clip and classify rasterize each small triangle at once: one invocation,
-//   a loop over its pixel box; raster_small does it again for the two-pass id pass)
+//   its pixel box through a coverage mask or one loop (raster_box); raster_small does
+//   it again for the two-pass id pass)
 //   bin_large       one workgroup per large triangle: emit the 16 x 16 tiles of its box
 //                   that it touches (a tile outside one edge at all 4 corners is
 //                   skipped), listed per tile (bin_item)
