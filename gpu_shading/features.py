@@ -77,9 +77,9 @@ class FeatureKey:
     # Some material uses Cook-Torrance (with a non-ambient light). Last, with a
     # default, so that keys written before it still construct.
     cook_torrance_model: bool = False
-    # Every object has the same material: the shaders read its table entry once for
-    # every pixel, not a per-face index and then that entry (lighting_loop.wgsl
-    # ONE_MATERIAL). A default, like cook_torrance_model.
+    # Every object has the same material: the shaders read table entry 0, the same
+    # address for every pixel, instead of a per-face index and then its entry
+    # (lighting_loop.wgsl ONE_MATERIAL). A default, like cook_torrance_model.
     one_material: bool = False
 
     def __post_init__(self):

@@ -36,7 +36,7 @@ override N_SPOT: u32 = 0u;
 // load a per-face or per-vertex index at all. On llvmpipe a table entry at an index
 // that is the same for every lane is loaded once for the SIMD group instead of lane
 // by lane, and the arithmetic on its fields is done once too (the dense scene's shade
-// pass 7.0 -> 6.0 ms, docs/performance.md).
+// pass 6.1 -> 5.7 ms, docs/performance.md).
 override ONE_MATERIAL: bool = false;
 
 // Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by
