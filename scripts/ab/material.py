@@ -17,8 +17,9 @@ VARIANTS = {
         (L, "material_at(select(material, 0u, ONE_MATERIAL))", "material_at(material)"),
         (
             S,
-            "    if (!ONE_MATERIAL) {\n        d.material = face_material[face];",
-            "    if (true) {\n        d.material = face_material[face];",
+            "    if (ONE_MATERIAL) {\n        return 0u;\n    }\n"
+            "    return face_material[f];",
+            "    return face_material[f];",
         ),
     ],
 }

@@ -51,6 +51,23 @@ override REUSE: bool = false;
 // the identity) and no LUT is bound.
 override GAMMA_LUT: bool = true;
 
+// The material index of face f / vertex v: 0 without a load where every object has
+// the same material (common/lighting_loop.wgsl ONE_MATERIAL; the host then binds a
+// placeholder for the index buffers).
+fn face_material_of(f: u32) -> u32 {
+    if (ONE_MATERIAL) {
+        return 0u;
+    }
+    return face_material[f];
+}
+
+fn vertex_material_of(v: u32) -> u32 {
+    if (ONE_MATERIAL) {
+        return 0u;
+    }
+    return vertex_material[v];
+}
+
 @compute @workgroup_size(64)
 fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -58,11 +75,8 @@ fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= S.n_vertices) {
         return;
     }
-    var material = 0u;
-    if (!ONE_MATERIAL) {
-        material = vertex_material[v];
-    }
-    let c = shade_point(position(v), normals[v].xyz, colors[v].xyz, material);
+    let c = shade_point(position(v), normals[v].xyz, colors[v].xyz,
+                        vertex_material_of(v));
     lit[v] = vec4<f32>(c, 1.0);
 }
 
@@ -83,11 +97,8 @@ fn light_faces(@builtin(global_invocation_id) gid: vec3<u32>,
         P = (position(i0) + position(i1) + position(i2)) / 3.0;
         C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
     }
-    var material = 0u;
-    if (!ONE_MATERIAL) {
-        material = face_material[face];
-    }
-    lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C, material), 1.0);
+    lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C,
+                                      face_material_of(face)), 1.0);
 }
 
 struct PixelHit {
@@ -190,9 +201,7 @@ fn face_data(face: u32, key: u32) -> FaceData {
         d.p1 = position(i1);
         d.p2 = position(i2);
     }
-    if (!ONE_MATERIAL) {
-        d.material = face_material[face];  // (else 0: shade_point reads entry 0)
-    }
+    d.material = face_material_of(face);
     return d;
 }
 
