@@ -38,14 +38,14 @@ bench: setup
 	$(PY) -m pip install --quiet -e '.[bench]'
 	GPU_SHADING_ADAPTER=cpu HYPOTHESIS_PROFILE=thorough $(PY) -m pytest -m 'slow or not slow' tests/hard_cases
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest -m slow
-	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --backends
-	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --specialization
-	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --targets
-	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m gpu_shading.studies.bench --study --out out/study
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m benchmarks --backends
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m benchmarks --specialization
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m benchmarks --targets
+	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m benchmarks --study --out out/study
 
 lint: setup
-	$(PY) -m ruff check gpu_shading tests demos
-	$(PY) -m ruff format --check gpu_shading tests demos
+	$(PY) -m ruff check gpu_shading benchmarks tests demos
+	$(PY) -m ruff format --check gpu_shading benchmarks tests demos
 
 clean:
 	rm -rf $(VENV) out build dist *.egg-info

@@ -25,10 +25,10 @@ from .scene import (
     Scene,
     Shading,
     SpotLight,
-    load_scene,
     make_transform,
-    scene_from_dict,
 )
+from .scene.toml import load_scene, scene_from_dict
+from .scene.validate import validate
 from .shading import ShadingMode
 
 __version__ = "0.1.0"
@@ -58,5 +58,6 @@ __all__ = [
     "make_transform",
     "render",
     "scene_from_dict",
+    "validate",
     "__version__",
 ]

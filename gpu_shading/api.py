@@ -20,11 +20,12 @@ from collections.abc import Iterable
 from typing import Protocol
 
 from .diagnose import warn_if_background_only
-from .errors import SceneError
+from .errors import SceneError, short_repr
 from .frame import OUTPUTS, RenderResult, parse_outputs
-from .framing import load_scene_or_mesh
-from .scene import INTERPOLATIONS, Scene, load_scene  # noqa: F401 (public)
-from .shading import SHADING_MODES
+from .scene import Scene
+from .scene.toml import load_scene, load_scene_or_mesh  # noqa: F401 (public)
+from .scene.validate import validate
+from .shading import INTERPOLATIONS, SHADING_MODES
 
 #: backend name -> the module whose ``Backend`` class implements it
 BACKENDS = {
@@ -76,10 +77,17 @@ def effective_scene(
     """The scene as rendered: loaded if a path (a TOML scene, or a mesh file, which
     gets :func:`gpu_shading.framing.default_scene`), with ``shading``
     (flat|gouraud|phong), ``size`` (width, height) and ``interpolation``
-    (perspective|screen) applied."""
+    (perspective|screen) applied, and validated
+    (:func:`gpu_shading.scene.validate.validate`: a scene built in Python gets the
+    checks and defaults a scene file gets)."""
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
         # A mesh file gets its default scene; a fitted camera needs the final size.
         scene = load_scene_or_mesh(scene, size=size)
+    elif not isinstance(scene, Scene):
+        raise SceneError(
+            f"scene = {short_repr(scene, 80)}: must be a gpu_shading.Scene or the "
+            "path of a scene file (.toml) or a mesh file"
+        )
     if shading is not None:
         if shading not in SHADING_MODES:
             raise SceneError(f"shading = {shading!r}: must be one of {SHADING_MODES}")
@@ -95,7 +103,7 @@ def effective_scene(
         if not (isinstance(w, int) and isinstance(h, int) and w >= 1 and h >= 1):
             raise SceneError(f"size = {size!r}: must be two positive integers")
         scene = scene.with_output(width=w, height=h)
-    return scene
+    return validate(scene)
 
 
 def _rendered(impl, scene: Scene, outputs: frozenset[str]) -> RenderResult:
@@ -146,6 +154,13 @@ class Renderer:
         """The modules and pipelines compiled for this renderer (with ``scene``: those
         rendering it uses); [] for the reference backend."""
         return self._impl.compilations(scene)
+
+    def created(self) -> dict[str, int]:
+        """The GPU buffers, bind groups and textures this renderer has created so
+        far (a kept renderer that renders the same scene again creates none); {} for
+        the reference backend."""
+        res = getattr(self._impl, "res", None)
+        return dict(res.created) if res is not None else {}
 
     def __repr__(self) -> str:
         return f"Renderer({self.backend!r})"

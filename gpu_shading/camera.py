@@ -6,9 +6,11 @@ WebGPU conventions: right-handed view space looking down -z, clip-space depth in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .scene import Camera
+from .scene.model import Camera, Projection
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -40,7 +42,7 @@ def clip_from_view(cam: Camera, aspect: float) -> np.ndarray:
     """Projection ``float64 [4, 4]``: view depth [-near, -far] to z_ndc [0, 1]."""
     n, f = cam.near, cam.far
     m = np.zeros((4, 4))
-    if cam.projection == "perspective":
+    if cam.projection == Projection.PERSPECTIVE:
         t = 1.0 / np.tan(np.radians(cam.fov_deg) / 2.0)
         m[0, 0], m[1, 1] = t / aspect, t
         m[2, 2], m[2, 3] = f / (n - f), n * f / (n - f)
@@ -86,3 +88,36 @@ def pixel_rays(
     o = unproject(0.0)
     d = unproject(1.0) - o
     return o, d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def camera_degeneracy(cam: Camera) -> tuple[str, str] | None:
+    """``(field, why)`` when the look-at frame of ``cam`` is undefined, else None.
+
+    Both tests are relative, so they do not depend on the scene's scale: the eye must
+    differ from the target by more than float64 rounding of their coordinates
+    (``|target - eye| > 1e-12 max(|eye|, |target|)``), and the angle between ``up``
+    and the view direction must exceed ~1e-9 rad (both vectors normalised first).
+    ``cam``'s eye, target and up must be finite. Plain floats: a viewer validates a
+    new camera every frame, and numpy's calls on 3-vectors cost ~10 us each.
+    """
+    eye, target, up = cam.eye, cam.target, cam.up
+    view = [t - e for t, e in zip(target, eye, strict=True)]
+    scale = max(max(abs(x) for x in eye), max(abs(x) for x in target))
+    dist = max(abs(x) for x in view)
+    if dist == 0.0 or dist <= 1e-12 * scale:
+        return "target", "must differ from eye (relative to their size)"
+    up_max = max(abs(x) for x in up)
+    if up_max == 0.0:
+        return "up", "must not be the zero vector"
+    f = [x / dist for x in view]
+    u = [x / up_max for x in up]
+    nf, nu = math.sqrt(sum(x * x for x in f)), math.sqrt(sum(x * x for x in u))
+    f, u = [x / nf for x in f], [x / nu for x in u]
+    c = (
+        f[1] * u[2] - f[2] * u[1],
+        f[2] * u[0] - f[0] * u[2],
+        f[0] * u[1] - f[1] * u[0],
+    )
+    if math.sqrt(sum(x * x for x in c)) < 1e-9:
+        return "up", "must not be parallel to the view direction"
+    return None

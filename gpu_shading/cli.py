@@ -9,8 +9,10 @@ gpu-shading scene MESH|SCENE.toml [-o scene.toml]   (the scene to start from)
 gpu-shading render SCENE.toml --turntable N -o spin.gif|spin.mp4 [--fps F]
                    [--compare flat,gouraud,phong] [--turn-lights]
 gpu-shading compare A.png B.png [--tolerance LSB] [--diff diff.png]
-gpu-shading bench ...            (see ``gpu-shading bench --help``)
 gpu-shading view SCENE.toml      (needs the [viewer] extra)
+
+The benchmarks are not part of the package: ``python -m benchmarks --help`` in a
+checkout of the repository.
 """
 
 from __future__ import annotations
@@ -27,27 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from .api import BACKENDS, default_renderer
-from .errors import DeviceError, MeshError, SceneError
-from .framing import load_scene_or_mesh
+from .errors import DeviceError, MeshError, RenderWarning, SceneError, short_repr
 from .lighting import light_kinds
-from .scene import INTERPOLATIONS, MAX_SIZE, SHADING_MODES, short_repr
+from .options import parse_size
+from .scene.toml import load_scene_or_mesh, scene_to_toml, write_scene
+from .shading import INTERPOLATIONS, SHADING_MODES
 
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """``WxH`` -> (width, height), for ``--size`` options."""
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--size {text!r}: expected WxH, e.g. 640x480"
-        ) from None
-    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
-        raise argparse.ArgumentTypeError(
-            f"--size {text!r}: width and height must be in [1, {MAX_SIZE}]"
-        )
-    return w, h
 
 
 def write_png(path: Path, image: np.ndarray) -> None:
@@ -106,17 +94,18 @@ def save_result(result, path: Path) -> None:
 
 
 def cmd_info(args) -> int:
-    from .gpu.device import describe
+    from .backends.compute.programs import rule_line
+    from .gpu.device import describe, get_gpu
     from .gpu.shaders import wgsl_origin
 
     print(describe())
+    # What the compute backend's raster rule is here (exact needs f64 and int64).
+    print(f"raster rule (compute): {rule_line(get_gpu())}")
     print(f"wgsl:     {wgsl_origin()}")
     return 0
 
 
 def _save_scene(scene, path: str, argv_line: str) -> None:
-    from .scene_toml import write_scene
-
     write_scene(
         scene, path, header=(f"gpu-shading scene, as rendered by: {argv_line}",)
     )
@@ -251,8 +240,6 @@ def explain_compiled(used: list, new: list) -> None:
 
 def cmd_scene(args) -> int:
     """Write the scene for a mesh (or a scene file, resolved) as commented TOML."""
-    from .scene_toml import scene_to_toml, write_scene
-
     scene = _effective_scene(load_scene_or_mesh(args.input, args.size), args)
     name = Path(args.output).name if args.output not in (None, "-") else "THIS.toml"
     header = (
@@ -353,9 +340,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="max allowed 8-bit difference (default 1)",
     )
     c.add_argument("--diff", help="write a magnified difference image here")
-    sub.add_parser(
-        "bench", help="benchmarks (see gpu-shading bench --help)", add_help=False
-    )
     sub.add_parser("view", help="windowed viewer", add_help=False)
     return p
 
@@ -363,7 +347,6 @@ def build_parser() -> argparse.ArgumentParser:
 def _with_warning_lines(runner):
     """``runner`` printing every gpu-shading warning as one line ``warning: ...`` on
     stderr, each time it happens (other warnings as usual)."""
-    from .diagnose import RenderWarning
 
     def run():
         with warnings.catch_warnings():
@@ -390,10 +373,16 @@ def _one_line(exc: BaseException, limit: int = 2000) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] in ("bench", "view"):
-        forward = {"bench": "gpu_shading.studies.bench", "view": "gpu_shading.viewer"}
-        module = forward[argv[0]]
-        runner = lambda: cmd_forward(module, argv[1:])  # noqa: E731
+    if argv and argv[0] == "bench":
+        print(
+            "gpu-shading: error: the benchmarks live in the source repository, outside "
+            "the package: run `python -m benchmarks --help` in a checkout (with the "
+            "package installed, e.g. `make bench`)",
+            file=sys.stderr,
+        )
+        return 2
+    if argv and argv[0] == "view":
+        runner = lambda: cmd_forward("gpu_shading.viewer", argv[1:])  # noqa: E731
     else:
         args = build_parser().parse_args(argv)
         args.argv = argv

@@ -23,6 +23,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .enums import Choice
+
+
+class Gamma(Choice):
+    """The named output encodings: the sRGB curve, or none (linear values quantised
+    as they are). A plain power law is given as its exponent, a float."""
+
+    SRGB = "srgb"
+    NONE = "none"
+
+
 # IEC 61966-2-1 (sRGB) transfer function constants.
 SRGB_THRESHOLD_LINEAR = 0.0031308
 SRGB_THRESHOLD_ENCODED = 0.04045

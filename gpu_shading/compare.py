@@ -36,6 +36,8 @@ import numpy as np
 
 from . import color
 from .frame import SUBPIXEL, RenderResult, ScreenTriangles
+from .mesh import prepare
+from .raster import setup
 
 #: Default knife-edge distance: one step of the oracle's 1/256 px sub-pixel grid.
 EDGE_DISTANCE_PX = 1.0 / SUBPIXEL
@@ -123,10 +125,7 @@ def edge_proximity_mask(
 
 def oracle_edge_mask(scene, draw=None, distance_px: float = EDGE_DISTANCE_PX):
     """:func:`edge_proximity_mask` for a scene, set up the oracle's way
-    (``reference.setup``): ``bool [H, W]``."""
-    from .backends.reference import setup
-    from .mesh import prepare
-
+    (``raster.setup``): ``bool [H, W]``."""
     draw = draw if draw is not None else prepare(scene)
     tris = setup(draw, scene)
     return edge_proximity_mask(
@@ -414,94 +413,13 @@ def difference_image(report: CompareReport, gain: int = 32) -> np.ndarray:
     return out
 
 
-# ------------------------------------------------------- against a continuous truth
-
-
-def box_filter(a: np.ndarray, s: int) -> np.ndarray:
-    """Average ``s x s`` blocks: ``[s H, s W, ...]`` -> float64 ``[H, W, ...]`` (how
-    an image rendered at s x the size becomes s x s samples per pixel)."""
-    if s == 1:
-        return np.asarray(a, np.float64)
-    H, W = a.shape[0] // s, a.shape[1] // s
-    b = np.asarray(a, np.float64).reshape((H, s, W, s) + a.shape[2:])
-    return b.mean(axis=(1, 3))
-
-
-def interior_mask(coverage: np.ndarray) -> np.ndarray:
-    """Pixels whose 3 x 3 neighbourhood is fully covered: bool [H, W] from
-    ``coverage`` float [H, W] in [0, 1] (away from every silhouette)."""
-    full = coverage >= 1.0
-    out = np.zeros_like(full)
-    if full.shape[0] < 3 or full.shape[1] < 3:
-        return out
-    inner = np.ones((full.shape[0] - 2, full.shape[1] - 2), bool)
-    for dy in range(3):
-        for dx in range(3):
-            inner &= full[dy : dy + full.shape[0] - 2, dx : dx + full.shape[1] - 2]
-    out[1:-1, 1:-1] = inner
-    return out
-
-
-def coverage_errors(coverage: np.ndarray, truth: np.ndarray) -> dict:
-    """Silhouette error of a coverage image (float [H, W] in [0, 1]) against an area
-    coverage ``truth`` (float [H, W]), over the band of pixels where either is
-    partial or they differ: ``band_pixels``, ``area_error_px`` (sum |c - c_true|),
-    ``mean_abs``, ``rmse``, ``max``."""
-    d = np.abs(np.asarray(coverage, np.float64) - truth)
-    partial = lambda c: (c > 0.0) & (c < 1.0)  # noqa: E731
-    band = partial(truth) | partial(coverage) | (d > 0)
-    n = int(band.sum())
-    db = d[band]
-    return {
-        "band_pixels": n,
-        "area_error_px": float(d.sum()),
-        "mean_abs": float(db.mean()) if n else 0.0,
-        "rmse": float(np.sqrt(np.mean(db * db))) if n else 0.0,
-        "max": float(db.max()) if n else 0.0,
-    }
-
-
-def _lab(linear: np.ndarray) -> np.ndarray:
-    return color.xyz_to_lab(color.rgb_to_xyz(np.clip(linear, 0.0, 1.0)))
-
-
-def shading_errors(
-    linear: np.ndarray, truth_linear: np.ndarray, mask: np.ndarray
-) -> dict:
-    """Errors of ``linear`` (float [H, W, 3]) against ``truth_linear`` on ``mask``
-    (bool [H, W]): ``rmse`` / ``max`` / ``p99`` (of the per-pixel largest channel) in
-    linear 8-bit levels, and CIEDE2000 (``delta_e_mean`` / ``_p99`` / ``_max``; 1 is
-    about one just-noticeable difference); ``{"pixels": 0}`` on an empty mask."""
-    n = int(mask.sum())
-    if n == 0:
-        return {"pixels": 0}
-    a = np.asarray(linear, np.float64)[mask]
-    b = np.asarray(truth_linear, np.float64)[mask]
-    d = np.abs(a - b) * 255.0
-    de = color.delta_e_2000(_lab(a), _lab(b))
-    per_pixel = d.max(axis=-1)
-    return {
-        "pixels": n,
-        "rmse": float(np.sqrt(np.mean(d * d))),
-        "max": float(d.max()),
-        "p99": float(np.percentile(per_pixel, 99)),
-        "delta_e_mean": float(de.mean()),
-        "delta_e_p99": float(np.percentile(de, 99)),
-        "delta_e_max": float(de.max()),
-    }
-
-
 __all__ = [
     "EDGE_DISTANCE_PX",
     "CompareReport",
-    "box_filter",
     "compare_files",
     "compare_images",
-    "coverage_errors",
     "difference_image",
     "edge_proximity_mask",
-    "interior_mask",
     "load_image",
     "oracle_edge_mask",
-    "shading_errors",
 ]

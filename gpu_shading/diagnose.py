@@ -14,38 +14,32 @@ for one ``coverage.any()``:
 It also finds a closed mesh wound inside out (negative signed volume): framed and lit
 from the front, its normals point away from the lights.
 
-Warnings are :class:`RenderWarning` subclasses (``warnings.warn``), so a test can catch
-them with ``pytest.warns`` and the command line prints each as one line
-``warning: ...`` on stderr.
+The warnings are :mod:`gpu_shading.errors`' :class:`~gpu_shading.errors.RenderWarning`
+subclasses (``warnings.warn``), so a test can catch them with ``pytest.warns`` and the
+command line prints each as one line ``warning: ...`` on stderr.
 """
 
 from __future__ import annotations
 
 import warnings
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:  # the scene module imports this one for its warning class
-    from .frame import RenderResult
-    from .mesh import DrawData
-    from .scene import Scene
+from . import camera as cam_mod
+from . import color
+from .errors import BackgroundOnlyWarning, InsideOutWarning
+from .frame import SUBPIXEL, RenderResult
+from .mesh import DrawData, prepare
+from .raster import setup
+from .scene import Scene
 
-
-class RenderWarning(UserWarning):
-    """A scene or a render that is legal but will not show what was probably meant."""
-
-
-class NoLightsWarning(RenderWarning):
-    """A scene with objects but no lights: every object renders black."""
-
-
-class BackgroundOnlyWarning(RenderWarning):
-    """A render in which no pixel is covered; the message names the cause."""
-
-
-class InsideOutWarning(RenderWarning):
-    """A closed mesh wound clockwise seen from outside: its normals point inwards."""
+__all__ = [
+    "background_only_cause",
+    "closed_and_oriented",
+    "signed_volume",
+    "warn_if_background_only",
+    "warn_if_inside_out",
+]
 
 
 def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float | None:
@@ -123,11 +117,6 @@ def background_only_cause(scene: Scene, draw: DrawData | None = None) -> str | N
 
     ``draw``: the scene's :func:`~gpu_shading.mesh.prepare` output, when at hand.
     """
-    from . import camera as cam_mod
-    from .backends.reference import setup
-    from .frame import SUBPIXEL
-    from .mesh import prepare
-
     if not scene.objects:
         return "the scene has no objects"
     draw = draw if draw is not None else prepare(scene)
@@ -229,8 +218,6 @@ def warn_if_background_only(scene: Scene, result: RenderResult) -> str | None:
         if gbuffer.coverage.any():
             return None
     else:
-        from . import color
-
         bg = np.asarray(scene.output.background, np.float64).reshape(1, 1, 3)
         lut = color.gamma_lut(scene.output.gamma)
         bg8 = color.apply_lut(np.clip(bg, 0.0, 1.0), lut)

@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .diagnose import warn_if_inside_out
+from .mesh import load_mesh
 from .scene import (
     AmbientLight,
     Camera,
@@ -126,9 +128,6 @@ def world_points(scene: Scene) -> np.ndarray:
     use (unreferenced vertices do not count): the set framing has to see. A closed
     mesh wound inside out warns (:class:`~gpu_shading.diagnose.InsideOutWarning`):
     framed and lit from the front, it would show its unlit side."""
-    from .diagnose import warn_if_inside_out
-    from .mesh import load_mesh
-
     out = [np.zeros((0, 3))]
     for i, obj in enumerate(scene.objects):
         where = f"{scene.source}: objects[{i}]"
@@ -318,14 +317,3 @@ def default_scene(
     )
     scene = fit_scene(scene)
     return dataclasses.replace(scene, lights=default_lights(scene.camera))
-
-
-def load_scene_or_mesh(path: str | Path, size: tuple[int, int] | None = None) -> Scene:
-    """A scene file, or a mesh file (:data:`MESH_SUFFIXES`) in its
-    :func:`default_scene`: what a command line takes. ``size``: (width, height)
-    before any fit (default: the scene's, 512 x 512 for a mesh)."""
-    from .scene import load_scene
-
-    if is_mesh_path(path):
-        return default_scene(path, size=size or (512, 512))
-    return load_scene(path, size=size)

@@ -23,6 +23,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from . import primitives
+from .camera import clip_from_world, view_from_world
 from .errors import SceneError
 
 #: Smallest and largest non-zero magnitude accepted for a scene number (see above).
@@ -51,21 +55,11 @@ def gpu_range_problem(x: float) -> str | None:
 
 
 def primitive_triangles(kind: str, params: dict) -> int:
-    """Triangle count of a primitive from its parameters (before building it)."""
-    g = params.get
-    if kind == "icosphere":
-        return 20 * 4 ** int(g("subdivisions", 2))
-    if kind == "uv_sphere":  # trimesh's revolve: exact for even segments, else above
-        return 4 * int(g("rings", 16)) * (int(g("segments", 32)) + 2)
-    if kind == "torus":
-        return 2 * int(g("major_sections", 48)) * int(g("minor_sections", 24))
-    if kind == "cylinder":
-        return 4 * int(g("sections", 16))
-    if kind == "plane":
-        return 2 * int(g("subdivisions", 1)) ** 2
-    if kind == "box":
-        return 12
-    return 0
+    """Triangle count of a primitive from its parameters (before building it; 0 for
+    a mesh that is not a primitive)."""
+    if kind not in primitives.PARAMS:
+        return 0
+    return primitives.triangle_count(kind, params)
 
 
 def check_triangles(total: int, where: str, what: str) -> None:
@@ -111,10 +105,6 @@ def check_clip_precision(positions, faces, cam, where: str) -> None:
 
     positions: float64 [n, 3] world space; faces: int64 [m, 3].
     """
-    import numpy as np
-
-    from .camera import view_from_world
-
     if len(faces) == 0:
         return
     view = view_from_world(cam)
@@ -147,10 +137,6 @@ def reference_raster_estimate(draw, scene) -> int:
     """Pixel tests the reference backend will make: per triangle, its screen bounding
     box clipped to the viewport (the whole viewport when a vertex is behind the eye,
     0 when the triangle is outside one frustum plane). float64, vectorised."""
-    import numpy as np
-
-    from .camera import clip_from_world
-
     if draw.n_faces == 0:
         return 0
     W, H = scene.output.width, scene.output.height

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from . import meshfiles, primitives
-from .errors import MeshError
+from .errors import MeshError, short_repr
 from .limits import GPU_MAX, check_clip_precision, check_triangles
-from .scene import Material, MeshSpec, Object, Scene, short_repr
+from .scene import Material, MeshSpec, Object, Scene
 
 #: A normal shorter than this is treated as undefined (zero).
 NORMAL_EPS = 1e-20
@@ -231,29 +231,12 @@ def vertex_normals(
 
 def _primitive(spec: MeshSpec) -> MeshData:
     """A primitive built in numpy (:mod:`.primitives`: trimesh's meshes, without
-    importing trimesh)."""
-    g = spec.get
-    kind = spec.kind
-    if kind == "icosphere":
-        p, f = primitives.icosphere(g("subdivisions"), g("radius"))
-    elif kind == "uv_sphere":
-        p, f = primitives.uv_sphere(g("radius"), g("rings"), g("segments"))
-    elif kind == "torus":
-        p, f = primitives.torus(
-            g("major_radius"),
-            g("minor_radius"),
-            g("major_sections"),
-            g("minor_sections"),
-        )
-    elif kind == "box":
-        p, f = primitives.box(g("extents"))
-    elif kind == "cylinder":
-        p, f = primitives.cylinder(g("radius"), g("height"), g("sections"))
-    elif kind == "plane":
-        return MeshData(*primitives.plane(g("size"), g("subdivisions")))
-    else:  # pragma: no cover - guarded by scene validation
-        raise MeshError(f"unknown primitive {kind!r}")
-    return MeshData(p, f)
+    importing trimesh); parameters the spec leaves out take their defaults."""
+    try:
+        p, f, n = primitives.build(spec.kind, dict(spec.params))
+    except ValueError:  # not a primitive: validation names the kind
+        raise MeshError(f"unknown primitive {spec.kind!r}") from None
+    return MeshData(p, f, n)
 
 
 #: Largest mesh file read (bytes).

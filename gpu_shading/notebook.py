@@ -17,7 +17,7 @@ What you should see in a notebook:
 The interactive view needs the optional extra ``pip install 'gpu-shading[notebook]'``
 (rendercanvas + jupyter_rfb, with ipywidgets); everything else needs only numpy and
 imageio. Every frame of the view *is* a headless render of
-``viewer.scene_for(view.state, base)`` with one kept :class:`~gpu_shading.Renderer`
+``viewstate.scene_for(view.state, base)`` with one kept :class:`~gpu_shading.Renderer`
 per backend, so what the widget shows can be reproduced pixel for pixel, and the
 toggles can be exercised without a browser (``tests/test_notebook.py``).
 """
@@ -34,10 +34,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import compare as _compare
-from . import viewer
+from . import viewstate
 from .api import Renderer, available_backends
 from .frame import RenderResult, html_figure, png_bytes
-from .scene import Scene, load_scene
+from .scene import Scene
+from .scene.toml import load_scene
 from .shading import SHADING_MODES
 
 #: Grey levels per 8-bit level of difference in the comparison's difference image.
@@ -192,7 +193,7 @@ def _jupyter_canvas():
 
 
 class View:
-    """An interactive view of ``scene``: the viewer's :class:`~gpu_shading.viewer.
+    """An interactive view of ``scene``: the viewer's :class:`~gpu_shading.viewstate.
     ViewState` and the one render that shows it.
 
     The toggle methods (:meth:`set_shading`, :meth:`toggle_model`,
@@ -205,7 +206,7 @@ class View:
     def __init__(self, scene: Scene | str | os.PathLike, backend: str = "reference",
                  size: tuple[int, int] | None = None):  # fmt: skip
         self.base = scene if isinstance(scene, Scene) else load_scene(scene)
-        self.state = viewer.ViewState.initial(self.base, backend=backend, size=size)
+        self.state = viewstate.ViewState.initial(self.base, backend=backend, size=size)
         self.renderers: dict[str, Renderer] = {}
         self.canvas = None
         self._widgets: dict = {}
@@ -215,8 +216,8 @@ class View:
     # ---- state -> image
 
     def scene(self) -> Scene:
-        """The scene the current state shows (``viewer.scene_for``)."""
-        return viewer.scene_for(self.state, self.base)
+        """The scene the current state shows (``viewstate.scene_for``)."""
+        return viewstate.scene_for(self.state, self.base)
 
     def _render(self) -> RenderResult:
         b = self.state.backend
@@ -228,7 +229,7 @@ class View:
     def image(self) -> np.ndarray:
         return self.result.image
 
-    def set_state(self, state: viewer.ViewState) -> RenderResult:
+    def set_state(self, state: viewstate.ViewState) -> RenderResult:
         """Show ``state``: re-render if it changed, update the widget."""
         if state != self.state:
             self.state = state
@@ -246,21 +247,21 @@ class View:
 
     def toggle_model(self) -> RenderResult:
         """B: Phong vs Blinn-Phong for every material."""
-        return self.set_state(viewer.apply_key(self.state, "b", self.base))
+        return self.set_state(viewstate.apply_key(self.state, "b", self.base))
 
     def toggle_interpolation(self) -> RenderResult:
         """I: perspective-correct vs screen-space interpolation."""
-        return self.set_state(viewer.apply_key(self.state, "i", self.base))
+        return self.set_state(viewstate.apply_key(self.state, "i", self.base))
 
     def shininess(self, steps: int) -> RenderResult:
         """+ / -: every shininess times ``1.25 ** steps`` (relative to the file)."""
-        steps = int(np.clip(steps, -viewer.MAX_SHININESS_STEPS,
-                            viewer.MAX_SHININESS_STEPS))  # fmt: skip
+        steps = int(np.clip(steps, -viewstate.MAX_SHININESS_STEPS,
+                            viewstate.MAX_SHININESS_STEPS))  # fmt: skip
         return self.set_state(dataclasses.replace(self.state, shininess_steps=steps))
 
     def next_light(self) -> RenderResult:
         """L: all lights, then each light alone."""
-        return self.set_state(viewer.apply_key(self.state, "l", self.base))
+        return self.set_state(viewstate.apply_key(self.state, "l", self.base))
 
     def set_light(self, index: int | None) -> RenderResult:
         return self.set_state(dataclasses.replace(self.state, light=index))
@@ -270,11 +271,11 @@ class View:
 
     def orbit(self, dx: float, dy: float) -> RenderResult:
         """A drag of (dx, dy) pixels."""
-        return self.set_state(viewer.apply_drag(self.state, dx, dy, self.base))
+        return self.set_state(viewstate.apply_drag(self.state, dx, dy, self.base))
 
     def zoom(self, dy: float) -> RenderResult:
         """A wheel event (dy = +-100 a notch)."""
-        return self.set_state(viewer.apply_wheel(self.state, dy))
+        return self.set_state(viewstate.apply_wheel(self.state, dy))
 
     def describe(self) -> str:
         return f"{self.state.describe(self.base)} | {self.result.caption()}"
@@ -304,8 +305,8 @@ class View:
             options=["perspective", "screen"], value=self.state.interpolation,
             description="interp.")  # fmt: skip
         W["shininess"] = ipw.IntSlider(
-            value=self.state.shininess_steps, min=-viewer.MAX_SHININESS_STEPS,
-            max=viewer.MAX_SHININESS_STEPS, description="n x1.25^")  # fmt: skip
+            value=self.state.shininess_steps, min=-viewstate.MAX_SHININESS_STEPS,
+            max=viewstate.MAX_SHININESS_STEPS, description="n x1.25^")  # fmt: skip
         W["light"] = ipw.Dropdown(options=lights, value=None, description="lights")
         W["backend"] = ipw.Dropdown(options=available_backends(),
                                     value=self.state.backend,
@@ -340,7 +341,7 @@ class View:
         return self.canvas._last_image
 
     def _draw(self) -> None:
-        self._context.set_bitmap(viewer._rgba(self.result.image))
+        self._context.set_bitmap(viewstate.rgba(self.result.image))
 
     def _sync(self) -> None:
         """Bring the widget up to date with the state (after a toggle)."""

@@ -42,6 +42,7 @@ import numpy as np
 
 from . import camera as camera_mod
 from . import color
+from .api import render
 from .scene import (
     Camera,
     DirectionalLight,
@@ -422,8 +423,6 @@ def measure(
     Raises ``ValueError`` if the G-buffer's triangles disagree with the geometric
     edges (a pixel more than one pixel away from its side's span).
     """
-    from .api import render
-
     setup = setup or mach_band_scene()
     model = model or LateralInhibition()
     out = setup.scene.output

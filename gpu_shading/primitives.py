@@ -274,3 +274,81 @@ def plane(size, n: int):
     v01, v10, v11 = v00 + 1, v00 + n + 1, v00 + n + 2
     faces = np.concatenate([np.stack([v00, v01, v11], 1), np.stack([v00, v11, v10], 1)])
     return pos, faces.astype(np.int64), np.tile([0.0, 0.0, 1.0], (len(pos), 1))
+
+
+#: Each primitive's parameters: name -> (default, kind, lowest, highest). ``kind`` is
+#: ``int``, ``num`` (a positive number), ``vec`` (three positive numbers, or one) or
+#: ``vec2`` (two, or one); ``highest`` bounds the integers (None: no bound). The one
+#: table of defaults: scene validation fills them in and checks the ranges, and
+#: :func:`build` and :func:`triangle_count` read them for what a spec leaves out.
+PARAMS: dict[str, dict[str, tuple]] = {
+    "icosphere": {"subdivisions": (2, "int", 0, 8), "radius": (1.0, "num", 0, None)},
+    "uv_sphere": {
+        "segments": (32, "int", 3, 4096),
+        "rings": (16, "int", 2, 4096),
+        "radius": (1.0, "num", 0, None),
+    },
+    "torus": {
+        "major_radius": (1.0, "num", 0, None),
+        "minor_radius": (0.35, "num", 0, None),
+        "major_sections": (48, "int", 3, 8192),
+        "minor_sections": (24, "int", 3, 8192),
+    },
+    "box": {"extents": ((2.0, 2.0, 2.0), "vec", 0, None)},
+    "cylinder": {
+        "radius": (1.0, "num", 0, None),
+        "height": (2.0, "num", 0, None),
+        "sections": (16, "int", 3, 8192),
+    },
+    "plane": {
+        "size": ((2.0, 2.0), "vec2", 0, None),
+        "subdivisions": (1, "int", 1, 4096),
+    },
+}
+
+
+def with_defaults(kind: str, params: dict) -> dict:
+    """``params`` of primitive ``kind`` with every missing one at its default."""
+    return {k: params.get(k, spec[0]) for k, spec in PARAMS[kind].items()}
+
+
+def triangle_count(kind: str, params: dict) -> int:
+    """Triangles of primitive ``kind`` from its parameters, before building it
+    (missing ones at their defaults)."""
+    g = with_defaults(kind, params).get
+    if kind == "icosphere":
+        return 20 * 4 ** int(g("subdivisions"))
+    if kind == "uv_sphere":  # trimesh's revolve: exact for even segments, else above
+        return 4 * int(g("rings")) * (int(g("segments")) + 2)
+    if kind == "torus":
+        return 2 * int(g("major_sections")) * int(g("minor_sections"))
+    if kind == "cylinder":
+        return 4 * int(g("sections"))
+    if kind == "plane":
+        return 2 * int(g("subdivisions")) ** 2
+    return 12  # box
+
+
+def build(kind: str, params: dict):
+    """Primitive ``kind`` from its parameters (missing ones at their defaults):
+    ``(positions, faces, normals)``, normals None except for the plane's."""
+    g = with_defaults(kind, params).get
+    if kind == "icosphere":
+        return (*icosphere(g("subdivisions"), g("radius")), None)
+    if kind == "uv_sphere":
+        return (*uv_sphere(g("radius"), g("rings"), g("segments")), None)
+    if kind == "torus":
+        p, f = torus(
+            g("major_radius"),
+            g("minor_radius"),
+            g("major_sections"),
+            g("minor_sections"),
+        )
+        return p, f, None
+    if kind == "box":
+        return (*box(g("extents")), None)
+    if kind == "cylinder":
+        return (*cylinder(g("radius"), g("height"), g("sections")), None)
+    if kind == "plane":
+        return plane(g("size"), g("subdivisions"))
+    raise ValueError(f"unknown primitive {kind!r}")

@@ -11,23 +11,22 @@ phong       at every pixel                  position, normal (renormalised), col
 ==========  ==============================  ===================================
 
 Every backend asks a :class:`ShadingMode` instead of comparing mode names; the scene
-parser is the only other place that knows the names.
+model turns a name into one (:class:`gpu_shading.scene.Shading`). Where flat shading
+samples a face (:class:`FlatSample`) and how attributes are interpolated across the
+screen (:class:`Interpolation`) are enums of the same kind.
 """
 
 from __future__ import annotations
 
-from enum import StrEnum
-
 import numpy as np
 
+from .enums import Choice
 
-class ShadingMode(StrEnum):
+
+class ShadingMode(Choice):
     FLAT = "flat"
     GOURAUD = "gouraud"
     PHONG = "phong"
-
-    def __repr__(self) -> str:  # reads as the name a scene file uses
-        return repr(self.value)
 
     @property
     def index(self) -> int:
@@ -57,17 +56,29 @@ class ShadingMode(StrEnum):
 
 
 _INDEX = {ShadingMode.FLAT: 0, ShadingMode.GOURAUD: 1, ShadingMode.PHONG: 2}
-SHADING_MODES = tuple(m.value for m in ShadingMode)
+SHADING_MODES = ShadingMode.names()
 
 
-class FlatSample(StrEnum):
+class FlatSample(Choice):
     """Where flat shading evaluates the illumination model on a face."""
 
     CENTROID = "centroid"
     FIRST_VERTEX = "first_vertex"
 
 
-FLAT_SAMPLES = tuple(s.value for s in FlatSample)
+FLAT_SAMPLES = FlatSample.names()
+
+
+class Interpolation(Choice):
+    """How vertex attributes are interpolated across a triangle on screen:
+    ``perspective``-correct (barycentrics in the original triangle, divided by w) or
+    in ``screen`` space (the lecture's scanline interpolation, affine on screen)."""
+
+    PERSPECTIVE = "perspective"
+    SCREEN = "screen"
+
+
+INTERPOLATIONS = Interpolation.names()
 
 
 def flat_samples(

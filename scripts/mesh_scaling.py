@@ -4,7 +4,7 @@
         [--subdivisions 7 8 9] [--size 512] [--frames 7] [--warmup 2] [--json OUT]
         [--limits BYTES ...]
 
-The studies' sphere scene (:func:`gpu_shading.studies.scenes.sphere_scene`: a unit
+The studies' sphere scene (:func:`benchmarks.scenes.sphere_scene`: a unit
 icosphere seen from (0, 0, 3.2), ambient + point + directional light), Phong,
 ``size`` x ``size`` pixels. Per mesh: the renderer is built once (upload, chunk plan,
 pipelines), ``warmup`` frames are rendered and dropped, then the median of ``frames``
@@ -32,11 +32,11 @@ import time
 
 import numpy as np
 
-from gpu_shading import verify
+from benchmarks import machine
+from benchmarks.scenes import sphere_scene
+from gpu_shading import testing
 from gpu_shading.gpu.device import get_gpu
 from gpu_shading.mesh import prepare
-from gpu_shading.studies import machine
-from gpu_shading.studies.scenes import sphere_scene
 
 
 def measure(
@@ -55,7 +55,7 @@ def measure(
         if limit is not None:
             gpu = gpu.with_limits({"max-storage-buffer-binding-size": limit})
         t0 = time.perf_counter()
-        r = verify.ComputeProbe(scene, draw, gpu=gpu)
+        r = testing.ComputeProbe(scene, draw, gpu=gpu)
         for _ in range(warmup):
             r.render(linear=False, gbuffer=False)
         build_s.append(time.perf_counter() - t0)

@@ -26,11 +26,11 @@ import time
 
 import numpy as np
 
-from gpu_shading import features, verify
+from benchmarks import bench, machine
+from gpu_shading import features, testing
 from gpu_shading.backends import compute, pipeline
 from gpu_shading.gpu import shaders
 from gpu_shading.mesh import prepare
-from gpu_shading.studies import bench, machine
 
 VARIANTS = ("override", "composed")
 COMPILES = 5
@@ -109,7 +109,7 @@ def main(argv: list[str]) -> int:
         for v in VARIANTS:
             use(v)
             compute.device_cache(gpu.device)._entries.pop(("shade", "i64", key), None)
-            renderers[v] = verify.ComputeProbe(scene, draw, timestamps=True)
+            renderers[v] = testing.ComputeProbe(scene, draw, timestamps=True)
             renderers[v].render(linear=False, gbuffer=False)
         # Render pipelines: a fresh renderer (module + pipeline) each time.
         pipelines = {}

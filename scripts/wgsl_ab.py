@@ -15,7 +15,7 @@ replacements never applied (a file this adapter's modules do not load, such as
 vis64.wgsl under the two-pass visibility) is refused, unless the variant file names
 that file in ``OPTIONAL_FILES`` (scripts/ab/revision.py: another revision's shaders).
 
-Scenes: ``dense``, ``large``, ``quad`` (``gpu-shading bench --backends``) and
+Scenes: ``dense``, ``large``, ``quad`` (``python -m benchmarks --backends``) and
 ``sphere`` (the 81,920-triangle standard scene).
 """
 
@@ -28,14 +28,14 @@ import numpy as np
 import wgpu
 
 import gpu_shading.gpu.shaders as shaders
+from benchmarks import machine
+from benchmarks.bench import SCENES, bench_scene
+from benchmarks.scenes import sphere_scene
+from benchmarks.speed import STANDARD_SUBDIVISIONS
 from gpu_shading.gpu.cache import device_cache
 from gpu_shading.gpu.device import get_gpu
 from gpu_shading.mesh import prepare
-from gpu_shading.studies import machine
-from gpu_shading.studies.bench import SCENES, bench_scene
-from gpu_shading.studies.scenes import sphere_scene
-from gpu_shading.studies.speed import STANDARD_SUBDIVISIONS
-from gpu_shading.verify import ComputeProbe
+from gpu_shading.testing import ComputeProbe
 
 
 def patched(original, patch: list[tuple[str, str, str]], name: str, applied: set):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from benchmarks import analytic
 from gpu_shading import SceneError
 from gpu_shading.backends import reference
 from gpu_shading.scene import (
@@ -18,7 +19,6 @@ from gpu_shading.scene import (
     Shading,
     make_transform,
 )
-from gpu_shading.studies import analytic
 
 
 def torus_spec(R=1.0, r=0.35, major=48, minor=24):

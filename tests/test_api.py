@@ -3,16 +3,14 @@ outputs read back on demand, one default renderer per backend and process."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 import gpu_shading
-from gpu_shading import api, verify
+from gpu_shading import api, testing
 from gpu_shading.errors import SceneError
 from gpu_shading.frame import OUTPUTS, parse_outputs
-from gpu_shading.scene import load_scene
+from gpu_shading.scene.toml import load_scene
 
 GPU_BACKENDS = ["pipeline", "compute"]
 BACKENDS = ["reference", *GPU_BACKENDS]
@@ -58,10 +56,10 @@ def test_the_same_scene_again_allocates_nothing(gpu, backend):
     r = gpu_shading.Renderer(backend)
     scene = small()
     r.render(scene)
-    before = verify.created(r)
+    before = testing.created(r)
     for _ in range(3):
         r.render(scene)
-    assert verify.created(r) == before
+    assert testing.created(r) == before
 
 
 def test_compute_reads_back_only_the_image_unless_asked(gpu):
@@ -134,5 +132,8 @@ def test_shading_mode_is_one_object():
     assert mode.per_vertex and not mode.per_face and mode.uses_vertex_normals
     assert [m.index for m in ShadingMode] == [0, 1, 2]
     assert repr(ShadingMode.FLAT) == "'flat'"
-    with pytest.raises(ValueError):
-        dataclasses.replace(scene.shading, mode="toon")
+    # An unknown name is left as given, for validation to name it.
+    toon = scene.with_shading(mode="toon")
+    assert toon.shading.mode == "toon"
+    with pytest.raises(SceneError, match=r"\.toml: shading\.mode = 'toon': must be"):
+        gpu_shading.render(toon, backend="reference")

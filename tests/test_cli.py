@@ -57,7 +57,7 @@ def test_errors_are_one_clear_line(tmp_path, capsys):
     scene.write_text('[[lights]]\ntype = "spot"\ncutoff_deg = 95\n')
     assert main(["render", str(scene), "-o", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err
-    assert "lights[0].cutoff_deg = 95.0: must be in (0, 90]" in err
+    assert "lights[0].cutoff_deg = 95: must be in (0, 90]" in err
     assert "Traceback" not in err
     assert main(["render", str(SCENE), "-o", str(tmp_path / "x.bmpx")]) == 2
     assert "unknown image type" in capsys.readouterr().err

@@ -636,7 +636,7 @@ def test_quantize_and_lut():
 
 #: The only functions of color.py without a twin: they build tables or pick a curve
 #: by name on the host.
-HOST_ONLY = {"encode", "gamma_lut", "apply_lut"}
+HOST_ONLY = {"encode", "gamma_lut", "apply_lut", "Gamma"}
 
 unit = np.linspace(0.0, 1.0, 33)
 unit17 = np.linspace(0.0, 1.0, 17)

@@ -3,7 +3,6 @@ the knife-edge mask against brute force, file comparison, failure artefacts."""
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 
@@ -242,37 +241,3 @@ def test_failed_check_leaves_images_and_names_the_folder():
 
 
 # --------------------------------------- error measures against a continuous truth
-
-
-def test_box_filter_and_interior_mask():
-    a = np.arange(16, dtype=float).reshape(4, 4)
-    assert compare.box_filter(a, 2).tolist() == [[2.5, 4.5], [10.5, 12.5]]
-    rgb = np.ones((4, 6, 3))
-    assert compare.box_filter(rgb, 2).shape == (2, 3, 3)
-    cov = np.ones((5, 5))
-    cov[0, 0] = 0.5
-    m = compare.interior_mask(cov)
-    assert not m[0].any() and not m[:, 0].any()  # borders: no full 3x3 neighbourhood
-    assert not m[1, 1]  # touches the partial pixel
-    assert m[2, 2] and m[3, 3]
-
-
-def test_coverage_and_shading_errors_known_values():
-    truth = np.zeros((4, 4))
-    truth[1:3, 1:3] = 1.0
-    truth[1, 1] = 0.25
-    render = (truth > 0).astype(float)
-    e = compare.coverage_errors(render, truth)
-    assert e["area_error_px"] == pytest.approx(0.75)
-    assert e["band_pixels"] == 1 and e["max"] == pytest.approx(0.75)
-    assert compare.coverage_errors(truth, truth)["area_error_px"] == 0.0
-    lin = np.full((2, 2, 3), 0.5)
-    ref = lin.copy()
-    ref[0, 0, 0] += 2 / 255
-    mask = np.ones((2, 2), bool)
-    s = compare.shading_errors(lin, ref, mask)
-    assert s["max"] == pytest.approx(2.0)
-    assert s["rmse"] == pytest.approx(math.sqrt(4 / 12))
-    assert s["delta_e_mean"] > 0
-    assert compare.shading_errors(lin, lin, mask)["delta_e_max"] == 0.0
-    assert compare.shading_errors(lin, ref, ~mask) == {"pixels": 0}

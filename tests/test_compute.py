@@ -20,7 +20,7 @@ from scenes import ortho_pixels
 from test_compute_raster import assert_faces_same_or_depth_tie
 from tolerances import TOLERANCES
 
-from gpu_shading import api, verify
+from gpu_shading import api, testing
 from gpu_shading.backends import reference
 from gpu_shading.backends.compute.bindings import C_ITEMS, C_SPILL, TABLE_SIZE
 from gpu_shading.backends.compute.programs import TABLES_STORAGE, TABLES_UNIFORM
@@ -40,9 +40,9 @@ from gpu_shading.scene import (
     Scene,
     Shading,
     SpotLight,
-    load_scene,
     make_transform,
 )
+from gpu_shading.scene.toml import load_scene
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 compute = pytest.importorskip("gpu_shading.backends.compute")
@@ -171,7 +171,7 @@ def end_to_end(scene: Scene, **options):
     """Render with the GPU and the oracle; returns (gpu result, oracle result, the
     GPU's snapped triangles, the oracle's)."""
     draw = prepare(scene)
-    r = verify.ComputeProbe(scene, draw, **options)
+    r = testing.ComputeProbe(scene, draw, **options)
     out = r.render()
     g_tris = r.screen_triangles()
     o_tris = reference.setup(draw, scene)
@@ -229,10 +229,10 @@ def test_demo_scene_end_to_end(gpu, path, cull):
         draw = prepare(scene)
         unculled = load_scene(path)
         differ, _ = snap_differences(
-            verify.ComputeProbe(unculled, draw).screen_triangles(),
+            testing.ComputeProbe(unculled, draw).screen_triangles(),
             reference.setup(draw, unculled),
         )
-        kept_gpu = set(verify.ComputeProbe(scene, draw).screen_triangles().face)
+        kept_gpu = set(testing.ComputeProbe(scene, draw).screen_triangles().face)
         kept_ref = set(reference.setup(draw, scene).face)
         assert (kept_gpu ^ kept_ref) <= differ
 
@@ -322,7 +322,7 @@ def test_triangle_entirely_behind_the_eye(gpu):
         32,
     )
     draw = prepare(scene)
-    r = verify.ComputeProbe(scene, draw)
+    r = testing.ComputeProbe(scene, draw)
     out = r.render()
     assert len(r.screen_triangles().X) == 0
     assert not out.gbuffer.coverage.any()
@@ -338,7 +338,7 @@ def test_degenerate_triangles_produce_nothing(gpu):
     W, H = 40, 40
     scene = unlit([triangles(pos, idx)], ortho_pixels(W, H), W, H)
     scene = replace(scene, shading=replace(scene.shading, mode="phong"))
-    r = verify.ComputeProbe(scene)
+    r = testing.ComputeProbe(scene)
     out = r.render()
     assert set(np.unique(out.gbuffer.triangle_id)) == {-1, 0}
     assert out.gbuffer.coverage.sum() > 100
@@ -359,7 +359,7 @@ def test_shading_against_oracle(gpu, mode, interpolation):
     ]
     for scene in scenes:
         draw = prepare(scene)
-        renderer = verify.ComputeProbe(scene, draw)
+        renderer = testing.ComputeProbe(scene, draw)
         out = renderer.render()
         ref = reference.render(scene, draw)
         r = compare_images(out, ref)
@@ -386,7 +386,7 @@ def test_gouraud_and_phong_differ_where_the_lecture_says(gpu):
     peaks = {}
     for mode in ("gouraud", "phong"):
         scene = lights_scene(mode, "perspective")
-        peaks[mode] = verify.ComputeProbe(scene).render().linear.max()
+        peaks[mode] = testing.ComputeProbe(scene).render().linear.max()
     assert peaks["phong"] > peaks["gouraud"]
 
 
@@ -418,7 +418,7 @@ def zfight_scene(size=64) -> Scene:
 
 def test_zfighting_100_renders_bit_identical(gpu):
     scene = zfight_scene()
-    r = verify.ComputeProbe(scene)
+    r = testing.ComputeProbe(scene)
     first = r.render()
     ids = first.gbuffer.triangle_id
     # A real fight: in the tilted pair's overlap both quads win pixels.
@@ -439,7 +439,7 @@ def test_exact_depth_ties_go_to_the_lowest_face(gpu):
     b = [[20, 20, 5], [60, 20, 5], [20, 60, 5], [60, 60, 5]]
     quad = [[0, 1, 3], [0, 3, 2]]
     scene = unlit([triangles(b, quad), triangles(a, quad)], ortho_pixels(W, H), W, H)
-    ids = verify.ComputeProbe(scene).render().gbuffer.triangle_id
+    ids = testing.ComputeProbe(scene).render().gbuffer.triangle_id
     overlap = ids[21:40, 21:40]  # inside both quads
     assert overlap.max() <= 1, "faces 0, 1 (the first quad) win every tie"
 
@@ -450,8 +450,8 @@ def test_visibility_schemes_identical(gpu, scene_name):
         zfight_scene() if scene_name == "zfight" else lights_scene("phong", "screen")
     )
     draw = prepare(scene)
-    a = verify.ComputeProbe(scene, draw, vis="atomic64").render()
-    b = verify.ComputeProbe(scene, draw, vis="two-pass").render()
+    a = testing.ComputeProbe(scene, draw, vis="atomic64").render()
+    b = testing.ComputeProbe(scene, draw, vis="two-pass").render()
     assert np.array_equal(a.image, b.image)
     assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
     assert np.array_equal(a.gbuffer.depth, b.gbuffer.depth)
@@ -473,7 +473,7 @@ def test_watertight_mesh_end_to_end(gpu):
         shading=Shading(mode="flat"),
         output=Output(width=128, height=96),
     )
-    r = verify.ComputeProbe(scene, count_hits=True)
+    r = testing.ComputeProbe(scene, count_hits=True)
     out = r.render()
     hits = r.hits()
     assert out.gbuffer.coverage.sum() > 3000
@@ -486,7 +486,7 @@ def test_watertight_mesh_end_to_end(gpu):
 
 def test_second_frame_allocates_nothing(gpu):
     scene = lights_scene("gouraud", "perspective")
-    r = verify.ComputeProbe(scene)
+    r = testing.ComputeProbe(scene)
     r.render(linear=False, gbuffer=False)
     before = r.created
     for _ in range(3):
@@ -520,7 +520,7 @@ def test_clip_capacity_grows_then_stays(gpu):
         48,
     )
     draw = prepare(scene)
-    r = verify.ComputeProbe(scene, draw)
+    r = testing.ComputeProbe(scene, draw)
     assert r.stage.clip_capacity < n
     first = r.render()
     assert first.timings["frames"] > 1
@@ -531,7 +531,7 @@ def test_clip_capacity_grows_then_stays(gpu):
     bad, explained, _ = check_raster_explained(scene)
     assert bad == explained
     # Exporting the snapped triangles may be what grows the buffers, too.
-    fresh = verify.ComputeProbe(scene, draw).screen_triangles()
+    fresh = testing.ComputeProbe(scene, draw).screen_triangles()
     assert per_face(fresh) == per_face(r.screen_triangles())
     assert (fresh.face >= 0).all() and len(fresh.face) > n
 
@@ -539,7 +539,7 @@ def test_clip_capacity_grows_then_stays(gpu):
 def test_timestamps_per_pass(gpu):
     if not gpu.has("timestamp-query"):
         pytest.skip("adapter has no timestamp-query")
-    out = verify.ComputeProbe(lights_scene("phong", "perspective"),
+    out = testing.ComputeProbe(lights_scene("phong", "perspective"),
                                   timestamps=True).render()  # fmt: skip
     for name in ("transform", "setup", "raster_tiles", "shade"):
         assert out.timings[name] >= 0.0
@@ -609,8 +609,8 @@ def test_wide_i32_identical_to_i64(gpu, mode):
     the float32 raster rule, the one an adapter without shader-int64 gets)."""
     for scene in (lights_scene(mode, "perspective"), zfight_scene()):
         draw = prepare(scene)
-        a = verify.ComputeProbe(scene, draw, vis="two-pass", rule="float32").render()
-        b = verify.ComputeProbe(scene, draw, wide="i32").render()
+        a = testing.ComputeProbe(scene, draw, vis="two-pass", rule="float32").render()
+        b = testing.ComputeProbe(scene, draw, wide="i32").render()
         assert np.array_equal(a.image, b.image)
         assert np.array_equal(a.linear, b.linear)
         assert np.array_equal(a.gbuffer.triangle_id, b.gbuffer.triangle_id)
@@ -619,9 +619,9 @@ def test_wide_i32_identical_to_i64(gpu, mode):
 
 
 def test_bench_backends_table(gpu, capsys, tmp_path):
-    """``python -m gpu_shading.studies.bench --backends`` (the compute backend's part of
+    """``python -m benchmarks --backends`` (the compute backend's part of
     the bench module): one frame of one scene, a table and the JSON rows."""
-    from gpu_shading.studies import bench
+    from benchmarks import bench
 
     assert [prepare(bench.bench_scene(s)).n_faces for s in bench.SCENES] == [
         327680,
@@ -645,7 +645,7 @@ def test_packed_rgb_readback_any_pixel_count(size):
     multiple of four come back whole, writable, and as the RGBA8 pixels shaded (the
     extras path's linear colour, quantised through the same LUT)."""
     from gpu_shading import color
-    from gpu_shading.scene import load_scene
+    from gpu_shading.scene.toml import load_scene
 
     scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml", size=size)
     r = api.Renderer("compute")
@@ -664,7 +664,7 @@ def test_gather_lists_every_covered_pixel_once(gpu, quads):
     the quads of four pixels that hold one (an unsplit mesh's quads), each once; every
     background pixel gets the background colour."""
     scene = lights_scene("phong", "perspective", size=(48, 41))
-    r = verify.ComputeProbe(scene)
+    r = testing.ComputeProbe(scene)
     r.frame.quads = quads
     out = r.render()
     b = r.backend
@@ -687,11 +687,11 @@ def test_quads_and_pixels_bit_identical(gpu, mode, size):
     per pixel. Both give the same bits: image, linear colour, barycentrics, and the
     extras' background, at pixel counts that are not multiples of four."""
     scene = lights_scene(mode, "perspective", size=size)
-    r = verify.ComputeProbe(scene, timestamps=True)
+    r = testing.ComputeProbe(scene, timestamps=True)
     r.frame.quads = False
     pixels = r.render()
     assert "pack_rgb" in r.stage.pass_names
-    fresh = verify.ComputeProbe(scene)  # by quads from its first frame
+    fresh = testing.ComputeProbe(scene)  # by quads from its first frame
     fresh.render()
     assert "image" not in fresh.backend.res._named  # no RGBA8 image made
     r.frame.quads = True
@@ -710,7 +710,7 @@ def test_background_pixel_is_the_oracles_at_a_rounding_boundary(gamma):
     """gather writes the background's 8-bit pixel as the host computed it: quantised
     from the float64 colour like the oracle, also where float32 would round the
     other way (128.5 / 255 is 129 in float64, 128 after a cast to float32)."""
-    from gpu_shading.scene import load_scene
+    from gpu_shading.scene.toml import load_scene
 
     scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml", size=(16, 12))
     scene = replace(
@@ -729,7 +729,7 @@ def test_owned_tiles_from_the_second_frame(gpu):
     atomics and turns the owned tiles on from the next frame (compiling them only
     then): the counters show which path ran, and the images are identical."""
     scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml")
-    p = verify.ComputeProbe(scene, gpu=gpu)
+    p = testing.ComputeProbe(scene, gpu=gpu)
     first = p.render(linear=False, gbuffer=False).image.copy()
     c = p.stage.read_counters()[0]
     assert c[C_SPILL] > 0 and c[C_ITEMS] == 0, "first frame: every item with atomics"
@@ -753,7 +753,7 @@ def test_light_tables_beyond_the_uniform_buffer(gpu, mode):
     )
     many = replace(scene, lights=scene.lights + dark)
     assert len(many.lights) > TABLE_SIZE
-    a, b = verify.ComputeProbe(scene), verify.ComputeProbe(many)
+    a, b = testing.ComputeProbe(scene), testing.ComputeProbe(many)
     assert a.frame.tables == TABLES_UNIFORM and b.frame.tables == TABLES_STORAGE
     out_a, out_b = a.render(), b.render()
     assert np.array_equal(out_a.image, out_b.image)
@@ -778,7 +778,7 @@ def test_clipped_fan_mapping_where_a_face_may_clip(gpu, case):
     pass's clipped-fan mapping; its faces do make fans (C_CLIP)."""
     scene = _clip_case(case)
     scene = replace(scene, shading=replace(scene.shading, mode="phong"))
-    p = verify.ComputeProbe(scene)
+    p = testing.ComputeProbe(scene)
     assert p.frame.clips
     out = p.render()
     assert out.timings["frames"] == 1
@@ -790,7 +790,7 @@ def test_unclipped_shader_bit_identical(gpu, mode):
     """A scene inside every plane is shaded without the clipped-fan mapping (its
     own pipeline), to the same bits as with it."""
     scene = lights_scene(mode, "perspective")
-    p = verify.ComputeProbe(scene)
+    p = testing.ComputeProbe(scene)
     assert not p.frame.clips
     without = p.render()
     assert not p.stage.clipped() and without.timings["frames"] == 1
@@ -807,8 +807,8 @@ def test_frame_rendered_again_when_its_faces_clip_after_all(gpu):
     all the same, the counters show it and the frame is rendered again with the
     mapping: the image is the one rendered with it from the start."""
     scene = replace(_clip_case("one_behind"), shading=Shading(mode="phong"))
-    ref = verify.ComputeProbe(scene).render()
-    p = verify.ComputeProbe(scene)
+    ref = testing.ComputeProbe(scene).render()
+    p = testing.ComputeProbe(scene)
     p.frame.clips = False  # as if the bound had missed it
     out = p.render()
     assert out.timings["frames"] == 2 and p.frame.clips
@@ -859,9 +859,9 @@ def test_may_clip_false_means_every_point_inside(
     from hypothesis import assume
 
     from gpu_shading.backends.compute.raster import may_clip
-    from gpu_shading.backends.reference.raster import transform
     from gpu_shading.frame import guard, plane_distances
     from gpu_shading.gpu.packing import clip_from_gpu
+    from gpu_shading.raster import transform
 
     c, half = np.array(centre), np.array(size) / 2
     d = np.array(towards)

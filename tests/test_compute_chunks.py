@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from test_compute import lights_scene, per_face, triangles, unlit
 
-from gpu_shading import verify
+from gpu_shading import testing
 from gpu_shading.backends import reference
 from gpu_shading.errors import SceneError
 from gpu_shading.mesh import prepare
@@ -67,7 +67,7 @@ def assert_identical(a, b):
 
 
 def split_render(scene, draw, gpu, limit, **options):
-    r = verify.ComputeProbe(scene, draw, gpu=limited(gpu, limit), **options)
+    r = testing.ComputeProbe(scene, draw, gpu=limited(gpu, limit), **options)
     return r, r.render()
 
 
@@ -114,7 +114,7 @@ def test_split_render_identical_to_unsplit(gpu, mode):
     limits giving 1 to 6 chunks: the same image and G-buffer bit for bit."""
     scene = lights_scene(mode, "perspective", size=(W, H))
     draw = prepare(scene)
-    whole = verify.ComputeProbe(scene, draw)
+    whole = testing.ComputeProbe(scene, draw)
     assert len(whole.stage.chunks) == 1
     ref = whole.render()
     counts = set()
@@ -134,7 +134,7 @@ def test_split_render_identical_in_every_visibility_scheme(gpu, options):
     picks its key."""
     scene = lights_scene("phong", "screen", size=(W, H))
     draw = prepare(scene)
-    ref = verify.ComputeProbe(scene, draw, **options).render()
+    ref = testing.ComputeProbe(scene, draw, **options).render()
     for limit in (MIN_LIMIT, 33_000):
         r, out = split_render(scene, draw, gpu, limit, **options)
         assert len(r.stage.chunks) > 1
@@ -171,7 +171,7 @@ def test_clipped_fans_on_every_chunk_boundary(gpu, mode):
     and the render equal the unsplit ones."""
     scene = near_plane_scene(mode)
     draw = prepare(scene)
-    whole = verify.ComputeProbe(scene, draw)
+    whole = testing.ComputeProbe(scene, draw)
     ref = whole.render()
     ref_tris = whole.screen_triangles()
     fans = np.bincount(ref_tris.face, minlength=draw.n_faces)
@@ -224,11 +224,11 @@ def test_depth_ties_across_chunks(gpu):
     m = 2 * n * n
     for scene in (exact, tilted):
         draw = prepare(scene)
-        ref = verify.ComputeProbe(scene, draw).render()
+        ref = testing.ComputeProbe(scene, draw).render()
         ids = ref.gbuffer.triangle_id
         # Each plane alone: the pixels covered by both, and the face of each there.
         alone = [
-            verify.ComputeProbe(replace(scene, objects=(o,))).render().gbuffer
+            testing.ComputeProbe(replace(scene, objects=(o,))).render().gbuffer
             for o in scene.objects
         ]
         both = alone[0].coverage & alone[1].coverage
@@ -263,20 +263,20 @@ def test_split_render_counts_every_pixel_once(gpu):
         shading=Shading(mode="phong"),
         output=Output(width=W, height=H),
     )
-    r = verify.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), count_hits=True)
+    r = testing.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), count_hits=True)
     out = r.render()
     assert len(r.stage.chunks) == 6
     hits = r.hits()
     assert out.gbuffer.coverage.sum() > 500
     assert hits.max() == 1 and np.array_equal(hits == 1, out.gbuffer.coverage)
-    assert_identical(out, verify.ComputeProbe(scene).render())
+    assert_identical(out, testing.ComputeProbe(scene).render())
 
 
 def test_split_timestamps_sum_over_chunks(gpu):
     if not gpu.has("timestamp-query"):
         pytest.skip("adapter has no timestamp-query")
     scene = lights_scene("gouraud", "perspective", size=(W, H))
-    r = verify.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), timestamps=True)
+    r = testing.ComputeProbe(scene, gpu=limited(gpu, MIN_LIMIT), timestamps=True)
     out = r.render()
     assert len(r.stage.chunks) == 6
     # 8 raster passes and 2 shading ones per chunk; gather, args_shade, pack_rgb once
@@ -296,7 +296,7 @@ def test_raster_only_split(gpu):
     draw = prepare(scene)
     tris = reference.setup(draw, scene)
     ref_t, _, _ = reference.rasterize(tris, W, H)
-    r = verify.ComputeRaster(W, H, gpu=limited(gpu, MIN_LIMIT))
+    r = testing.ComputeRaster(W, H, gpu=limited(gpu, MIN_LIMIT))
     got = r.rasterize(tris)
     assert len(r.stage.chunks) == -(-len(tris.X) // (MIN_LIMIT // 64 - 1))
     assert len(r.stage.chunks) > 1
@@ -312,17 +312,17 @@ def test_what_cannot_be_split_is_refused_before_any_gpu_work(gpu):
     scene = lights_scene("phong", "perspective", size=(W, H))
     # The visibility buffer (8 bytes a pixel) is one binding: output.size is refused.
     with pytest.raises(SceneError, match=r"output\.size = \[40, 32\].*visibility"):
-        verify.ComputeProbe(scene, gpu=limited(gpu, 8 * W * H - 16))
+        testing.ComputeProbe(scene, gpu=limited(gpu, 8 * W * H - 16))
     # Linear colour and barycentrics (16 bytes a pixel) are refused; the 8-bit image
     # alone still renders.
-    r = verify.ComputeProbe(scene, gpu=limited(gpu, 8 * W * H))
+    r = testing.ComputeProbe(scene, gpu=limited(gpu, 8 * W * H))
     assert len(r.stage.chunks) > 1
     created = r.created
     with pytest.raises(SceneError, match=r"output\.size.*outputs=\('image',\)"):
         r.render()
     assert r.created == created
     image = r.render(linear=False, gbuffer=False).image
-    assert np.array_equal(image, verify.ComputeProbe(scene).render().image)
+    assert np.array_equal(image, testing.ComputeProbe(scene).render().image)
     # More materials (64 bytes each: packing.MATERIAL_DTYPE) than the uniform table
     # (TABLE_SIZE) and one storage binding hold.
     many = unlit(
@@ -332,7 +332,7 @@ def test_what_cannot_be_split_is_refused_before_any_gpu_work(gpu):
         H,
     )
     with pytest.raises(SceneError, match=r"1100 materials need 70400 bytes"):
-        verify.ComputeProbe(many, gpu=limited(gpu, MIN_LIMIT))
+        testing.ComputeProbe(many, gpu=limited(gpu, MIN_LIMIT))
 
 
 @pytest.mark.parametrize("limit", [None, 27_000])

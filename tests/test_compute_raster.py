@@ -16,11 +16,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tolerances import TOLERANCES
 
-from gpu_shading import verify
+from gpu_shading import testing
 from gpu_shading.backends import reference
 from gpu_shading.frame import SUBPIXEL, ScreenTriangles
 from gpu_shading.mesh import prepare
-from gpu_shading.scene import load_scene
+from gpu_shading.scene.toml import load_scene
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 compute = pytest.importorskip("gpu_shading.backends.compute")
@@ -56,7 +56,7 @@ def raster(gpu):
     def get(width, height, **options):
         key = (width, height, tuple(sorted(options.items())))
         if key not in cache:
-            cache[key] = verify.ComputeRaster(width, height, gpu=gpu, **options)
+            cache[key] = testing.ComputeRaster(width, height, gpu=gpu, **options)
         return cache[key]
 
     return get
@@ -327,7 +327,7 @@ def test_small_boxes_at_the_side_limit_exact_depth(gpu):
     2^57 here) and must give every covered pixel the oracle's triangle and
     fixed-point depth."""
     w, h = 100, 100
-    r = verify.ComputeRaster(w, h, gpu=gpu, small=(4096, 64))
+    r = testing.ComputeRaster(w, h, gpu=gpu, small=(4096, 64))
     if r.rule != "exact":
         pytest.skip("the exact raster rule needs shader-f64 and shader-int64")
     rng = np.random.default_rng(11)
@@ -350,7 +350,7 @@ def test_small_boxes_at_the_side_limit_exact_depth(gpu):
     )
     assert np.array_equal(got.depth, ref_depth)
     with pytest.raises(ValueError, match=r"small = \(64, 65\).*\[0, 64\]"):
-        verify.ComputeRaster(w, h, gpu=gpu, small=(64, 65))
+        testing.ComputeRaster(w, h, gpu=gpu, small=(64, 65))
 
 
 @pytest.mark.parametrize("path", ["small", "small_i32"])
@@ -425,7 +425,7 @@ def test_owned_tiles_from_the_frame_after_large_triangles(gpu):
     X, Y = MESHES["grid_coarse"]  # 25-px cells: small triangles
     small = screen_tris(X, Y)
     # 8 rows: pipelines of their own (compiled per device and configuration).
-    r = verify.ComputeRaster(100, 80, gpu=gpu, tile_rows=8)
+    r = testing.ComputeRaster(100, 80, gpu=gpu, tile_rows=8)
     first = r.rasterize(small)
     r.rasterize(small)
     assert not r.stage.owned_active
@@ -444,9 +444,9 @@ def test_owned_max_checked(gpu):
     """owned_max is an int in [0, 2048], and more than 0 only with the one-pass
     visibility."""
     with pytest.raises(ValueError, match="owned_max = 4096"):
-        verify.ComputeRaster(W, H, gpu=gpu, owned_max=4096)
+        testing.ComputeRaster(W, H, gpu=gpu, owned_max=4096)
     with pytest.raises(ValueError, match="one-pass visibility"):
-        verify.ComputeRaster(W, H, gpu=gpu, vis="two-pass", owned_max=8)
+        testing.ComputeRaster(W, H, gpu=gpu, vis="two-pass", owned_max=8)
 
 
 def _oracle_depth(tris, t, i, j) -> float:

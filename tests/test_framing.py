@@ -18,10 +18,10 @@ from tolerances import TOLERANCES as TOL
 from gpu_shading import compare, framing, render
 from gpu_shading.backends import reference
 from gpu_shading.cli import main
-from gpu_shading.diagnose import NoLightsWarning
-from gpu_shading.errors import SceneError
+from gpu_shading.errors import NoLightsWarning, SceneError
 from gpu_shading.mesh import prepare
-from gpu_shading.scene import Camera, DirectionalLight, load_scene
+from gpu_shading.scene import Camera, DirectionalLight
+from gpu_shading.scene.toml import load_scene
 
 SIZE = (96, 96)
 FAR = (1e4, -3e3, 5e3)

@@ -32,8 +32,8 @@ from gpu_shading.scene import (
     Material,
     PointLight,
     SpotLight,
-    load_scene,
 )
+from gpu_shading.scene.toml import load_scene
 
 pytestmark = requires_gpu
 

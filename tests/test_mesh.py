@@ -357,7 +357,7 @@ def test_welding_removes_the_seams(tmp_path):
 def test_weld_and_file_normals_conflict(tmp_path):
     from gpu_shading import SceneError
 
-    with pytest.raises(SceneError, match=r"objects\[0\]\.weld = True: welding merges"):
+    with pytest.raises(SceneError, match=r"objects\[0\]\.weld = 0: welding merges"):
         scene_with(tmp_path, '{ primitive = "box" }', 'weld = true\nnormals = "file"\n')
     with pytest.raises(SceneError, match=r"objects\[0\]\.weld = 'x': must be true"):
         scene_with(tmp_path, '{ primitive = "box" }', 'weld = "x"\n')

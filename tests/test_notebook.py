@@ -22,7 +22,7 @@ import pytest
 
 import gpu_shading
 from gpu_shading import notebook as nb
-from gpu_shading import viewer
+from gpu_shading import viewstate
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "demos" / "scenes" / "spheres.toml"
@@ -119,7 +119,7 @@ def test_row_and_animation_display(result):
 
 
 def _headless(view: nb.View) -> np.ndarray:
-    scene = viewer.scene_for(view.state, view.base)
+    scene = viewstate.scene_for(view.state, view.base)
     return gpu_shading.Renderer(view.state.backend).render(scene).image
 
 

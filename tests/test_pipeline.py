@@ -18,7 +18,7 @@ from tolerances import TOLERANCES as TOL
 from wgsl_compute import requires_gpu
 
 import gpu_shading
-from gpu_shading import color, compare, lighting, verify
+from gpu_shading import color, compare, lighting, testing
 from gpu_shading.backends import pipeline, reference
 from gpu_shading.errors import SceneError
 from gpu_shading.frame import RenderResult
@@ -32,9 +32,9 @@ from gpu_shading.scene import (
     Object,
     Scene,
     Shading,
-    load_scene,
     make_transform,
 )
+from gpu_shading.scene.toml import load_scene
 
 pytestmark = requires_gpu
 
@@ -114,13 +114,13 @@ def test_same_scene_again_allocates_nothing(renderer):
     modes = [("flat", "perspective"), ("gouraud", "screen"), ("phong", "perspective")]
     for mode, interp in modes:
         fresh.render(scene.with_shading(mode=mode, interpolation=interp), draw=draw)
-    first = sum(verify.created(fresh).values())
+    first = sum(testing.created(fresh).values())
     assert first > 0
     for mode, interp in modes:
         fresh.render(scene.with_shading(mode=mode, interpolation=interp), draw=draw)
     fresh.render(scene, draw=prepare(scene))  # new DrawData, same sizes: buffers reused
     fresh.render(scene)  # prepared (and cached) by the renderer
-    assert sum(verify.created(fresh).values()) == first
+    assert sum(testing.created(fresh).values()) == first
 
 
 def test_size_beyond_the_device_limit_names_output_size(renderer):

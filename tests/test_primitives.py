@@ -12,7 +12,7 @@ import pytest
 import trimesh.creation as tc
 
 from gpu_shading import api, compare, primitives
-from gpu_shading.scene import scene_from_dict
+from gpu_shading.scene.toml import scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,13 +8,8 @@ from pathlib import Path
 import pytest
 
 from gpu_shading import SceneError, load_scene
-from gpu_shading.scene import (
-    DirectionalLight,
-    Material,
-    PointLight,
-    SpotLight,
-    scene_from_dict,
-)
+from gpu_shading.scene import DirectionalLight, Material, PointLight, SpotLight
+from gpu_shading.scene.toml import scene_from_dict
 
 BASE = """
 [camera]
@@ -99,7 +94,7 @@ def test_near_must_be_below_far(tmp_path):
     p = write(
         tmp_path, BASE.replace("eye = [0, 0, 5]", "eye = [0, 0, 5]\nnear = 10\nfar = 5")
     )
-    with pytest.raises(SceneError, match=r"camera\.near = 10\.0: must be < far"):
+    with pytest.raises(SceneError, match=r"camera\.near = 10: must be < far \(5\)"):
         load_scene(p)
 
 

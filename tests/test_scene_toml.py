@@ -25,10 +25,9 @@ from gpu_shading.scene import (
     Scene,
     Shading,
     SpotLight,
-    load_scene,
     make_transform,
 )
-from gpu_shading.scene_toml import canonical, scene_to_toml, write_scene
+from gpu_shading.scene.toml import canonical, load_scene, scene_to_toml, write_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMOS = sorted((ROOT / "demos" / "scenes").glob("*.toml"))

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 from wgsl_compute import requires_gpu
 
-from gpu_shading import features, verify
+from gpu_shading import features, testing
 from gpu_shading.backends import compute, pipeline
 from gpu_shading.backends.compute.bindings import TABLE_SIZE
 from gpu_shading.backends.compute.programs import shade_pipeline
@@ -50,9 +50,9 @@ from gpu_shading.scene import (
     Scene,
     Shading,
     SpotLight,
-    load_scene,
     make_transform,
 )
+from gpu_shading.scene.toml import load_scene
 
 pytestmark = requires_gpu
 
@@ -90,7 +90,7 @@ def stripped(scene: Scene) -> Scene:
 def _render(backend: str, renderer, scene, draw, specialize: bool):
     if backend == "pipeline":
         return renderer.render(scene, draw=draw, specialize=specialize)
-    return verify.ComputeProbe(scene, draw, specialize=specialize).render()
+    return testing.ComputeProbe(scene, draw, specialize=specialize).render()
 
 
 def _assert_bit_identical(name: str, a, b) -> None:
@@ -260,7 +260,7 @@ def test_no_spot_code_without_spot_lights_pipeline(renderer, mode):
 @pytest.mark.parametrize("mode", MODES)
 def test_no_spot_code_without_spot_lights_compute(gpu, mode):
     scene = _no_spot_scene(mode)
-    r = verify.ComputeProbe(scene)
+    r = testing.ComputeProbe(scene)
     # Shading pipelines are made on first use: one frame with the extras, one without.
     r.render()
     r.render(linear=False, gbuffer=False)
@@ -285,8 +285,8 @@ def test_a_spot_light_the_key_does_not_count_is_not_evaluated(gpu):
     scene = _no_spot_scene()
     spot = SpotLight((0.0, 0.0, 3.0), (0.0, 0.0, -1.0), 30.0, 1.0, (1.0, 1.0, 1.0))
     with_spot = dataclasses.replace(scene, lights=scene.lights + (spot,))
-    plain = verify.ComputeProbe(scene).render()
-    r = verify.ComputeProbe(scene)
+    plain = testing.ComputeProbe(scene).render()
+    r = testing.ComputeProbe(scene)
     origin = np.asarray(scene.camera.eye)
     lights = features.shader_lights(with_spot.lights, features.general_key(with_spot))
     assert [li.kind for li in lights][-1] == "spot"
@@ -294,7 +294,7 @@ def test_a_spot_light_the_key_does_not_count_is_not_evaluated(gpu):
     r.inputs[14] = r.res.buffer_with(table, U.UNIFORM)
     r.frame._groups = {}  # bind the new light buffer
     np.testing.assert_array_equal(r.render().linear, plain.linear)
-    lit = verify.ComputeProbe(with_spot, specialize=False).render()
+    lit = testing.ComputeProbe(with_spot, specialize=False).render()
     assert (lit.linear > plain.linear + 0.05).any()
 
 
@@ -344,13 +344,13 @@ def test_light_colour_reuses_the_pipeline_kinds_recompile_pipeline():
 def test_light_colour_reuses_the_pipeline_kinds_recompile_compute(gpu):
     cache = device_cache(gpu.device)
     scene = _no_spot_scene("gouraud")
-    first = verify.ComputeProbe(scene).render()
+    first = testing.ComputeProbe(scene).render()
     n = cache.count("compute")
-    again = verify.ComputeProbe(_recoloured(scene)).render()
-    verify.ComputeProbe(_moved(scene)).render()
+    again = testing.ComputeProbe(_recoloured(scene)).render()
+    testing.ComputeProbe(_moved(scene)).render()
     assert cache.count("compute") == n, "a light's colour or position recompiled"
     assert not np.array_equal(first.linear, again.linear)
-    changed = verify.ComputeProbe(_kinds_changed(scene))
+    changed = testing.ComputeProbe(_kinds_changed(scene))
     changed.render()
     changed.render(linear=False, gbuffer=False)  # shade is made on first use
     made = cache.compilations[-3:]
@@ -375,10 +375,10 @@ def test_general_path_compiles_once_per_shape(gpu):
         r.render(s, specialize=False)
     assert r.cache.count() == 1
     cache = device_cache(gpu.device)
-    verify.ComputeProbe(scenes[0], specialize=False).render()
+    testing.ComputeProbe(scenes[0], specialize=False).render()
     n = cache.count("compute")
     for s in scenes[1:]:
-        verify.ComputeProbe(s, specialize=False).render()
+        testing.ComputeProbe(s, specialize=False).render()
     assert cache.count("compute") == n
 
 
@@ -387,15 +387,15 @@ def test_compute_creates_only_the_inputs_the_key_reads(gpu):
     vertex materials or LUT, and the lit colours per face, not per vertex; the
     general path binds them."""
     scene = stripped(_no_spot_scene("flat"))
-    r = verify.ComputeProbe(scene)
+    r = testing.ComputeProbe(scene)
     n = len(r.draw.positions)
     inputs = r.bound_inputs()
     for binding in (8, 9, 10, 12):  # normals, colors, vertex and face materials
         assert inputs[binding].size == 16, binding
-    assert inputs[16] is r.backend._uniform_placeholder  # no LUT
+    assert inputs[16] is r.backend.uniform_placeholder  # no LUT
     assert inputs[11].size >= 16 * r.draw.n_faces  # face normals
     assert inputs[15].size == 16 * r.draw.n_faces  # lit once per face (light_faces)
-    g = verify.ComputeProbe(scene, specialize=False).bound_inputs()
+    g = testing.ComputeProbe(scene, specialize=False).bound_inputs()
     assert g[9].size >= 16 * n and g[16].size >= 4 * 768
     assert g[12].size >= 4 * r.draw.n_faces  # the general path reads the index
     assert "light_vertices" not in r.pipelines
@@ -425,7 +425,7 @@ def test_cli_explain_lists_features_and_compiled_pipelines(tmp_path, capsys):
 
 
 def test_bench_specialization_table(gpu, capsys, tmp_path):
-    from gpu_shading.studies import bench
+    from benchmarks import bench
 
     out = tmp_path / "rows.json"
     argv = ["--specialization", "one_directional", "--size", "48"]

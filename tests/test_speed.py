@@ -1,12 +1,12 @@
-"""gpu_shading.studies.speed: the speed targets' scenes and table (no timing here;
-``gpu-shading bench --targets`` measures)."""
+"""benchmarks.speed: the speed targets' scenes and table (no timing here;
+``python -m benchmarks --targets`` measures)."""
 
 import io
 
 import numpy as np
 import pytest
 
-from gpu_shading.studies import speed
+from benchmarks import speed
 
 
 def test_scanned_mesh_is_a_scan_ordered_surface():

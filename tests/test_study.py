@@ -1,7 +1,7 @@
 """The accuracy-vs-time study (gpu_shading/studies/), its timing helpers
 (studies/timing.py) and the peers (studies/peers.py), on tiny configurations.
 
-The full study is `gpu-shading bench --study` (minutes); here the machinery runs on
+The full study is `python -m benchmarks --study` (minutes); here the machinery runs on
 32-64 px images with few frames, so the numbers are not meaningful, the shapes are.
 """
 
@@ -13,8 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from gpu_shading.mesh import prepare
-from gpu_shading.studies import (
+from benchmarks import (
     design,
     metrics,
     peers,
@@ -26,6 +25,7 @@ from gpu_shading.studies import (
     targets,
     timing,
 )
+from gpu_shading.mesh import prepare
 
 #: A configuration that exercises every slice in seconds.
 TINY = design.QUICK.replace(
@@ -387,14 +387,49 @@ def test_cli_refuses_fewer_than_ten_frames(capsys):
 def test_precision_wgsl_files_compile(gpu):
     from gpu_shading.gpu.shaders import load, wgsl_source
 
-    gpu.device.create_shader_module(code=wgsl_source("studies/real_f32.wgsl"))
-    gpu.device.create_shader_module(code=load("studies/precision_f32.wgsl"))
+    root = str(precision.WGSL)
+    gpu.device.create_shader_module(code=wgsl_source("real_f32.wgsl", root))
+    gpu.device.create_shader_module(code=load("precision_f32.wgsl", root=root))
     if gpu.has("shader-f64"):
-        gpu.device.create_shader_module(code=load("studies/precision_f64.wgsl"))
+        gpu.device.create_shader_module(code=load("precision_f64.wgsl", root=root))
 
 
 def test_bench_dispatches_study(capsys):
-    from gpu_shading.studies import bench
+    from benchmarks import bench
 
     assert bench.main(["--study", "--frames", "5", "--out", "unused"]) == 2
     assert "must be >= 10" in capsys.readouterr().err
+
+
+def test_box_filter_and_interior_mask():
+    a = np.arange(16, dtype=float).reshape(4, 4)
+    assert metrics.box_filter(a, 2).tolist() == [[2.5, 4.5], [10.5, 12.5]]
+    rgb = np.ones((4, 6, 3))
+    assert metrics.box_filter(rgb, 2).shape == (2, 3, 3)
+    cov = np.ones((5, 5))
+    cov[0, 0] = 0.5
+    m = metrics.interior_mask(cov)
+    assert not m[0].any() and not m[:, 0].any()  # borders: no full 3x3 neighbourhood
+    assert not m[1, 1]  # touches the partial pixel
+    assert m[2, 2] and m[3, 3]
+
+
+def test_coverage_and_shading_errors_known_values():
+    truth = np.zeros((4, 4))
+    truth[1:3, 1:3] = 1.0
+    truth[1, 1] = 0.25
+    render = (truth > 0).astype(float)
+    e = metrics.coverage_errors(render, truth)
+    assert e["area_error_px"] == pytest.approx(0.75)
+    assert e["band_pixels"] == 1 and e["max"] == pytest.approx(0.75)
+    assert metrics.coverage_errors(truth, truth)["area_error_px"] == 0.0
+    lin = np.full((2, 2, 3), 0.5)
+    ref = lin.copy()
+    ref[0, 0, 0] += 2 / 255
+    mask = np.ones((2, 2), bool)
+    s = metrics.shading_errors(lin, ref, mask)
+    assert s["max"] == pytest.approx(2.0)
+    assert s["rmse"] == pytest.approx(math.sqrt(4 / 12))
+    assert s["delta_e_mean"] > 0
+    assert metrics.shading_errors(lin, lin, mask)["delta_e_max"] == 0.0
+    assert metrics.shading_errors(lin, ref, ~mask) == {"pixels": 0}

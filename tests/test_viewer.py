@@ -29,14 +29,14 @@ import numpy as np
 import pytest
 
 from gpu_shading import render
-from gpu_shading.scene import load_scene
-from gpu_shading.viewer import (
+from gpu_shading.scene.toml import load_scene
+from gpu_shading.viewer import main
+from gpu_shading.viewstate import (
     MAX_ELEVATION_DEG,
     ViewState,
     apply_drag,
     apply_key,
     apply_wheel,
-    main,
     orbit_eye,
     scene_for,
 )

@@ -19,16 +19,14 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gpu_shading import color, verify
+from benchmarks.visibility import id_scene, triangle_mesh
+from gpu_shading import color, testing
+from gpu_shading import raster as oracle_raster
 from gpu_shading.backends import reference
-from gpu_shading.backends.reference import raster as oracle_raster
 from gpu_shading.frame import SUBPIXEL
 from gpu_shading.mesh import prepare
-from gpu_shading.scene import (
-    Scene,
-    load_scene,
-)
-from gpu_shading.studies.visibility import id_scene, triangle_mesh
+from gpu_shading.scene import Scene
+from gpu_shading.scene.toml import load_scene
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 
@@ -150,7 +148,7 @@ def assert_same_visibility(scene: Scene, gpu, **options) -> dict:
     within 1 framebuffer level everywhere. Returns the level-difference counts."""
     draw = prepare(scene)
     ref = reference.render(scene, draw)
-    out = verify.ComputeProbe(scene, draw, gpu=gpu, rule="exact", **options).render()
+    out = testing.ComputeProbe(scene, draw, gpu=gpu, rule="exact", **options).render()
     a, b = out.gbuffer.triangle_id, ref.gbuffer.triangle_id
     bad = np.argwhere(a != b)
     assert not len(bad), (
@@ -299,8 +297,8 @@ def test_info_and_explain_name_the_rule(exact, tmp_path, capsys):
     backend gets here; on an adapter without shader-f64, the fallback and why."""
     from dataclasses import replace
 
+    from gpu_shading.backends.compute.programs import rule_line
     from gpu_shading.cli import main
-    from gpu_shading.gpu.device import describe
 
     assert main(["info"]) == 0
     assert "raster rule (compute): exact" in capsys.readouterr().out
@@ -309,13 +307,13 @@ def test_info_and_explain_name_the_rule(exact, tmp_path, capsys):
     assert main([*argv, "--explain"]) == 0
     assert "raster:   exact" in capsys.readouterr().out
     no_f64 = replace(exact, features=exact.features - {"shader-f64"})
-    assert "float32 fallback (lacks shader-f64)" in describe(no_f64)
+    assert "float32 fallback (lacks shader-f64)" in rule_line(no_f64)
 
 
 def test_visibility_study_rows(exact):
-    """``gpu-shading bench --visibility``'s agreement rows on one small scene: the
+    """``python -m benchmarks --visibility``'s agreement rows on one small scene: the
     exact rule agrees with the oracle on every pixel."""
-    from gpu_shading.studies import visibility
+    from benchmarks import visibility
 
     rows = visibility.agreement(
         visibility.coplanar_stack(3).with_output(width=64, height=48), exact

@@ -1,6 +1,7 @@
-"""The WGSL layout (gpu_shading/gpu/shaders.py and wgsl/): every file compiles alone
-with the includes it declares, the include graph has no cycle, the backends' entry
-files exist, and the loader's include rules (once each, alternatives, errors)."""
+"""The WGSL layout (gpu_shading/gpu/shaders.py, wgsl/ and the benchmarks' own
+benchmarks/wgsl/): every file compiles alone with the includes it declares, the include
+graph has no cycle, the backends' entry files exist, and the loader's include rules
+(once each, alternatives, errors)."""
 
 from __future__ import annotations
 
@@ -26,11 +27,14 @@ NEEDS = {
     "compute/wide64.wgsl": "shader-int64",
     "compute/vis64.wgsl": "shader-int64-atomic-min-max",
     "pipeline/fragment_id.wgsl": "primitive-index",
-    "studies/real_f64.wgsl": "shader-f64",
+    "real_f64.wgsl": "shader-f64",  # benchmarks/wgsl
     "compute/rule_exact.wgsl": "shader-f64",
 }
 
 FILES = wgsl_files()
+#: The benchmarks' WGSL (outside the package): loaded with ``root=BENCH``.
+BENCH = str(Path(__file__).resolve().parents[1] / "benchmarks" / "wgsl")
+BENCH_FILES = wgsl_files(BENCH)
 
 
 def _graph() -> dict[str, list[str]]:
@@ -47,24 +51,25 @@ def test_every_file_is_found_and_opens_with_its_header():
         for p in Path(wgsl_origin()).rglob("*.wgsl")
     )
     assert FILES == on_disk
-    assert {f.split("/")[0] for f in FILES} == {
-        "common",
-        "pipeline",
-        "compute",
-        "studies",
-    }
+    assert {f.split("/")[0] for f in FILES} == {"common", "pipeline", "compute"}
     for f in FILES:
         assert wgsl_source(f).startswith("// Provides"), f
+    assert BENCH_FILES and all("/" not in f for f in BENCH_FILES)
+    for f in BENCH_FILES:
+        assert wgsl_source(f, BENCH).startswith("// Provides"), f
 
 
-@pytest.mark.parametrize("name", FILES)
-def test_every_file_compiles_alone_with_its_includes(gpu, name):
+@pytest.mark.parametrize(
+    "name, root", [(f, None) for f in FILES] + [(f, BENCH) for f in BENCH_FILES]
+)
+def test_every_file_compiles_alone_with_its_includes(gpu, name, root):
     """Compiling each file with only what it declares proves the declared includes are
     all that it needs."""
-    missing = {NEEDS[f] for f in module_files(name) if f in NEEDS} - gpu.features
+    files = module_files(name, root=root)
+    missing = {NEEDS[f] for f in files if f in NEEDS} - gpu.features
     if missing:
         pytest.skip(f"the device lacks {sorted(missing)}")
-    module = gpu.device.create_shader_module(label=name, code=load(name))
+    module = gpu.device.create_shader_module(label=name, code=load(name, root=root))
     assert not [m for m in module.get_compilation_info() if m.type == "error"]
 
 
@@ -114,8 +119,8 @@ def test_backends_entry_files_exist():
     entries += [compute.raster_entry("i64", v, "exact")
                 for v in ("atomic64", "two-pass")]  # fmt: skip
     entries += [compute.shade_entry(w) for w in ("i64", "i32")]
-    entries += ["studies/precision_f32.wgsl", "studies/precision_f64.wgsl"]
     assert set(entries) <= set(FILES)
+    assert {"precision_f32.wgsl", "precision_f64.wgsl"} <= set(BENCH_FILES)
     # Each picks its variants: the i32 shading module holds no i64 file.
     assert "compute/wide64.wgsl" not in module_files(compute.shade_entry("i32"))
     assert "compute/shade_bindings.wgsl" in module_files(compute.shade_entry("i64"))

@@ -81,13 +81,13 @@ import time
 import numpy as np
 import wgpu
 
-from .. import color
-from ..errors import SceneError
-from ..features import FeatureKey, key_for, shader_lights
-from ..frame import OUTPUTS, GBuffer, RenderResult
+from ..features import FeatureKey, key_for
+from ..frame import OUTPUTS, RenderResult
 from ..gpu import packing, readback
 from ..gpu.cache import Compilation, PipelineCache
 from ..gpu.device import Gpu, get_gpu
+from ..gpu.inputs import FrameInputs, PassTimer, ShadingInputs, check_output
+from ..gpu.inputs import gbuffer as gbuffer_from
 from ..gpu.resources import MAP_READ, Resources
 from ..gpu.shaders import load
 from ..mesh import DrawData
@@ -167,18 +167,15 @@ class Backend:
         self.triangle_id = self.gpu.has("primitive-index")
         self.cache = PipelineCache()
         self.timestamps = timestamps and self.gpu.has("timestamp-query")
-        if self.timestamps:
-            self._query_set = self.device.create_query_set(type="timestamp", count=2)
-            self._query_buf = self.device.create_buffer(
-                size=16, usage=wgpu.BufferUsage.QUERY_RESOLVE | _COPY_SRC
-            )
-            self._query_staging = self.device.create_buffer(size=16, usage=MAP_READ)
+        self.timer = PassTimer(self.device, self.res, self.timestamps)
+        self.timer.reserve(1)
+        self.inputs = ShadingInputs(self.res)
         self._targets = None  # (size, colour, id, depth textures and views)
         self._bind_group = None
         self._bind_key = None
         self._geometry_key = None
         self._geometry_key_ref = None  # the DrawData the key was made for
-        self._geometry_count = 0
+        self._geometry = ()  # (vertex buffer, index buffer or None, vertex count)
         self._meshes = PreparedMeshes()
         self._bind_layout = self.device.create_bind_group_layout(
             entries=[
@@ -322,32 +319,26 @@ class Backend:
             return
         if flat:
             flat_vertices = packing.pack_flat_vertices(draw, flat_sample, origin)
-            self.res.upload("flat_vertices", flat_vertices, V)
-            self._geometry_count = 3 * draw.n_faces
+            vertices = self.res.upload("flat_vertices", flat_vertices, V)
+            indices = None
         else:
-            self.res.upload("vertices", packing.pack_vertices(draw, origin), V)
-            self.res.upload(
+            vertices = self.res.upload(
+                "vertices", packing.pack_vertices(draw, origin), V
+            )
+            indices = self.res.upload(
                 "indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX
             )
-            self._geometry_count = 3 * draw.n_faces
+        self._geometry = (vertices, indices, 3 * draw.n_faces)
         self._geometry_key, self._geometry_key_ref = key, draw
 
     def check_size(self, scene: Scene) -> None:
-        """Raise SceneError naming ``output.size`` when the device cannot hold it."""
+        """Raise SceneError naming ``output.size`` when the device cannot hold it:
+        its textures, and the float colour's readback in one buffer."""
         W, H = scene.output.width, scene.output.height
-        limit = int(self.gpu.limits.get("max-texture-dimension-2d", 8192))
-        if W > limit or H > limit:
-            raise SceneError(
-                f"{scene.source}: output.size = [{W}, {H}]: exceeds this device's "
-                f"max-texture-dimension-2d ({limit})"
-            )
         need = readback.texture_rows(W, 16) * H
-        max_buffer = int(self.gpu.limits.get("max-buffer-size", 1 << 28))
-        if need > max_buffer:
-            raise SceneError(
-                f"{scene.source}: output.size = [{W}, {H}]: the colour readback needs "
-                f"{need} bytes, more than this device's max-buffer-size ({max_buffer})"
-            )
+        check_output(
+            self.gpu, scene.source, W, H, buffers=(("the colour readback needs", need),)
+        )
 
     def render(
         self,
@@ -372,16 +363,13 @@ class Backend:
         W, H = scene.output.width, scene.output.height
         mode = scene.shading.mode
         U, S = wgpu.BufferUsage.UNIFORM, wgpu.BufferUsage.STORAGE
-        # Camera-relative coordinates keep float32 precise near the viewer.
-        origin = np.asarray(scene.camera.eye, np.float64)
-        # Grouped by kind, as both the general and the specialised loop sum them.
-        shade_lights = shader_lights(scene.lights, key)
-        frame = self.res.upload(
-            "frame", packing.pack_frame(scene, origin, n_lights=len(shade_lights)), U
-        )
-        lights = self.res.upload("lights", packing.pack_lights(shade_lights, origin), S)
-        mats = self.res.upload("materials", packing.pack_materials(draw.materials), S)
-        self._upload_geometry(draw, mode, scene.shading.flat_sample, origin)
+        # Camera-relative (origin: the eye), lights grouped by kind as both the
+        # general and the specialised loop sum them.
+        fi = FrameInputs.pack(scene, key, draw.materials)
+        frame = self.inputs.write("frame", fi.frame, U)
+        lights = self.inputs.write("lights", fi.lights, S)
+        mats = self.inputs.write("materials", fi.materials, S)
+        self._upload_geometry(draw, mode, scene.shading.flat_sample, fi.origin)
         bind_key = (id(frame), id(lights), id(mats))
         if self._bind_key != bind_key:
             self._bind_group = self.device.create_bind_group(
@@ -408,7 +396,7 @@ class Backend:
             )
         t2 = time.perf_counter()
 
-        bg = np.clip(np.asarray(scene.output.background, np.float64), 0.0, 1.0)
+        bg = fi.background
         attachments = [
             {
                 "view": col.create_view(),
@@ -427,13 +415,10 @@ class Backend:
                 }
             )
         encoder = self.device.create_command_encoder()
+        self.timer.start_frame()
         timestamp_writes = {}
-        if self.timestamps:
-            timestamp_writes["timestamp_writes"] = {
-                "query_set": self._query_set,
-                "beginning_of_pass_write_index": 0,
-                "end_of_pass_write_index": 1,
-            }
+        if (writes := self.timer.writes("render_pass")) is not None:
+            timestamp_writes["timestamp_writes"] = writes
         rpass = encoder.begin_render_pass(
             color_attachments=attachments,
             depth_stencil_attachment={
@@ -444,67 +429,48 @@ class Backend:
             },
             **timestamp_writes,
         )
-        if self._geometry_count:
+        vertices, indices, count = self._geometry
+        if count:
             rpass.set_pipeline(pipe)
             rpass.set_bind_group(0, self._bind_group)
-            if mode.per_face:
-                rpass.set_vertex_buffer(0, self.res._named["flat_vertices"])
-                rpass.draw(self._geometry_count)
+            rpass.set_vertex_buffer(0, vertices)
+            if indices is None:  # flat: de-indexed
+                rpass.draw(count)
             else:
-                rpass.set_vertex_buffer(0, self.res._named["vertices"])
-                rpass.set_index_buffer(self.res._named["indices"], "uint32")
-                rpass.draw_indexed(self._geometry_count)
+                rpass.set_index_buffer(indices, "uint32")
+                rpass.draw_indexed(count)
         rpass.end()
         readback.copy_texture(encoder, col, stage_col, W, H, 16)
         if gbuffer:
             readback.copy_texture(encoder, dep, stage_dep, W, H, 4, aspect="depth-only")
         if read_ids:
             readback.copy_texture(encoder, tid, stage_tid, W, H, 4)
-        if self.timestamps:
-            encoder.resolve_query_set(self._query_set, 0, 2, self._query_buf, 0)
-            encoder.copy_buffer_to_buffer(
-                self._query_buf, 0, self._query_staging, 0, 16
-            )
+        self.timer.resolve(encoder)
         self.device.queue.submit([encoder.finish()])
         rgba = readback.unpad_rows(
             readback.map_read(stage_col, col_pitch * H), W, H, np.float32, 4
         )
         t3 = time.perf_counter()
 
-        pass_times = {}
-        if self.timestamps:
-            t = np.frombuffer(readback.map_read(self._query_staging, 16), np.uint64)
-            pass_times["render_pass"] = max(0, int(t[1]) - int(t[0])) * 1e-9
-
+        pass_times = self.timer.times()
         linear = np.ascontiguousarray(rgba[..., :3])
         coverage = rgba[..., 3] > 0.5
-        if key.needs_gamma_pass:
-            image = color.apply_lut(linear, color.gamma_lut(scene.output.gamma))
-        else:
-            # gamma = "none": the LUT is the identity; quantising is all there is.
-            image = color.quantize(linear)
+        image = fi.to_image(linear)
         gb = None
         if gbuffer:
             depth = readback.unpad_rows(
                 readback.map_read(stage_dep, readback.texture_rows(W, 4) * H),
                 W, H, np.float32, 1,
-            )[..., 0].astype(np.float64)  # fmt: skip
-            depth[~coverage] = np.inf
-            tri = np.full((H, W), -1, np.int64)
+            )[..., 0]  # fmt: skip
+            ids = None
             if read_ids:
                 ids = readback.unpad_rows(
                     readback.map_read(stage_tid, readback.texture_rows(W, 4) * H),
                     W, H, np.uint32, 1,
                 )[..., 0]  # fmt: skip
-                tri = np.where(ids == NO_TRIANGLE, -1, ids.astype(np.int64))
-            gb = GBuffer(
-                coverage=coverage,
-                depth=depth,
-                triangle_id=tri,
-                # No barycentrics to give (no such builtin in WGSL): None, as the
-                # hard-case tests expect of a backend without them.
-                bary=None,
-            )
+            # No barycentrics to give (no such builtin in WGSL): None, as the
+            # hard-case tests expect of a backend without them.
+            gb = gbuffer_from(coverage, depth, ids)
         t4 = time.perf_counter()
         return RenderResult(
             linear=linear,
@@ -519,6 +485,3 @@ class Backend:
                 **pass_times,
             },
         )
-
-
-_COPY_SRC = wgpu.BufferUsage.COPY_SRC

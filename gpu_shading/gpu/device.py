@@ -252,10 +252,6 @@ def describe(gpu: Gpu | None = None) -> str:
     ]
     for f in REPORTED_FEATURES:
         lines.append(f"  {f:32s} {'yes' if f in gpu.adapter.features else 'no'}")
-    # What the compute backend's raster rule is here (exact needs f64 and int64).
-    from ..backends.compute.programs import rule_line
-
-    lines.append(f"raster rule (compute): {rule_line(gpu)}")
     lines.append("limits:")
     for k in REPORTED_LIMITS:
         if k in gpu.limits:

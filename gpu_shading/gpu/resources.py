@@ -1,7 +1,7 @@
 """Buffers, textures and bind groups of one renderer, made through one helper that
 both GPU backends use. It pads storage sizes as WGSL needs, grows named buffers only
 when they must, and counts what it creates (a kept renderer that renders the same
-scene again creates nothing: :mod:`gpu_shading.verify` reads the counts)."""
+scene again creates nothing: :mod:`gpu_shading.testing` reads the counts)."""
 
 from __future__ import annotations
 

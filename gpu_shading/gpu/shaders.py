@@ -1,10 +1,12 @@
 """Load WGSL sources shipped with the package, resolving their includes.
 
 The files live in the repository's top-level ``wgsl/`` folder (``common/``,
-``pipeline/``, ``compute/``, ``studies/``) and are installed as the data package
+``pipeline/``, ``compute/``) and are installed as the data package
 ``gpu_shading.wgsl``; ``importlib.resources`` finds them in both editable and normal
 installs. Running from a source tree that was never installed (PYTHONPATH) falls back
-to the ``wgsl/`` folder beside the package.
+to the ``wgsl/`` folder beside the package. Code outside the package with WGSL of its
+own (the benchmarks' precision kernel) passes its folder as ``root``: its files are
+found there first, then in the package's.
 
 Every file is valid WGSL by itself and names what it needs, one comment line each,
 with paths relative to ``wgsl/``::
@@ -48,20 +50,27 @@ def _wgsl_root():
     return Path(__file__).resolve().parents[2] / "wgsl"
 
 
-def _resource(name: str):
-    path = _wgsl_root()
-    for part in name.split("/"):
-        path = path.joinpath(part)
-    return path
+def _resource(name: str, root: str | None = None):
+    for base in ([Path(root)] if root is not None else []) + [_wgsl_root()]:
+        path = base
+        for part in name.split("/"):
+            path = path.joinpath(part)
+        if path.is_file():
+            return path
+    return None
+
+
+def _where(root: str | None) -> str:
+    return f"{root} or {_wgsl_root()}" if root is not None else str(_wgsl_root())
 
 
 @functools.cache
-def wgsl_source(name: str) -> str:
+def wgsl_source(name: str, root: str | None = None) -> str:
     """The text of ``wgsl/<name>`` alone, includes unresolved
-    (e.g. ``"common/lighting.wgsl"``)."""
-    path = _resource(name)
-    if not path.is_file():
-        raise FileNotFoundError(f"WGSL file {name!r} not found in {_wgsl_root()}")
+    (e.g. ``"common/lighting.wgsl"``); with ``root``, a file there comes first."""
+    path = _resource(name, root)
+    if path is None:
+        raise FileNotFoundError(f"WGSL file {name!r} not found in {_where(root)}")
     return path.read_text(encoding="utf-8")
 
 
@@ -70,8 +79,9 @@ def wgsl_origin() -> str:
     return str(_wgsl_root())
 
 
-def wgsl_files() -> list[str]:
-    """Every ``.wgsl`` file shipped, as names relative to ``wgsl/``, sorted."""
+def wgsl_files(root: str | None = None) -> list[str]:
+    """Every ``.wgsl`` file shipped (with ``root``: every one in that folder), as
+    names relative to the folder, sorted."""
     found = []
 
     def walk(folder, prefix: str) -> None:
@@ -81,7 +91,7 @@ def wgsl_files() -> list[str]:
             elif entry.name.endswith(".wgsl"):
                 found.append(prefix + entry.name)
 
-    walk(_wgsl_root(), "")
+    walk(Path(root) if root is not None else _wgsl_root(), "")
     return sorted(found)
 
 
@@ -94,9 +104,12 @@ def declared_includes(source: str) -> list[tuple[str, ...]]:
     ]
 
 
-def module_files(entry: str) -> list[str]:
-    """The files of ``entry``'s module, each after the files it includes: ``entry``
-    with its includes resolved recursively, every file once.
+def module_files(*entries: str, root: str | None = None) -> list[str]:
+    """The files of the module of ``entries``, each after the files it includes: each
+    entry in turn with its includes resolved recursively, every file once (a later
+    entry's alternatives are satisfied by what the earlier ones chose, so a module can
+    be composed of whole files: a backend's entry file, then one that adds entry
+    points to it).
 
     Raises :class:`WgslIncludeError` for an include of a missing file (naming the
     file that includes it), for a cycle (naming the chain) and for two alternatives of
@@ -125,13 +138,13 @@ def module_files(entry: str) -> list[str]:
                 if other != name and (other in done or other in chain):
                     raise conflict(name, other, alts, by)
         try:
-            text = wgsl_source(name)
+            text = wgsl_source(name, root)
         except FileNotFoundError:
             if not chain:
                 raise
             raise WgslIncludeError(
                 f"{chain[-1]!r} includes {name!r}, which is not a WGSL file in "
-                f"{_wgsl_root()}"
+                f"{_where(root)}"
             ) from None
         for alts in declared_includes(text):
             present = [a for a in alts if a in done or a in chain]
@@ -143,17 +156,20 @@ def module_files(entry: str) -> list[str]:
         done.add(name)
         order.append(name)
 
-    visit(entry, ())
+    for entry in entries:
+        visit(entry, ())
     return order
 
 
-def load(entry: str) -> str:
-    """``wgsl/<entry>`` with its includes resolved (:func:`module_files`), as one WGSL
-    module; its ``enable`` / ``requires`` directives come first."""
+def load(*entries: str, root: str | None = None) -> str:
+    """``wgsl/<entry>`` (or several, composed: :func:`module_files`) with the
+    includes resolved, as one WGSL module; its ``enable`` / ``requires`` directives
+    come first. ``root``: another folder searched first (see the module
+    docstring)."""
     directives: list[str] = []
     parts: list[str] = []
-    for name in module_files(entry):
-        text = wgsl_source(name)
+    for name in module_files(*entries, root=root):
+        text = wgsl_source(name, root)
         for d in _DIRECTIVE.findall(text):
             if d.strip() not in directives:
                 directives.append(d.strip())

@@ -160,7 +160,9 @@ def test_resolution_above_the_device_limit_is_refused(backend):
     scene = Scene(
         objects=(obj(tri_mesh(QUAD, QUAD_IDX)),), output=Output(width=40000, height=8)
     )
-    with pytest.raises(SceneError, match=r"output\.size"):
+    # Beyond the largest size any scene may ask for (16384, above lavapipe's own
+    # limit): refused by the validation every scene gets, naming the field.
+    with pytest.raises(SceneError, match=r"output\.width = 40000: must be in"):
         render(scene, backend=backend)
 
 
@@ -184,7 +186,7 @@ def test_mesh_larger_than_the_binding_limit(gpu, backend):
     draw = prepare(scene)
     assert 64 * draw.n_faces > 8 * limit
     if backend == "compute":
-        from gpu_shading.verify import ComputeProbe
+        from gpu_shading.testing import ComputeProbe
 
         r = ComputeProbe(scene, draw, gpu=small_gpu)
         assert len(r.stage.chunks) >= 8

@@ -59,8 +59,6 @@ struct Raster {
     guard: vec2<f32>,     // G_x, G_y of the guard-band planes |x| <= G_x w
     small_max: u32,       // a triangle is small if its pixel bbox has <= this many ...
     small_side: u32,      // ... pixels and neither side exceeds this
-    n_slots: u32,         // raster-only mode: the number of triangles given
-    raster_only: u32,
     face_base: u32,       // global index of face 0 of this chunk (keys are global)
     tiles_x: u32,         // tiles per row: ceil(width / TILE)
 }

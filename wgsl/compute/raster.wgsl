@@ -1,13 +1,12 @@
-// Provides the geometry passes of the compute rasterizer (gpu_shading/backends/
-// compute.py), in dispatch order:
+// Provides the geometry passes of the compute rasterizer
+// (gpu_shading/backends/compute/raster.py), in dispatch order:
 //   transform       per vertex: clip = clip_from_gpu (P, 1) (raster rule 1), its
 //                   planes (rule 2), snapped X, Y (rules 3-4) and depth (rule 7)
 //   setup           per face: cull; orient (rules 5-6) and classify small / large
 //                   the faces inside every plane; list the others for clip
 //   args_clip, clip per listed face: Sutherland-Hodgman, fan, snap, orient, classify
-//   classify        raster-only mode: classify given snapped triangles
 //   args_bins       indirect dispatch sizes for raster_small and bin_large
-//   (setup, clip and classify rasterize each small triangle at once: one invocation,
+//   (setup and clip rasterize each small triangle at once: one invocation,
 //   its pixel box through a coverage mask or one loop (raster_box); raster_small does
 //   it again for the two-pass id pass)
 //   bin_large       one workgroup per large triangle: emit the 16 x 16 tiles of its box
@@ -40,14 +39,16 @@
 // #include compute/vis32.wgsl | compute/vis64.wgsl
 // #include compute/tile_column.wgsl
 
-// Test mode: count every covered pixel of every triangle (watertightness checks).
+// Count the triangles covering each pixel into `hits` (overdraw: a closed mesh seen
+// from outside covers each pixel once per layer; watertightness checks).
 override COUNT_HITS: bool = false;
 // Store the record (cls, tris, tri_depth) of every face setup sees. Else setup stores
 // only the large triangles', which bin_large and the tile passes read: a small
 // triangle is rasterized at once, and the shade pass rebuilds an unclipped face's
 // triangle from its vertices (compute/shade.wgsl face_tri), so its 84 bytes would
 // never be read. On for the two-pass visibility (raster_small reads them) and for
-// gpu_shading.verify.ComputeProbe.screen_triangles. (Clipped fans always are stored.)
+// RasterStage.screen_triangles (its "setup_records" pipeline). (Clipped fans always
+// are stored.)
 override RECORD_ALL: bool = false;
 
 fn flat_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
@@ -422,28 +423,9 @@ fn clip(@builtin(local_invocation_index) lid: u32,
     }
 }
 
-// Raster-only mode: the host uploaded snapped triangles of positive area into slots
-// [0, n_slots) (and, for rule_exact.wgsl, their fixed-point depths); the reciprocal
-// area is computed here, as screen_tri computes it.
-@compute @workgroup_size(64)
-fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
-            @builtin(num_workgroups) nwg: vec3<u32>) {
-    let s = gid.x + gid.y * nwg.x * WG;
-    if (s >= P.r.n_slots) {
-        return;
-    }
-    var t = tris[s];
-    t.inv_area = 1.0 / wide_to_f32(twice_area(t.X, t.Y));
-    tris[s] = t;
-    classify_and_raster(s, t, depth_plane(s, t));
-}
-
 // --------------------------------------------------------------------- raster
 
 fn live_slots() -> u32 {
-    if (P.r.raster_only != 0u) {
-        return P.r.n_slots;
-    }
     return P.r.n_faces + min(atomicLoad(&counters[C_CLIP]), P.r.clip_capacity);
 }
 

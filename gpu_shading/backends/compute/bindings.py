@@ -125,12 +125,10 @@ RASTER_PARAMS_DTYPE = np.dtype(
             "guard",
             "small_max",
             "small_side",
-            "n_slots",
-            "raster_only",
             "face_base",
             "tiles_x",
         ],
-        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 6,
+        "formats": ["(4,4)<f4"] + ["<u4"] * 8 + ["2<f4"] + ["<u4"] * 4,
         "offsets": [
             0,
             64,
@@ -146,8 +144,6 @@ RASTER_PARAMS_DTYPE = np.dtype(
             108,
             112,
             116,
-            120,
-            124,
         ],
         "itemsize": 128,
     }

@@ -43,7 +43,7 @@ def plan_chunks(
 
 class Chunk:
     """Faces ``[face_base, face_base + n_faces)`` of the mesh (or slots of given
-    triangles, :mod:`gpu_shading.verify`) with the buffers the geometry passes bind
+    triangles, :mod:`gpu_shading.testing`) with the buffers the geometry passes bind
     for them, each within the storage-binding limit.
 
     ``vertex_ids``: the global index of each of the chunk's vertices, which its faces

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...errors import DeviceError, SceneError
+from ...errors import DeviceError
 from ...features import FeatureKey
+from ...gpu import inputs
 from ...gpu.cache import device_cache
 from ...gpu.device import Gpu
 from ...gpu.resources import compute_layout
@@ -90,20 +91,8 @@ def check_output(gpu: Gpu, width: int, height: int, source: str = "<scene>") -> 
     its max-texture-dimension-2d (like the pipeline backend), and the visibility
     buffer (8 bytes a pixel) in one storage binding. The one size check of the
     compute backend."""
-    W, H = width, height
-    limit = int(gpu.limits.get("max-texture-dimension-2d", 8192))
-    if W > limit or H > limit:
-        raise SceneError(
-            f"{source}: output.size = [{W}, {H}]: exceeds this device's "
-            f"max-texture-dimension-2d ({limit})"
-        )
-    binding = int(gpu.limits.get("max-storage-buffer-binding-size", 1 << 27))
-    if 8 * W * H > binding:
-        raise SceneError(
-            f"{source}: output.size = [{W}, {H}]: the visibility buffer needs "
-            f"{8 * W * H} bytes, more than this device's "
-            f"max-storage-buffer-binding-size ({binding})"
-        )
+    need = ("the visibility buffer needs", 8 * width * height)
+    inputs.check_output(gpu, source, width, height, bindings=(need,))
 
 
 def check_size(gpu: Gpu, scene: Scene) -> None:
@@ -226,7 +215,7 @@ def _make_raster_programs(
     # These rasterize (small triangles inline, or tiles): depth / one-pass key. setup
     # stores every triangle's record for the two-pass id pass (raster_small), else
     # only the large ones'; "setup_records" stores them all for
-    # gpu_shading.verify.ComputeProbe.screen_triangles.
+    # gpu_shading.testing.ComputeProbe.screen_triangles.
     setup = {"VIS_PASS": 0, **hits}
     p["setup"] = pipe(pl0, "setup", {**setup, "RECORD_ALL": int(vis == "two-pass")})
     p["clip"] = pipe(pl0, "clip", setup)

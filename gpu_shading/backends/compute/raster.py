@@ -29,11 +29,14 @@ depth, then the lowest key at that depth): either way ties go to the lowest tria
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from ...errors import DeviceError
-from ...frame import guard, plane_distances
+from ...frame import ScreenTriangles, guard, plane_distances
 from ...gpu.device import Gpu
+from ...gpu.inputs import PassTimer
 from ...gpu.readback import map_array
 from ...gpu.resources import MAP_READ, STORAGE, Resources, U
 from .bindings import (
@@ -52,6 +55,7 @@ from .bindings import (
     ITEM_BYTES,
     N_COUNTERS,
     RASTER_PARAMS_DTYPE,
+    SCREEN_TRI_DTYPE,
     SLOT_BYTES,
     VERTEX_BYTES,
     Raster,
@@ -136,6 +140,61 @@ class Recorder:
     def finish(self):
         self.end()
         return self.encoder.finish()
+
+
+class GeometrySource(Protocol):
+    """Where a :class:`RasterStage`'s triangles come from: what makes a chunk of
+    them, the chunk's parameters and the geometry passes that fill its slots with
+    snapped, oriented triangles before binning and rasterization.
+
+    The stage renders a mesh's faces (:class:`MeshFaces`); the testing module feeds it
+    given triangles (:class:`gpu_shading.testing.ComputeRaster`).
+    """
+
+    #: What a slot holds, for messages ("face 1234: ...").
+    unit: str
+    #: Whether the geometry passes clip (make clipped fans that may outgrow a chunk).
+    clips: bool
+
+    def chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
+        """A new chunk of slots [start, stop) with its buffers (a split halves)."""
+        ...
+
+    def params(self, h: np.ndarray, ch: Chunk) -> None:
+        """Set ``h`` (``RASTER_PARAMS_DTYPE [1]``, the stage's fields written) for
+        chunk ``ch``."""
+        ...
+
+    def encode(
+        self, stage: RasterStage, encoder: Recorder, ch: Chunk, record_all: bool
+    ) -> None:
+        """Record the geometry passes of chunk ``ch``."""
+        ...
+
+
+class MeshFaces:
+    """A mesh's faces (:meth:`RasterStage.set_mesh`): transformed, clipped and snapped
+    on the GPU by transform, setup and clip (compute/raster.wgsl), small ones
+    rasterized at once."""
+
+    unit = "face"
+    clips = True
+
+    def chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
+        return stage.mesh_chunk(start, stop, True)
+
+    def params(self, h: np.ndarray, ch: Chunk) -> None:
+        pass  # the stage's fields are all a mesh chunk has
+
+    def encode(
+        self, stage: RasterStage, encoder: Recorder, ch: Chunk, record_all: bool
+    ) -> None:
+        nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
+        stage.run(encoder, ch, "transform", dispatch_2d(nv))
+        setup = "setup_records" if record_all else "setup"
+        stage.run(encoder, ch, setup, dispatch_2d(nf))
+        stage.run(encoder, ch, "args_clip", (1, 1, 1))
+        stage.run(encoder, ch, "clip", indirect=ARGS_CLIP)
 
 
 #: Which coordinates of each of a box's 8 corners are the upper bound's.
@@ -225,8 +284,10 @@ class RasterStage:
         wide: str = "auto",
         rule: str = "auto",
         owned_max: int | None = None,
+        source: GeometrySource | None = None,
     ):
         self.gpu, self.res, self.device = gpu, res, gpu.device
+        self.source = MeshFaces() if source is None else source
         self.small = (SMALL_MAX, SMALL_SIDE) if small is None else tuple(small)
         if not (
             len(self.small) == 2
@@ -245,9 +306,6 @@ class RasterStage:
         check_output(gpu, width, height)
         self.rule = check_rule(gpu, rule, self.wide)
         self.count_hits = count_hits
-        # Test mode (gpu_shading.verify): setup stores every triangle's record, not
-        # only the large ones' (raster.wgsl RECORD_ALL).
-        self.record_all = False
         self.timestamps = timestamps and gpu.has("timestamp-query")
         if tile_rows is None:
             tile_rows = TILE_ROWS_SOFTWARE if gpu.is_software else 1
@@ -289,8 +347,7 @@ class RasterStage:
         self._mesh = None  # (positions float32 [N, 3], faces uint32 [M, 3]) on the host
         self.mesh_key = None  # what the renderer uploaded (its mesh and origin)
         self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
-        self.n_queries = 0
-        self.pass_names: list[str] = []
+        self.timer = PassTimer(self.device, res, self.timestamps)
 
     @property
     def clip_capacity(self) -> int:
@@ -315,7 +372,7 @@ class RasterStage:
         self._mesh = (p3, f)
         self.n_vertices, self.n_faces = n, m
         ranges, own_vertices = plan_chunks(m, n, self.limit)
-        self._set_chunks([self._mesh_chunk(a, b, own_vertices) for a, b in ranges])
+        self.set_chunks([self.mesh_chunk(a, b, own_vertices) for a, b in ranges])
 
     def move_mesh(self, world: np.ndarray, origin: np.ndarray) -> bool:
         """New positions for the faces uploaded last (a camera that moved: the GPU's
@@ -334,9 +391,10 @@ class RasterStage:
             self.device.queue.write_buffer(ch.positions, 0, np.ascontiguousarray(pos))
         return True
 
-    def _mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
-        """A chunk of faces [start, stop) with its buffers; ``own_vertices``: with
-        only the vertices they use (re-indexed), else all of them."""
+    def mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
+        """A chunk of the uploaded mesh's faces [start, stop) with its buffers;
+        ``own_vertices``: with only the vertices they use (re-indexed), else all of
+        them."""
         p3, f = self._mesh
         faces = f[start:stop]
         if own_vertices:
@@ -356,41 +414,33 @@ class RasterStage:
         ch.vert_z = res.buffer(4 * max(n, 1), STORAGE, "vert_z")
         ch.slot0 = res.buffer(4 * max(k, 1), STORAGE, "slot0")
         ch.clip_list = res.buffer(4 * max(k, 1), STORAGE, "clip_list")
-        self._chunk_common(ch)
-        self._ensure(ch, min(max(256, k // 16), self.slot_limit - k), None)
+        self.chunk_buffers(ch)
+        self.ensure(ch, min(max(256, k // 16), self.slot_limit - k), None)
         return ch
 
-    def _chunk_common(self, ch: Chunk) -> None:
+    def chunk_buffers(self, ch: Chunk) -> None:
+        """A new chunk's parameters, counters and indirect arguments."""
         res = self.res
         ch.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, U.UNIFORM | U.COPY_DST)
         ch.counters = res.buffer(4 * N_COUNTERS, STORAGE, "counters")
         ch.args = res.buffer(ARGS_BYTES, U.STORAGE | U.INDIRECT, "args")
         ch.bg1 = res.bind_group(self.bgl1, {0: ch.args})
 
-    def _set_chunks(self, chunks: list[Chunk]) -> None:
+    def set_chunks(self, chunks: list[Chunk]) -> None:
         """Use these chunks from the next frame on (staging and queries sized)."""
         res = self.res
         if len(chunks) != len(self.chunks) or self.counters_staging is None:
             self.counters_staging = res.buffer(4 * N_COUNTERS * len(chunks), MAP_READ)
         self.chunks = chunks
         self.generation += 1
-        if self.timestamps:
-            # At most 11 raster and 2 shading passes per chunk and the 3 gather
-            # passes; 4096 queries per set.
-            need = min(4096, max(32, 2 * (13 * len(chunks) + 3)))
-            if need > self.n_queries:
-                self.n_queries = need
-                self.query_set = self.device.create_query_set(
-                    type="timestamp", count=need
-                )
-                self.query_buf = res.buffer(8 * need, U.QUERY_RESOLVE | U.COPY_SRC)
-                self.query_staging = res.buffer(8 * need, MAP_READ)
+        # At most 11 raster and 2 shading passes per chunk and the 3 gather passes.
+        self.timer.reserve(max(16, 13 * len(chunks) + 3))
 
     def _default_items(self) -> int:
         tiles = -(-self.width // TILE) * -(-self.height // TILE)
         return min(max(4096, 2 * tiles), self.item_limit)
 
-    def _ensure(self, ch: Chunk, clip_capacity: int, item_capacity: int | None) -> None:
+    def ensure(self, ch: Chunk, clip_capacity: int, item_capacity: int | None) -> None:
         """(Re)allocate a chunk's slot-sized and item buffers for these capacities
         (``item_capacity`` None: the default) and its bind group."""
         res = self.res
@@ -447,36 +497,15 @@ class RasterStage:
         """Two chunks in place of one whose clipped fans or items outgrow the limit."""
         if ch.n_faces <= 1:
             raise DeviceError(
-                f"{self.unit} {ch.face_base}: its clipped triangles or 16 x 16 tiles "
-                f"need more than this device's max-storage-buffer-binding-size "
+                f"{self.source.unit} {ch.face_base}: its clipped triangles or 16 x 16 "
+                f"tiles need more than this device's max-storage-buffer-binding-size "
                 f"({self.limit} bytes)"
             )
         a, half, b = ch.face_base, ch.n_faces // 2, ch.face_base + ch.n_faces
-        return [self._half_chunk(a, a + half), self._half_chunk(a + half, b)]
-
-    # What a stage rasterizes: a mesh's faces. gpu_shading.verify overrides these
-    # four to rasterize given screen triangles instead (the raster stage alone).
-    unit = "face"
-    clips = True  # faces are clipped (given triangles are not)
-
-    def _half_chunk(self, start: int, stop: int) -> Chunk:
-        return self._mesh_chunk(start, stop, True)
-
-    def _chunk_params(self, h: np.ndarray, ch: Chunk) -> None:
-        h["clip_capacity"] = ch.clip_capacity
-        h["n_slots"] = 0
-        h["face_base"] = ch.face_base
-        h["raster_only"] = 0
-
-    def _encode_geometry(self, encoder: Recorder, ch: Chunk) -> None:
-        """transform, setup and clip: the faces' screen triangles, small ones
-        rasterized at once."""
-        nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
-        self._run(encoder, ch, "transform", dispatch_2d(nv))
-        setup = "setup_records" if self.record_all else "setup"
-        self._run(encoder, ch, setup, dispatch_2d(nf))
-        self._run(encoder, ch, "args_clip", (1, 1, 1))
-        self._run(encoder, ch, "clip", indirect=ARGS_CLIP)
+        return [
+            self.source.chunk(self, a, a + half),
+            self.source.chunk(self, a + half, b),
+        ]
 
     def write_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> None:
         """Upload every chunk's parameters; ``clip_from_gpu`` float64 [4, 4] maps the
@@ -492,31 +521,33 @@ class RasterStage:
             h["n_faces"], h["n_vertices"] = ch.n_faces, ch.n_vertices
             h["item_capacity"] = ch.item_capacity
             h["large_capacity"] = ch.slot_capacity
-            self._chunk_params(h, ch)
+            h["clip_capacity"] = ch.clip_capacity
+            h["face_base"] = ch.face_base
+            self.source.params(h, ch)
             self.device.queue.write_buffer(ch.params, 0, h.tobytes())
 
     # ------------------------------------------------------------------ passes
 
     def encoder(self) -> Recorder:
-        """A new command encoder for a frame, as a :class:`Recorder`."""
-        return Recorder(self.device.create_command_encoder(), self._timestamp_writes)
+        """A new command encoder for a frame, as a :class:`Recorder` (its passes
+        timed with timestamp queries where the stage was made with them)."""
+        return Recorder(self.device.create_command_encoder(), self.timer.writes)
 
-    def _timestamp_writes(self, name: str) -> dict | None:
-        """The timestamp writes of the next pass, named ``name`` (None without
-        timestamp queries, or when they are all taken)."""
-        if not (self.timestamps and len(self.pass_names) < self.n_queries // 2):
-            return None
-        i = len(self.pass_names)
-        self.pass_names.append(name)
-        return {
-            "query_set": self.query_set,
-            "beginning_of_pass_write_index": 2 * i,
-            "end_of_pass_write_index": 2 * i + 1,
-        }
+    @property
+    def pass_names(self) -> list[str]:
+        """The names of the last frame's timed passes, in order."""
+        return self.timer.names
 
-    def _run(self, encoder: Recorder, ch: Chunk, name: str, n=None, indirect=None):
+    def run(
+        self, encoder: Recorder, ch: Chunk, name: str, n=None, indirect=None,
+        pipeline=None,
+    ):  # fmt: skip
+        """One of the stage's passes over chunk ``ch``: ``n`` workgroups (x, y, z),
+        or the chunk's indirect arguments at byte ``indirect``; ``pipeline``: one
+        made with the stage's layout (``programs.pipeline_layouts``) by another
+        module, in place of the stage's own pipeline ``name``."""
         cp = encoder.compute(name)
-        cp.set_pipeline(self.pipelines[name])
+        cp.set_pipeline(self.pipelines[name] if pipeline is None else pipeline)
         cp.set_bind_group(0, ch.bg0)
         if name.startswith("args_"):
             cp.set_bind_group(1, ch.bg1)
@@ -525,7 +556,7 @@ class RasterStage:
         else:
             cp.dispatch_workgroups(*n)
 
-    def _dispatch_with(
+    def dispatch_with(
         self, encoder, pipeline, groups, n: int, name: str, indirect=None
     ) -> None:
         """A pass of another module (shading), timed like the raster passes: ``n``
@@ -539,9 +570,11 @@ class RasterStage:
         else:
             cp.dispatch_workgroups(*dispatch_2d(n))
 
-    def encode(self, encoder: Recorder) -> None:
-        """Record clear + geometry + raster passes of every chunk into ``encoder``."""
-        self.pass_names = []
+    def encode(self, encoder: Recorder, record_all: bool = False) -> None:
+        """Record clear + geometry + raster passes of every chunk into ``encoder``.
+        ``record_all``: setup stores every triangle's record, not only the large
+        ones' (:meth:`screen_triangles` reads them)."""
+        self.timer.start_frame()
         encoder.clear_buffer(self.vis_buf)
         if self.count_hits:
             encoder.clear_buffer(self.hits)
@@ -551,21 +584,21 @@ class RasterStage:
             if self.owned_active:
                 encoder.clear_buffer(self.tile_count)
                 encoder.clear_buffer(self.tile_head)
-            self._encode_geometry(encoder, ch)
-            self._run(encoder, ch, "args_bins", one)
+            self.source.encode(self, encoder, ch, record_all)
+            self.run(encoder, ch, "args_bins", one)
             if self.owned_active:
-                self._run(encoder, ch, "bin_large_owned", indirect=ARGS_BINS)
+                self.run(encoder, ch, "bin_large_owned", indirect=ARGS_BINS)
             else:
-                self._run(encoder, ch, "bin_large", indirect=ARGS_BINS)
-            self._run(encoder, ch, "args_tiles", one)
+                self.run(encoder, ch, "bin_large", indirect=ARGS_BINS)
+            self.run(encoder, ch, "args_tiles", one)
             if self.owned_active:
-                self._run(encoder, ch, "raster_owned", indirect=ARGS_OWNED)
-            self._run(encoder, ch, "raster_tiles", indirect=ARGS_TILES)
+                self.run(encoder, ch, "raster_owned", indirect=ARGS_OWNED)
+            self.run(encoder, ch, "raster_tiles", indirect=ARGS_TILES)
         if self.vis == "two-pass":
             # Every chunk's nearest depth is in before any chunk picks its keys.
             for ch in self.chunks:
-                self._run(encoder, ch, "raster_small_id", indirect=ARGS_SMALL_ID)
-                self._run(encoder, ch, "raster_tiles_id", indirect=ARGS_TILES)
+                self.run(encoder, ch, "raster_small_id", indirect=ARGS_SMALL_ID)
+                self.run(encoder, ch, "raster_tiles_id", indirect=ARGS_TILES)
 
     def encode_readback(self, encoder: Recorder, vis: bool = False) -> None:
         for i, ch in enumerate(self.chunks):
@@ -586,12 +619,7 @@ class RasterStage:
                 encoder.copy_buffer_to_buffer(
                     self.hits, 0, self.hits_staging, 0, 4 * self.width * self.height
                 )
-        if self.timestamps and self.pass_names:
-            n = 2 * len(self.pass_names)
-            encoder.resolve_query_set(self.query_set, 0, n, self.query_buf, 0)
-            encoder.copy_buffer_to_buffer(
-                self.query_buf, 0, self.query_staging, 0, 8 * n
-            )
+        self.timer.resolve(encoder)
 
     def sync_params(self, clip_from_gpu: np.ndarray, cull_backfaces: bool) -> bool:
         """Write the parameters if they or the buffers changed since they were last
@@ -626,7 +654,7 @@ class RasterStage:
             self.owned_active = True  # large triangles: owned tiles from the next frame
         for ch, c in zip(self.chunks, counters, strict=True):
             clips, items = int(c[C_CLIP]), int(c[C_ITEMS]) + int(c[C_SPILL])
-            grow_clip = self.clips and clips > ch.clip_capacity
+            grow_clip = self.source.clips and clips > ch.clip_capacity
             grow_items = items > ch.item_capacity
             if not (grow_clip or grow_items):
                 chunks.append(ch)
@@ -640,22 +668,15 @@ class RasterStage:
             if clips > clip_cap and grow_clip or items > item_cap:
                 chunks.extend(self._split(ch))
             else:
-                self._ensure(ch, clip_cap, item_cap)
+                self.ensure(ch, clip_cap, item_cap)
                 chunks.append(ch)
         if len(chunks) != len(self.chunks):
-            self._set_chunks(chunks)
+            self.set_chunks(chunks)
         return changed
 
     def pass_times(self) -> dict[str, float]:
         """Seconds per pass of the last frame (timestamp queries), summed by name."""
-        if not (self.timestamps and self.pass_names):
-            return {}
-        n = 2 * len(self.pass_names)
-        t = map_array(self.query_staging, 8 * n, np.uint64).astype(np.int64)
-        out: dict[str, float] = {}
-        for i, name in enumerate(self.pass_names):
-            out[name] = out.get(name, 0.0) + max(0, t[2 * i + 1] - t[2 * i]) * 1e-9
-        return out
+        return self.timer.times()
 
     def read_vis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(covered bool [H, W], key uint32 [H, W], depth [H, W]: z_ndc, float32 for
@@ -672,7 +693,71 @@ class RasterStage:
         return covered, key, depth
 
     def read_hits(self) -> np.ndarray | None:
+        """Covering triangles per pixel of the last frame read back with ``vis``
+        (uint32 [H, W]; None unless the stage counts them, ``count_hits``)."""
         if not self.count_hits:
             return None
         H, W = self.height, self.width
         return map_array(self.hits_staging, 4 * H * W, np.uint32).reshape(H, W).copy()
+
+    def screen_triangles(
+        self, clip_from_gpu: np.ndarray, cull_backfaces: bool
+    ) -> ScreenTriangles:
+        """The stage's own clipped, snapped and oriented triangles of the mesh
+        uploaded, as the oracle's ``setup`` gives them: in (face, fan index) order;
+        w from float32, z the fixed-point depth Z / 2^28 (exact rule) or float32
+        z_ndc. Runs the geometry passes with every record stored (``record_all``)
+        until nothing overflows; the next frame writes its parameters again."""
+        while True:
+            self.sync_params(clip_from_gpu, cull_backfaces)
+            enc = self.encoder()
+            self.encode(enc, record_all=True)
+            self.encode_readback(enc)
+            self.device.queue.submit([enc.finish()])
+            if not self.overflowed():
+                break
+        queue = self.device.queue
+        recs, barys, depths = [], [], []
+        for ch, c in zip(self.chunks, self.read_counters(), strict=True):
+            n_slots = ch.n_faces + min(int(c[C_CLIP]), ch.clip_capacity)
+            if n_slots == 0:
+                continue
+            rec = np.frombuffer(
+                queue.read_buffer(ch.tris, 0, SLOT_BYTES * n_slots), SCREEN_TRI_DTYPE
+            )
+            cls = np.frombuffer(queue.read_buffer(ch.cls, 0, 4 * n_slots), np.uint32)
+            n_clip = n_slots - ch.n_faces
+            cb = np.frombuffer(
+                queue.read_buffer(ch.clip_bary, 0, max(16, 48 * n_clip)), np.float32
+            )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
+            live = np.nonzero(cls != 0)[0]
+            if self.rule == "exact":
+                dz = np.frombuffer(
+                    queue.read_buffer(ch.tri_depth, 0, DEPTH_BYTES * n_slots),
+                    np.int32,
+                ).reshape(n_slots, 4)[live]
+                z0 = dz[:, :1].astype(np.int64)
+                Z = np.concatenate([z0, z0 + dz[:, 1:3]], axis=1)
+                depths.append(Z / float(1 << DEPTH_BITS))
+            bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
+            flipped = (rec["flags"][live] & 1) != 0
+            bary[flipped] = bary[flipped][:, [0, 2, 1]]
+            clipped = live >= ch.n_faces
+            bary[clipped] = cb[live[clipped] - ch.n_faces]
+            recs.append(rec[live])
+            barys.append(bary)
+        r = np.concatenate(recs) if recs else np.zeros(0, SCREEN_TRI_DTYPE)
+        bary = np.concatenate(barys) if barys else np.zeros((0, 3, 3))
+        order = np.argsort(r["key"], kind="stable")
+        r, bary = r[order], bary[order]
+        z = r["z"].astype(np.float64)
+        if self.rule == "exact":
+            z = np.concatenate(depths)[order] if depths else np.zeros((0, 3))
+        return ScreenTriangles(
+            X=r["X"].astype(np.int64),
+            Y=r["Y"].astype(np.int64),
+            z=z,
+            w=r["w"].astype(np.float64),
+            face=(r["key"] >> FAN_BITS).astype(np.int64),
+            bary=bary,
+        )

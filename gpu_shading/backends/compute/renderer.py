@@ -32,13 +32,14 @@ import time
 
 import numpy as np
 
-from ... import color
 from ...errors import SceneError
-from ...features import key_for, shader_lights
-from ...frame import OUTPUTS, GBuffer, RenderResult
+from ...features import key_for
+from ...frame import OUTPUTS, RenderResult, ScreenTriangles
 from ...gpu import packing
 from ...gpu.cache import Compilation, device_cache
 from ...gpu.device import Gpu, get_gpu
+from ...gpu.inputs import FrameInputs, ShadingInputs, check_output
+from ...gpu.inputs import gbuffer as gbuffer_from
 from ...gpu.readback import map_array
 from ...gpu.resources import MAP_READ, STORAGE, Resources, U
 from ...mesh import DrawData
@@ -62,8 +63,18 @@ from .programs import (
     shade_projection,
     shade_tables,
 )
-from .raster import FAN_BITS, WG, RasterStage, check_owned, may_clip
+from .raster import (
+    FAN_BITS,
+    TILE_ROWS_SOFTWARE,
+    WG,
+    RasterStage,
+    check_owned,
+    may_clip,
+)
 
+#: Bytes of the uniform light table (and of the uniform placeholder: the largest of
+#: the shade module's uniform arrays).
+LIGHT_TABLE_BYTES = TABLE_SIZE * packing.LIGHT_DTYPE.itemsize
 #: Pixels per invocation of compute/gather.wgsl's gather (GATHER_RUN there).
 GATHER_RUN = 16
 #: shade_quads reuses a neighbour's triangle data (compute/shade.wgsl REUSE) where the
@@ -109,7 +120,10 @@ class Backend:
     ``timestamps``: per-pass GPU times in the result's timings;
     ``gpu``: the adapter and device (default :func:`~gpu_shading.gpu.device.get_gpu`);
     ``specialize``: shading passes built from the scene's feature key (default) or
-    the general path (False).
+    the general path (False); ``count_hits``: the raster stages also count the
+    triangles covering each pixel (overdraw: a closed mesh covers a pixel once per
+    layer it crosses; read with ``stage(W, H).read_hits()`` after a frame with the
+    G-buffer).
     """
 
     name = "compute"
@@ -139,38 +153,35 @@ class Backend:
         self.owned_max = check_owned(owned_max, self.vis)
         self._owned_option = owned_max  # None: owned tiles once large triangles came
         self.timestamps, self.specialize = timestamps, specialize
-        self.count_hits = count_hits  # gpu_shading.verify: covering triangles per pixel
+        self.count_hits = (
+            count_hits  # gpu_shading.testing: covering triangles per pixel
+        )
         self.res = Resources(self.device)
         self._meshes = PreparedMeshes()
         self._stages: dict[tuple[int, int], RasterStage] = {}
         self._frames: list[tuple[tuple, _Frame]] = []
         self._bounds: list[tuple[DrawData, np.ndarray, np.ndarray]] = []
-        self._uniforms: dict[bytes, object] = {}  # uniform_with's buffers
+        self.inputs = ShadingInputs(self.res, keep=2 * self.KEEP_FRAMES)
         # The frame uniform and the uniform light table: camera-relative, so new with
         # every camera. One pair of buffers serves every frame, each writing its own
         # before it renders (_Frame.render), so that a viewer's new camera makes no
         # buffers and no bind group: shade_group's groups are shared by frames.
-        uniform = U.UNIFORM | U.COPY_DST
-        self.frame_buf = self.res.buffer(packing.FRAME_DTYPE.itemsize, uniform, "frame")
-        self.lights_buf = self.res.buffer(
-            TABLE_SIZE * packing.LIGHT_DTYPE.itemsize, uniform, "lights"
+        self.frame_buf = self.inputs.fixed(
+            "frame", packing.FRAME_DTYPE.itemsize, U.UNIFORM
         )
-        self._written = None  # the frame whose uniforms those buffers hold
+        self.lights_buf = self.inputs.fixed("lights", LIGHT_TABLE_BYTES, U.UNIFORM)
         self._shade_groups: dict[tuple, object] = {}
-        # (mesh, mode, vertex colours, chunk) -> shading inputs (_Frame.chunk_inputs)
-        self._chunk_inputs: dict = {}
-        self._placeholder = self.res.buffer(16, STORAGE, "unused")
-        # For the storage tables when unused: a runtime-sized array of 64-byte
-        # structs binds at least one.
-        self._table_placeholder = self.res.buffer(64, STORAGE, "unused_table")
-        # For the uniform bindings when unused (the light and material tables of a
-        # scene that has them in storage buffers, the LUT of one without gamma): as
-        # large as the largest of those uniform arrays.
-        self._uniform_placeholder = self.res.buffer(
-            TABLE_SIZE * packing.LIGHT_DTYPE.itemsize, U.UNIFORM, "unused_uniform"
-        )
-        # Read-write bindings may not share a buffer: each unused one gets its own.
-        self._dummies = [self.res.buffer(16, STORAGE, "unused") for _ in range(4)]
+        # (mesh, mode, vertex colours, chunk) -> shading inputs (mesh_inputs)
+        self._mesh_inputs: dict = {}
+        # Bound where the scene's shaders read nothing: a 16-byte storage buffer for
+        # the per-vertex and per-face inputs, one 64-byte struct for the storage
+        # tables (a runtime-sized array binds at least one), a uniform buffer as
+        # large as the largest uniform array (the tables, the LUT), and read-write
+        # stand-ins, one each (read-write bindings may not share a buffer).
+        self.placeholder = self.inputs.placeholder(STORAGE)
+        self.table_placeholder = self.inputs.placeholder(STORAGE, 64)
+        self.uniform_placeholder = self.inputs.placeholder(U.UNIFORM, LIGHT_TABLE_BYTES)
+        self.scratch = [self.inputs.placeholder(STORAGE, 16, k) for k in (1, 2, 3, 4)]
         # The number of covered pixels gather lists, and the shade pass's indirect
         # dispatch size made from it.
         self.pix_count = self.res.buffer(16, STORAGE, "pix_count")
@@ -224,24 +235,25 @@ class Backend:
 
     def forget_groups(self, stage: RasterStage) -> None:
         """Drop the shading bind groups over ``stage``'s buffers (the stage is gone,
-        or its buffers changed): they would keep its buffers alive."""
+        or its buffers changed): they would keep its buffers alive; and the mesh
+        inputs of chunks no stage has any more."""
         groups, vis = self._shade_groups, stage.vis_buf
         self._shade_groups = {
             k: g for k, g in groups.items() if dict(k[1:])[Shade.VIS] is not vis
         }
+        alive = {ch for s in self._stages.values() for ch in s.chunks}
+        for k in [k for k in self._mesh_inputs if k[-1] not in alive]:
+            del self._mesh_inputs[k]
 
-    def uniform_with(self, data: np.ndarray, label: str):
-        """A uniform buffer holding ``data``, shared by the frames that upload the
-        same bytes (a viewer's every frame has the same materials and LUT); the
-        last few kept."""
-        key = label.encode() + b":" + data.tobytes()
-        buf = self._uniforms.pop(key, None)
-        if buf is None:
-            buf = self.res.buffer_with(data, U.UNIFORM, label)
-        self._uniforms[key] = buf  # the most recent last
-        while len(self._uniforms) > 2 * self.KEEP_FRAMES:
-            del self._uniforms[next(iter(self._uniforms))]
-        return buf
+    def mesh_inputs(self, draw: DrawData, key, ch: Chunk, make) -> dict:
+        """One chunk's per-vertex and per-face shading inputs for a mesh drawn in a
+        mode (``make()`` builds them): the same for every scene drawing this mesh in
+        this mode, so a moving camera makes them once."""
+        mkey = (id(draw), key.shading, key.vertex_colors, ch)
+        inputs = self._mesh_inputs.get(mkey)
+        if inputs is None:
+            inputs = self._mesh_inputs[mkey] = make()
+        return inputs
 
     def bounds(self, draw: DrawData) -> tuple[np.ndarray, np.ndarray]:
         """The box of ``draw``'s vertices (world, float64 [3] each), kept for the last
@@ -278,8 +290,6 @@ class Backend:
         return [c for c in log if c.key in keys or c.key in rkeys]
 
     def _rows(self) -> int:
-        from .raster import TILE_ROWS_SOFTWARE
-
         if self.tile_rows is not None:
             return self.tile_rows
         return TILE_ROWS_SOFTWARE if self.gpu.is_software else 1
@@ -303,17 +313,15 @@ class _Frame:
         self.width, self.height = W, H = scene.output.width, scene.output.height
         self.key = key = key_for(scene, backend.specialize)
         # Camera-relative coordinates on the GPU (gpu_from_world = translate(-eye), in
-        # float64 before the cast, as packing does for both backends): float32 stays
-        # precise near the viewer however far from the world origin the scene lies.
-        self.origin = origin = np.asarray(scene.camera.eye, np.float64)
-        lights = shader_lights(scene.lights, key)
-        materials = packing.pack_materials(draw.materials)
-        lights_packed = packing.pack_lights(lights, origin)
+        # float64 before the cast, as for both backends): float32 stays precise near
+        # the viewer however far from the world origin the scene lies.
+        self.packed = fi = FrameInputs.pack(scene, key, draw.materials)
+        self.origin = origin = fi.origin
         # In uniform buffers where both tables fit, else in storage buffers.
-        self.tables = shade_tables(len(lights_packed), len(materials))
+        self.tables = shade_tables(fi.n_lights, len(fi.materials))
         if self.tables == TABLES_STORAGE:
             limit = binding_limit(backend.gpu)
-            for what, data in (("materials", materials), ("lights", lights_packed)):
+            for what, data in (("materials", fi.materials), ("lights", fi.lights)):
                 if data.nbytes > limit:
                     raise SceneError(
                         f"{scene.source}: {len(data)} {what} need {data.nbytes} "
@@ -321,7 +329,7 @@ class _Frame:
                         f"max-storage-buffer-binding-size ({limit})"
                     )
         self.stage = backend.stage(W, H)
-        self.clip_from_gpu = packing.clip_from_gpu(scene, origin)
+        self.clip_from_gpu = fi.clip_from_gpu
         # The shade pass maps clipped fans' barycentrics only where a face may cross
         # a plane of raster rule 2; each frame's C_CLIP counter confirms it (render).
         lo, hi = backend.bounds(draw)
@@ -332,17 +340,14 @@ class _Frame:
         self.quads = True
         self.reuse = W * H >= REUSE_PIXELS * max(draw.n_faces, 1)
         # Written into the backend's frame and light buffers before each render.
-        self.frame_bytes = packing.pack_frame(
-            scene, origin, len(lights), self.clip_from_gpu
-        ).tobytes()
+        self.frame_bytes = fi.frame.tobytes()
         self.lights_bytes = b""
-        self.gamma_lut = color.gamma_lut(scene.output.gamma)
-        lut = self.gamma_lut.astype(np.uint32)
+        lut = fi.gamma_lut.astype(np.uint32)
         self.inputs = {
-            **self._tables(materials, lights_packed),
-            Shade.LUT: backend.uniform_with(lut, "lut")
+            **self._tables(fi.materials, fi.lights),
+            Shade.LUT: backend.inputs.uniform(lut, "lut")
             if key.needs_gamma_pass
-            else backend._uniform_placeholder,
+            else backend.uniform_placeholder,
         }
         self.projection = shade_projection(scene, key)
         prog = shade_programs(
@@ -362,22 +367,22 @@ class _Frame:
         if self.tables == TABLES_UNIFORM:
             self.lights_bytes = packing.pad_rows(lights, TABLE_SIZE).tobytes()
             return {
-                Shade.MATERIALS: b.uniform_with(
+                Shade.MATERIALS: b.inputs.uniform(
                     packing.pad_rows(materials, TABLE_SIZE), "materials"
                 ),
                 Shade.LIGHTS: b.lights_buf,
-                Shade.MATERIALS_BIG: b._table_placeholder,
-                Shade.LIGHTS_BIG: b._table_placeholder,
+                Shade.MATERIALS_BIG: b.table_placeholder,
+                Shade.LIGHTS_BIG: b.table_placeholder,
             }
         return {
-            Shade.MATERIALS: b._uniform_placeholder,
-            Shade.LIGHTS: b._uniform_placeholder,
+            Shade.MATERIALS: b.uniform_placeholder,
+            Shade.LIGHTS: b.uniform_placeholder,
             Shade.MATERIALS_BIG: res.buffer_with(materials, STORAGE),
             Shade.LIGHTS_BIG: res.buffer_with(lights, STORAGE),
         }
 
-    def _ensure_mesh(self) -> None:
-        """The stage holds this frame's mesh at this frame's origin (the same mesh
+    def upload_mesh(self) -> None:
+        """Make the stage hold this frame's mesh at this frame's origin (the same mesh
         seen from elsewhere: only its camera-relative positions are written again)."""
         st = self.stage
         if st.mesh_key != self._mesh_key:
@@ -394,22 +399,18 @@ class _Frame:
         if ch in self._chunk_inputs_cache:
             return self._chunk_inputs_cache[ch]
         n, m = ch.n_vertices, ch.n_faces
-        # The mesh data are the same for every scene drawing this mesh in this mode
-        # (a moving camera): made once per (mesh, mode, vertex colours, chunk).
-        skey = (id(self.draw), self.key.shading, self.key.vertex_colors, ch)
-        shared = self.backend._chunk_inputs.get(skey)
-        if shared is None:
-            shared = self.backend._chunk_inputs[skey] = self._mesh_inputs(ch)
+        shared = self.backend.mesh_inputs(
+            self.draw, self.key, ch, lambda: self._mesh_inputs(ch)
+        )
         inputs = dict(shared)
         sp = np.zeros(1, SHADE_PARAMS_DTYPE)
         sp["width"], sp["height"] = self.width, self.height
         sp["n_faces"], sp["n_vertices"], sp["face_base"] = m, n, ch.face_base
-        # The background's 8-bit pixel as the oracle quantises it (float64).
-        bg = np.clip(np.asarray(self.scene.output.background, np.float64), 0.0, 1.0)
-        sp["background"] = bg
-        rgb = color.apply_lut(bg, self.gamma_lut)
+        # The background, and its 8-bit pixel as the oracle quantises it (float64).
+        sp["background"] = self.packed.background
+        rgb = self.packed.background8
         sp["background_rgba8"] = int.from_bytes(bytes([*rgb, 255]), "little")
-        inputs[Shade.PARAMS] = self.backend.uniform_with(sp, "shade_params")
+        inputs[Shade.PARAMS] = self.backend.inputs.uniform(sp, "shade_params")
         self._chunk_inputs_cache[ch] = inputs
         return inputs
 
@@ -447,7 +448,7 @@ class _Frame:
                 lambda: np.asarray(draw.face_material[faces], np.uint32),
             ),
         }
-        placeholder = self.backend._placeholder
+        placeholder = self.backend.placeholder
         inputs = {
             b: res.buffer_with(data(), S, b.name.lower()) if needed else placeholder
             for b, (needed, data) in make.items()
@@ -457,7 +458,7 @@ class _Frame:
             count = n if mode.per_vertex else m
             inputs[Shade.LIT] = res.buffer(VERTEX_BYTES * max(count, 1), S, "lit")
         else:
-            inputs[Shade.LIT] = self.backend._dummies[2]
+            inputs[Shade.LIT] = self.backend.scratch[2]
         return inputs
 
     def by_quads(self) -> bool:
@@ -476,7 +477,7 @@ class _Frame:
         if self.by_quads():
             # One list entry a quad, no RGBA8 image (the shaders never write it; a
             # small buffer stands in).
-            out[Shade.IMAGE] = b._dummies[3]
+            out[Shade.IMAGE] = b.scratch[3]
             out[Shade.PIXELS] = b.target("pixels", 4, -(-npx // 4))
         else:
             out[Shade.IMAGE] = b.target("image", 4, npx)
@@ -487,24 +488,21 @@ class _Frame:
         else:
             # Without extras the shader never writes these; two small buffers stand
             # in (a buffer may not be bound twice as read_write).
-            out[Shade.LINEAR], out[Shade.BARY] = b._dummies[0], b._dummies[1]
+            out[Shade.LINEAR], out[Shade.BARY] = b.scratch[0], b.scratch[1]
         return out
 
-    def _bind_groups(self, extras: bool) -> list[tuple[Chunk, object]]:
-        """Each chunk's shading bind group, made once per buffer generation of the
-        raster stage and set of output buffers."""
+    def bind_groups(self, extras: bool) -> list[tuple[Chunk, object]]:
+        """Upload this frame's mesh and raster parameters where the stage holds
+        another's; each chunk's shading bind group, made once per buffer generation of
+        the raster stage and set of output buffers."""
         st = self.stage
-        self._ensure_mesh()
+        self.upload_mesh()
         if st.sync_params(self.clip_from_gpu, self.scene.shading.cull_backfaces):
             self._groups = {}
             self.backend.forget_groups(st)
             live = set(st.chunks)
             for ch in [ch for ch in self._chunk_inputs_cache if ch not in live]:
                 del self._chunk_inputs_cache[ch]
-            b = self.backend
-            alive = {ch for s in b._stages.values() for ch in s.chunks}
-            for k in [k for k in b._chunk_inputs if k[-1] not in alive]:
-                del b._chunk_inputs[k]
         targets = self._targets(extras)
         # The buffers themselves (not their ids): a key keeps its buffers alive, so
         # a grown buffer's id cannot be reused by another and match a stale group.
@@ -537,22 +535,23 @@ class _Frame:
         """Refuse (SceneError naming ``output.size``) linear colour and barycentrics
         that cannot be bound: 16 bytes per pixel each."""
         W, H = self.width, self.height
-        if 16 * W * H > self.stage.limit:
-            raise SceneError(
-                f"{self.scene.source}: output.size = [{W}, {H}]: the linear colour "
-                f"and barycentric outputs need {16 * W * H} bytes each, more than "
-                "this device's max-storage-buffer-binding-size "
-                f"({self.stage.limit}); outputs=('image',) gives the 8-bit image alone"
-            )
+        check_output(
+            self.backend.gpu,
+            self.scene.source,
+            W,
+            H,
+            bindings=(("the linear colour and barycentrics need, each,", 16 * W * H),),
+            hint="; outputs=('image',) gives the 8-bit image alone",
+        )
 
     def encode(self, extras: bool, gbuffer: bool):
         """The command buffer of one frame: raster stage, shading, copies."""
         st = self.stage
-        chunk_groups = self._bind_groups(extras)
+        chunk_groups = self.bind_groups(extras)
         enc = st.encoder()
         st.encode(enc)
         npx = self.width * self.height
-        quads = self.by_quads()  # the chunks _bind_groups bound
+        quads = self.by_quads()  # the chunks bind_groups bound
         name = shade_pipeline(self.key, extras, self.clips, quads, self.reuse)
         shade = self.pipelines[name]
         # The background written and the covered pixels (or quads) listed once; each
@@ -560,28 +559,28 @@ class _Frame:
         b = self.backend
         enc.clear_buffer(b.pix_count)
         first = chunk_groups[0][1]
-        st._dispatch_with(
+        st.dispatch_with(
             enc, b.gather[gather_pipeline(extras, quads)], [first],
             -(-npx // (WG * GATHER_RUN)), "gather",
         )  # fmt: skip
-        st._dispatch_with(
+        st.dispatch_with(
             enc, b.gather["args_shade"], [first, b.args_group], 1,
             "args_shade",
         )  # fmt: skip
         for ch, bg in chunk_groups:
             if "light_vertices" in self.pipelines:
-                st._dispatch_with(
+                st.dispatch_with(
                     enc, self.pipelines["light_vertices"], [bg],
                     -(-ch.n_vertices // WG), "light_vertices",
                 )  # fmt: skip
             if "light_faces" in self.pipelines:
-                st._dispatch_with(
+                st.dispatch_with(
                     enc, self.pipelines["light_faces"], [bg],
                     -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
-            st._dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
+            st.dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
         if not quads:
-            st._dispatch_with(
+            st.dispatch_with(
                 enc, b.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
             )
         size = rgb_bytes(npx)
@@ -603,11 +602,10 @@ class _Frame:
         if extras:
             self._check_extras()
         b = self.backend
-        if b._written is not self:  # another frame's uniforms are in the buffers
-            self.device.queue.write_buffer(b.frame_buf, 0, self.frame_bytes)
-            if self.lights_bytes:
-                self.device.queue.write_buffer(b.lights_buf, 0, self.lights_bytes)
-            b._written = self
+        # Written only where another frame's are in the buffers.
+        b.inputs.write("frame", self.frame_bytes, U.UNIFORM)
+        if self.lights_bytes:
+            b.inputs.write("lights", self.lights_bytes, U.UNIFORM)
         frames = 0
         while True:
             frames += 1
@@ -633,14 +631,7 @@ class _Frame:
         if gbuffer:
             covered, key, depth = self.stage.read_vis()
             b4 = map_array(b.staging("bary", 16 * H * W), 16 * H * W, np.float32)
-            b4 = b4.reshape(H, W, 4)
-            tri = np.where(covered, (key >> FAN_BITS).astype(np.int64), -1)
-            gb = GBuffer(
-                coverage=covered,
-                depth=np.where(covered, depth.astype(np.float64), np.inf),
-                triangle_id=tri,
-                bary=np.where(covered[..., None], b4[..., :3], 0.0).astype(np.float64),
-            )
+            gb = gbuffer_from(covered, depth, key >> FAN_BITS, b4.reshape(H, W, 4))
         timings = {"frame": t1 - t0, "frames": frames}
         timings.update(self.stage.pass_times())
         return RenderResult(
@@ -650,6 +641,21 @@ class _Frame:
             backend="compute",
             timings=timings,
         )
+
+    def bound_inputs(self, chunk: int = 0) -> dict[int, object]:
+        """The shading inputs bound for one chunk of the mesh ({binding: buffer}): the
+        shared ones (materials, lights, LUT) and the chunk's own."""
+        self.upload_mesh()
+        ch = self.stage.chunks[chunk]
+        return {int(b): v for b, v in (self.inputs | self.chunk_inputs(ch)).items()}
+
+    def screen_triangles(self) -> ScreenTriangles:
+        """This frame's clipped, snapped and oriented triangles as the raster stage
+        makes them (:meth:`RasterStage.screen_triangles`), to compare with the
+        oracle's ``setup``."""
+        self.upload_mesh()
+        cull = self.scene.shading.cull_backfaces
+        return self.stage.screen_triangles(self.clip_from_gpu, cull)
 
     def compilations(self) -> list[Compilation]:
         """The pipelines (and modules) this frame's raster stage and shading key use

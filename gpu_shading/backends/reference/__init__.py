@@ -55,9 +55,7 @@ from ... import color
 from ...frame import OUTPUTS, RenderResult
 from ...limits import check_output, check_reference_work
 from ...mesh import DrawData, prepare
-from ...scene import Scene
-from ..prepared import PreparedMeshes
-from .raster import (
+from ...raster import (
     BATCH_PIXELS,
     clip_triangles,
     gbuffer,
@@ -67,6 +65,8 @@ from .raster import (
     signed_area,
     snap,
 )
+from ...scene import Scene
+from ..prepared import PreparedMeshes
 from .shade import shade_gbuffer, view_vectors
 
 

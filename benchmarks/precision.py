@@ -1,8 +1,8 @@
 """Where f64 stops paying off: one WGSL kernel, the same per-pixel Phong lighting in
 f32 and f64, against float64 numpy.
 
-``wgsl/studies/precision.wgsl`` with ``studies/real_f32.wgsl`` or
-``studies/real_f64.wgsl`` (``shader-f64``) shades the hit points of pixel-centre rays on
+``benchmarks/wgsl/precision.wgsl`` with ``real_f32.wgsl`` or
+``real_f64.wgsl`` (``shader-f64``) shades the hit points of pixel-centre rays on
 the standard sphere, with the whole scene moved 10^k units from the origin; errors are
 in linear 8-bit levels, the output's resolution.
 """
@@ -10,12 +10,14 @@ in linear 8-bit levels, the output's resolution.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
-from .. import camera, color, lighting
-from ..backends import reference
-from ..scene import AmbientLight, DirectionalLight, PointLight, Scene
+from gpu_shading import camera, color, lighting
+from gpu_shading.backends import reference
+from gpu_shading.scene import AmbientLight, DirectionalLight, PointLight, Scene
+
 from . import timing
 from .scenes import STANDARD_SUBDIVISIONS, sphere_scene
 
@@ -56,19 +58,23 @@ def _precision_params(scene: Scene, shift: np.ndarray, n_pixels: int) -> np.ndar
     return p.astype(np.float64)
 
 
+#: The benchmarks' own WGSL (the precision kernel), outside the package.
+WGSL = Path(__file__).resolve().parent / "wgsl"
+
+
 class PrecisionKernel:
-    """``wgsl/studies/precision.wgsl`` with the f32 or f64 scalar file (the entry
-    ``studies/precision_f32.wgsl`` or ``precision_f64.wgsl``),
+    """``benchmarks/wgsl/precision.wgsl`` with the f32 or f64 scalar file (the entry
+    ``precision_f32.wgsl`` or ``precision_f64.wgsl``),
     dispatched over n pixels (inputs and outputs in that precision)."""
 
     def __init__(self, gpu, precision: str):
         import wgpu
 
-        from ..gpu.shaders import load
+        from gpu_shading.gpu.shaders import load
 
         self.gpu, self.device = gpu, gpu.device
         self.dtype = np.float64 if precision == "f64" else np.float32
-        src = load(f"studies/precision_{precision}.wgsl")
+        src = load(f"precision_{precision}.wgsl", root=str(WGSL))
         module = self.device.create_shader_module(code=src)
         self.pipeline = self.device.create_compute_pipeline(
             layout="auto", compute={"module": module, "entry_point": "shade_pixels"}

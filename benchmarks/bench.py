@@ -1,5 +1,5 @@
-"""Benchmarks: what each backend costs per frame (``gpu-shading bench``, or
-``python -m gpu_shading.studies.bench``).
+"""Benchmarks: what each backend costs per frame (``python -m benchmarks``, from the
+repository's root with the package installed).
 
 ``--backends``: the compute backend against the render-pipeline backend (when
 ``gpu_shading.backends.pipeline`` is importable) on scenes that stress different parts
@@ -44,8 +44,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mesh import prepare
-from ..scene import (
+from gpu_shading.mesh import prepare
+from gpu_shading.scene import (
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -59,6 +59,7 @@ from ..scene import (
     SpotLight,
     make_transform,
 )
+
 from . import machine, runners
 from .scenes import lights as study_lights
 from .scenes import sphere_object
@@ -118,7 +119,7 @@ def time_backends(
 
 def _print_header(out, conditions: str) -> None:
     """The head of a table: the machine (CPU model, adapter), then ``conditions``."""
-    from ..gpu.device import get_gpu
+    from gpu_shading.gpu.device import get_gpu
 
     print(machine.describe(get_gpu()), file=out)
     print(conditions, file=out)
@@ -385,7 +386,7 @@ def main(argv: list[str] | None = None) -> int:
 
         return speed.main([a for a in argv if a != "--targets"])
     ap = argparse.ArgumentParser(
-        prog="gpu-shading bench", description=__doc__.split("\n\n")[0]
+        prog="python -m benchmarks", description=__doc__.split("\n\n")[0]
     )
     ap.add_argument(
         "--backends",
@@ -396,7 +397,7 @@ def main(argv: list[str] | None = None) -> int:
         "--study",
         action="store_true",
         help="accuracy vs time against the analytic surface "
-        "(see gpu-shading bench --study --help)",
+        "(see python -m benchmarks --study --help)",
     )
     ap.add_argument(
         "--specialization",

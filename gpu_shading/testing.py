@@ -1,9 +1,12 @@
-"""Verification hooks: what the tests and studies use to look inside the backends.
+"""Verification hooks: what tests and studies use to look inside the backends.
 
-The renderer never imports this module (tests/test_layout.py checks). It holds
+The renderer never imports this module (tests/test_layout.py checks); it uses only
+what the backends publish. It holds
 
 * :class:`ComputeRaster` / :func:`rasterize`: the compute raster stage alone, fed given
-  snapped triangles (e.g. the oracle's ``setup``) -- coverage and ids compared exactly;
+  snapped triangles (e.g. the oracle's ``setup``) through a geometry source of its own
+  (:class:`GivenTriangles`, with its WGSL entry point ``classify`` in
+  ``wgsl/compute/given.wgsl``) -- coverage and ids compared exactly;
 * :class:`ComputeProbe`: one scene on a kept compute backend, with what a frame hides:
   the backend's own screen triangles, covering triangles per pixel (``count_hits``),
   the bound shading inputs and the buffers and bind groups created;
@@ -16,21 +19,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .api import Renderer
 from .backends.compute import renderer as _renderer
-from .backends.compute.bindings import (
-    C_CLIP,
-    DEPTH_BITS,
-    DEPTH_BYTES,
-    SCREEN_TRI_DTYPE,
-    SLOT_BYTES,
-)
+from .backends.compute.bindings import DEPTH_BITS, SCREEN_TRI_DTYPE
 from .backends.compute.chunks import Chunk
-from .backends.compute.programs import pipeline
-from .backends.compute.raster import FAN_BITS, WG, RasterStage, dispatch_2d
+from .backends.compute.programs import pipeline, raster_entry
+from .backends.compute.raster import (
+    FAN_BITS,
+    WG,
+    RasterStage,
+    Recorder,
+    dispatch_2d,
+)
 from .errors import DeviceError
 from .frame import RenderResult, ScreenTriangles
+from .gpu.cache import device_cache
 from .gpu.device import Gpu, get_gpu
 from .gpu.resources import STORAGE, Resources
+from .gpu.shaders import load
 from .mesh import DrawData
 from .scene import Scene
 
@@ -38,8 +44,9 @@ from .scene import Scene
 def created(renderer) -> dict[str, int]:
     """Buffers, bind groups and textures a kept renderer (a
     :class:`gpu_shading.Renderer` or a backend) has created so far."""
-    impl = getattr(renderer, "_impl", renderer)
-    return dict(impl.res.created)
+    if isinstance(renderer, Renderer):
+        return renderer.created()
+    return dict(renderer.res.created)
 
 
 # --------------------------------------------------------------------------- raster
@@ -59,51 +66,70 @@ class RasterOutput:
     hits: np.ndarray | None
 
 
-class _GivenTriangles(RasterStage):
-    """A raster stage whose chunks hold slots of given screen triangles: the
-    ``classify`` pass (compute/raster.wgsl) replaces transform, setup and clip."""
+class GivenTriangles:
+    """A raster stage's geometry source of given screen triangles
+    (:class:`~gpu_shading.backends.compute.raster.GeometrySource`): each chunk holds
+    slots of them, and ``classify`` (``wgsl/compute/given.wgsl``, composed with the
+    stage's own raster module) replaces transform, setup and clip."""
 
     unit = "triangle"
     clips = False
 
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
+    def __init__(self):
         self._rec = None  # the given triangles, SCREEN_TRI_DTYPE
         self._depth = None  # their fixed-point depths (exact rule), int32 [T, 4]
-        prog = self.programs
-        if "classify" not in prog.pipelines:  # compiled once per device and key
-            hits = {"COUNT_HITS": 1} if self.count_hits else {}
-            prog.pipelines["classify"] = pipeline(
-                self.device, prog.pipeline_layouts["g0"], prog.module, "classify",
-                {"VIS_PASS": 0, **hits}, key=prog.key,
-            )  # fmt: skip
+        self._pipeline = None
 
-    def _slots_chunk(self, start: int, stop: int) -> Chunk:
-        res = self.res
+    def classify(self, stage: RasterStage):
+        """The ``classify`` pipeline for ``stage``'s raster module (compiled once
+        per device and raster configuration)."""
+        if self._pipeline is None:
+            prog = stage.programs
+            key = ("given", *prog.key)
+            hits = {"COUNT_HITS": 1} if stage.count_hits else {}
+
+            def make():
+                code = load(
+                    raster_entry(stage.wide, stage.vis, stage.rule),
+                    "compute/given.wgsl",
+                )
+                module = stage.device.create_shader_module(label="given", code=code)
+                return pipeline(
+                    stage.device, prog.pipeline_layouts["g0"], module, "classify",
+                    {"VIS_PASS": 0, **hits}, key=key,
+                )  # fmt: skip
+
+            self._pipeline = device_cache(stage.device).get(key, make)
+        return self._pipeline
+
+    def chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
+        ch = self._slots_chunk(stage, start, stop)
+        self._upload_slots(stage, ch)
+        return ch
+
+    def _slots_chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
         ch = Chunk(start, stop - start, None, 0)
         for name in ("positions", "faces", "screen", "vert_z", "slot0", "clip_list"):
-            setattr(ch, name, res.buffer(16, STORAGE, name))
-        self._chunk_common(ch)
-        self._ensure(ch, 1, None)
+            setattr(ch, name, stage.res.buffer(16, STORAGE, name))
+        stage.chunk_buffers(ch)
+        stage.ensure(ch, 1, None)
         return ch
 
-    def _half_chunk(self, start: int, stop: int) -> Chunk:
-        ch = self._slots_chunk(start, stop)
-        self._upload_slots(ch)
-        return ch
-
-    def _chunk_params(self, h: np.ndarray, ch: Chunk) -> None:
+    def params(self, h: np.ndarray, ch: Chunk) -> None:
+        # Slots [0, n_faces) hold the given triangles; nothing is clipped, and the
+        # keys (slot << FAN_BITS, uploaded) are already global.
         h["clip_capacity"] = 0
-        h["n_slots"] = ch.n_faces
         h["face_base"] = 0
-        h["raster_only"] = 1
 
-    def _encode_geometry(self, encoder, ch: Chunk) -> None:
-        self._run(encoder, ch, "classify", dispatch_2d(-(-ch.n_faces // WG)))
+    def encode(
+        self, stage: RasterStage, encoder: Recorder, ch: Chunk, record_all: bool
+    ) -> None:
+        n = dispatch_2d(-(-ch.n_faces // WG))
+        stage.run(encoder, ch, "classify", n, pipeline=self.classify(stage))
 
-    def set_screen_triangles(self, tris: ScreenTriangles) -> np.ndarray:
-        """Upload given snapped triangles. Slots are ordered by (face, index), the
-        oracle's tie order; returns that order (int64 [T])."""
+    def upload(self, stage: RasterStage, tris: ScreenTriangles) -> np.ndarray:
+        """Upload given snapped triangles into ``stage``. Slots are ordered by
+        (face, index), the oracle's tie order; returns that order (int64 [T])."""
         T = len(tris.X)
         if T >= 1 << (32 - FAN_BITS):
             raise DeviceError(f"{T} triangles: at most {1 << (32 - FAN_BITS)} fit")
@@ -122,7 +148,7 @@ class _GivenTriangles(RasterStage):
         rec["w"][:T] = np.asarray(tris.w)[order]
         rec["key"][:T] = np.arange(T, dtype=np.uint32) << FAN_BITS
         self._rec = rec
-        # The exact rule's Z_0, Z_1 - Z_0, Z_2 - Z_0 (reference.raster.fixed_depth).
+        # The exact rule's Z_0, Z_1 - Z_0, Z_2 - Z_0 (gpu_shading.raster.fixed_depth).
         one = 1 << DEPTH_BITS
         Z = np.clip(np.floor(np.asarray(tris.z)[order] * one), 0, one).astype(np.int64)
         dz = np.zeros((max(T, 1), 4), np.int32)
@@ -133,30 +159,30 @@ class _GivenTriangles(RasterStage):
                 Z[:, 2] - Z[:, 0],
             )
         self._depth = dz
-        self.n_faces = T
-        per = max(1, self.slot_limit - 1)  # one (unused) clip slot per chunk
-        if len(self.chunks) == 1 and T <= per:
+        stage.n_faces = T
+        per = max(1, stage.slot_limit - 1)  # one (unused) clip slot per chunk
+        if len(stage.chunks) == 1 and T <= per:
             # The same stage rasterizing again: keep its (grown) capacities.
-            ch = self.chunks[0]
+            ch = stage.chunks[0]
             ch.n_faces = T
-            self._ensure(ch, max(ch.clip_capacity, 1), None)
-            self.generation += 1  # the slot count is a parameter
+            stage.ensure(ch, max(ch.clip_capacity, 1), None)
+            stage.generation += 1  # the slot count is a parameter
         else:
             n = max(1, -(-T // per))
             bounds = [i * T // n for i in range(n + 1)]
             ranges = zip(bounds[:-1], bounds[1:], strict=True)
-            self._set_chunks([self._slots_chunk(a, b) for a, b in ranges])
-        for ch in self.chunks:
-            self._upload_slots(ch)
+            stage.set_chunks([self._slots_chunk(stage, a, b) for a, b in ranges])
+        for ch in stage.chunks:
+            self._upload_slots(stage, ch)
         return order
 
-    def _upload_slots(self, ch: Chunk) -> None:
+    def _upload_slots(self, stage: RasterStage, ch: Chunk) -> None:
         if ch.n_faces:
             part = self._rec[ch.face_range]
-            self.device.queue.write_buffer(ch.tris, 0, part.tobytes())
-            if self.rule == "exact":
+            stage.device.queue.write_buffer(ch.tris, 0, part.tobytes())
+            if stage.rule == "exact":
                 depth = self._depth[ch.face_range]
-                self.device.queue.write_buffer(ch.tri_depth, 0, depth.tobytes())
+                stage.device.queue.write_buffer(ch.tri_depth, 0, depth.tobytes())
 
 
 class ComputeRaster:
@@ -181,9 +207,10 @@ class ComputeRaster:
     ):
         gpu = gpu or get_gpu()
         self.res = Resources(gpu.device)
-        self.stage = _GivenTriangles(
+        self.source = GivenTriangles()
+        self.stage = RasterStage(
             gpu, self.res, width, height, vis, count_hits, False, tile_rows, small,
-            wide, rule, owned_max,
+            wide, rule, owned_max, source=self.source,
         )  # fmt: skip
 
     @property
@@ -207,7 +234,7 @@ class ComputeRaster:
         float32 rule: z interpolated in float32), ties by (face, index). Mirrors the
         oracle's ``rasterize``."""
         stage = self.stage
-        order = stage.set_screen_triangles(tris)
+        order = self.source.upload(stage, tris)
         while True:
             stage.write_params(np.eye(4), False)
             enc = stage.encoder()
@@ -251,12 +278,9 @@ class ComputeProbe:
         self.backend = _renderer.Backend(count_hits=count_hits, **options)
         self.frame = self.backend.frame(scene, draw)
         self.scene, self.draw, self.key = scene, self.frame.draw, self.frame.key
-        self.gpu, self.device, self.res = (
-            self.backend.gpu,
-            self.backend.device,
-            (self.backend.res),
-        )
-        self.frame._ensure_mesh()
+        self.gpu, self.device = self.backend.gpu, self.backend.device
+        self.res = self.backend.res
+        self.frame.upload_mesh()
 
     @property
     def stage(self) -> RasterStage:
@@ -285,10 +309,7 @@ class ComputeProbe:
     def bound_inputs(self, chunk: int = 0) -> dict:
         """The shading inputs bound for one chunk of the mesh ({binding: buffer}): the
         shared ones (materials, lights, LUT) and the chunk's own."""
-        ch = self.stage.chunks[chunk]
-        return {
-            int(b): v for b, v in (self.inputs | self.frame.chunk_inputs(ch)).items()
-        }
+        return self.frame.bound_inputs(chunk)
 
     def hits(self) -> np.ndarray | None:
         """Covering triangles per pixel of the last frame rendered with ``gbuffer``
@@ -299,73 +320,13 @@ class ComputeProbe:
         """The backend's own clipped, snapped and oriented triangles for this scene,
         in (face, fan index) order; w from float32, z the fixed-point depth Z / 2^28
         (exact rule, as the oracle's setup gives it) or float32 z_ndc."""
-        st = self.stage
-        st.record_all = True  # setup stores the small triangles' records too
-        try:
-            while True:
-                # (Re)writes the parameters after a growth.
-                self.frame._bind_groups(False)
-                enc = st.encoder()
-                st.encode(enc)
-                st.encode_readback(enc)
-                self.device.queue.submit([enc.finish()])
-                if not st.overflowed():
-                    break
-        finally:
-            st.record_all = False
-        dev = self.device
-        recs, barys, depths = [], [], []
-        for ch, c in zip(st.chunks, st.read_counters(), strict=True):
-            n_slots = ch.n_faces + min(int(c[C_CLIP]), ch.clip_capacity)
-            if n_slots == 0:
-                continue
-            rec = np.frombuffer(
-                dev.queue.read_buffer(ch.tris, 0, SLOT_BYTES * n_slots),
-                SCREEN_TRI_DTYPE,
-            )
-            cls = np.frombuffer(
-                dev.queue.read_buffer(ch.cls, 0, 4 * n_slots), np.uint32
-            )
-            n_clip = n_slots - ch.n_faces
-            cb = np.frombuffer(
-                dev.queue.read_buffer(ch.clip_bary, 0, max(16, 48 * n_clip)), np.float32
-            )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
-            live = np.nonzero(cls != 0)[0]
-            if st.rule == "exact":
-                dz = np.frombuffer(
-                    dev.queue.read_buffer(ch.tri_depth, 0, DEPTH_BYTES * n_slots),
-                    np.int32,
-                ).reshape(n_slots, 4)[live]
-                z0 = dz[:, :1].astype(np.int64)
-                Z = np.concatenate([z0, z0 + dz[:, 1:3]], axis=1)
-                depths.append(Z / float(1 << DEPTH_BITS))
-            bary = np.broadcast_to(np.eye(3), (len(live), 3, 3)).copy()
-            flipped = (rec["flags"][live] & 1) != 0
-            bary[flipped] = bary[flipped][:, [0, 2, 1]]
-            clipped = live >= ch.n_faces
-            bary[clipped] = cb[live[clipped] - ch.n_faces]
-            recs.append(rec[live])
-            barys.append(bary)
-        r = np.concatenate(recs) if recs else np.zeros(0, SCREEN_TRI_DTYPE)
-        bary = np.concatenate(barys) if barys else np.zeros((0, 3, 3))
-        order = np.argsort(r["key"], kind="stable")
-        r, bary = r[order], bary[order]
-        z = r["z"].astype(np.float64)
-        if st.rule == "exact":
-            z = np.concatenate(depths)[order] if depths else np.zeros((0, 3))
-        return ScreenTriangles(
-            X=r["X"].astype(np.int64),
-            Y=r["Y"].astype(np.int64),
-            z=z,
-            w=r["w"].astype(np.float64),
-            face=(r["key"] >> FAN_BITS).astype(np.int64),
-            bary=bary,
-        )
+        return self.frame.screen_triangles()
 
 
 __all__ = [
     "ComputeProbe",
     "ComputeRaster",
+    "GivenTriangles",
     "RasterOutput",
     "created",
     "rasterize",

@@ -25,8 +25,8 @@ from typing import TypeVar
 import numpy as np
 import wgpu
 
-from ..gpu import readback
-from ..gpu.device import Gpu
+from gpu_shading.gpu import readback
+from gpu_shading.gpu.device import Gpu
 
 COLOR_FORMAT = "rgba32float"
 

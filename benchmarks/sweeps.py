@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..mesh import DrawData, prepare
-from ..scene import Scene
+from gpu_shading.mesh import DrawData, prepare
+from gpu_shading.scene import Scene
+
 from . import peers, timing
 from .runners import Runner, error_text, time_together
 from .scenes import STANDARD_SIZE, STANDARD_SUBDIVISIONS, sphere_scene

@@ -6,7 +6,7 @@ numbers are about the same scene.
 
 from __future__ import annotations
 
-from ..scene import (
+from gpu_shading.scene import (
     AmbientLight,
     Camera,
     DirectionalLight,

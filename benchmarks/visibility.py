@@ -1,5 +1,5 @@
-"""Exact vs float32 visibility (``gpu-shading bench --visibility``, or
-``python -m gpu_shading.studies.visibility``): what the exact raster rule buys in
+"""Exact vs float32 visibility (``python -m benchmarks --visibility``, or
+``python -m benchmarks.visibility``): what the exact raster rule buys in
 agreement with the oracle and what it costs in time.
 
 For each scene the compute backend renders with ``rule="exact"`` (float64 transform,
@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import color
-from ..backends import reference
-from ..mesh import prepare
-from ..scene import (
+from gpu_shading import color
+from gpu_shading.backends import reference
+from gpu_shading.mesh import prepare
+from gpu_shading.scene import (
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -40,13 +40,14 @@ from ..scene import (
     Output,
     Scene,
     Shading,
-    load_scene,
 )
-from . import machine
+from gpu_shading.scene.toml import load_scene
+
+from . import ROOT, machine
 from .timing import time_interleaved
 
 RULES = ("exact", "float32")
-DEMO_DIR = Path(__file__).resolve().parents[2] / "demos" / "scenes"
+DEMO_DIR = ROOT / "demos" / "scenes"
 
 
 def triangle_mesh(p, faces) -> MeshSpec:
@@ -156,7 +157,7 @@ def scenes() -> dict[str, Scene]:
 def agreement(scene: Scene, gpu=None) -> list[dict]:
     """One row per rule: pixels whose triangle id differs from the oracle's and the
     colour differences (framebuffer levels, largest channel) as {level: pixels}."""
-    from ..verify import ComputeProbe
+    from gpu_shading.testing import ComputeProbe
 
     draw = prepare(scene)
     ref = reference.render(scene, draw)
@@ -173,7 +174,8 @@ def agreement(scene: Scene, gpu=None) -> list[dict]:
 
 def timings(frames: int, warmup: int, gpu=None) -> list[dict]:
     """Median frame times (ms) of the exact and float32 rules, interleaved."""
-    from ..backends.compute import Backend
+    from gpu_shading.backends.compute import Backend
+
     from .bench import bench_scene
 
     rows = []
@@ -200,14 +202,14 @@ def _fmt_levels(hist: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="gpu-shading bench --visibility", description=__doc__.split("\n\n")[0]
+        prog="python -m benchmarks --visibility", description=__doc__.split("\n\n")[0]
     )
     ap.add_argument("--frames", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--no-timing", action="store_true", help="agreement table only")
     ap.add_argument("--json", help="also write the rows to this file")
     args = ap.parse_args(argv)
-    from ..gpu.device import get_gpu
+    from gpu_shading.gpu.device import get_gpu
 
     gpu = get_gpu()
     print(machine.describe(gpu))

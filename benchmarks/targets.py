@@ -8,7 +8,8 @@ tessellation slice.
 
 from __future__ import annotations
 
-from ..shading import ShadingMode
+from gpu_shading.shading import ShadingMode
+
 from .design import ALL_BACKENDS, MODES
 from .precision import precision_summary
 from .scenes import STANDARD_SIZE, STANDARD_SUBDIVISIONS

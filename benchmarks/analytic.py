@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import camera, lighting
-from ..backends.reference import view_vectors
-from ..errors import SceneError
-from ..scene import Scene
+from gpu_shading import camera, lighting
+from gpu_shading.backends.reference import view_vectors
+from gpu_shading.errors import SceneError
+from gpu_shading.scene import Scene
 
 SPHERES = ("icosphere", "uv_sphere")
 

@@ -20,13 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backends import reference
-from ..compare import box_filter
-from ..errors import DeviceError
-from ..mesh import DrawData
-from ..scene import Scene
-from ..shading import ShadingMode
+from gpu_shading.backends import reference
+from gpu_shading.errors import DeviceError
+from gpu_shading.mesh import DrawData
+from gpu_shading.scene import Scene
+from gpu_shading.shading import ShadingMode
+
 from . import timing
+from .metrics import box_filter
 
 #: Pass times summing to less than this share of the frame's wall time are dropped
 #: as lavapipe's timestamp read-out fault (docs/measurements.md), not reported. For
@@ -86,7 +87,7 @@ def pipeline_gpu_bytes(draw: DrawData, width: int, height: int, mode: str) -> in
     from the packing dtypes, the rgba32float colour + r32uint triangle id +
     depth32float targets and the colour staging buffer (uniforms and the light and
     material tables, < 1 kB, left out)."""
-    from ..gpu import packing, readback
+    from gpu_shading.gpu import packing, readback
 
     if ShadingMode(mode).per_face:
         geometry = 3 * draw.n_faces * packing.FLAT_VERTEX_DTYPE.itemsize
@@ -99,7 +100,7 @@ def pipeline_gpu_bytes(draw: DrawData, width: int, height: int, mode: str) -> in
 
 
 def _pipeline_runner() -> Runner:
-    from ..backends.pipeline import Backend as PipelineBackend
+    from gpu_shading.backends.pipeline import Backend as PipelineBackend
 
     renderer = PipelineBackend()
     stage_log: list[dict] = []
@@ -133,7 +134,7 @@ def _pipeline_runner() -> Runner:
 
 
 def _compute_runner() -> Runner:
-    from ..verify import ComputeProbe
+    from gpu_shading.testing import ComputeProbe
 
     cache: dict = {}
 
@@ -274,12 +275,12 @@ def time_together(
 def backend_frames(scene: Scene, draw: DrawData) -> dict[str, Callable]:
     """One frame function per GPU backend here (compute, and pipeline when
     installed), each keeping its renderer."""
-    from ..verify import ComputeProbe
+    from gpu_shading.testing import ComputeProbe
 
     c = ComputeProbe(scene, draw)
     fns = {"compute": lambda: c.render(linear=False, gbuffer=False)}
     if pipeline_available():
-        from ..backends.pipeline import Backend as PipelineBackend
+        from gpu_shading.backends.pipeline import Backend as PipelineBackend
 
         p = PipelineBackend()
         fns["pipeline"] = lambda: p.render(scene, ("image",), draw=draw)
@@ -289,8 +290,8 @@ def backend_frames(scene: Scene, draw: DrawData) -> dict[str, Callable]:
 def specialization_frames(scene: Scene, draw: DrawData) -> dict[tuple, Callable]:
     """Frame functions per (backend, specialise) for both GPU backends: the shaders
     built from the scene's feature key (True) or the general path (False)."""
-    from ..backends.pipeline import Backend as PipelineBackend
-    from ..verify import ComputeProbe
+    from gpu_shading.backends.pipeline import Backend as PipelineBackend
+    from gpu_shading.testing import ComputeProbe
 
     fns = {}
     p = PipelineBackend()
@@ -305,7 +306,7 @@ def specialization_frames(scene: Scene, draw: DrawData) -> dict[tuple, Callable]
 
 def compute_pass_times(scene: Scene, draw: DrawData, frames: int, **options) -> dict:
     """Median GPU seconds per compute pass (timestamp queries; {} without them)."""
-    from ..verify import ComputeProbe
+    from gpu_shading.testing import ComputeProbe
 
     r = ComputeProbe(scene, draw, timestamps=True, **options)
     if not r.stage.timestamps:
@@ -321,7 +322,7 @@ def compute_shading_times(scene: Scene, draw: DrawData, frames: int, warmup: int
     its shading passes (``shade`` plus ``light_vertices`` where Gouraud has it) and of
     all its passes, float64 [frames] each, specialised and general interleaved frame
     by frame; {} without timestamp queries."""
-    from ..verify import ComputeProbe
+    from gpu_shading.testing import ComputeProbe
 
     rs = {
         spec: ComputeProbe(scene, draw, timestamps=True, specialize=spec)
@@ -347,7 +348,7 @@ def pipeline_pass_times(scene: Scene, draw: DrawData, frames: int, warmup: int):
     """Per specialise (True, False): the pipeline backend's GPU seconds per frame of
     its render pass (rasterization and shading together), float64 [frames],
     specialised and general interleaved; {} without timestamp queries."""
-    from ..backends.pipeline import Backend as PipelineBackend
+    from gpu_shading.backends.pipeline import Backend as PipelineBackend
 
     r = PipelineBackend(timestamps=True)
     if not r.timestamps:

@@ -1,5 +1,5 @@
 // Provides the scalar type `real` = f64 (and `real3`) of the precision study's kernel
-// (precision.wgsl, gpu_shading.study.precision_study). Needs the device feature
+// (precision.wgsl, benchmarks.precision). Needs the device feature
 // `shader-f64`.
 
 alias real = f64;

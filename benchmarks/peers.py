@@ -6,7 +6,7 @@ Only time is compared, not pixels: the peers have their own light models (pygfx'
 physically based, VTK's is its own Phong), so their images are not the oracle's.
 
 Every peer runs in a child process
-(``python -m gpu_shading.studies.peers NAME MESH.npz``): a peer that is missing, fails
+(``python -m benchmarks.peers NAME MESH.npz``): a peer that is missing, fails
 to create a context or crashes (a VTK segfault) costs the study one record with the
 reason, not the run. The child writes one JSON line: ``{"ok": true, "frames_s": [...],
 "median_s": ..., "first_frame_s": ..., ...}`` or ``{"ok": false, "reason": "..."}``.
@@ -29,7 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scene import AmbientLight, DirectionalLight, PointLight, Scene
+from gpu_shading.scene import AmbientLight, DirectionalLight, PointLight, Scene
+
+from . import ROOT
 
 #: Peer name -> the module it needs.
 PEERS = {"pygfx": "pygfx", "pyvista": "pyvista"}
@@ -112,12 +114,15 @@ def run_peer(
     why = missing(peer)
     if why is not None:
         return base | {"ok": False, "reason": why}
-    cmd = [sys.executable, "-m", "gpu_shading.studies.peers", peer, str(scene_file)]
+    cmd = [sys.executable, "-m", "benchmarks.peers", peer, str(scene_file)]
     cmd += ["--frames", str(frames), "--warmup", str(warmup)]
     if adapter:
         cmd += ["--adapter", adapter]
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+        # From the repository's root, where ``-m benchmarks.peers`` is found.
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT
+        )
     except subprocess.TimeoutExpired:
         return base | {"ok": False, "reason": f"ran past {timeout_s:.0f} s"}
     record = None
@@ -173,7 +178,7 @@ def _pygfx(d, frames: int, warmup: int, adapter: str | None) -> dict:
     import pygfx as gfx
     from rendercanvas.offscreen import RenderCanvas
 
-    from ..gpu.device import _enumerate, _pick, adapter_choice
+    from gpu_shading.gpu.device import _enumerate, _pick, adapter_choice
 
     if adapter:
         os.environ["GPU_SHADING_ADAPTER"] = adapter
@@ -280,12 +285,10 @@ def _pyvista(d, frames: int, warmup: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
-        prog="python -m gpu_shading.studies.peers", description="time one peer renderer"
+        prog="python -m benchmarks.peers", description="time one peer renderer"
     )
     p.add_argument("peer", choices=list(PEERS))
-    p.add_argument(
-        "scene", help=".npz written by gpu_shading.studies.peers.write_scene"
-    )
+    p.add_argument("scene", help=".npz written by benchmarks.peers.write_scene")
     p.add_argument("--frames", type=int, default=10)
     p.add_argument("--warmup", type=int, default=2)
     p.add_argument("--adapter", help="GPU_SHADING_ADAPTER for pygfx")

@@ -1,15 +1,15 @@
 // Provides the precision study's kernel `shade_pixels`: the illumination model of
 // gpu_shading.lighting.shade (lecture 6.2-6.3) for one ambient, one point (with
 // attenuation) and one directional light and a Phong (R.V)^n material, evaluated per
-// pixel in the scalar type `real` of one of the two files below (gpu_shading.study loads
-// precision_f32.wgsl and precision_f64.wgsl and compares both with the float64 numpy
-// formulas on the same inputs).
+// pixel in the scalar type `real` of one of the two files below
+// (benchmarks/precision.py loads precision_f32.wgsl and precision_f64.wgsl and compares
+// both with the float64 numpy formulas on the same inputs).
 //
 // Why its own copy of the formulas rather than lighting.wgsl: that file is float32
 // throughout, and Vulkan's pow/exp2/log2 have no 64-bit form, so x^n here is repeated
 // squaring over the integer shininess n -- the same operations in both precisions.
 //
-// #include studies/real_f32.wgsl | studies/real_f64.wgsl
+// #include real_f32.wgsl | real_f64.wgsl
 
 // Per pixel: surface point P and unit normal N (3 reals each, world space).
 @group(0) @binding(0) var<storage, read> points: array<real>;

@@ -1,7 +1,7 @@
 """What accuracy costs in time: tessellated renders against the exact surface.
 
-``gpu-shading bench --study [--quick] [--out DIR]`` (or ``python -m
-gpu_shading.studies.study``) renders a sphere and a torus at many tessellation levels
+``python -m benchmarks --study [--quick] [--out DIR]`` (or ``python -m
+benchmarks.study``) renders a sphere and a torus at many tessellation levels
 with every backend and shading mode, measures the error against the analytic ray-cast
 surface (:mod:`.analytic`, :mod:`.metrics`) and the time per frame
 (:mod:`.runners`), and writes ``study.json`` (every measurement and the machine),
@@ -30,7 +30,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..mesh import DrawData, prepare
+from gpu_shading.mesh import DrawData, prepare
+
 from .design import (
     ALL_BACKENDS,
     FULL,
@@ -158,7 +159,7 @@ def run_study(
     runners, absent = make_runners(cfg.backends)
     gpu = None
     if any(b != "reference" for b in runners):
-        from ..gpu.device import get_gpu
+        from gpu_shading.gpu.device import get_gpu
 
         gpu = get_gpu()
     host = machine(gpu, absent)
@@ -262,7 +263,7 @@ DEFAULT_OUT = "out/study"
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="gpu-shading bench --study",
+        prog="python -m benchmarks --study",
         description="accuracy vs time: tessellated renders against the analytic "
         "surface, peers, floor and scaling",
     )

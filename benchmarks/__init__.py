@@ -1,6 +1,6 @@
 """Studies and benchmarks beside the renderer: accuracy against the exact surface,
 frame times, peers, scaling. The renderer never imports this package
-(tests/test_layout.py checks it); ``gpu-shading bench`` runs it.
+(tests/test_layout.py checks it); ``python -m benchmarks`` runs it.
 
 * :mod:`.study` -- the accuracy-vs-time study (orchestration and its command line),
   :mod:`.design` (points and configurations), :mod:`.scenes`, :mod:`.runners` (every
@@ -14,3 +14,8 @@ frame times, peers, scaling. The renderer never imports this package
 
 Measurements and the decisions they led to: docs/measurements.md, docs/decisions.md.
 """
+
+from pathlib import Path
+
+#: The repository's root: the benchmarks read its demo scenes and meshes.
+ROOT = Path(__file__).resolve().parents[1]

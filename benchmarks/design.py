@@ -23,7 +23,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from ..scene import Scene
+from gpu_shading.scene import Scene
+
 from . import peers
 from .scenes import STANDARD_SIZE, STANDARD_SUBDIVISIONS, sphere_scene, torus_scene
 from .scenes import triangles as triangle_count

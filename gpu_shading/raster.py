@@ -1,4 +1,4 @@
-"""The oracle's raster stage (rules 1-7 of :mod:`gpu_shading.backends.reference`):
+"""The oracle's raster core (rules 1-7 of :mod:`gpu_shading.backends.reference`):
 transform, clip, snap, orient, rasterize exactly in int64 with an exact integer depth,
 and the G-buffer. Every value the visibility of a pixel depends on is defined to the
 bit, so the compute backend computes the same ones (``wgsl/compute/depth_exact.wgsl``).
@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ... import camera
-from ...frame import SUBPIXEL, GBuffer, ScreenTriangles, guard, plane_distances
-from ...mesh import DrawData
-from ...scene import Scene
+from . import camera
+from .frame import SUBPIXEL, GBuffer, ScreenTriangles, guard, plane_distances
+from .mesh import DrawData
+from .scene import Scene
 
 #: Pixels expanded per raster batch (bounds peak memory).
 BATCH_PIXELS = 1 << 21

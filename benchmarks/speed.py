@@ -1,4 +1,4 @@
-"""The speed targets, measured side by side: ``gpu-shading bench --targets``.
+"""The speed targets, measured side by side: ``python -m benchmarks --targets``.
 
 Prints every target of issue 14 (cold start, the public path, compute vs pipeline,
 the peers, the machine's limit) and issue 12's "``render()`` within 1.15x of a kept
@@ -28,16 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..diagnose import BackgroundOnlyWarning
-from ..scene import Camera, MeshSpec, Object, Output, Scene, Shading
-from . import machine
+from gpu_shading.errors import BackgroundOnlyWarning
+from gpu_shading.scene import Camera, MeshSpec, Object, Output, Scene, Shading
+
+from . import ROOT, machine
 from .scenes import STANDARD_SUBDIVISIONS, sphere_scene
 from .scenes import lights as study_lights
 from .scenes import material as study_material
 from .timing import time_interleaved
 
 #: The demo scene of the cold-start rows (80 triangles, 256 x 256).
-COLD_SCENE = Path(__file__).resolve().parents[2] / "demos/scenes/lowpoly_sphere.toml"
+COLD_SCENE = ROOT / "demos" / "scenes" / "lowpoly_sphere.toml"
 BACKENDS = ("reference", "pipeline", "compute")
 
 
@@ -115,7 +116,7 @@ def scanned_scene(directory: Path | None = None) -> Scene:
     if not path.exists():
         pos, faces = scanned_mesh()
         with open(path, "w") as f:
-            f.write("# scanned-style blob, gpu_shading.studies.speed.scanned_mesh\n")
+            f.write("# scanned-style blob, benchmarks.speed.scanned_mesh\n")
             np.savetxt(f, pos, fmt="v %.6f %.6f %.6f")
             np.savetxt(f, faces + 1, fmt="f %d %d %d")
     obj = Object(
@@ -302,8 +303,7 @@ def orbit_path(scene: Scene, frames: int, warmup: int) -> Target:
     """The viewer's path: ``render()`` of a new scene every frame (the camera
     orbits), against a kept renderer drawing one scene again."""
     import gpu_shading
-
-    from ..viewer import ViewState, apply_drag, scene_for
+    from gpu_shading.viewstate import ViewState, apply_drag, scene_for
 
     state = ViewState.initial(scene, backend="compute")
     views = []
@@ -337,7 +337,8 @@ def pass_times(frames: int) -> dict:
     """The compute backend's GPU pass times (timestamp queries, medians) of every
     scene the targets break down, measured before anything in this process runs a
     render pass (lavapipe's timestamp fault, docs/measurements.md)."""
-    from ..mesh import prepare
+    from gpu_shading.mesh import prepare
+
     from . import runners
     from .bench import bench_scene
 
@@ -358,7 +359,8 @@ def pass_times(frames: int) -> dict:
 
 def compute_vs_pipeline(frames: int, warmup: int, passes: dict) -> list[Target]:
     """``--backends``' dense and large scenes, kept renderers, image only."""
-    from ..mesh import prepare
+    from gpu_shading.mesh import prepare
+
     from .bench import bench_scene, time_backends
 
     out = []
@@ -398,8 +400,8 @@ def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
     (>= 5x), same triangles and size, the peers timed in their own processes just
     after ours."""
     import gpu_shading
+    from gpu_shading.mesh import prepare
 
-    from ..mesh import prepare
     from . import peers
     from .timing import time_frames
 
@@ -520,7 +522,7 @@ def run(
     """Measure the sections asked for ``repeat`` times (the cold start once), print
     the table -- each target from the run with its median ratio, the range over the
     runs in its note -- and return its rows."""
-    from ..gpu.device import get_gpu
+    from gpu_shading.gpu.device import get_gpu
 
     out = out or sys.stdout
     print(machine.describe(get_gpu()), file=out)
@@ -604,7 +606,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     import argparse
 
-    ap = argparse.ArgumentParser(prog="gpu-shading bench --targets")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks --targets")
     ap.add_argument("--sections", default=",".join(SECTIONS))
     ap.add_argument("--frames", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=3)
