@@ -36,7 +36,7 @@ test: setup x11
 # study with peers).
 bench: setup
 	$(PY) -m pip install --quiet -e '.[bench]'
-	GPU_SHADING_ADAPTER=cpu HYPOTHESIS_PROFILE=thorough $(PY) -m pytest -m 'slow or not slow' tests/hard_cases
+	GPU_SHADING_ADAPTER=cpu HYPOTHESIS_PROFILE=thorough $(PY) -m pytest -m 'slow or not slow' tests/gpu/test_hard_cases.py
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest -m slow
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m benchmarks --backends
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m benchmarks --specialization

@@ -1,6 +1,6 @@
 """Studies and benchmarks beside the renderer: accuracy against the exact surface,
 frame times, peers, scaling. The renderer never imports this package
-(tests/test_layout.py checks it); ``python -m benchmarks`` runs it.
+(tests/unit/test_layout.py checks it); ``python -m benchmarks`` runs it.
 
 * :mod:`.study` -- the accuracy-vs-time study (orchestration and its command line),
   :mod:`.design` (points and configurations), :mod:`.scenes`, :mod:`.runners` (every

@@ -79,8 +79,9 @@ def shading_errors(
 ) -> dict:
     """Errors of ``linear`` (float [H, W, 3]) against ``truth_linear`` on ``mask``
     (bool [H, W]): ``rmse`` / ``max`` / ``p99`` (of the per-pixel largest channel) in
-    linear 8-bit levels, and CIEDE2000 (``delta_e_mean`` / ``_p99`` / ``_max``; 1 is
-    about one just-noticeable difference); ``{"pixels": 0}`` on an empty mask."""
+    linear 8-bit levels, and CIEDE2000 (``delta_e_mean``, ``delta_e_p99``,
+    ``delta_e_max``; 1 is about one just-noticeable difference); ``{"pixels": 0}`` on
+    an empty mask."""
     n = int(mask.sum())
     if n == 0:
         return {"pixels": 0}

@@ -40,7 +40,7 @@ from gpu_shading import color
 #: Wavelengths of the spectral locus drawn (nm). Outside 420-645 nm the fitted CMFs
 #: are so small that their ratios, the chromaticity, drift off the CIE locus (at 380
 #: and 700 nm by more than 0.1); inside, the fit is within 0.016 of the CIE 1931
-#: chromaticities (tests/test_color.py). 645 nm is where the fit's x is largest.
+#: chromaticities (tests/unit/test_color.py). 645 nm is where the fit's x is largest.
 LOCUS_NM = np.arange(420.0, 646.0, 1.0)
 LABELLED_NM = (460, 470, 480, 490, 500, 510, 520, 540, 560, 580, 600, 620)
 

@@ -63,8 +63,9 @@ def _backend_class(name: str):
     return cls
 
 
-#: The backend classes looked up so far (every render() asks: finding the modules
-#: again took 0.2 ms a call).
+#: The backend classes looked up so far (every render() asks, and finding the modules
+#: again costs more than a frame of a small scene should spend on it
+#: (docs/performance.md, "Figures behind the code")).
 _backend_classes: dict[str, type] = {}
 
 

@@ -15,7 +15,8 @@ from .scene.model import Camera, Projection
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross`` of two 3-vectors, the same products and differences (np.cross
-    costs ~15 us a call in its axis handling; a viewer makes a camera every frame)."""
+    spends most of a call on its axis handling, and a viewer makes a camera every
+    frame)."""
     x = a[1] * b[2] - a[2] * b[1]
     y = a[2] * b[0] - a[0] * b[2]
     return np.array([x, y, a[0] * b[1] - a[1] * b[0]])
@@ -98,7 +99,8 @@ def camera_degeneracy(cam: Camera) -> tuple[str, str] | None:
     (``|target - eye| > 1e-12 max(|eye|, |target|)``), and the angle between ``up``
     and the view direction must exceed ~1e-9 rad (both vectors normalised first).
     ``cam``'s eye, target and up must be finite. Plain floats: a viewer validates a
-    new camera every frame, and numpy's calls on 3-vectors cost ~10 us each.
+    new camera every frame, and numpy's calls on 3-vectors cost more than the
+    arithmetic.
     """
     eye, target, up = cam.eye, cam.target, cam.up
     view = [t - e for t, e in zip(target, eye, strict=True)]

@@ -40,8 +40,9 @@ LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
 
 def write_png(path: Path, image: np.ndarray) -> None:
     """An 8-bit RGB PNG of ``image`` (uint8 [H, W, 3]) with the standard library
-    alone: imageio's plugin look-up and PIL's import cost ~80 ms of a ~0.8 s cold
-    start. One IDAT of filter-0 rows, deflated (PNG spec, ISO/IEC 15948)."""
+    alone: imageio's plugin look-up and PIL's import are a tenth of a cold start
+    (docs/performance.md, "Figures behind the code"). One IDAT of filter-0 rows,
+    deflated (PNG spec, ISO/IEC 15948)."""
     import struct
     import zlib
 

@@ -222,7 +222,7 @@ def warn_if_background_only(scene: Scene, result: RenderResult) -> str | None:
         lut = color.gamma_lut(scene.output.gamma)
         bg8 = color.apply_lut(np.clip(bg, 0.0, 1.0), lut)
         # A sparse sample first: a drawn image almost always differs there, and
-        # the full comparison (~1.5 ms at 512^2) is then never made.
+        # the full comparison (a pass over every pixel) is then never made.
         if not (result.image[::7, ::7] == bg8).all():
             return None
         if not (result.image == bg8).all():

@@ -33,14 +33,14 @@ from .errors import SceneError
 GPU_MIN = 1e-18
 GPU_MAX = 1e18
 
-#: Triangles per scene, all objects together. Measured on a shared 2-core Xeon: an
-#: icosphere of 1.3M triangles takes ~2 s to prepare and ~4 s on the oracle at
-#: 256x256 (1.2 GB peak), and 20-30 s with crease splitting (24M corner pairs);
-#: 2M keeps the worst case well inside a minute.
+#: Triangles per scene, all objects together: 2M keeps the worst case (crease splitting
+#: included) well inside a minute on a 2-core machine (docs/performance.md, "Figures
+#: behind the code").
 MAX_TRIANGLES = 2_000_000
 
-#: Output pixels on the reference backend. Measured: 2048x2048 took 3.6-5.2 s and
-#: 0.94 GB peak; 4096x4096 (this limit) is ~4x that. 8192x8192 would need ~15 GB.
+#: Output pixels on the reference backend: 4096x4096 keeps its time in seconds and its
+#: memory in a few GB; 8192x8192 would need about four times that (docs/performance.md,
+#: "Figures behind the code").
 MAX_REFERENCE_PIXELS = 4096 * 4096
 
 
@@ -128,8 +128,9 @@ def check_clip_precision(positions, faces, cam, where: str) -> None:
 
 
 #: Pixel tests of the reference rasterizer (the sum of the triangles' screen bounding
-#: boxes). Measured 3.3M per second on a shared 2-core Xeon, so the limit is ~30 s;
-#: one screen-filling triangle repeated 2,000,000 times needs ~1e9 even at 48x36.
+#: boxes): about half a minute on a 2-core machine (docs/performance.md, "Figures behind
+#: the code"); one screen-filling triangle repeated 2,000,000 times needs ~1e9 even at
+#: 48x36.
 MAX_REFERENCE_RASTER = 100_000_000
 
 

@@ -27,9 +27,9 @@ from .scene import Material, MeshSpec, Object, Scene
 NORMAL_EPS = 1e-20
 #: Corner pairs per chunk of crease splitting (bounds its memory to ~100 MB).
 PAIR_CHUNK = 1 << 21
-#: Corner pairs crease splitting may examine (~750 ns each on a shared 2-core Xeon:
-#: ~40 s); the vertices whose faces all lie within half the crease angle of each
-#: other need none.
+#: Corner pairs crease splitting may examine (under a minute on a 2-core machine
+#: (docs/performance.md, "Figures behind the code")); the vertices whose faces all lie
+#: within half the crease angle of each other need none.
 MAX_CREASE_PAIRS = 50_000_000
 
 
@@ -208,10 +208,10 @@ def vertex_normals(
     cn = _normalize_rows(acc)
     bad = np.linalg.norm(cn, axis=1) == 0
     cn[bad] = fn[corner_face[bad]]
-    # Merge corners of the same vertex whose normals agree (to ~1e-9).
-    # Integer keys and a stable lexsort: the same groups, order and first corners as
-    # np.unique(axis=0) on the float rows, ~100x faster (numpy's row-unique sorts
-    # structured rows; 1.3M faces took 55 s).
+    # Merge corners of the same vertex whose normals agree (to ~1e-9). Integer keys and
+    # a stable lexsort: the same groups, order and first corners as np.unique(axis=0) on
+    # the float rows, two orders of magnitude faster (numpy's row-unique sorts
+    # structured rows) (docs/performance.md, "Figures behind the code").
     key = np.concatenate(
         [corner_vertex[:, None], np.round(cn * 1e9).astype(np.int64)], axis=1
     )
@@ -222,8 +222,13 @@ def vertex_normals(
     inverse = np.empty(len(sk), np.int64)
     inverse[order] = np.cumsum(new) - 1
     first = order[new]
-    src = corner_vertex[first]
-    return positions[src], inverse.reshape(-1, 3).astype(np.int64), cn[first], src
+    source_vertex = corner_vertex[first]
+    return (
+        positions[source_vertex],
+        inverse.reshape(-1, 3).astype(np.int64),
+        cn[first],
+        source_vertex,
+    )
 
 
 # ------------------------------------------------------------------------ loading
@@ -485,8 +490,8 @@ def weld_vertices(positions: np.ndarray, faces: np.ndarray, tol: float = 0.0):
                 new = new[new]  # follow one level of relabelling
                 if (new != label).any():
                     label, changed = new, True
-    keep, new_index = np.unique(label, return_inverse=True)
-    return p[keep], new_index.ravel()[faces], keep
+    source_vertex, new_index = np.unique(label, return_inverse=True)
+    return p[source_vertex], new_index.ravel()[faces], source_vertex
 
 
 def _object_normals(m: MeshData, obj: Object, where: str = "mesh"):
@@ -523,7 +528,7 @@ def _check_world_range(pw: np.ndarray, faces: np.ndarray, where: str) -> None:
     with np.errstate(over="ignore", invalid="ignore"):
         big = ~(np.abs(pw) <= GPU_MAX).all(axis=1)
     # Only vertices a face uses count. A mask rather than np.setdiff1d: np.unique
-    # without return_index imports numpy.ma (10-30 ms of a cold CLI render).
+    # without return_index imports numpy.ma, a visible part of a cold CLI render.
     used = np.zeros(len(pw), bool)
     used[faces.ravel()] = True
     big &= used

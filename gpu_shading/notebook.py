@@ -19,7 +19,7 @@ The interactive view needs the optional extra ``pip install 'gpu-shading[noteboo
 imageio. Every frame of the view *is* a headless render of
 ``viewstate.scene_for(view.state, base)`` with one kept :class:`~gpu_shading.Renderer`
 per backend, so what the widget shows can be reproduced pixel for pixel, and the
-toggles can be exercised without a browser (``tests/test_notebook.py``).
+toggles can be exercised without a browser (``tests/integration/test_notebook.py``).
 """
 
 from __future__ import annotations

@@ -8,10 +8,9 @@ difference: trimesh judges a revolution's faces (area above 1e-8) and merges its
 vertices (to 8 decimals) in absolute units, so a uv_sphere, torus or cylinder below
 unit size loses faces (one of radius 1e-3 all of them) and one beyond ~1e11 overflows
 the merge; here both are relative to the primitive's size below unit size and beyond
-1e10, and trimesh's in between. Importing trimesh
-costs ~90 ms of a ~0.8 s cold CLI render (docs/performance.md, "Cold start"), so it is
-imported for mesh files only; ``tests/test_primitives.py`` compares every primitive with
-trimesh's.
+1e10, and trimesh's in between. Importing trimesh is a tenth of a cold CLI render
+(docs/performance.md, "Cold start"), so it is imported for mesh files only;
+``tests/unit/test_primitives.py`` compares every primitive with trimesh's.
 
 Each function returns ``(positions, faces)``: ``positions: float64 [n_vertices, 3]``,
 ``faces: int64 [n_faces, 3]``, counter-clockwise seen from outside (outward normals);

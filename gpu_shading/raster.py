@@ -1,7 +1,7 @@
 """The oracle's raster core (rules 1-7 of :mod:`gpu_shading.backends.reference`):
 transform, clip, snap, orient, rasterize exactly in int64 with an exact integer depth,
 and the G-buffer. Every value the visibility of a pixel depends on is defined to the
-bit, so the compute backend computes the same ones (``wgsl/compute/depth_exact.wgsl``).
+bit, so the compute backend computes the same ones (``wgsl/compute/rule_exact.wgsl``).
 """
 
 from __future__ import annotations

@@ -89,7 +89,8 @@ def flat_samples(
     positions, colors: float64 [N, 3]; faces: int [M, 3]; sample: a
     :class:`FlatSample`. Returns (P, C) float64 [M, 3]: the mean of the corners
     (``centroid``, in float64) or corner 0 (``first_vertex``).
-    In WGSL: ``flat_sample_point`` in compute_shade.wgsl, from the same corners.
+    In WGSL: ``light_faces`` in compute/shade.wgsl (``FLAT_CENTROID``), from the
+    same corners.
     """
     if FlatSample(sample) is FlatSample.CENTROID:
         return positions[faces].mean(axis=1), colors[faces].mean(axis=1)

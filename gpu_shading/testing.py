@@ -1,6 +1,6 @@
 """Verification hooks: what tests and studies use to look inside the backends.
 
-The renderer never imports this module (tests/test_layout.py checks); it uses only
+The renderer never imports this module (tests/unit/test_layout.py checks); it uses only
 what the backends publish. It holds
 
 * :class:`ComputeRaster` / :func:`rasterize`: the compute raster stage alone, fed given

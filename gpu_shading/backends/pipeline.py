@@ -29,7 +29,7 @@ Specialisation (:mod:`gpu_shading.features`): the pipeline is built from the sce
 specular term and model branch, attenuation and vertex colours the scene does not use --
 and cached on that key; ``render(scene, specialize=False)`` takes the general path (one
 loop over any lights, every term compiled in) for comparison: the two give bit-identical
-images (``tests/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize``
+images (``tests/gpu/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize``
 alone). The Phong colour varying stays declared without vertex colours (lavapipe
 drops it at link time; measured in docs/backends.md).
 

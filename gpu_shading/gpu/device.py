@@ -128,11 +128,12 @@ def _fast_ffi_types() -> None:
     wgpu-py's cffi (ABI mode) parses every new type string it passes to ``ffi.new``
     (``"WGPUDeviceDescriptor *"``, about 200 distinct ones in a first frame) with
     pycparser, after a preamble of ``typedef int NAME;`` for *every* typedef of
-    wgpu.h (about 4,700), so each first use costs 2-5 ms: 0.5 s of the device
-    creation and most of a first frame's pipeline creation on lavapipe
-    (docs/performance.md). pycparser only needs to know which identifiers *in the
-    parsed text* are type names, so the preamble is cut to those: the parse, and so
-    the type, is the same. Cached per type string by cffi as before."""
+    wgpu.h (about 4,700), so each first use costs milliseconds: most of the device
+    creation and of a first frame's pipeline creation on lavapipe
+    (docs/performance.md, "Figures behind the code"). pycparser only needs to know
+    which identifiers *in the parsed text* are type names, so the preamble is cut to
+    those: the parse, and so the type, is the same. Cached per type string by cffi as
+    before."""
     try:
         from wgpu.backends.wgpu_native._ffi import ffi
     except Exception:  # not the wgpu-native backend

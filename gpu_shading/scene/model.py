@@ -62,7 +62,7 @@ PROJECTIONS = Projection.names()
 REFLECTION_MODELS = ReflectionModel.names()
 NORMAL_WEIGHTS = NormalWeight.names()
 #: Primitive mesh kinds (:class:`MeshSpec`); their parameters and defaults are
-#: :data:`gpu_shading.scene.validate.PRIMITIVE_PARAMS`.
+#: :data:`gpu_shading.primitives.PARAMS`.
 PRIMITIVES = ("icosphere", "uv_sphere", "torus", "box", "cylinder", "plane")
 MESH_KINDS = (*PRIMITIVES, "file", "triangles")
 

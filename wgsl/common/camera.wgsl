@@ -3,7 +3,7 @@
 // lighting.wgsl's view_vector() takes its eye / orthographic / view_dir fields.
 //
 // Declares no bindings: a backend binds a Frame as it likes. The layout is mirrored by
-// FRAME_DTYPE in gpu_shading/gpu/packing.py (tests/test_packing.py round-trips it).
+// FRAME_DTYPE in gpu_shading/gpu/packing.py (tests/gpu/test_packing.py round-trips it).
 
 struct Frame {
     // column-major, as WGSL stores matrices (packing.pack_frame transposes).

@@ -18,7 +18,7 @@
 //     colour = shade_clamp(I);                        // the one explicit final clamp
 //
 // Struct layouts are mirrored by LIGHT_DTYPE / MATERIAL_DTYPE in
-// gpu_shading/gpu/packing.py (tests/test_packing.py round-trips them through a shader).
+// gpu_shading/gpu/packing.py (tests/gpu/test_packing.py round-trips them through a shader).
 //
 // Specialisation (gpu_shading.features.FeatureKey.constants): the override constants
 // below leave out the terms a scene does not use. Each guards its term with an `if`
@@ -100,7 +100,7 @@ fn safe_normalize(v: vec3<f32>) -> vec3<f32> {
     return v / sqrt(l2);
 }
 
-// Mirrors gpu_shading.reference.view_vectors: the unit vector V from P towards the
+// Mirrors gpu_shading.backends.reference.view_vectors: the unit vector V from P towards the
 // viewer; an orthographic camera (orthographic != 0) has its viewer at infinity, in the
 // constant direction view_dir (Frame.eye / .orthographic / .view_dir, camera.wgsl).
 fn view_vector(P: vec3<f32>, eye: vec3<f32>, orthographic: u32, view_dir: vec3<f32>)

@@ -35,8 +35,8 @@ override N_SPOT: u32 = 0u;
 // shade_point reads entry 0 whatever index it is given, and the callers need not
 // load a per-face or per-vertex index at all. On llvmpipe a table entry at an index
 // that is the same for every lane is loaded once for the SIMD group instead of lane
-// by lane, and the arithmetic on its fields is done once too (the dense scene's shade
-// pass 6.1 -> 5.7 ms, docs/performance.md).
+// by lane, and the arithmetic on its fields is done once too (measured on the dense
+// scene's shade pass: docs/performance.md, "Figures behind the code").
 override ONE_MATERIAL: bool = false;
 
 // Mirrors gpu_shading.lighting.shade for one point: the sum over the lights (grouped by

@@ -7,7 +7,7 @@
 // gpu_shading/backends/reference (steps 1-7), implemented here independently; the
 // arithmetic of rules 1-4 and 7 is in rule_exact.wgsl (or rule_f32.wgsl).
 
-// Mirrors gpu_shading.reference.SUBPIXEL_BITS: 8 fractional bits per pixel.
+// Mirrors gpu_shading.frame.SUBPIXEL_BITS: 8 fractional bits per pixel.
 const SUBPIXEL_BITS: u32 = 8u;
 const SUBPIXEL: i32 = 256;
 const HALF_PIXEL: i32 = 128;

@@ -186,10 +186,9 @@ fn mask_box(E0: Wide3, e: Edges, step_x: Wide3, step_y: Wide3, nx: i32, n: i32)
 // however few of the group's lanes make it, so the writes are taken out of the loop
 // over the box where it fits a coverage mask (nearly every triangle of about a pixel):
 // the mask first, then one write per set bit, its pixel's edge functions anew from
-// edge_at (the same integers as stepping). On the dense mesh (327,680 triangles,
-// 512^2) a group's writes take 72,936 loop steps instead of 157,402; setup 10.2 ms
-// instead of 11.5 (docs/performance.md). A larger box is one flat loop over its pixel
-// centres, writing as it goes.
+// edge_at (the same integers as stepping): on the dense mesh a group's writes take
+// half the loop steps, and setup is faster (docs/performance.md, "Figures behind the
+// code"). A larger box is one flat loop over its pixel centres, writing as it goes.
 fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     let e = tri_edges(t);
     let b = pixel_box(t, P.r.width, P.r.height);

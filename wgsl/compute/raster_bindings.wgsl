@@ -1,5 +1,5 @@
 // Provides the bindings of the compute rasterizer's geometry passes (raster.wgsl;
-// _RASTER_BINDINGS in gpu_shading/backends/compute.py) and their uniform Params.
+// gpu_shading.backends.compute.bindings.Raster) and their uniform Params.
 //
 // #include compute/common.wgsl
 

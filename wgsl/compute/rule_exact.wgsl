@@ -136,7 +136,7 @@ fn depth_plane(slot: u32, t: ScreenTri) -> DepthPlane {
 // remainder of the candidate is below 2^29 + 2A < 2^50 in magnitude: exact in wrapping
 // i64 arithmetic, and a second float64 quotient of it is within 1. (A column walk
 // starts above its pixels, where a thin sliver's quotient reaches 2^60 and the first
-// candidate is hundreds off: tests/test_compute_raster.py test_far_slivers_exact_depth.)
+// candidate is hundreds off: tests/gpu/test_compute_raster.py test_far_slivers_exact_depth.)
 struct QR {
     q: i64,
     r: i64,

@@ -319,7 +319,7 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
 // `hit`. A background pixel is shaded too, with a covered pixel's triangle (every
 // listed quad has one), and its colour dropped: a branch around the shading would
 // cost more (llvmpipe runs its arithmetic anyway, and masks every load and store in
-// it: shade 37 ms against 26 on the large-triangle scene, docs/performance.md).
+// it: docs/performance.md, "Figures behind the code").
 fn quad_value(pix: u32, hit: bool, d: FaceData) -> u32 {
     let s = shade_at(pix, d);
     if (EXTRAS && hit) {
@@ -352,11 +352,11 @@ fn shading_key(p: QuadPixel, any: u32) -> u32 {
 // turn, the background where no triangle covers one, written as the quad's three
 // words of packed RGB8. With REUSE a pixel that sees the triangle its left neighbour
 // sees reuses its data: only the lanes whose triangle changed load (llvmpipe skips the
-// loads of the others: the large-triangle scene's pass 25.1 -> 20.5 ms; the
-// 81,920-triangle sphere's 5.1 -> 9.8 ms, where neighbours see different triangles and
-// the masked loads cost more). Four calls, not a loop: on llvmpipe the loop made the
-// pass 36 ms instead of 26 (large-triangle scene); the four copies of the shading code
-// take its pipeline 58 ms to create instead of 17.
+// loads of the others: faster on large triangles, slower on small ones, where
+// neighbours see different triangles and the masked loads cost more; the host turns
+// it on by pixels per face, REUSE_PIXELS). Four calls, not a loop: on llvmpipe the
+// loop made the pass slower; the four copies of the shading code take its pipeline
+// longer to create (docs/performance.md, "Figures behind the code").
 @compute @workgroup_size(64)
 fn shade_quads(@builtin(global_invocation_id) gid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {

@@ -44,8 +44,8 @@ struct Shade {
 // The material and light tables: in uniform buffers of TABLE_SIZE entries where both
 // fit (TABLES = 0), else in storage buffers (TABLES = 1; the other pair is bound to
 // placeholders). llvmpipe loads storage data lane by lane, uniform data once for the
-// SIMD group: with the tables in uniform buffers the large-triangle shade pass took
-// 32.4 ms instead of 38.2 (docs/performance.md).
+// SIMD group, so the large-triangle shade pass is faster with the tables in uniform
+// buffers (docs/performance.md, "Figures behind the code").
 const TABLE_SIZE: u32 = 1024u;  // 64 KiB of 64-byte entries: WebGPU's least limit
 override TABLES: u32 = 0u;
 @group(0) @binding(13) var<uniform> materials: array<Material, TABLE_SIZE>;
@@ -71,7 +71,7 @@ fn material_at(i: u32) -> Material {
 @group(0) @binding(15) var<storage, read_write> lit: array<vec4<f32>>;
 // color.gamma_lut, [3, 256] (entry i in lut[i / 4][i % 4]: a uniform array's stride is
 // 16 bytes); a placeholder when GAMMA_LUT is false. Uniform rather than storage for the
-// same reason as the tables: 1.3 ms less of the large-triangle shade pass.
+// same reason as the tables (docs/performance.md, "Figures behind the code").
 @group(0) @binding(16) var<uniform> lut: array<vec4<u32>, 192>;
 // RGBA8 per pixel (the per-pixel path of a split mesh; pack_rgb packs it).
 @group(0) @binding(17) var<storage, read_write> image: array<u32>;

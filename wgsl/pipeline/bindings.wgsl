@@ -10,8 +10,8 @@
 @group(0) @binding(2) var<storage, read> materials: array<Material>;
 
 // The tables as common/lighting_loop.wgsl reads them. (Uniform buffers, as the compute
-// backend has them, made this backend's frames about 10 % slower on lavapipe:
-// docs/performance.md.)
+// backend has them, made this backend's frames slower on lavapipe:
+// docs/performance.md, "Figures behind the code".)
 fn light_at(i: u32) -> Light {
     return lights[i];
 }

@@ -3,7 +3,7 @@
 Each table maps a binding name to its number and kind (``uniform``, ``read``,
 ``rw``) as the WGSL declares it: :class:`Raster` for compute/raster.wgsl (group 0),
 :class:`Shade` for compute/shade.wgsl. The structured dtypes follow the WGSL structs
-(tests/test_packing.py checks their sizes against the shaders).
+(tests/gpu/test_packing.py checks their sizes against the shaders).
 """
 
 from __future__ import annotations

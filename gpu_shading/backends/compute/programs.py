@@ -432,7 +432,9 @@ def _make_gather_programs(device) -> Programs:
 
 class LazyPipelines(dict):
     """Pipelines by name, each created on first use: a frame that reads back only
-    the 8-bit image never compiles ``shade_extras`` (14-17 ms on lavapipe).
+    the 8-bit image never compiles the shade pass with the extras (its compile is a
+    visible part of a first frame on lavapipe: docs/performance.md, "Figures behind
+    the code").
     ``name in`` says whether the name can be made."""
 
     def __init__(self, make: dict):

@@ -95,10 +95,10 @@ CLIP_MARGIN = 1e-4
 class Recorder:
     """A frame's command encoder that records consecutive dispatches into one compute
     pass (WebGPU runs a pass's dispatches in order, each seeing the writes of those
-    before it) and ends it at the next copy or clear: on lavapipe each pass costs
-    about 35 us more than a dispatch in an open one. With timestamp queries each
-    dispatch is a pass of its own, timed (``timestamp_writes(name)`` gives the
-    descriptor entry, None when untimed)."""
+    before it) and ends it at the next copy or clear: on lavapipe each pass costs more
+    than a dispatch in an open one (docs/performance.md, "Figures behind the code").
+    With timestamp queries each dispatch is a pass of its own, timed
+    (``timestamp_writes(name)`` gives the descriptor entry, None when untimed)."""
 
     def __init__(self, encoder, timestamp_writes):
         self.encoder = encoder
@@ -383,8 +383,8 @@ class RasterStage:
         if self._mesh is None or len(world) != self.n_vertices:
             return False
         p3 = self._mesh[0]
-        # float64 difference, rounded once into the packed float32 rows (0.06 ms for
-        # 41k vertices; into rows of four it took 0.4).
+        # float64 difference, rounded once into the packed float32 rows (a viewer's
+        # every frame; writing rows of four instead cost several times more).
         np.subtract(world, origin, out=p3[: len(world)], casting="same_kind")
         for ch in self.chunks:
             pos = p3 if ch.vertex_ids is None else p3[ch.vertex_ids]

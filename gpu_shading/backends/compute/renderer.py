@@ -78,9 +78,9 @@ LIGHT_TABLE_BYTES = TABLE_SIZE * packing.LIGHT_DTYPE.itemsize
 #: Pixels per invocation of compute/gather.wgsl's gather (GATHER_RUN there).
 GATHER_RUN = 16
 #: shade_quads reuses a neighbour's triangle data (compute/shade.wgsl REUSE) where the
-#: output has at least this many pixels per face of the mesh (large triangles).
-#: Measured on lavapipe (scripts/wgsl_ab.py, spheres at 512^2 and the bench scenes):
-#: 2-6 ms saved at 205-3,256 pixels a face, 0.35-4.7 ms lost at 51 and fewer.
+#: output has at least this many pixels per face of the mesh (large triangles): it
+#: saves time from about 200 pixels a face and costs time at 51 and fewer
+#: (scripts/wgsl_ab.py on lavapipe (docs/performance.md, "Figures behind the code")).
 REUSE_PIXELS = 128
 
 
