@@ -169,7 +169,7 @@ def markdown(results: dict) -> str:
     if results["precision"]:
         L += [
             "Per-pixel Phong lighting of the standard sphere in "
-            "`wgsl/study_precision.wgsl`, the scene moved `offset` units from the "
+            "`benchmarks/wgsl/precision.wgsl`, the scene moved `offset` units from the "
             "origin; errors against float64 numpy in linear 8-bit levels; `flips`: "
             "pixels whose 8-bit level differs from float64's.",
             "",

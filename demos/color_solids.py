@@ -20,7 +20,8 @@ side: the top and the sides darkening to black at the apex.
 In both solids RGB is a linear function of the position within each piece (the
 cube; each of the hexcone's six 60-degree sectors), so triangles that do not cross
 a sector boundary reproduce it exactly under (perspective-correct) Gouraud
-interpolation; ``tests/integration/test_demos_perception.py`` checks that pixel by pixel.
+interpolation; ``tests/integration/test_demos_perception.py`` checks that pixel by
+pixel.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 A profile (radius against height) is revolved about the vertical axis: the outside
 swells to a belly, narrows to a neck and flares at the lip, then the profile turns over
 the rim and runs down the inside to a floor, so the mesh is closed and wound outwards
-(its signed volume is positive). It is the README's first picture,
+(its signed volume is positive). It is the first picture of docs/scene-format.md,
 ``gpu-shading render demos/scenes/meshes/vase.obj -o vase.png``; the file is shipped,
 run ``python -m demos.make_vase`` to regenerate it. You should see nothing but the file.
 """

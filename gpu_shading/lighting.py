@@ -165,8 +165,8 @@ def cook_torrance(N, L, V, kd, F0, roughness, metallic):
 
     Energy: with ``kd = 1`` the directional albedo ``(1/pi) integral (result) dw_L``
     stays <= 1 at every roughness and view angle (the white-furnace test,
-    tests/unit/test_lighting.py); the popular split ``w = 1 - F(V.H)`` exceeds it by up to
-    44 % at grazing views, which is why both directions' Fresnel factors weight the
+    tests/unit/test_lighting.py); the popular split ``w = 1 - F(V.H)`` exceeds it by up
+    to 44 % at grazing views, which is why both directions' Fresnel factors weight the
     diffuse term, as in the coupled models of Ashikhmin & Shirley (2000) and Kelemen &
     Szirmay-Kalos (2001).
     """

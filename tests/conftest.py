@@ -21,6 +21,9 @@ from hypothesis import settings
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 
+#: Fixtures shared by a folder's tests and another's (unit and gpu).
+pytest_plugins = ["support.framing_cases", "support.perception_cases"]
+
 # Property-based tests: a quick profile for `make test`, a thorough one (>= 1000
 # examples per property) for `make bench` (HYPOTHESIS_PROFILE=thorough).
 settings.register_profile("quick", max_examples=40)

@@ -29,9 +29,9 @@ Specialisation (:mod:`gpu_shading.features`): the pipeline is built from the sce
 specular term and model branch, attenuation and vertex colours the scene does not use --
 and cached on that key; ``render(scene, specialize=False)`` takes the general path (one
 loop over any lights, every term compiled in) for comparison: the two give bit-identical
-images (``tests/gpu/test_specialization.py``). Gamma ``none`` skips the LUT (``quantize``
-alone). The Phong colour varying stays declared without vertex colours (lavapipe
-drops it at link time; measured in docs/backends.md).
+images (``tests/gpu/test_specialization.py``). Gamma ``none`` skips the LUT
+(``quantize`` alone). The Phong colour varying stays declared without vertex colours
+(lavapipe drops it at link time; measured in docs/backends.md).
 
 ``shading.interpolation``: ``perspective`` -> ``@interpolate(perspective)``
 (``pipeline/varyings_perspective.wgsl``); ``screen`` -> screen-space interpolation,
@@ -41,7 +41,7 @@ perspective-interpolated and divides per fragment, which is exactly ``sum(b_i a_
 with screen-space barycentrics; ``pipeline/varyings_screen_linear.wgsl`` uses
 ``@interpolate(linear)``, which lavapipe (Mesa 22.3) turns into NaN on every triangle
 its guard-band clipper cuts (seen on the grazing-plane and lights demo scenes), so it is
-opt-in (``PipelineRenderer(screen_varyings="linear")``).
+opt-in (``Renderer("pipeline", screen_varyings="linear")``).
 
 Targets and readback:
 

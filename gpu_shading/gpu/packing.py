@@ -4,8 +4,8 @@ WGSL's host-shareable layout rules (WGSL spec, "Memory Layout"): ``vec3<f32>`` h
 12 but alignment 16, so a scalar may fill the 4 bytes after it; ``mat4x4<f32>`` is four
 column vectors (column-major); a struct's size is rounded up to its largest member
 alignment, which is the array stride in ``array<Struct>``. Each dtype here names its
-WGSL struct; ``tests/gpu/test_packing.py`` checks the offsets and strides against the real
-WGSL by round-tripping packed values through a compute shader.
+WGSL struct; ``tests/gpu/test_packing.py`` checks the offsets and strides against the
+real WGSL by round-tripping packed values through a compute shader.
 
 Both GPU backends pack through this module, so a layout change happens in one place.
 

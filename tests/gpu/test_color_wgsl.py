@@ -3,6 +3,10 @@ the same inputs, through compute passes."""
 
 import numpy as np
 import pytest
+
+from gpu_shading import color
+from gpu_shading.gpu.shaders import wgsl_source
+
 from support.color_cases import (
     HSV_8BIT_MISMATCHES,
     LAB_8BIT_MAX_ERROR,
@@ -14,9 +18,6 @@ from support.color_cases import (
     hue_diff,
 )
 from support.twin import run_twin
-
-from gpu_shading import color
-from gpu_shading.gpu.shaders import wgsl_source
 
 unit = np.linspace(0.0, 1.0, 33)
 

@@ -16,8 +16,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support.scenes import ortho_pixels
-from support.tolerances import TOLERANCES
 from test_compute_raster import assert_faces_same_or_depth_tie
 
 from gpu_shading import api, testing
@@ -43,6 +41,9 @@ from gpu_shading.scene import (
     make_transform,
 )
 from gpu_shading.scene.toml import load_scene
+
+from support.scenes import ortho_pixels
+from support.tolerances import TOLERANCES
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 compute = pytest.importorskip("gpu_shading.backends.compute")

@@ -14,13 +14,14 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from support.tolerances import TOLERANCES
 
 from gpu_shading import testing
 from gpu_shading.backends import reference
 from gpu_shading.frame import SUBPIXEL, ScreenTriangles
 from gpu_shading.mesh import prepare
 from gpu_shading.scene.toml import load_scene
+
+from support.tolerances import TOLERANCES
 
 os.environ.setdefault("GPU_SHADING_ADAPTER", "cpu")
 compute = pytest.importorskip("gpu_shading.backends.compute")

@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from support.hard_cases import CASES, QUAD, QUAD_IDX, make, obj, pixel_camera, tri_mesh
 
 from gpu_shading import MeshError, SceneError, color, render, scene_from_dict
 from gpu_shading.backends import reference
 from gpu_shading.frame import ScreenTriangles
 from gpu_shading.mesh import prepare
 from gpu_shading.scene import Output, Scene
+
+from support.hard_cases import CASES, QUAD, QUAD_IDX, make, obj, pixel_camera, tri_mesh
 
 BACKENDS = ["reference", "pipeline", "compute"]
 

@@ -14,9 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.imagecheck import check_against_oracle
-from support.tolerances import TOLERANCES as TOL
-from support.wgsl_compute import requires_gpu, run_compute
 
 import gpu_shading
 from gpu_shading import compare, lighting
@@ -34,6 +31,10 @@ from gpu_shading.scene import (
     SpotLight,
 )
 from gpu_shading.scene.toml import load_scene
+
+from support.imagecheck import check_against_oracle
+from support.tolerances import TOLERANCES as TOL
+from support.wgsl_compute import requires_gpu, run_compute
 
 pytestmark = requires_gpu
 

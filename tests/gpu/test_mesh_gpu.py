@@ -4,9 +4,10 @@ match the oracle."""
 from __future__ import annotations
 
 import pytest
-from support.meshgen import scene_with, teapot_like_scene
 
 from gpu_shading.mesh import prepare
+
+from support.meshgen import scene_with, teapot_like_scene
 
 
 @pytest.mark.parametrize("backend", ["pipeline", "compute"])
@@ -20,12 +21,12 @@ def test_tristrip_head_and_welded_teapot_match_the_oracle(
     """A 'scan' stored as PLY strips (binary, big-endian, as the Stanford scans are)
     -- 4,680 triangles in `make test`, 269,100 (the size of the scanned head) in
     `make bench` -- and the welded teapot-like mesh, on the GPU backends."""
+    from gpu_shading import compare, render
+    from gpu_shading.backends import reference
+
     from support.imagecheck import check_against_oracle
     from support.meshgen import strip_sphere, write_strip_ply
     from support.tolerances import TOLERANCES as TOL
-
-    from gpu_shading import compare, render
-    from gpu_shading.backends import reference
 
     pos, strips = strip_sphere(rings, segments)
     write_strip_ply(tmp_path / "head.ply", pos, strips, "binary_big_endian")

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from support.wgsl_compute import requires_gpu, run_compute
 
 from gpu_shading import camera
 from gpu_shading.gpu import packing
@@ -28,6 +27,8 @@ from gpu_shading.scene import (
     Scene,
     SpotLight,
 )
+
+from support.wgsl_compute import requires_gpu, run_compute
 
 pytestmark = requires_gpu
 

@@ -13,9 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.imagecheck import check_against_oracle
-from support.tolerances import TOLERANCES as TOL
-from support.wgsl_compute import requires_gpu
 
 import gpu_shading
 from gpu_shading import color, compare, lighting, testing
@@ -35,6 +32,10 @@ from gpu_shading.scene import (
     make_transform,
 )
 from gpu_shading.scene.toml import load_scene
+
+from support.imagecheck import check_against_oracle
+from support.tolerances import TOLERANCES as TOL
+from support.wgsl_compute import requires_gpu
 
 pytestmark = requires_gpu
 

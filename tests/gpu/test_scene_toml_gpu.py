@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import imageio.v3 as iio
 import numpy as np
-from support import ROOT
 
 from gpu_shading import framing, render
 from gpu_shading.cli import main
 from gpu_shading.mesh import prepare
 from gpu_shading.scene.toml import load_scene
+
+from support import ROOT
 
 VASE = ROOT / "demos" / "scenes" / "meshes" / "vase.obj"
 

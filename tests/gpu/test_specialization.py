@@ -27,7 +27,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.wgsl_compute import requires_gpu
 
 from gpu_shading import features, testing
 from gpu_shading.backends import compute, pipeline
@@ -53,6 +52,8 @@ from gpu_shading.scene import (
     make_transform,
 )
 from gpu_shading.scene.toml import load_scene
+
+from support.wgsl_compute import requires_gpu
 
 pytestmark = requires_gpu
 

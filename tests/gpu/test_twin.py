@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from support import twin
 from support.twin import WGSL_TYPES, Dispatch, dispatch_plan, run_twin
 

@@ -11,11 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.wgsl_compute import requires_gpu
 
 import gpu_shading
 from gpu_shading import animate, cli
 from gpu_shading.errors import SceneError
+
+from support.wgsl_compute import requires_gpu
 
 SCENE = (
     Path(__file__).resolve().parents[2] / "demos" / "scenes" / "lowpoly_highlight.toml"

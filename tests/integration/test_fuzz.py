@@ -28,11 +28,12 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from support.fuzz import Case, base_meshes, mesh_scene, mutate_mesh, mutate_scene
 
 from gpu_shading import MeshError, SceneError, load_scene
 from gpu_shading.cli import main
 from gpu_shading.mesh import prepare
+
+from support.fuzz import Case, base_meshes, mesh_scene, mutate_mesh, mutate_scene
 
 #: The issue's measure of a stall: no answer within a minute.
 TIME_LIMIT_S = 60

@@ -24,6 +24,7 @@ from gpu_shading.scene import (
     Shading,
     SpotLight,
 )
+
 from support.scenes import ortho_pixels
 
 W, H = 48, 40

@@ -12,6 +12,7 @@ import numpy as np
 
 from gpu_shading.compare import CompareReport, compare_images, difference_image
 from gpu_shading.frame import RenderResult
+
 from support.tolerances import TOLERANCES as TOL
 
 #: Each pixel of the difference image becomes a MAGNIFY x MAGNIFY block.

@@ -11,14 +11,15 @@ import warnings
 
 import numpy as np
 import pytest
+
+from gpu_shading import color
+from gpu_shading.gpu.shaders import wgsl_source
+
 from support.color_cases import (
     SHARMA,
     finite_combos,
     hue_diff,
 )
-
-from gpu_shading import color
-from gpu_shading.gpu.shaders import wgsl_source
 
 # --------------------------------------------------------------------------------------
 # Tolerances, in one place.

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.imagecheck import check_against_oracle
 
 from gpu_shading import color, compare
 from gpu_shading.frame import SUBPIXEL, GBuffer, RenderResult, ScreenTriangles
+
+from support.imagecheck import check_against_oracle
 
 
 def _result(linear, coverage=None, tri=None) -> RenderResult:

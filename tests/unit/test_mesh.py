@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from support.meshgen import scene_with, teapot_like_scene
 
 from gpu_shading import MeshError
 from gpu_shading.mesh import load_mesh, prepare, vertex_normals
 from gpu_shading.scene import MeshSpec, Object, Scene, make_transform
+
+from support.meshgen import scene_with, teapot_like_scene
 
 
 def spec(kind, **p):
@@ -158,9 +159,9 @@ def test_every_trimesh_format_loads_the_same_triangles(tmp_path, suffix):
 
 
 def test_tristrips_decode_as_the_format_defines():
-    from support.meshgen import canonical, strip_sphere, strips_to_triangles
-
     from gpu_shading.meshfiles import decode_strips
+
+    from support.meshgen import canonical, strip_sphere, strips_to_triangles
 
     pos, strips = strip_sphere(7, 9)
     joined = np.concatenate([np.append(s, -1) for s in strips])[:-1]
@@ -281,9 +282,9 @@ def test_normals_file_uses_obj_vn_and_refuses_files_without(tmp_path):
 
 
 def test_weld_merges_patch_duplicates_and_keeps_creases():
-    from support.meshgen import patched
-
     from gpu_shading.mesh import weld_vertices
+
+    from support.meshgen import patched
 
     ico = trimesh.creation.icosphere(subdivisions=3)
     P, F = patched(ico.vertices, ico.faces)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from support.scenes import flat_scene, lit_scene, ortho_pixels, triangles
 
 from gpu_shading.backends import reference
 from gpu_shading.backends.reference import rasterize
@@ -21,6 +20,8 @@ from gpu_shading.scene import (
     Scene,
     Shading,
 )
+
+from support.scenes import flat_scene, lit_scene, ortho_pixels, triangles
 
 
 def screen_tris(X, Y) -> ScreenTriangles:

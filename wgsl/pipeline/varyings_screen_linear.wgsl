@@ -5,7 +5,7 @@
 // Not the default for shading.interpolation = "screen" (varyings_screen.wgsl is):
 // lavapipe (Mesa 22.3) returns NaN for linear varyings of triangles its guard-band
 // clipper cuts (vertices a few viewports off screen); select this file with
-// PipelineRenderer(screen_varyings="linear") where the driver handles them.
+// Renderer("pipeline", screen_varyings="linear") where the driver handles them.
 //
 // Same structs' names and functions as varyings_perspective.wgsl (see there).
 //
