@@ -1,9 +1,11 @@
 """Render the demo gallery into ``out/`` (what ``make demo`` runs).
 
-Every scene in ``demos/scenes`` is rendered with the chosen backend, then every demo
-module listed in :data:`DEMOS` writes its own figures. At the end ``out/gallery.png``
-tiles a selection of them. You should see spheres, cylinders, a knot, light types and
-the shading modes side by side.
+Every scene in ``demos/scenes`` and ``demos/models`` (files from other tools: the
+Cornell box from its OBJ + MTL, a glTF still life) is rendered with the chosen
+backend, then every demo module listed in :data:`DEMOS` writes its own figures. At the
+end ``out/gallery.png`` tiles a selection of them. You should see spheres, cylinders,
+a knot, light types, the Cornell box's red and green walls, and the shading modes side
+by side.
 """
 
 from __future__ import annotations
@@ -19,9 +21,12 @@ import imageio.v3 as iio
 import numpy as np
 
 import gpu_shading
+from gpu_shading.api import resolve_backend
 from gpu_shading.cli import save_result
 
 SCENES = Path(__file__).parent / "scenes"
+#: Scenes of files nobody here wrote (demos/models/README.md: sources, licences).
+MODELS = Path(__file__).parent / "models"
 #: demo modules with a ``render(out_dir)`` function, in gallery order
 DEMOS = [
     "demos.shading_modes",
@@ -38,22 +43,9 @@ TILES = [
     "shading_modes.png",
     "crease_cylinder.png",
     "knot_file.png",
+    "cornell_box.png",
+    "still_life.png",
 ]
-
-
-def pick_backend(requested: str) -> str:
-    if requested != "auto":
-        return requested
-    for name in ("compute", "pipeline"):
-        if name in gpu_shading.available_backends():
-            try:
-                from gpu_shading.gpu.device import get_gpu
-
-                get_gpu()
-                return name
-            except gpu_shading.DeviceError:
-                break
-    return "reference"
 
 
 def tile(paths: list[Path], height: int = 256) -> np.ndarray:
@@ -72,9 +64,9 @@ def tile(paths: list[Path], height: int = 256) -> np.ndarray:
 def render(out_dir="out", backend: str = "auto") -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    backend = pick_backend(backend)
+    backend = resolve_backend(backend)
     written = []
-    for scene_path in sorted(SCENES.glob("*.toml")):
+    for scene_path in [*sorted(SCENES.glob("*.toml")), *sorted(MODELS.glob("*.toml"))]:
         t0 = time.perf_counter()
         result = gpu_shading.render(scene_path, backend=backend)
         path = out / f"{scene_path.stem}.png"

@@ -5,6 +5,10 @@ and prepared meshes -- across frames of any scene, and reads back only the outpu
 call asks for. :func:`render` uses one default renderer per backend (and options) and
 process, so repeated calls cost what a kept renderer costs.
 
+The default backend is ``"auto"``: the compute backend (its exact raster rule where
+the device has float64 and int64 atomics) where a wgpu adapter is found, else the
+float64 oracle (``"reference"``), which stays one argument away.
+
 >>> r = Renderer(backend="compute")                        # doctest: +SKIP
 >>> img = r.render(scene).image                            # 8-bit image only
 >>> full = r.render(scene, outputs=("linear", "gbuffer"))  # doctest: +SKIP
@@ -20,7 +24,7 @@ from collections.abc import Iterable
 from typing import Protocol
 
 from .diagnose import warn_if_background_only
-from .errors import SceneError, short_repr
+from .errors import DeviceError, SceneError, short_repr
 from .frame import OUTPUTS, RenderResult, parse_outputs
 from .scene import Scene
 from .scene.toml import load_scene, load_scene_or_mesh  # noqa: F401 (public)
@@ -52,9 +56,43 @@ def available_backends() -> list[str]:
     return [n for n, mod in BACKENDS.items() if importlib.util.find_spec(mod)]
 
 
+#: The backend that picks one: compute where a wgpu adapter is found, else reference.
+AUTO = "auto"
+
+
+@functools.cache
+def _auto_choice() -> tuple[str, str]:
+    """(backend, why) for ``backend = "auto"``, decided once per process. The device
+    module (and wgpu, ~60 ms) is imported here, by name, so that a reference render
+    does not pay for it."""
+    device = importlib.import_module("gpu_shading.gpu.device")
+    try:
+        gpu = device.get_gpu()
+    except DeviceError as exc:
+        why = " ".join(str(exc).split())
+        return "reference", f"no wgpu adapter ({why[:200]})"
+    return "compute", f"adapter {gpu.info.get('device', '?')}"
+
+
+def resolve_backend(name: str) -> str:
+    """``name``, or for ``"auto"`` the backend it picks (compute where a wgpu adapter
+    is found, else reference)."""
+    if name == AUTO:
+        return _auto_choice()[0]
+    _backend_class(name)
+    return name
+
+
+def auto_reason() -> str:
+    """Why ``backend = "auto"`` picked what it picked (``adapter llvmpipe ...``)."""
+    return _auto_choice()[1]
+
+
 def _backend_class(name: str):
     if name not in BACKENDS:
-        raise SceneError(f"backend = {name!r}: must be one of {', '.join(BACKENDS)}")
+        raise SceneError(
+            f"backend = {name!r}: must be one of {', '.join([AUTO, *BACKENDS])}"
+        )
     cls = _backend_classes.get(name)
     if cls is None:
         if importlib.util.find_spec(BACKENDS[name]) is None:
@@ -122,14 +160,22 @@ def _rendered(impl, scene: Scene, outputs: frozenset[str]) -> RenderResult:
 class Renderer:
     """A backend kept across frames.
 
-    ``backend``: ``reference``, ``pipeline`` or ``compute``; ``options`` go to the
+    ``backend``: ``auto`` (compute where a wgpu adapter is found, else reference),
+    ``reference``, ``pipeline`` or ``compute`` (``self.backend``: the one used;
+    ``self.requested``: the one asked for); ``options`` go to the
     backend (GPU backends: ``specialize``, ``gpu``, ``timestamps``; compute also
     ``vis``, ``wide``, ``tile_rows``, ``small``, ``owned_max``; pipeline
     ``screen_varyings``).
     """
 
-    def __init__(self, backend: str = "reference", **options):
-        self.backend = backend
+    def __init__(self, backend: str = AUTO, **options):
+        self.requested = backend
+        self.backend = backend = resolve_backend(backend)
+        if self.requested == AUTO and backend == "reference" and options:
+            raise SceneError(
+                f"backend = 'auto' chose reference ({auto_reason()}), which takes no "
+                f"options ({', '.join(sorted(options))} are for the GPU backends)"
+            )
         self.options = dict(options)
         try:
             self._impl = _backend_class(backend)(**options)
@@ -172,9 +218,9 @@ def _default_renderer(backend: str, options: tuple) -> Renderer:
     return Renderer(backend, **dict(options))
 
 
-def default_renderer(backend: str = "reference", **options) -> Renderer:
+def default_renderer(backend: str = AUTO, **options) -> Renderer:
     """The process's renderer for this backend and options (made on first use)."""
-    _backend_class(backend)  # a clear error for a bad name, before caching
+    backend = resolve_backend(backend)  # a clear error for a bad name, before caching
     try:
         key = tuple(sorted(options.items()))
         hash(key)
@@ -185,7 +231,7 @@ def default_renderer(backend: str = "reference", **options) -> Renderer:
 
 def render(
     scene: Scene | str,
-    backend: str = "reference",
+    backend: str = AUTO,
     shading: str | None = None,
     size: tuple[int, int] | None = None,
     interpolation: str | None = None,
@@ -193,7 +239,8 @@ def render(
     **options,
 ) -> RenderResult:
     """Render a scene (a :class:`Scene`, a TOML scene file or a mesh file) with the
-    process's default :class:`Renderer` for ``backend`` and ``options``.
+    process's default :class:`Renderer` for ``backend`` (default ``"auto"``: the
+    compute backend where a wgpu adapter is found, else the oracle) and ``options``.
 
     Reads back ``outputs`` (default the 8-bit image); ``result.linear`` and
     ``result.gbuffer`` not asked for are rendered on first access. ``shading``

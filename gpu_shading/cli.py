@@ -1,9 +1,9 @@
 """The ``gpu-shading`` command.
 
-gpu-shading info
+gpu-shading info [MESH|SCENE.toml]   (the adapter; or what a file gives)
 gpu-shading render SCENE.toml|MESH -o out.png [--shading flat|gouraud|phong]
                    [--interpolation perspective|screen] [--size WxH]
-                   [--backend reference|pipeline|compute] [--explain]
+                   [--backend auto|reference|pipeline|compute] [--explain]
                    [--save-scene used.toml]
 gpu-shading scene MESH|SCENE.toml [-o scene.toml]   (the scene to start from)
 gpu-shading render SCENE.toml --turntable N -o spin.gif|spin.mp4 [--fps F]
@@ -28,8 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import BACKENDS, default_renderer
+from .api import AUTO, BACKENDS, auto_reason, default_renderer, resolve_backend
 from .errors import DeviceError, MeshError, RenderWarning, SceneError, short_repr
+from .fileinfo import file_lines, spell_out
 from .lighting import light_kinds
 from .options import parse_size
 from .scene.toml import load_scene_or_mesh, scene_to_toml, write_scene
@@ -95,6 +96,15 @@ def save_result(result, path: Path) -> None:
 
 
 def cmd_info(args) -> int:
+    """The adapter, driver, features and limits; with a file, what it gives (its
+    default scene's objects, materials, colours, lights and ignored features)."""
+    if args.file is not None:
+        scene = load_scene_or_mesh(args.file)
+        print(f"scene:    {scene.source}")
+        lines = file_lines(scene)
+        for line in lines or ["file:     no mesh files (primitives or inline meshes)"]:
+            print(line)
+        return 0
     from .backends.compute.programs import rule_line
     from .gpu.device import describe, get_gpu
     from .gpu.shaders import wgsl_origin
@@ -103,6 +113,7 @@ def cmd_info(args) -> int:
     # What the compute backend's raster rule is here (exact needs f64 and int64).
     print(f"raster rule (compute): {rule_line(get_gpu())}")
     print(f"wgsl:     {wgsl_origin()}")
+    print(f"backend auto: {resolve_backend(AUTO)} ({auto_reason()})")
     return 0
 
 
@@ -125,6 +136,7 @@ def _effective_scene(scene, args):
 
 def cmd_render(args) -> int:
     scene = _effective_scene(load_scene_or_mesh(args.scene, args.size), args)
+    args.backend = resolve_backend(args.requested_backend)
     options = {}
     if args.no_specialize:
         if args.backend == "reference":
@@ -151,7 +163,7 @@ def cmd_render(args) -> int:
     if args.save_scene:
         _save_scene(scene, args.save_scene, shlex.join(["gpu-shading", *args.argv]))
     h, w = result.image.shape[:2]
-    print(f"{args.output}: {w}x{h}, backend {result.backend}, {dt * 1000:.1f} ms")
+    print(f"{args.output}: {w}x{h}, {_backend_words(args)}, {dt * 1000:.1f} ms")
     return 0
 
 
@@ -179,10 +191,17 @@ def render_frames(scene, renderer, args) -> int:
         animate.write_animation(frames, out, fps=args.fps)
     h, w = frames.shape[1:3]
     print(
-        f"{out}: {n} frame{'s' * (n != 1)} of {w}x{h}, backend {renderer.backend}, "
+        f"{out}: {n} frame{'s' * (n != 1)} of {w}x{h}, {_backend_words(args)}, "
         f"{dt * 1000 / n:.1f} ms a frame"
     )
     return 0
+
+
+def _backend_words(args) -> str:
+    """``backend compute`` (or ``backend compute (auto)`` when --backend auto chose
+    it) for the output line."""
+    auto = " (auto)" if args.requested_backend == AUTO else ""
+    return f"backend {args.backend}{auto}"
 
 
 def _frame_count(text: str) -> int:
@@ -209,6 +228,10 @@ def explain(scene, args) -> None:
     print("lights:   " + (", ".join(f"{n} {k}" for k, n in kinds.items()) or "none"))
     print(f"objects:  {len(scene.objects)}")
     print(f"gamma:    {scene.output.gamma}")
+    if args.requested_backend == AUTO:
+        print(f"backend:  {args.backend} (auto: {auto_reason()})")
+    for line in file_lines(scene):
+        print(line)
     from .features import explain as feature_lines
 
     for line in feature_lines(
@@ -243,10 +266,14 @@ def cmd_scene(args) -> int:
     """Write the scene for a mesh (or a scene file, resolved) as commented TOML."""
     scene = _effective_scene(load_scene_or_mesh(args.input, args.size), args)
     name = Path(args.output).name if args.output not in (None, "-") else "THIS.toml"
+    about = file_lines(scene)
+    scene = spell_out(scene)  # every file material written out, to edit
     header = (
         f"gpu-shading scene for {args.input}: edit it, then",
         f"gpu-shading render {name} -o out.png",
-    )
+        *(["", "What the mesh file gives (gpu-shading info FILE):", *about]
+          if about else []),
+    )  # fmt: skip
     if args.output in (None, "-"):
         print(scene_to_toml(scene, Path.cwd(), header))
     else:
@@ -276,7 +303,16 @@ def cmd_forward(module: str, argv: list[str]) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gpu-shading", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("info", help="adapter, backend, driver, features and limits")
+    i = sub.add_parser(
+        "info",
+        help="adapter, backend, driver, features and limits; or what a file gives",
+    )
+    i.add_argument(
+        "file",
+        nargs="?",
+        help="a mesh or scene file: its objects, materials, colours, lights and "
+        "what is not simulated",
+    )
     r = sub.add_parser("render", help="render a scene file or a mesh file to an image")
     r.add_argument(
         "scene", help="a scene (.toml) or a mesh (.obj .ply .stl .off .glb .gltf)"
@@ -290,7 +326,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--shading", choices=SHADING_MODES)
     r.add_argument("--interpolation", choices=INTERPOLATIONS)
     r.add_argument("--size", type=parse_size, help="WxH")
-    r.add_argument("--backend", choices=list(BACKENDS), default="reference")
+    r.add_argument(
+        "--backend",
+        dest="requested_backend",
+        choices=[AUTO, *BACKENDS],
+        default=AUTO,
+        help="auto (default): compute where a wgpu adapter is found, else reference "
+        "(the float64 oracle)",
+    )
     r.add_argument(
         "--explain", action="store_true", help="print what the scene calls for"
     )

@@ -40,6 +40,12 @@ class InsideOutWarning(RenderWarning):
     """A closed mesh wound clockwise seen from outside: its normals point inwards."""
 
 
+class FileFeatureWarning(RenderWarning):
+    """A mesh file uses what this renderer does not simulate (textures, opacity,
+    skins, ...) or names a file that is missing (an OBJ's .mtl): rendering goes on
+    without it. One warning per file and feature."""
+
+
 def short_repr(value: Any, limit: int = 120) -> str:
     """``repr(value)`` cut to ``limit`` characters, for one-line error messages (an
     inline mesh or a 5,000-digit integer must not flood the terminal)."""

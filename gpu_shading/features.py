@@ -33,7 +33,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from .scene import Scene
+from .mesh import prepare
+from .scene import Material, Scene
 from .shading import ShadingMode
 
 #: Light counts of the general key: the general shader loops over ``Frame.n_lights``
@@ -81,6 +82,8 @@ class FeatureKey:
     # address for every pixel, instead of a per-face index and then its entry
     # (lighting_loop.wgsl ONE_MATERIAL). A default, like cook_torrance_model.
     one_material: bool = False
+    # Some material is unlit (no light reaches it; lighting_loop.wgsl UNLIT_MODEL).
+    unlit_model: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "shading", ShadingMode(self.shading))
@@ -128,6 +131,7 @@ class FeatureKey:
                 "ATTENUATION": 1,
                 "VERTEX_COLORS": 1,
                 "ONE_MATERIAL": 0,
+                "UNLIT_MODEL": 1,
             }
         return {
             "GENERAL": 0,
@@ -142,6 +146,7 @@ class FeatureKey:
             "ATTENUATION": int(self.attenuation),
             "VERTEX_COLORS": int(self.vertex_colors),
             "ONE_MATERIAL": int(self.one_material),
+            "UNLIT_MODEL": int(self.unlit_model),
         }
 
     def enabled(self) -> dict[str, object]:
@@ -154,7 +159,7 @@ class FeatureKey:
             return [
                 "every light kind (one loop over Frame.n_lights, switch on the kind)",
                 "ambient, specular (Phong, Blinn, Cook-Torrance), attenuation, "
-                "spot cones, vertex colours (uniforms decide)",
+                "spot cones, vertex colours, unlit materials (uniforms decide)",
                 "gamma LUT",
                 f"{self.shading} shading",
             ]
@@ -180,6 +185,8 @@ class FeatureKey:
             on.append("spot cones")
         if self.vertex_colors:
             on.append("vertex colours")
+        if self.unlit_model:
+            on.append("unlit materials (their colour as it is)")
         on.append(f"{self.shading} shading, {self.interpolation} interpolation")
         if self.needs_gamma_pass:
             on.append(f"gamma LUT ({self.gamma})")
@@ -210,6 +217,8 @@ class FeatureKey:
             out.append("Cook-Torrance")
         if not self.vertex_colors:
             out.append("vertex colours")
+        if not self.unlit_model:
+            out.append("unlit materials")
         if self.one_material:
             out.append("per-face material lookup (one material)")
         if not self.needs_normals:
@@ -232,8 +241,13 @@ def _lit_ambient(light) -> bool:
     return light.kind == "ambient" and any(v != 0 for v in light.intensity)
 
 
-def feature_key(scene: Scene) -> FeatureKey:
-    """The effects ``scene`` calls for."""
+def feature_key(scene: Scene, materials: tuple | None = None) -> FeatureKey:
+    """The effects ``scene`` calls for. ``materials``: the prepared mesh's
+    (``DrawData.materials``: every face's material, the files' own included, with
+    ``vertex_colors`` resolved to what the meshes have); default: the scene's
+    prepared here (:func:`gpu_shading.mesh.prepare`), which loads its meshes."""
+    if materials is None:
+        materials = prepare(scene).materials
     kinds = {"ambient": 0, "directional": 0, "point": 0, "spot": 0}
     attenuation = False
     for light in scene.lights:
@@ -246,12 +260,17 @@ def feature_key(scene: Scene) -> FeatureKey:
             and tuple(light.attenuation) != NO_ATTENUATION
         ):
             attenuation = True
-    mats = [o.material for o in scene.objects]
+    mats = list(materials) or [Material()]
     direct = kinds["directional"] + kinds["point"] + kinds["spot"] > 0
     # Cook-Torrance materials are not counted as shiny: their branch replaces the
-    # whole reflected term (Schlick's F reflects at grazing angles even for F0 = 0).
+    # whole reflected term (Schlick's F reflects at grazing angles even for F0 = 0);
+    # nor are unlit ones, which reflect nothing.
     shiny = (
-        [m for m in mats if any(v != 0 for v in m.ks) and m.model != "cook_torrance"]
+        [
+            m
+            for m in mats
+            if any(v != 0 for v in m.ks) and m.model not in ("cook_torrance", "unlit")
+        ]
         if direct
         else []
     )
@@ -267,21 +286,22 @@ def feature_key(scene: Scene) -> FeatureKey:
         attenuation=attenuation,
         phong_model=any(m.model == "phong" for m in shiny),
         blinn_model=any(m.model == "blinn" for m in shiny),
-        vertex_colors=any(m.vertex_colors for m in mats),
+        vertex_colors=any(m.vertex_colors is True for m in mats),
         gamma=_gamma_kind(scene.output.gamma),
         cull_backfaces=scene.shading.cull_backfaces,
         cook_torrance_model=direct and any(m.model == "cook_torrance" for m in mats),
         one_material=all(m == mats[0] for m in mats),
+        unlit_model=any(m.model == "unlit" for m in mats),
     )
 
 
-def general_key(scene: Scene) -> FeatureKey:
+def general_key(scene: Scene, materials: tuple | None = None) -> FeatureKey:
     """The general path's key: every effect compiled in, light counts from uniforms.
 
     Only what changes the pipeline's shape stays from the scene (shading mode, flat
     sample point, interpolation, culling).
     """
-    k = feature_key(scene)
+    k = feature_key(scene, () if materials is None else materials)
     return dataclasses.replace(
         k,
         n_ambient=ANY,
@@ -295,14 +315,20 @@ def general_key(scene: Scene) -> FeatureKey:
         cook_torrance_model=True,
         vertex_colors=True,
         one_material=False,
+        unlit_model=True,
         gamma="lut",  # the LUT pass always runs, with the scene's table as data
         general=True,
     )
 
 
-def key_for(scene: Scene, specialize: bool = True) -> FeatureKey:
-    """:func:`feature_key` or, with ``specialize=False``, :func:`general_key`."""
-    return feature_key(scene) if specialize else general_key(scene)
+def key_for(
+    scene: Scene, specialize: bool = True, materials: tuple | None = None
+) -> FeatureKey:
+    """:func:`feature_key` or, with ``specialize=False``, :func:`general_key`
+    (``materials``: the prepared mesh's, see :func:`feature_key`)."""
+    if specialize:
+        return feature_key(scene, materials)
+    return general_key(scene, materials)
 
 
 def shader_lights(lights, key: FeatureKey) -> tuple:
@@ -316,10 +342,13 @@ def shader_lights(lights, key: FeatureKey) -> tuple:
 
 
 def explain(
-    scene: Scene, backend: str = "reference", specialize: bool = True
+    scene: Scene,
+    backend: str = "reference",
+    specialize: bool = True,
+    materials: tuple | None = None,
 ) -> list[str]:
     """Lines for ``gpu-shading render --explain``: the key, what is on, what is out."""
-    key = key_for(scene, specialize)
+    key = key_for(scene, specialize, materials)
     lines = [f"features: {key}"]
     lines.append("on:       " + "; ".join(key.switched_on()))
     out = key.left_out()

@@ -43,6 +43,7 @@ from .scene import (
     AmbientLight,
     Camera,
     DirectionalLight,
+    FileMaterials,
     Material,
     MeshSpec,
     Object,
@@ -53,7 +54,7 @@ from .scene import (
 
 Vec = tuple[float, float, float]
 
-#: Mesh files a command line takes in place of a scene (what trimesh loads).
+#: Mesh files a command line takes in place of a scene.
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
 #: The three-quarter view: degrees to the right of the front, and above it.
@@ -131,7 +132,7 @@ def world_points(scene: Scene) -> np.ndarray:
     out = [np.zeros((0, 3))]
     for i, obj in enumerate(scene.objects):
         where = f"{scene.source}: objects[{i}]"
-        m = load_mesh(obj.mesh, scene.base_dir, where)
+        m = load_mesh(obj.mesh, scene.base_dir, where, obj.normals == "file")
         if len(m.faces) == 0:
             continue
         if obj.mesh.kind == "file":
@@ -287,27 +288,41 @@ def describe_light(light, camera: Camera) -> str:
 # ------------------------------------------------------------------------ scenes
 
 
+#: The feature angle at which a mesh file without normals is split into smooth
+#: patches (the default of PyVista's compute_normals and VTK's vtkPolyDataNormals):
+#: a cube keeps its flat faces, a scanned surface stays smooth.
+FEATURE_ANGLE_DEG = 30.0
+
+
 def default_scene(
     mesh_path: str | Path,
     size: tuple[int, int] = (512, 512),
     shading: Shading | None = None,
 ) -> Scene:
-    """The scene a mesh file gets on its own: one object with the neutral material
-    and area-weighted normals, the camera framed on it (perspective, 35 degree
-    vertical field of view), the default light rig, a dark background.
+    """The scene a mesh file gets on its own: one object with the file's own materials
+    and colours (:class:`~gpu_shading.scene.FileMaterials`; faces without one get the
+    neutral material), the file's normals when it has them and else area-weighted
+    normals split at :data:`FEATURE_ANGLE_DEG`, the camera framed on it (perspective,
+    35 degree vertical field of view), the file's lights plus the default ambient
+    light when it has lights (glTF ``KHR_lights_punctual``) and else the default rig,
+    a dark background.
 
-    ``mesh_path``: any file trimesh loads (OBJ, PLY, STL, OFF, GLB/glTF); ``size``:
-    (width, height). Raises :class:`~gpu_shading.errors.MeshError` when the file is
-    missing or cannot be loaded.
+    ``mesh_path``: OBJ (+ MTL), PLY, glTF / GLB, or any file trimesh loads (STL, OFF);
+    ``size``: (width, height). Raises :class:`~gpu_shading.errors.MeshError` when the
+    file is missing or cannot be loaded.
     """
     path = Path(mesh_path)
+    spec = MeshSpec("file", (("file", path.name),))
+    m = load_mesh(spec, str(path.parent), f"{path}: objects[0]")
     scene = Scene(
         camera=Camera(fov_deg=35.0),
         objects=(
             Object(
-                mesh=MeshSpec("file", (("file", path.name),)),
-                material=NEUTRAL,
+                mesh=spec,
+                material=FileMaterials(default=NEUTRAL),
                 name=path.stem,
+                normals="file" if m.has_normals else "area",
+                crease_deg=180.0 if m.has_normals else FEATURE_ANGLE_DEG,
             ),
         ),
         shading=shading or Shading(),
@@ -316,4 +331,8 @@ def default_scene(
         base_dir=str(path.parent),
     )
     scene = fit_scene(scene)
-    return dataclasses.replace(scene, lights=default_lights(scene.camera))
+    if m.lights:
+        lights = (AmbientLight(intensity=AMBIENT_INTENSITY), *m.lights)
+    else:
+        lights = default_lights(scene.camera)
+    return dataclasses.replace(scene, lights=lights)

@@ -190,7 +190,8 @@ def cook_torrance(N, L, V, kd, F0, roughness, metallic):
 @dataclass(frozen=True)
 class MaterialArrays:
     """Materials gathered per shaded point: ka, kd, ks [..., 3], shininess [...],
-    blinn [...] bool; cook_torrance [...] bool with roughness, metallic [...]."""
+    blinn [...] bool; cook_torrance [...] bool with roughness, metallic [...];
+    unlit [...] bool (the colour kd shown as it is)."""
 
     ka: np.ndarray
     kd: np.ndarray
@@ -200,6 +201,7 @@ class MaterialArrays:
     cook_torrance: np.ndarray | None = None
     roughness: np.ndarray | None = None
     metallic: np.ndarray | None = None
+    unlit: np.ndarray | None = None
 
     @staticmethod
     def table(materials: tuple[Material, ...]) -> MaterialArrays:
@@ -214,6 +216,7 @@ class MaterialArrays:
             cook_torrance=np.array([m.model == "cook_torrance" for m in materials]),
             roughness=np.array([m.roughness for m in materials], np.float64),
             metallic=np.array([m.metallic for m in materials], np.float64),
+            unlit=np.array([m.model == "unlit" for m in materials]),
         )
 
     def take(self, index: np.ndarray) -> MaterialArrays:
@@ -229,6 +232,7 @@ class MaterialArrays:
             opt(self.cook_torrance),
             opt(self.roughness),
             opt(self.metallic),
+            opt(self.unlit),
         )
 
 
@@ -239,7 +243,8 @@ def shade(
     ``N [..., 3]`` (or zero) and unit view vectors ``V [..., 3]``.
 
     ``vertex_color [..., 3]`` multiplies k_a and k_d where ``use_vertex_color [...]``.
-    Returns linear RGB ``float64 [..., 3]``, clamped to [0, 1].
+    Returns linear RGB ``float64 [..., 3]``, clamped to [0, 1]. An unlit material's
+    point is its k_d (times the vertex colour), clamped: no light reaches the sum.
     """
     ka, kd = mat.ka, mat.kd
     if vertex_color is not None and use_vertex_color is not None:
@@ -275,6 +280,8 @@ def shade(
             ct = cook_torrance(N, L, V, kd, mat.ks, mat.roughness, mat.metallic)
             term = np.where(np.asarray(mat.cook_torrance)[..., None], ct, term)
         I = I + np.asarray(f)[..., None] * np.asarray(light.intensity) * term
+    if mat.unlit is not None and np.any(mat.unlit):
+        I = np.where(np.asarray(mat.unlit)[..., None], kd, I)
     return np.clip(I, 0.0, 1.0)
 
 

@@ -13,15 +13,19 @@ from __future__ import annotations
 
 import dataclasses
 import stat
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import meshfiles, primitives
-from .errors import MeshError, short_repr
+from .errors import FileFeatureWarning, MeshError, short_repr
 from .limits import GPU_MAX, check_clip_precision, check_triangles
-from .scene import Material, MeshSpec, Object, Scene
+from .meshfiles.gltf import read_gltf
+from .meshfiles.obj import read_obj
+from .meshfiles.ply import read_ply
+from .scene import FileMaterials, Material, MeshSpec, Object, Scene, VertexColors
 
 #: A normal shorter than this is treated as undefined (zero).
 NORMAL_EPS = 1e-20
@@ -35,16 +39,35 @@ MAX_CREASE_PAIRS = 50_000_000
 
 @dataclass(frozen=True)
 class MeshData:
-    """Model-space triangles.
+    """Model-space triangles, and what a mesh file says about them.
 
     positions: float64 [n_vertices, 3]; faces: int64 [n_faces, 3];
-    normals: float64 [n_vertices, 3] or None; colors: float64 [n_vertices, 3] or None.
+    normals, colors: float64 [n_vertices, 3] or None; face_colors: float64
+    [n_faces, 3] or None (colours in [0, 1]); face_material: int64 [n_faces] or None,
+    an index into ``file_materials`` (-1: the file gives that face none);
+    file_materials: the file's :class:`~gpu_shading.meshfiles.FileMaterial` s;
+    lights: the file's lights (its world space); has_normals: the file gives a
+    normal at every corner; notes and ignored: what was taken from the file and what
+    is not simulated, in words (``--explain``, ``gpu-shading info``).
     """
 
     positions: np.ndarray
     faces: np.ndarray
     normals: np.ndarray | None = None
     colors: np.ndarray | None = None
+    face_colors: np.ndarray | None = None
+    face_material: np.ndarray | None = None
+    file_materials: tuple = ()
+    lights: tuple = ()
+    has_normals: bool = False
+    notes: tuple[str, ...] = ()
+    ignored: tuple[str, ...] = ()
+
+    @property
+    def has_colors(self) -> bool:
+        """Whether the mesh has vertex or face colours (``vertex_colors = "auto"``
+        uses them)."""
+        return self.colors is not None or self.face_colors is not None
 
 
 @dataclass(frozen=True)
@@ -56,7 +79,10 @@ class DrawData:
     colors: float64 [N, 3] (vertex colours, ones when the mesh has none);
     vertex_material: int32 [N]; faces: int64 [M, 3] (global vertex indices);
     face_material: int32 [M]; face_normals: float64 [M, 3] (unit geometric normals from
-    the winding, zero for degenerate faces); materials: one per object.
+    the winding, zero for degenerate faces); materials: every material a face uses,
+    object by object (a file's own included), with ``vertex_colors`` resolved to a
+    bool; a vertex belongs to one material (vertices shared by faces of several are
+    split), so per-vertex (Gouraud) shading knows which to use.
     """
 
     positions: np.ndarray
@@ -274,29 +300,52 @@ def _mesh_path(spec: MeshSpec, base_dir: str, where: str) -> Path:
     return path
 
 
+#: Files read recently: (path, size, mtime, with_normals) -> MeshData. Framing, the
+#: feature key and the backends each load a scene's meshes; a file is read once (and
+#: its ignored features warned once) while it is unchanged.
+_FILE_CACHE: dict = {}
+#: Files kept in :data:`_FILE_CACHE`.
+FILE_CACHE_SIZE = 4
+#: (file, warning) pairs already warned: a file read again (with and without its
+#: normals, or after it left the cache) does not warn again while unchanged.
+_WARNED: set = set()
+
+
 def _load_file(
     spec: MeshSpec, base_dir: str, where: str, with_normals: bool = False
 ) -> MeshData:
-    """Read a mesh file: OBJ and PLY triangle strips with :mod:`.meshfiles`, the rest
-    with trimesh. A file that yields no faces, or only zero-area ones, is an error
-    naming what was found."""
+    """Read a mesh file: OBJ (+ MTL), PLY and glTF / GLB with :mod:`.meshfiles`, the
+    rest with trimesh. A file that yields no faces, or only zero-area ones, is an
+    error naming what was found. Every feature the file uses that is not simulated
+    warns once (:class:`~gpu_shading.errors.FileFeatureWarning`)."""
     path = _mesh_path(spec, base_dir, where)
     label = f"{where}.mesh.file = {short_repr(str(path), 100)}"
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns, with_normals)
+    if key in _FILE_CACHE:
+        _FILE_CACHE[key] = _FILE_CACHE.pop(key)  # most recently used last
+        return _FILE_CACHE[key]
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise MeshError(f"{label}: cannot read it ({exc.strerror or exc})") from None
-    fm = None
-    if path.suffix.lower() == ".obj":
-        fm = meshfiles.read_obj(data, label, with_normals)
-    elif path.suffix.lower() == ".ply" or data.startswith(b"ply"):
-        fm = meshfiles.read_ply_strips(data, label)
-    if fm is None:
-        fm = _trimesh_file(path, data, label)
+    fm = read_file(path, data, label, with_normals)
     check_triangles(len(fm.faces), label, "the file")
     if len(fm.faces) == 0:
         raise MeshError(f"{label}: {fm.found}: no triangles to draw")
-    m = MeshData(fm.positions, fm.faces, fm.normals, fm.colors)
+    m = MeshData(
+        fm.positions,
+        fm.faces,
+        fm.normals,
+        fm.colors,
+        face_colors=fm.face_colors,
+        face_material=fm.face_material,
+        file_materials=fm.materials,
+        lights=fm.lights,
+        has_normals=fm.has_normals,
+        notes=fm.notes,
+        ignored=fm.ignored,
+    )
     _check_faces(m, label)
     p = np.where(np.isfinite(m.positions), m.positions, 0.0)[m.faces]
     area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
@@ -305,10 +354,43 @@ def _load_file(
             f"{label}: {fm.found}: every face has zero area (e.g. faces[0] = "
             f"{m.faces[0].tolist()}), nothing to draw"
         )
+    for line in fm.ignored:
+        if (key[:3], line) not in _WARNED:
+            _WARNED.add((key[:3], line))
+            warnings.warn(FileFeatureWarning(line), stacklevel=2)
+    for a in (m.positions, m.faces, m.normals, m.colors, m.face_colors):
+        if a is not None:
+            a.setflags(write=False)  # shared by every load of the file
+    _FILE_CACHE[key] = m
+    while len(_FILE_CACHE) > FILE_CACHE_SIZE:
+        del _FILE_CACHE[next(iter(_FILE_CACHE))]
     return m
 
 
-def _trimesh_file(path: Path, data: bytes, label: str) -> meshfiles.FileMesh:
+def forget_files() -> None:
+    """Forget the files read so far: the next load reads (and warns) again."""
+    _FILE_CACHE.clear()
+    _WARNED.clear()
+
+
+def read_file(
+    path: Path, data: bytes, label: str, with_normals: bool = False
+) -> meshfiles.FileMesh:
+    """A mesh file's contents (``data``) by its format: the suffix, or the magic
+    bytes of PLY and GLB; ``label`` starts every error message."""
+    suffix = path.suffix.lower()
+    if suffix == ".obj":
+        return read_obj(data, label, with_normals, path.parent)
+    if suffix == ".ply" or data.startswith(b"ply"):
+        return read_ply(data, label)
+    if suffix in (".gltf", ".glb") or data.startswith(b"glTF"):
+        return read_gltf(data, label, path.parent)
+    return _trimesh_file(path, label)
+
+
+def _trimesh_file(path: Path, label: str) -> meshfiles.FileMesh:
+    """STL, OFF and the other formats trimesh reads: geometry, vertex normals and
+    vertex colours."""
     import trimesh
 
     try:
@@ -333,13 +415,16 @@ def _trimesh_file(path: Path, data: bytes, label: str) -> meshfiles.FileMesh:
             f"{label}: trimesh cannot load it ({type(exc).__name__}: "
             f"{short_repr(str(exc), 160)})"
         ) from None
-    head = meshfiles.ply_header(data, label) if data.startswith(b"ply") else None
-    found = (
-        meshfiles.describe_ply(head[1])
-        if head
-        else f"{len(pos):,} vertices, {len(faces):,} faces"
+    found = f"{len(pos):,} vertices, {len(faces):,} faces"
+    return meshfiles.FileMesh(
+        pos,
+        faces,
+        normals,
+        colors,
+        found,
+        notes=(f"{path.suffix.lstrip('.').upper() or 'mesh'} (trimesh): {found}",),
+        has_normals=normals is not None,
     )
-    return meshfiles.FileMesh(pos, faces, normals, colors, found)
 
 
 def _inline(spec: MeshSpec, where: str) -> MeshData:
@@ -447,6 +532,26 @@ def validate_mesh(m: MeshData, where: str = "mesh") -> MeshData:
             raise MeshError(f"{where}: {name}[{i}] = {a[i].tolist()}: not finite")
         if not np.isfinite(a).all():
             cleaned[name] = np.where(used[:, None], a, fill)
+    n_f = len(m.faces)
+    if m.face_colors is not None:
+        if len(m.face_colors) != n_f:
+            raise MeshError(
+                f"{where}: face_colors has {len(m.face_colors)} rows for {n_f} faces"
+            )
+        bad = ~np.isfinite(m.face_colors).all(axis=1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeshError(
+                f"{where}: face_colors[{i}] = {m.face_colors[i].tolist()}: not finite"
+            )
+    if m.face_material is not None:
+        k = len(m.file_materials)
+        fmat = m.face_material
+        if len(fmat) != n_f or (n_f and (fmat.min() < -1 or fmat.max() >= k)):
+            raise MeshError(
+                f"{where}: face_material must give each of the {n_f} faces an index "
+                f"into its {k} materials, or -1"
+            )
     return dataclasses.replace(m, **cleaned) if cleaned else m
 
 
@@ -541,14 +646,68 @@ def _check_world_range(pw: np.ndarray, faces: np.ndarray, where: str) -> None:
         )
 
 
+def resolve_vertex_colors(m: Material, has_colors: bool) -> Material:
+    """``m`` with ``vertex_colors = "auto"`` decided: whether the mesh has colours."""
+    if m.vertex_colors == VertexColors.AUTO:
+        return dataclasses.replace(m, vertex_colors=has_colors)
+    return m
+
+
+def object_materials(obj: Object, m: MeshData) -> tuple[list[Material], np.ndarray]:
+    """The materials an object's faces use, and each face's index into them
+    (int64 [n_faces]): its one :class:`~gpu_shading.scene.Material`, or with
+    :class:`~gpu_shading.scene.FileMaterials` each face's file material (or its
+    override by name; the default where the file gives none). Only the materials
+    some face uses are listed, in the file's order, the default last."""
+    n_f = len(m.faces)
+    spec = obj.material
+    if not isinstance(spec, FileMaterials):
+        return [resolve_vertex_colors(spec, m.has_colors)], np.zeros(n_f, np.int64)
+    table = [spec.for_name(fm.name) or fm.material for fm in m.file_materials]
+    table.append(spec.default)
+    if m.face_material is None:
+        raw = np.full(n_f, len(table) - 1, np.int64)
+    else:
+        raw = np.where(m.face_material < 0, len(table) - 1, m.face_material)
+    used, local = np.unique(raw, return_inverse=True)
+    mats = [resolve_vertex_colors(table[int(j)], m.has_colors) for j in used]
+    return mats, local.ravel().astype(np.int64)
+
+
+def _split_by_material(p, n, c, f, local, n_mats):
+    """Vertices shared by faces of different materials, split: one vertex per
+    (vertex, material) pair, so that each vertex has one material. Returns the new
+    positions, normals, colours, faces and each vertex's material."""
+    if n_mats == 1:
+        return p, n, c, f, np.zeros(len(p), np.int64)
+    key = f.ravel() * n_mats + np.repeat(local, 3)
+    uniq, inv = np.unique(key, return_inverse=True)
+    src = uniq // n_mats
+    return p[src], n[src], c[src], inv.reshape(-1, 3), uniq % n_mats
+
+
+def _face_coloured(p, n, c, f, face_colors):
+    """Every face with vertices of its own, coloured by its face colour (times the
+    vertex colours): a flat colour per face whatever the shading mode."""
+    corners = f.ravel()
+    c = c[corners] * np.repeat(face_colors, 3, axis=0)
+    return p[corners], n[corners], c, np.arange(len(corners)).reshape(-1, 3)
+
+
 def prepare(scene: Scene) -> DrawData:
-    """Load every object, compute its normals and move it to world space."""
+    """Load every object, compute its normals, give each face its material and move
+    it to world space."""
     pos_l, nrm_l, col_l, vmat_l, face_l, fmat_l = [], [], [], [], [], []
+    materials: list[Material] = []
     offset = 0
     for i, obj in enumerate(scene.objects):
         where = f"{scene.source}: objects[{i}]"
         m = load_mesh(obj.mesh, scene.base_dir, where, obj.normals == "file")
         p, f, n, c = _object_normals(m, obj, where)
+        mats, local = object_materials(obj, m)
+        if m.face_colors is not None:
+            p, n, c, f = _face_coloured(p, n, c, f, m.face_colors)
+        p, n, c, f, vm = _split_by_material(p, n, c, f, local, len(mats))
         world_from_model = obj.world_from_model()
         pw = p @ world_from_model[:3, :3].T + world_from_model[:3, 3]
         _check_world_range(pw, f, where)
@@ -561,9 +720,10 @@ def prepare(scene: Scene) -> DrawData:
         pos_l.append(pw)
         nrm_l.append(nw)
         col_l.append(np.clip(c, 0.0, 1.0))
-        vmat_l.append(np.full(len(pw), i, np.int32))
+        vmat_l.append((vm + len(materials)).astype(np.int32))
         face_l.append(f + offset)
-        fmat_l.append(np.full(len(f), i, np.int32))
+        fmat_l.append((local + len(materials)).astype(np.int32))
+        materials.extend(mats)
         offset += len(pw)
     if not pos_l:  # no objects: an empty scene renders the background
         pos_l, nrm_l, col_l = [np.zeros((0, 3))], [np.zeros((0, 3))], [np.zeros((0, 3))]
@@ -580,5 +740,5 @@ def prepare(scene: Scene) -> DrawData:
         faces=faces,
         face_material=np.concatenate(fmat_l),
         face_normals=fn,
-        materials=tuple(o.material for o in scene.objects),
+        materials=tuple(materials),
     )

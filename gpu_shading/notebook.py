@@ -35,7 +35,7 @@ import numpy as np
 
 from . import compare as _compare
 from . import viewstate
-from .api import Renderer, available_backends
+from .api import AUTO, Renderer, available_backends
 from .frame import RenderResult, html_figure, png_bytes
 from .scene import Scene
 from .scene.toml import load_scene
@@ -192,6 +192,10 @@ def _jupyter_canvas():
     return RenderCanvas, ipywidgets
 
 
+#: The lights dropdown's value for "every light on".
+ALL_LIGHTS = -1
+
+
 class View:
     """An interactive view of ``scene``: the viewer's :class:`~gpu_shading.viewstate.
     ViewState` and the one render that shows it.
@@ -203,7 +207,7 @@ class View:
     shows it. Without the [notebook] extra everything but :meth:`widget` works.
     """
 
-    def __init__(self, scene: Scene | str | os.PathLike, backend: str = "reference",
+    def __init__(self, scene: Scene | str | os.PathLike, backend: str = AUTO,
                  size: tuple[int, int] | None = None):  # fmt: skip
         self.base = scene if isinstance(scene, Scene) else load_scene(scene)
         self.state = viewstate.ViewState.initial(self.base, backend=backend, size=size)
@@ -293,7 +297,8 @@ class View:
         self.canvas.add_event_handler(self._on_pointer, "pointer_down", "pointer_up",
                                       "pointer_move")  # fmt: skip
         self.canvas.add_event_handler(lambda e: self.zoom(e.get("dy", 0.0)), "wheel")
-        lights = [("all", None)] + [
+        # "all" is -1, not None: a Dropdown whose value is None shows a blank box.
+        lights = [("all", ALL_LIGHTS)] + [
             (f"{i}: {light.kind}", i) for i, light in enumerate(self.base.lights)
         ]
         W = self._widgets
@@ -307,7 +312,9 @@ class View:
         W["shininess"] = ipw.IntSlider(
             value=self.state.shininess_steps, min=-viewstate.MAX_SHININESS_STEPS,
             max=viewstate.MAX_SHININESS_STEPS, description="n x1.25^")  # fmt: skip
-        W["light"] = ipw.Dropdown(options=lights, value=None, description="lights")
+        W["light"] = ipw.Dropdown(
+            options=lights, value=self._light_value(), description="lights"
+        )
         W["backend"] = ipw.Dropdown(options=available_backends(),
                                     value=self.state.backend,
                                     description="backend")  # fmt: skip
@@ -321,7 +328,10 @@ class View:
             "value",
         )
         W["shininess"].observe(lambda c: self.shininess(c["new"]), "value")
-        W["light"].observe(lambda c: self.set_light(c["new"]), "value")
+        W["light"].observe(
+            lambda c: self.set_light(None if c["new"] == ALL_LIGHTS else c["new"]),
+            "value",
+        )
         W["backend"].observe(lambda c: self.set_backend(c["new"]), "value")
         controls = ipw.VBox(
             [
@@ -340,6 +350,10 @@ class View:
         self.canvas.get_frame()  # jupyter_rfb's pull: draws and presents
         return self.canvas._last_image
 
+    def _light_value(self) -> int:
+        """The lights dropdown's value: the light on alone, or ALL_LIGHTS."""
+        return ALL_LIGHTS if self.state.light is None else self.state.light
+
     def _draw(self) -> None:
         self._context.set_bitmap(viewstate.rgba(self.result.image))
 
@@ -352,7 +366,7 @@ class View:
             ("shading", s.shading),
             ("interpolation", s.interpolation),
             ("shininess", s.shininess_steps),
-            ("light", s.light),
+            ("light", self._light_value()),
             ("backend", s.backend),
         ):
             if W[name].value != value:

@@ -26,7 +26,7 @@ import time
 import warnings
 from pathlib import Path
 
-from .api import BACKENDS, Renderer, available_backends
+from .api import AUTO, BACKENDS, Renderer, available_backends
 from .errors import DeviceError, MeshError, SceneError
 from .frame import RenderResult
 from .gpu.device import get_gpu
@@ -301,7 +301,12 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("scene", help="scene file (TOML) or mesh file (.obj .ply ...)")
-    p.add_argument("--backend", choices=list(BACKENDS), default="reference")
+    p.add_argument(
+        "--backend",
+        choices=[AUTO, *BACKENDS],
+        default=AUTO,
+        help="auto (default): compute where a wgpu adapter is found, else reference",
+    )
     p.add_argument("--size", type=parse_size, help="initial window size WxH")
     p.add_argument(
         "--screenshot-dir",

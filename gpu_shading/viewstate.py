@@ -15,9 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .api import BACKENDS
+from .api import AUTO, BACKENDS, resolve_backend
 from .errors import SceneError
-from .scene import REFLECTION_MODELS, Scene
+from .fileinfo import map_materials, spell_out
+from .scene import REFLECTION_MODELS, ReflectionModel, Scene
 from .shading import INTERPOLATIONS, SHADING_MODES
 
 __all__ = [
@@ -117,15 +118,17 @@ class ViewState:
     def initial(
         cls,
         scene: Scene,
-        backend: str = "reference",
+        backend: str = AUTO,
         size: tuple[int, int] | None = None,
     ) -> ViewState:
-        """The state that shows ``scene`` as its file says (at ``size`` if given)."""
+        """The state that shows ``scene`` as its file says (at ``size`` if given),
+        on ``backend`` (``"auto"``: compute where a wgpu adapter is found, else
+        reference)."""
         if size is None:
             size = (scene.output.width, scene.output.height)
         return cls(
             size=tuple(size),
-            backend=backend,
+            backend=resolve_backend(backend),
             shading=scene.shading.mode,
             interpolation=scene.shading.interpolation,
         )
@@ -208,17 +211,15 @@ def scene_for(state: ViewState, base: Scene) -> Scene:
         scene = scene.with_camera(eye=eye)
     if state.model is not None or state.shininess_steps != 0:
         scale = state.shininess_scale
-        objects = tuple(
-            dataclasses.replace(
-                obj,
-                material=dataclasses.replace(
-                    obj.material,
-                    model=state.model or obj.material.model,
-                    shininess=obj.material.shininess * scale,
-                ),
+
+        def change(m):
+            if m.model == ReflectionModel.UNLIT:
+                return m  # a mask or label colour: no lighting to change
+            return dataclasses.replace(
+                m, model=state.model or m.model, shininess=m.shininess * scale
             )
-            for obj in scene.objects
-        )
+
+        objects = tuple(map_materials(obj, change) for obj in spell_out(scene).objects)
         scene = dataclasses.replace(scene, objects=objects)
     if state.light is not None:
         if not 0 <= state.light < len(base.lights):
@@ -244,7 +245,8 @@ def apply_key(state: ViewState, key: str, base: Scene) -> ViewState:
         current = state.model
         if current is None:
             # Flip relative to what the first material shows now.
-            current = base.objects[0].material.model if base.objects else "phong"
+            first = base.objects[0].material if base.objects else None
+            current = getattr(first, "model", "phong")  # file materials: as phong
         return dataclasses.replace(
             state, model="blinn" if current == "phong" else "phong"
         )

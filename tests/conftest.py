@@ -54,6 +54,7 @@ def _no_adapter(request, monkeypatch):
     """Unit tests run without an adapter: getting one there is an error, not a skip
     (the test belongs in gpu/)."""
     if _folder(request.node) != "unit":
+        yield
         return
     from gpu_shading.errors import DeviceError
     from gpu_shading.gpu import device
@@ -65,6 +66,12 @@ def _no_adapter(request, monkeypatch):
         )
 
     monkeypatch.setattr(device, "_gpu_for", refuse)
+    # backend = "auto" decides once per process: not from a refused adapter.
+    from gpu_shading import api
+
+    api._auto_choice.cache_clear()
+    yield
+    api._auto_choice.cache_clear()
 
 
 @pytest.fixture(scope="session")

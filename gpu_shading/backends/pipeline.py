@@ -301,7 +301,8 @@ class Backend:
         those behind rendering it (made now or by an earlier frame; cached)."""
         if scene is None:
             return list(self.cache.compilations)
-        key = key_for(scene, self.specialize if specialize is None else specialize)
+        spec = self.specialize if specialize is None else specialize
+        key = key_for(scene, spec, self._meshes.get(scene).materials)
         varyings = self._varyings(key)
         tid = self.triangle_id
         keys = {(key, varyings, tid), ("module", varyings, tid)}
@@ -355,11 +356,12 @@ class Backend:
         ``specialize`` overrides the renderer's choice for this frame."""
         self.check_size(scene)
         gbuffer = "gbuffer" in outputs
-        key = key_for(scene, self.specialize if specialize is None else specialize)
         t0 = time.perf_counter()
         if draw is None:
             draw = self._meshes.get(scene)
         t1 = time.perf_counter()
+        spec = self.specialize if specialize is None else specialize
+        key = key_for(scene, spec, draw.materials)
         W, H = scene.output.width, scene.output.height
         mode = scene.shading.mode
         U, S = wgpu.BufferUsage.UNIFORM, wgpu.BufferUsage.STORAGE

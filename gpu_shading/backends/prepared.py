@@ -19,7 +19,7 @@ def _files(scene: Scene) -> tuple:
             try:
                 st = os.stat(path)
                 out.append((str(path), st.st_mtime_ns, st.st_size))
-            except OSError:
+            except (OSError, ValueError):  # ValueError: a NUL byte in the path
                 out.append((str(path), None, None))
     return tuple(out)
 

@@ -37,9 +37,9 @@ from ..shading import flat_samples
 
 #: ``Light.kind`` values; mirror the LIGHT_* constants in ``wgsl/common/lighting.wgsl``.
 LIGHT_KIND = {"ambient": 0, "directional": 1, "point": 2, "spot": 3}
-#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN / MODEL_COOK_TORRANCE in
-#: common/lighting.wgsl.
-MODEL = {"phong": 0, "blinn": 1, "cook_torrance": 2}
+#: ``Material.model`` values; mirror MODEL_PHONG / MODEL_BLINN / MODEL_COOK_TORRANCE /
+#: MODEL_UNLIT in common/lighting.wgsl.
+MODEL = {"phong": 0, "blinn": 1, "cook_torrance": 2, "unlit": 3}
 
 #: ``struct Light`` in wgsl/common/lighting.wgsl (64 bytes).
 LIGHT_DTYPE = np.dtype(
@@ -195,7 +195,7 @@ def pack_materials(materials: tuple[Material, ...]) -> np.ndarray:
         out[i]["ks"] = m.ks
         out[i]["shininess"] = m.shininess
         out[i]["model"] = MODEL[m.model]
-        out[i]["vertex_colors"] = int(m.vertex_colors)
+        out[i]["vertex_colors"] = int(m.vertex_colors is True)  # prepared: a bool
         out[i]["roughness"] = m.roughness
         out[i]["metallic"] = m.metallic
     return out

@@ -13,6 +13,7 @@ from .model import (
     AmbientLight,
     Camera,
     DirectionalLight,
+    FileMaterials,
     Light,
     Material,
     MeshSpec,
@@ -25,6 +26,7 @@ from .model import (
     Scene,
     Shading,
     SpotLight,
+    VertexColors,
     make_transform,
 )
 
@@ -39,6 +41,7 @@ __all__ = [
     "AmbientLight",
     "Camera",
     "DirectionalLight",
+    "FileMaterials",
     "Light",
     "Material",
     "MeshSpec",
@@ -51,5 +54,6 @@ __all__ = [
     "Scene",
     "Shading",
     "SpotLight",
+    "VertexColors",
     "make_transform",
 ]

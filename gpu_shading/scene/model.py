@@ -40,12 +40,24 @@ class Projection(Choice):
 
 
 class ReflectionModel(Choice):
-    """A material's specular term (lecture 6.3): Phong ``(R.V)^n``, Blinn-Phong
-    ``(N.H)^n``, or the microfacet Cook-Torrance model."""
+    """A material's reflection model (lecture 6.3): Phong ``(R.V)^n``, Blinn-Phong
+    ``(N.H)^n``, the microfacet Cook-Torrance model, or ``unlit``: no lighting at all,
+    the colour ``k_d`` (times the vertex colour) as it is -- for masks, labels and
+    segmentation renders, whose 8-bit output is that colour byte for byte after the
+    gamma (an OBJ's ``illum 0``, glTF's ``KHR_materials_unlit``)."""
 
     PHONG = "phong"
     BLINN = "blinn"
     COOK_TORRANCE = "cook_torrance"
+    UNLIT = "unlit"
+
+
+class VertexColors(Choice):
+    """Whether a material's ``k_a`` and ``k_d`` are multiplied by the mesh's colours:
+    ``auto`` where the mesh has vertex or face colours (a file's own), or always
+    (``True``) or never (``False``)."""
+
+    AUTO = "auto"
 
 
 class NormalWeight(Choice):
@@ -195,7 +207,9 @@ LIGHT_TYPES: dict[str, type] = {
 class Material(_Fields):
     """Phong material: per-channel reflection coefficients and shininess ``n``.
 
-    ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the vertex colours.
+    ``vertex_colors``: multiply ``ka`` and ``kd`` per channel by the mesh's vertex (or
+    face) colours: ``"auto"`` (the default) where the mesh has colours, ``True``,
+    ``False``. ``model = "unlit"`` shows ``kd`` (times the colours) without lighting.
     ``model = "cook_torrance"`` reads ``ks`` as the Fresnel reflectance at normal
     incidence F0 (about 0.04 for plastics), ``roughness`` in (0, 1] (GGX
     ``alpha = roughness^2``) and ``metallic`` in [0, 1] (F0 blends towards ``kd``, the
@@ -204,14 +218,14 @@ class Material(_Fields):
     """
 
     _VEC3 = _GREY = ("ka", "kd", "ks")
-    _ENUMS = {"model": ReflectionModel}
+    _ENUMS = {"model": ReflectionModel, "vertex_colors": VertexColors}
 
     ka: Vec3 = (0.2, 0.2, 0.2)
     kd: Vec3 = (0.6, 0.6, 0.6)
     ks: Vec3 = (0.2, 0.2, 0.2)
     shininess: float = 32.0
     model: ReflectionModel = ReflectionModel.PHONG
-    vertex_colors: bool = False
+    vertex_colors: bool | VertexColors = VertexColors.AUTO
     roughness: float = 0.5
     metallic: float = 0.0
 
@@ -220,6 +234,8 @@ class Material(_Fields):
         Cook-Torrance material splits the energy itself (``lighting.cook_torrance``):
         its reflected light stays within what arrives while ``kd`` and F0 = ``ks``
         are <= 1, so only ``ka + max(kd, ks) > 1`` counts there."""
+        if self.model == ReflectionModel.UNLIT:
+            return []  # nothing is reflected: kd is shown as it is
         if self.model == ReflectionModel.COOK_TORRANCE:
             s = np.add(self.ka, np.maximum(self.kd, self.ks))
         else:
@@ -249,16 +265,41 @@ class MeshSpec:
         return dict(self.params).get(key, default)
 
 
+@dataclass(frozen=True)
+class FileMaterials:
+    """An object's materials as its mesh file defines them (OBJ + MTL, glTF): each
+    face gets its file material, converted to the lecture's terms
+    (:mod:`gpu_shading.materials`), except where ``by_name`` overrides it by the
+    file's material name; faces the file gives no material (or a file without
+    materials) get ``default``. ``by_name``: a sorted tuple of (name, Material); a
+    dict is accepted and sorted."""
+
+    by_name: tuple = ()
+    default: Material = field(default_factory=Material)
+
+    def __post_init__(self):
+        if isinstance(self.by_name, dict):
+            object.__setattr__(self, "by_name", tuple(sorted(self.by_name.items())))
+
+    def for_name(self, name: str) -> Material | None:
+        """The override for the file's material ``name``, or None."""
+        return dict(self.by_name).get(name)
+
+
 IDENTITY = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0),
             (0.0, 0.0, 0.0, 1.0))  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Object(_Fields):
+    """One mesh in the scene. ``material``: one :class:`Material` for every face, or
+    :class:`FileMaterials`: the mesh file's own (the default for a mesh file given
+    alone)."""
+
     _ENUMS = {"normals": NormalWeight}
 
     mesh: MeshSpec
-    material: Material = field(default_factory=Material)
+    material: Material | FileMaterials = field(default_factory=Material)
     #: world_from_model, row-major 4x4 as a tuple of 4 row tuples.
     transform: tuple = IDENTITY
     normals: NormalWeight = NormalWeight.AREA
@@ -364,6 +405,8 @@ class Scene:
         """Remarks on the scene that are legal but worth knowing (``--explain``)."""
         notes = []
         for i, obj in enumerate(self.objects):
+            if not isinstance(obj.material, Material):
+                continue  # the file's materials: --explain lists them per file
             excess = obj.material.energy_excess()
             if excess:
                 chans = ", ".join("RGB"[c] for c in excess)

@@ -35,15 +35,18 @@ from typing import Any
 
 from .. import framing, primitives
 from ..errors import NoLightsWarning, SceneError, short_repr
+from ..mesh import load_mesh, object_materials
 from .model import (
     IDENTITY,
     LIGHT_TYPES,
     PRIMITIVES,
     Camera,
+    FileMaterials,
     Material,
     MeshSpec,
     Object,
     Output,
+    ReflectionModel,
     Scene,
     Shading,
     make_transform,
@@ -168,23 +171,58 @@ def _read_mesh(r: _Reader) -> MeshSpec:
     return MeshSpec(kind=kind, params=tuple(sorted(params.items())))
 
 
+#: ``material = "file"``: the mesh file's own materials (no [materials] name).
+FILE_MATERIAL = "file"
+
+
+def _material_ref(r: _Reader, key: str, materials: dict[str, Material]) -> Material:
+    """A material given by name (a [materials] table) or as a table of its own."""
+    raw = r.raw(key, None)
+    if isinstance(raw, str):
+        if raw not in materials:
+            r.fail(
+                raw,
+                f"no such material (defined: {', '.join(materials) or 'none'})",
+                key,
+            )
+        return materials[raw]
+    return _read_material(r.sub(key))
+
+
+def _read_file_materials(r: _Reader, materials: dict[str, Material]) -> FileMaterials:
+    """``material = "file"``: the file's materials, overridden by name in the
+    object's ``[objects.materials]`` table (``NAME = "a [materials] name"`` or a
+    table), faces without one getting ``default_material`` (the default
+    :class:`~gpu_shading.scene.Material` when absent)."""
+    default = Material()
+    if r.has("default_material"):
+        default = _material_ref(r, "default_material", materials)
+    overrides = {}
+    sub = r.sub("materials")
+    for name in list(sub.data):
+        overrides[name] = _material_ref(sub, name, materials)
+    sub.finish()
+    return FileMaterials(overrides, default)
+
+
 def _read_object(r: _Reader, materials: dict[str, Material]) -> Object:
     if not r.has("mesh"):
         r.fail(None, "missing", "mesh")
     mesh = _read_mesh(r.sub("mesh"))
     mat_raw = r.raw("material", None)
-    if mat_raw is None:
-        material = Material()
-    elif isinstance(mat_raw, str):
-        if mat_raw not in materials:
-            r.fail(
-                mat_raw,
-                f"no such material (defined: {', '.join(materials) or 'none'})",
-                "material",
-            )
-        material = materials[mat_raw]
+    if mat_raw == FILE_MATERIAL:
+        material = _read_file_materials(r, materials)
     else:
-        material = _read_material(r.sub("material"))
+        for key in ("default_material", "materials"):
+            if r.has(key):
+                r.fail(
+                    r.data[key],
+                    'only with material = "file" (the mesh file\'s own materials)',
+                    key,
+                )
+        material = (
+            Material() if mat_raw is None else _material_ref(r, "material", materials)
+        )
     if r.has("transform"):
         transform = r.raw("transform")
     else:
@@ -262,6 +300,13 @@ def scene_from_dict(
     mats = root.sub("materials")
     for name in list(mats.data):
         mats.used.add(name)
+        if name == FILE_MATERIAL:
+            mats.fail(
+                mats.data[name],
+                'the name "file" is reserved: material = "file" means the mesh '
+                "file's own materials",
+                name,
+            )
         materials[name] = validate_material(
             _read_material(mats.sub(name)), mats.where(name)
         )
@@ -308,7 +353,7 @@ def _resolve(scene: Scene, fit, given, default_lights) -> Scene:
         validate_camera(scene.camera, f"{scene.source}: camera")
     if default_lights:
         scene = dataclasses.replace(scene, lights=framing.default_lights(scene.camera))
-    if scene.objects and not scene.lights:
+    if scene.objects and not scene.lights and not _all_unlit(scene):
         warnings.warn(
             NoLightsWarning(
                 f"{scene.source}: no lights, so every object renders black "
@@ -319,6 +364,21 @@ def _resolve(scene: Scene, fit, given, default_lights) -> Scene:
             stacklevel=3,
         )
     return scene
+
+
+def _all_unlit(scene: Scene) -> bool:
+    """Whether every face of every object is unlit (no light needed to see it); a
+    file's own materials are read from the file."""
+    for i, obj in enumerate(scene.objects):
+        if isinstance(obj.material, Material):
+            mats = [obj.material]
+        else:
+            where = f"{scene.source}: objects[{i}]"
+            m = load_mesh(obj.mesh, scene.base_dir, where, obj.normals == "file")
+            mats = object_materials(obj, m)[0]
+        if any(mt.model != ReflectionModel.UNLIT for mt in mats):
+            return False
+    return True
 
 
 def load_scene(path: str | Path, size: tuple[int, int] | None = None) -> Scene:
@@ -433,21 +493,35 @@ def _mesh_lines(obj: Object, base_dir: str, out_dir: str) -> tuple[str | None, l
     return "mesh = { " + ", ".join(items) + " }", []
 
 
-def _material_lines(name: str, m: Material) -> list[str]:
+def _material_lines(header: str, m: Material) -> list[str]:
+    """A material's table: ``header`` (``[materials.NAME]``) and every field."""
     return [
-        f"[materials.{_key(name)}]",
+        header,
         _line("ka", m.ka, "ambient reflection k_a (per channel)"),
         _line("kd", m.kd, "diffuse reflection k_d"),
         _line("ks", m.ks, "specular reflection k_s (cook_torrance: F0)"),
         _line("shininess", float(m.shininess), "Phong exponent n"),
         _line(
-            "model", m.model, '"phong": (R.V)^n, "blinn": (N.H)^n, or "cook_torrance"'
+            "model",
+            m.model,
+            '"phong" (R.V)^n, "blinn" (N.H)^n, "cook_torrance" or "unlit"',
         ),
-        _line("vertex_colors", m.vertex_colors, "multiply k_a, k_d by vertex colours"),
+        _line(
+            "vertex_colors",
+            m.vertex_colors,
+            '"auto": the mesh\'s colours multiply k_a, k_d',
+        ),
         _line("roughness", float(m.roughness), "cook_torrance: GGX roughness"),
         _line("metallic", float(m.metallic), "cook_torrance: 0 dielectric .. 1 metal"),
         "",
     ]
+
+
+def _own_material(obj: Object) -> Material:
+    """The object's material ([materials] table): its one, or its file materials'
+    default."""
+    m = obj.material
+    return m.default if isinstance(m, FileMaterials) else m
 
 
 def _material_names(scene: Scene) -> list[str]:
@@ -456,13 +530,14 @@ def _material_names(scene: Scene) -> list[str]:
     names: dict[Material, str] = {}
     out = []
     for i, obj in enumerate(scene.objects):
-        if obj.material not in names:
+        own = _own_material(obj)
+        if own not in names:
             base = obj.name if obj.name and _BARE_KEY.match(obj.name) else f"m{i}"
             name = base
-            while name in names.values():
+            while name in names.values() or name == FILE_MATERIAL:
                 name = f"{base}_{len(names)}"
-            names[obj.material] = name
-        out.append(names[obj.material])
+            names[own] = name
+        out.append(names[own])
     return out
 
 
@@ -541,7 +616,7 @@ def scene_to_toml(
     written = set()
     for obj, name in zip(scene.objects, names, strict=True):
         if name not in written:
-            lines += _material_lines(name, obj.material)
+            lines += _material_lines(f"[materials.{_key(name)}]", _own_material(obj))
             written.add(name)
     for obj, name in zip(scene.objects, names, strict=True):
         inline, table = _mesh_lines(obj, scene.base_dir, out_dir)
@@ -550,7 +625,12 @@ def scene_to_toml(
             lines.append(_line("name", obj.name))
         if inline:
             lines.append(inline)
-        lines.append(_line("material", name))
+        file_mats = obj.material if isinstance(obj.material, FileMaterials) else None
+        if file_mats is not None:
+            lines.append(_line("material", FILE_MATERIAL, "the mesh file's own"))
+            lines.append(_line("default_material", name, "faces the file gives none"))
+        else:
+            lines.append(_line("material", name))
         transform = tuple(tuple(float(x) for x in row) for row in obj.transform)
         if transform != IDENTITY:
             lines.append("# world_from_model, row-major")
@@ -563,6 +643,8 @@ def scene_to_toml(
         if table:
             lines += ["", "[objects.mesh]"] + table
         lines.append("")
+        for file_name, m in file_mats.by_name if file_mats else ():
+            lines += _material_lines(f"[objects.materials.{_key(file_name)}]", m)
     return "\n".join(lines)
 
 

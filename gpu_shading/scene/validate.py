@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import math
+import re
 from numbers import Integral, Real
 from typing import Any
 
@@ -44,6 +46,7 @@ from .model import (
     AmbientLight,
     Camera,
     DirectionalLight,
+    FileMaterials,
     Light,
     Material,
     MeshSpec,
@@ -55,6 +58,7 @@ from .model import (
     Scene,
     Shading,
     SpotLight,
+    VertexColors,
 )
 
 #: Largest output size accepted; the GPU backends also check the device's own
@@ -316,6 +320,42 @@ def validate_light(light: Light, where: str) -> Light:
     )
 
 
+def check_vertex_colors(value, where: str):
+    """``"auto"`` (the mesh's colours where it has them), true or false."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if value == VertexColors.AUTO:
+        return VertexColors.AUTO
+    raise fail(where, value, "must be true, false or 'auto'")
+
+
+def _key(name: str) -> str:
+    """A name as a key path shows it: bare where it can be, else quoted."""
+    return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else json.dumps(name)
+
+
+@_memoized
+def validate_file_materials(fm: FileMaterials, where: str) -> FileMaterials:
+    """The overrides of a file's materials by name, and the default; ``where``: the
+    object's path (``source: objects[i]``), as the scene file names them
+    (``objects[i].materials.NAME``)."""
+    if not isinstance(fm.by_name, tuple) or not all(
+        isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str)
+        for p in fm.by_name
+    ):
+        raise fail(
+            f"{where}.materials", fm.by_name, "must be (file material name, Material)"
+        )
+    by_name = tuple(
+        (name, validate_material(m, f"{where}.materials.{_key(name)}"))
+        for name, m in fm.by_name
+    )
+    default = validate_material(fm.default, f"{where}.default_material")
+    if _same(by_name, fm.by_name):
+        by_name = fm.by_name
+    return _changed(fm, by_name=by_name, default=default)
+
+
 @_memoized
 def validate_material(m: Material, where: str) -> Material:
     check_type(m, where, Material, "a Material")
@@ -327,7 +367,7 @@ def validate_material(m: Material, where: str) -> Material:
         ks=check_vec(m.ks, w + "ks", lo=0, grey=True),
         shininess=check_number(m.shininess, w + "shininess", 0),
         model=check_choice(m.model, w + "model", ReflectionModel),
-        vertex_colors=check_bool(m.vertex_colors, w + "vertex_colors"),
+        vertex_colors=check_vertex_colors(m.vertex_colors, w + "vertex_colors"),
         roughness=check_number(m.roughness, w + "roughness", 0, 1, lo_open=True),
         metallic=check_number(m.metallic, w + "metallic", 0, 1),
     )
@@ -473,10 +513,21 @@ def validate_object(obj: Object, where: str) -> Object:
             )
     if not isinstance(obj.name, str):
         raise fail(w + "name", obj.name, "must be a string")
+    kind = getattr(obj.mesh, "kind", None)
+    if isinstance(obj.material, FileMaterials) and kind != "file":
+        raise fail(
+            w + "material",
+            "file",
+            f"the file's own materials need a mesh file; this mesh is {kind!r}",
+        )
     return _changed(
         obj,
         mesh=validate_mesh(obj.mesh, w + "mesh"),
-        material=validate_material(obj.material, w + "material"),
+        material=(
+            validate_file_materials(obj.material, where)
+            if isinstance(obj.material, FileMaterials)
+            else validate_material(obj.material, w + "material")
+        ),
         transform=check_transform(obj.transform, w + "transform"),
         normals=normals,
         crease_deg=check_number(obj.crease_deg, w + "crease_deg", 0, 180),

@@ -441,7 +441,7 @@ def test_light_contribution_sum_matches_shade():
         lights[4],
     )
     table = lighting.MaterialArrays.table(mats)
-    use_vc = np.array([m.vertex_colors for m in mats])[mid]
+    use_vc = np.array([m.vertex_colors is True for m in mats])[mid]
     want = lighting.shade(P, N, V, table.take(mid), lights64, color, use_vc)
     np.testing.assert_allclose(got, want, atol=TOL["twin_shade_abs"], rtol=0)
     assert (got == 1.0).any() and (want == 1.0).any()  # the clamp was exercised

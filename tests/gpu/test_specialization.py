@@ -421,7 +421,10 @@ def test_cli_explain_lists_features_and_compiled_pipelines(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "general=True" in out and "left out: nothing" in out
     assert re.search(r"pipeline +pipeline +pipeline-phong-\S+-general +[\d.]+ ms", out)
-    assert main(["render", str(scene), "-o", png, "--no-specialize"]) == 2
+    assert main(["render", str(scene), "-o", png, "--no-specialize"]) == 0  # auto: GPU
+    assert "backend compute (auto)" in capsys.readouterr().out
+    no = ["render", str(scene), "-o", png, "--no-specialize", "--backend", "reference"]
+    assert main(no) == 2
     assert "--backend pipeline or --backend compute" in capsys.readouterr().err
 
 

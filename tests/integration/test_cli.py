@@ -1,4 +1,4 @@
-"""The gpu-shading command (reference backend; the GPU backends test their own)."""
+"""The gpu-shading command: scene and mesh files in, images and reports out."""
 
 from __future__ import annotations
 
@@ -117,8 +117,11 @@ def test_hostile_command_lines_are_one_line_errors(tmp_path, capsys):
     scene.write_text(f'[[objects]]\nmesh = {{ file = "{"m" * 300}.obj" }}\n')
     assert main(["render", str(scene), "-o", png]) == 2
     assert "objects[0].mesh.file" in _err(capsys)
-    assert main(["render", str(SCENE), "-o", png, "--size", "8192x8192"]) == 2
+    big = ["render", str(SCENE), "-o", png, "--size", "8192x8192"]
+    assert main([*big, "--backend", "reference"]) == 2
     assert "reference backend renders at most" in _err(capsys)
+    assert main(big) == 2  # auto: the compute backend's own limit, named
+    assert "output.size = [8192, 8192]: the visibility buffer needs" in _err(capsys)
 
 
 def test_size_beyond_the_limit_is_a_usage_error(capsys):
@@ -150,3 +153,81 @@ def test_write_png_round_trips_through_imageio(tmp_path):
         img = rng.integers(0, 256, shape, dtype=np.uint8)
         write_png(tmp_path / "a.png", img)
         np.testing.assert_array_equal(iio.imread(tmp_path / "a.png"), img)
+
+
+# ------------------------------------------------------------- mesh files from others
+
+
+def test_render_a_file_alone_on_the_gpu_by_default(tmp_path, capsys):
+    """`gpu-shading render cornell_box.obj`: the compute backend (auto) with its own
+    materials, each ignored feature one warning line."""
+    from gpu_shading.mesh import forget_files
+
+    from support.filecases import CORNELL
+
+    forget_files()
+    png = tmp_path / "c.png"
+    assert main(["render", str(CORNELL), "-o", str(png), "--size", "48x48"]) == 0
+    out, err = capsys.readouterr()
+    assert "48x48, backend compute (auto)" in out
+    lines = [line for line in err.splitlines() if line.startswith("warning: ")]
+    assert len(lines) == 3 and all("cornell_box.obj" in line for line in lines), err
+    img = iio.imread(png).astype(int)
+    assert (img[..., 0] > img[..., 1] + 50).sum() > 50  # the red wall, from outside
+    assert main(["render", str(CORNELL), "-o", str(png), "--backend", "reference"]) == 0
+    assert "backend reference," in capsys.readouterr().out
+
+
+def test_info_and_explain_list_what_the_file_gives(tmp_path, capsys):
+    from support.filecases import CORNELL, CUBE_VERTEX_COLOURS
+
+    assert main(["info", str(CORNELL)]) == 0
+    out = capsys.readouterr().out
+    assert "material: red (cornell_box.mtl line 7, 2 faces)" in out
+    assert "Kd 1 0 0" in out and "ignored:" in out and "textures (map_Ka" in out
+    assert main(["info", str(CUBE_VERTEX_COLOURS)]) == 0
+    out = capsys.readouterr().out
+    assert "vertex colours: multiply k_a and k_d" in out and "cube.mtl" in out
+    png = str(tmp_path / "e.png")
+    assert (
+        main(["render", str(CORNELL), "-o", png, "--size", "24x24", "--explain"]) == 0
+    )
+    out = capsys.readouterr().out
+    assert "backend:  compute (auto: adapter" in out
+    assert "material: green (cornell_box2.mtl line 15, 2 faces)" in out
+
+
+def test_scene_for_a_file_renders_what_the_file_alone_renders(tmp_path, capsys):
+    from support.filecases import CORNELL
+
+    toml = tmp_path / "cornell.toml"
+    assert main(["scene", str(CORNELL), "-o", str(toml), "--size", "40x40"]) == 0
+    text = toml.read_text()
+    assert "[objects.materials.red]" in text and "# material: red" in text
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    assert main(["render", str(CORNELL), "-o", str(a), "--size", "40x40"]) == 0
+    assert main(["render", str(toml), "-o", str(b)]) == 0
+    capsys.readouterr()
+    np.testing.assert_array_equal(iio.imread(a), iio.imread(b))
+
+
+def test_backend_auto_without_an_adapter_is_the_oracle(tmp_path):
+    """With no adapter of the kind asked for (GPU_SHADING_ADAPTER=gpu on a machine
+    without a GPU), auto renders on the oracle and says why."""
+    code = (
+        "from gpu_shading import api;"
+        "print(api.resolve_backend('auto'), '|', api.auto_reason())"
+    )
+    env = {**__import__("os").environ, "GPU_SHADING_ADAPTER": "gpu"}
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    ).stdout
+    backend, why = (s.strip() for s in out.split("|"))
+    if backend == "reference":
+        assert why.startswith("no wgpu adapter (GPU_SHADING_ADAPTER=gpu")
+    else:  # a machine with a GPU
+        assert backend == "compute" and why.startswith("adapter ")

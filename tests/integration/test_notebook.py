@@ -58,7 +58,7 @@ def test_render_result_shows_its_image_and_caption(result):
     (img,) = _html_images(html)
     np.testing.assert_array_equal(img, result.image)
     caption = result.caption()
-    assert caption.startswith("reference \u00b7 gouraud \u00b7 ")
+    assert caption.startswith("compute \u00b7 gouraud \u00b7 ")  # backend "auto"
     assert re.search(r"\d+\.\d ms \u00b7 64x48$", caption), caption
     assert "gouraud" in html and "64x48" in html
     assert result.mode == "gouraud" and result.timings["wall"] > 0
@@ -153,7 +153,10 @@ def test_view_keeps_one_renderer_per_backend():
     view = nb.View(SCENE, size=SIZE)
     view.set_shading("gouraud")
     view.set_shading("phong")
-    assert list(view.renderers) == ["reference"]
+    assert list(view.renderers) == ["compute"]  # backend "auto", with an adapter
+    view.set_backend("reference")
+    view.set_shading("flat")
+    assert list(view.renderers) == ["compute", "reference"]
 
 
 def test_widget_buttons_and_canvas_show_the_render():
@@ -171,8 +174,14 @@ def test_widget_buttons_and_canvas_show_the_render():
     np.testing.assert_array_equal(view.frame()[..., :3], _headless(view))
     W["model"].click()
     assert view.state.model == "blinn"
+    # "all lights" is a value the dropdown shows (None would show a blank box).
+    assert W["light"].value == nb.ALL_LIGHTS and W["light"].label == "all"
     W["light"].value = 1
     assert view.state.light == 1
+    W["light"].value = nb.ALL_LIGHTS
+    assert view.state.light is None
+    view.next_light()
+    assert W["light"].value == 0 and W["light"].label.startswith("0: ")
     np.testing.assert_array_equal(view.frame()[..., :3], _headless(view))
     # A toggle called in Python moves the widgets with it.
     view.set_shading("gouraud")

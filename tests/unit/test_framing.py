@@ -7,6 +7,7 @@ origin and written in every format the command line takes.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -123,7 +124,9 @@ def test_scene_file_fit_and_default_lights_match_the_mesh_alone(mesh_files, tmp_
         [[objects]]
         name = "NAME"
         mesh = { file = "MESH" }
-        material = { ka = KA, kd = KD, ks = KS, shininess = SHINY }
+        material = "file"
+        default_material = { ka = KA, kd = KD, ks = KS, shininess = SHINY }
+        crease_deg = 30
     """.replace("NAME", mesh.stem)
     m = framing.NEUTRAL
     for key, value in (
@@ -136,8 +139,12 @@ def test_scene_file_fit_and_default_lights_match_the_mesh_alone(mesh_files, tmp_
     for fit in ("fit = true", ""):
         s = load_scene(_scene_file(tmp_path, text.replace("FIT", fit), mesh))
         assert s.camera == alone.camera and s.lights == alone.lights
-        assert s.objects[0].material == alone.objects[0].material
-    np.testing.assert_array_equal(reference.render(s).image, render(alone).image)
+        assert s.objects[0] == dataclasses.replace(
+            alone.objects[0], mesh=s.objects[0].mesh
+        )
+    np.testing.assert_array_equal(
+        reference.render(s).image, render(alone, backend="reference").image
+    )
 
 
 def test_fit_keeps_what_the_file_gives_and_refuses_an_eye(mesh_files, tmp_path):

@@ -34,7 +34,9 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "camera",
             "lighting",
             "primitives",
+            "materials",
             "meshfiles",
+            "meshfiles.*",
             "limits",
             "mesh",
             "features",
@@ -43,7 +45,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ),
     (
         "the oracle's raster core, scene files, framing and diagnosis",
-        ("raster", "scene.validate", "diagnose", "framing", "scene.toml"),
+        ("raster", "scene.validate", "diagnose", "framing", "fileinfo", "scene.toml"),
     ),
     ("the GPU and the backends", ("gpu", "gpu.*", "backends", "backends.*")),
     ("the public API", ("api", "")),

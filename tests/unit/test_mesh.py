@@ -159,7 +159,7 @@ def test_every_trimesh_format_loads_the_same_triangles(tmp_path, suffix):
 
 
 def test_tristrips_decode_as_the_format_defines():
-    from gpu_shading.meshfiles import decode_strips
+    from gpu_shading.meshfiles.ply import decode_strips
 
     from support.meshgen import canonical, strip_sphere, strips_to_triangles
 

@@ -42,6 +42,7 @@ const LIGHT_SPOT: u32 = 3u;
 const MODEL_PHONG: u32 = 0u;
 const MODEL_BLINN: u32 = 1u;
 const MODEL_COOK_TORRANCE: u32 = 2u;
+const MODEL_UNLIT: u32 = 3u;
 
 // false: no material has k_s > 0 -- reflected() is k_d max(N.L, 0) alone.
 override SPECULAR: bool = true;
@@ -57,6 +58,9 @@ override COOK_TORRANCE_MODEL: bool = true;
 override ATTENUATION: bool = true;
 // false: no material multiplies k_a, k_d by the vertex colour.
 override VERTEX_COLORS: bool = true;
+// Some material is unlit (its k_d shown as it is, times the vertex colour).
+// false: the per-material branch in shade_point (lighting_loop.wgsl) is compiled out.
+override UNLIT_MODEL: bool = true;
 
 // Mirrors gpu_shading.lighting.LENGTH2_EPS (a normal f32: the smallest is ~1.2e-38).
 const LENGTH2_EPS: f32 = 1e-30;
@@ -82,7 +86,7 @@ struct Material {
     ka: vec3<f32>,
     shininess: f32,
     kd: vec3<f32>,
-    model: u32,          // MODEL_PHONG, MODEL_BLINN or MODEL_COOK_TORRANCE
+    model: u32,          // MODEL_PHONG, MODEL_BLINN, MODEL_COOK_TORRANCE, MODEL_UNLIT
     ks: vec3<f32>,       // Cook-Torrance: F0
     vertex_colors: u32,  // 1: ka and kd are multiplied by the vertex colour
     roughness: f32,      // Cook-Torrance only (alpha = roughness^2)

@@ -1,5 +1,6 @@
 // Provides shade_point(): the light loop of gpu_shading.lighting.shade for one surface
-// point, shared by both GPU backends, and its specialisation overrides GENERAL,
+// point (an unlit material: its colour, no loop), shared by both GPU backends, and its
+// specialisation overrides GENERAL,
 // N_AMBIENT, N_DIRECTIONAL, N_POINT, N_SPOT and ONE_MATERIAL
 // (gpu_shading.features.FeatureKey).
 //
@@ -49,6 +50,9 @@ fn shade_point(P: vec3<f32>, N: vec3<f32>, color: vec3<f32>, material: u32)
     let V = view_vector(P, frame.eye, frame.orthographic, frame.view_dir);
     let ka = vertex_colored(m.ka, m, color);
     let kd = vertex_colored(m.kd, m, color);
+    if (UNLIT_MODEL && m.model == MODEL_UNLIT) {
+        return shade_clamp(kd);  // no light reaches an unlit material
+    }
     var I = vec3<f32>(0.0);
     if (GENERAL) {
         for (var l = 0u; l < frame.n_lights; l++) {

@@ -279,7 +279,7 @@ class Backend:
         log = device_cache(self.device).compilations
         if scene is None:
             return [c for c in log if c.backend == "compute"]
-        key = key_for(scene, self.specialize)
+        key = key_for(scene, self.specialize, self._meshes.get(scene).materials)
         projection = shade_projection(scene, key)
         tables = (TABLES_UNIFORM, TABLES_STORAGE)
         keys = {shade_key(self.wide, key, projection, t) for t in tables}
@@ -311,7 +311,7 @@ class _Frame:
         self.res = backend.res
         self.device = backend.device
         self.width, self.height = W, H = scene.output.width, scene.output.height
-        self.key = key = key_for(scene, backend.specialize)
+        self.key = key = key_for(scene, backend.specialize, draw.materials)
         # Camera-relative coordinates on the GPU (gpu_from_world = translate(-eye), in
         # float64 before the cast, as for both backends): float32 stays precise near
         # the viewer however far from the world origin the scene lies.

@@ -27,7 +27,7 @@ def shade_gbuffer(draw: DrawData, scene: Scene, gb: GBuffer) -> np.ndarray:
     if not gb.coverage.any():
         return out
     mats = lighting.MaterialArrays.table(draw.materials)
-    use_vc = np.array([m.vertex_colors for m in draw.materials] or [False])
+    use_vc = np.array([m.vertex_colors is True for m in draw.materials] or [False])
     face = gb.triangle_id[gb.coverage]
     B = gb.bary[gb.coverage]
     vidx = draw.faces[face]  # [p, 3]
