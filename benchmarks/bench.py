@@ -18,6 +18,8 @@ medians after warm-up, specialised and general interleaved (see
 
 ``--visibility``: the exact raster rule against the float32 one, agreement with the
 oracle and frame time (:mod:`.visibility` parses the rest).
+``--large``: meshes of 69k to 17.7M triangles from their files -- first image, warm
+frame, peak memory -- against PyVista in the same run (:mod:`.large` parses the rest).
 ``--targets``: every speed target (cold start, the public path, compute vs pipeline,
 the peers, the machine's limit) with its measured ratio and met / missed
 (:mod:`.speed` parses the rest: ``--sections``, ``--frames``, ``--json``).
@@ -381,6 +383,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import visibility
 
         return visibility.main([a for a in argv if a != "--visibility"])
+    if "--large" in argv:  # large meshes against PyVista: .large parses the rest
+        from . import large
+
+        return large.main([a for a in argv if a != "--large"])
     if "--targets" in argv:  # the speed targets: .speed parses the rest
         from . import speed
 

@@ -81,10 +81,12 @@ class Target:
 # ------------------------------------------------------------------ scenes
 
 
-def scanned_mesh(rows: int = 170, cols: int = 211, seed: int = 14) -> tuple:
+def scanned_mesh(
+    rows: int = 170, cols: int = 211, seed: int = 14, shuffle: bool = True
+) -> tuple:
     """A scanned-style surface: a lumpy blob sampled on a jittered grid (open at two
     pole caps of 1 degree), with scanner noise, the triangles and vertices in random
-    order (as a scan's reconstruction leaves them, not strip by strip).
+    order (``shuffle``: not strip by strip; without, in grid order).
     Positions float64 [N, 3], faces int64 [M, 3];
     M = 2 cols (rows - 1) = 71,318 by default."""
     rng = np.random.default_rng(seed)
@@ -101,8 +103,11 @@ def scanned_mesh(rows: int = 170, cols: int = 211, seed: int = 14) -> tuple:
     i, j = np.meshgrid(np.arange(rows - 1), np.arange(cols), indexing="ij")
     a, b = i * cols + j, i * cols + (j + 1) % cols
     c, d = a + cols, b + cols
-    faces = np.concatenate([np.stack([a, c, b], -1), np.stack([b, c, d], -1)])
+    # Counter-clockwise seen from outside (the normals point out, as a scan's do).
+    faces = np.concatenate([np.stack([a, b, c], -1), np.stack([b, d, c], -1)])
     faces = faces.reshape(-1, 3)
+    if not shuffle:
+        return pos, faces
     perm = rng.permutation(len(pos))
     faces = np.argsort(perm)[faces]
     return pos[perm], faces[rng.permutation(len(faces))]

@@ -53,46 +53,79 @@ def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float | None:
     """
     if len(faces) == 0:
         return None
-    volume = _volume(positions, faces)
-    if not closed_and_oriented(positions, faces):
-        return None
-    return volume
+    return _closed_volume(positions, faces, _volume(positions, faces))
 
 
-def _volume(positions: np.ndarray, faces: np.ndarray) -> float:
-    """Sum of p0 . (p1 x p2) / 6 about the bounding box's centre: the sum does not
+def _closed_volume(positions, faces, volume: float) -> float | None:
+    """``volume`` when the mesh is closed and consistently wound, else None."""
+    return volume if closed_and_oriented(positions, faces) else None
+
+
+def _volume(positions: np.ndarray, faces: np.ndarray, cross=None) -> float:
+    """Sum of p0 . (p1 x p2) / 6 about the bounding box's centre c: the sum does not
     depend on the origin, but its rounding does (a 1e-3 mesh at 1e4 from the origin
-    has triple products of 1e12 that would cancel to a volume of 4e-9)."""
-    used = positions[faces.ravel()]
-    c = 0.5 * (used.min(axis=0) + used.max(axis=0))
-    p = positions[faces] - c
-    return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
+    has triple products of 1e12 that would cancel to a volume of 4e-9). With the
+    faces' cross products ``(p1 - p0) x (p2 - p0)`` at hand (``cross`` [M, 3]), the
+    same sum is ``(p0 - c) . cross``: one gather of the faces instead of three."""
+    used = np.zeros(len(positions), bool)
+    used[faces.ravel()] = True
+    c = 0.5 * (positions[used].min(axis=0) + positions[used].max(axis=0))
+    if cross is not None:
+        p0 = positions[faces[:, 0]] - c
+        t = p0[:, 0] * cross[:, 0] + p0[:, 1] * cross[:, 1] + p0[:, 2] * cross[:, 2]
+        return float(t.sum() / 6.0)
+    p = positions - c  # once per vertex, then gathered per face
+    p0, p1, p2 = (p[faces[:, k]] for k in range(3))
+    # p0 . (p1 x p2) by components (numpy's cross shuffles axes; a third slower).
+    t = p0[:, 0] * (p1[:, 1] * p2[:, 2] - p1[:, 2] * p2[:, 1])
+    t += p0[:, 1] * (p1[:, 2] * p2[:, 0] - p1[:, 0] * p2[:, 2])
+    t += p0[:, 2] * (p1[:, 0] * p2[:, 1] - p1[:, 1] * p2[:, 0])
+    return float(t.sum() / 6.0)
+
+
+def _weld_equal(positions: np.ndarray) -> np.ndarray:
+    """For each vertex, the index of the first vertex at the same position (a
+    lexsort of the coordinates: np.unique(axis=0) sorts structured rows, ~10x
+    slower)."""
+    p = positions + 0.0  # -0.0 == 0.0
+    order = np.lexsort(p.T[::-1])
+    sp = p[order]
+    new = np.ones(len(sp), bool)
+    new[1:] = (sp[1:] != sp[:-1]).any(axis=1)
+    label = np.empty(len(p), np.int64)
+    label[order] = order[new][np.cumsum(new) - 1]
+    return label
 
 
 def closed_and_oriented(positions: np.ndarray, faces: np.ndarray) -> bool:
     """Every edge shared by exactly two faces that run along it in opposite
     directions (vertices at identical positions welded first: STL files repeat
     them for every face)."""
-    _, weld = np.unique(positions, axis=0, return_inverse=True)
-    e = weld.ravel()[faces][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    weld = _weld_equal(positions)
+    e = weld[faces][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
     # One int64 key per edge: sorting keys is much faster than unique rows.
-    n = np.int64(weld.max() + 1)
+    n = np.int64(len(positions))
     lo, hi = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])
-    _, count = np.unique(lo * n + hi, return_counts=True)
-    if (count != 2).any():
+    k = np.sort(lo * n + hi)
+    # Closed: every undirected edge exactly twice (each key equals exactly one
+    # neighbour in the sorted list, pairwise).
+    if len(k) % 2 or (k[0::2] != k[1::2]).any() or (k[2::2] == k[1:-1:2]).any():
         return False
-    return len(np.unique(e[:, 0] * n + e[:, 1])) == len(e)
+    directed = np.sort(e[:, 0] * n + e[:, 1])
+    return not (directed[1:] == directed[:-1]).any()
 
 
-def warn_if_inside_out(positions, faces, where: str) -> float | None:
+def warn_if_inside_out(positions, faces, where: str, cross=None) -> float | None:
     """Warn (:class:`InsideOutWarning`) when the mesh is closed and wound inside out;
     returns its signed volume when negative (None otherwise). The volume comes first:
-    the closedness test (a sort of the edges) runs only for a negative one."""
+    the closedness test (a sort of the edges) runs only for a negative one.
+    ``cross``: the faces' cross products, if at hand (see :func:`_volume`)."""
     if len(faces) == 0:
         return None
-    if _volume(positions, faces) >= 0:
+    volume = _volume(positions, faces, cross)
+    if volume >= 0:
         return None  # outwards or open: cheap, and the usual case
-    v = signed_volume(positions, faces)
+    v = _closed_volume(positions, faces, volume)
     if v is not None and v < 0:
         warnings.warn(
             InsideOutWarning(

@@ -137,8 +137,10 @@ def world_points(scene: Scene) -> np.ndarray:
             continue
         if obj.mesh.kind == "file":
             where += f" ({Path(obj.mesh.get('file')).name})"
-        warn_if_inside_out(m.positions, m.faces, where)
-        used = m.positions[np.unique(m.faces)]
+        warn_if_inside_out(m.positions, m.faces, where, m.face_geometry()[1])
+        mask = np.zeros(len(m.positions), bool)
+        mask[m.faces.ravel()] = True  # a mask, not np.unique: no sort of 3M indices
+        used = m.positions[mask]
         world_from_model = obj.world_from_model()
         out.append(used @ world_from_model[:3, :3].T + world_from_model[:3, 3])
     return np.concatenate(out)

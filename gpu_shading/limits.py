@@ -11,10 +11,16 @@ never half-way through one:
   product of two such numbers is a normal float32. World-space mesh coordinates must
   satisfy ``|x| <= GPU_MAX``; smaller coordinates that flush to zero in float32 move a
   vertex by less than 1.2e-38 and are accepted.
-* **Triangles.** Primitive parameters are turned into a triangle count before any
-  mesh is built (:func:`primitive_triangles`); a scene above :data:`MAX_TRIANGLES`
-  is refused with the estimate. Mesh files are checked against the same limit as soon
-  as their face count is known.
+* **Triangles: what the machine holds.** Primitive parameters are turned into a
+  triangle count before any mesh is built (:func:`primitive_triangles`), and a mesh
+  file's count is known as soon as it is read; a count whose preparation would need
+  more memory than the host has available (:data:`HOST_BYTES_PER_TRIANGLE` each,
+  measured at the peak of loading, normals with crease splitting and the GPU upload)
+  is refused with both figures, before the work starts (:func:`check_triangles`).
+  The GPU backends then check their buffers against the adapter's limits (the compute
+  backend splits the geometry into chunks that fit a binding). The float64 oracle
+  keeps a budget of its own, :data:`MAX_REFERENCE_TRIANGLES` (it is an oracle: its
+  time and memory grow with every pixel of every triangle).
 * **Reference output size.** The float64 oracle keeps several per-pixel arrays:
   :data:`MAX_REFERENCE_PIXELS` bounds its time and memory.
 """
@@ -22,6 +28,7 @@ never half-way through one:
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -33,10 +40,37 @@ from .errors import SceneError
 GPU_MIN = 1e-18
 GPU_MAX = 1e18
 
-#: Triangles per scene, all objects together: 2M keeps the worst case (crease splitting
-#: included) well inside a minute on a 2-core machine (docs/performance.md, "Figures
-#: behind the code").
-MAX_TRIANGLES = 2_000_000
+#: Triangles per scene on the reference backend, all objects together: 2M keep its
+#: worst case (crease splitting included) well inside a minute on a 2-core machine
+#: (docs/performance.md, "Figures behind the code"). The GPU backends take any count
+#: the host's memory and the adapter's buffers hold.
+MAX_REFERENCE_TRIANGLES = 2_000_000
+
+#: Host memory per triangle at the peak of loading a mesh file, its normals (crease
+#: splitting included) and the GPU upload: `python -m benchmarks --large` measured
+#: 387 bytes (compute, 4.4M triangles) and 341 (compute, 17.7M) of peak resident
+#: memory per triangle, the process's own ~150 MB included; 450 leaves a margin.
+HOST_BYTES_PER_TRIANGLE = 450
+
+#: Triangle indices are 32-bit on the GPU (u32 index and triangle-id buffers).
+MAX_TRIANGLES = 2**32 - 2
+
+
+def available_memory() -> int | None:
+    """Bytes of host memory available to a new allocation (Linux: MemAvailable of
+    /proc/meminfo; elsewhere the free physical pages), or None when unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
 
 #: Output pixels on the reference backend: 4096x4096 keeps its time in seconds and its
 #: memory in a few GB; 8192x8192 would need about four times that (docs/performance.md,
@@ -62,12 +96,41 @@ def primitive_triangles(kind: str, params: dict) -> int:
     return primitives.triangle_count(kind, params)
 
 
+#: Counts below this are not checked against the host's memory (reading it costs a
+#: system call; 1M triangles need ~0.7 GB).
+MEMORY_CHECK_FROM = 1_000_000
+
+
 def check_triangles(total: int, where: str, what: str) -> None:
-    """Refuse ``total`` triangles above :data:`MAX_TRIANGLES`."""
+    """Refuse ``total`` triangles the host cannot prepare: more than
+    :data:`MAX_TRIANGLES`, or more than the available memory holds at
+    :data:`HOST_BYTES_PER_TRIANGLE` each (both figures in the message)."""
     if total > MAX_TRIANGLES:
         raise SceneError(
-            f"{where}: {what} makes {total:,} triangles; the limit is "
-            f"{MAX_TRIANGLES:,} per scene (gpu_shading.limits.MAX_TRIANGLES)"
+            f"{where}: {what} makes {total:,} triangles; the GPU's 32-bit indices "
+            f"hold {MAX_TRIANGLES:,} (gpu_shading.limits.MAX_TRIANGLES)"
+        )
+    if total < MEMORY_CHECK_FROM:
+        return
+    need = total * HOST_BYTES_PER_TRIANGLE
+    have = available_memory()
+    if have is not None and need > have:
+        raise SceneError(
+            f"{where}: {what} makes {total:,} triangles; preparing them needs about "
+            f"{need / 2**30:.1f} GiB of memory ({HOST_BYTES_PER_TRIANGLE} bytes per "
+            f"triangle, gpu_shading.limits.HOST_BYTES_PER_TRIANGLE) and "
+            f"{have / 2**30:.1f} GiB are available"
+        )
+
+
+def check_reference_triangles(total: int, where: str) -> None:
+    """Refuse more than :data:`MAX_REFERENCE_TRIANGLES` on the reference backend."""
+    if total > MAX_REFERENCE_TRIANGLES:
+        raise SceneError(
+            f"{where}: {total:,} triangles; the reference backend (the float64 "
+            f"oracle) renders at most {MAX_REFERENCE_TRIANGLES:,} "
+            "(gpu_shading.limits.MAX_REFERENCE_TRIANGLES): use --backend compute or "
+            "--backend pipeline, which take what the machine holds"
         )
 
 
@@ -109,6 +172,8 @@ def check_clip_precision(positions, faces, cam, where: str) -> None:
         return
     view = view_from_world(cam)
     depth = -(positions @ view[2, :3] + view[2, 3])  # distance in front of the eye
+    if len(depth) and depth.min() > cam.near and depth.max() < cam.far:
+        return  # every vertex between near and far: no face crosses either plane
     d = depth[faces]
     lo, hi = d.min(axis=1), d.max(axis=1)
     crosses = ((lo < cam.near) & (hi > cam.near)) | ((lo < cam.far) & (hi > cam.far))
@@ -159,7 +224,9 @@ def reference_raster_estimate(draw, scene) -> int:
 
 
 def check_reference_work(draw, scene) -> None:
-    """Refuse a reference render above :data:`MAX_REFERENCE_RASTER` pixel tests."""
+    """Refuse a reference render above :data:`MAX_REFERENCE_TRIANGLES` triangles or
+    :data:`MAX_REFERENCE_RASTER` pixel tests."""
+    check_reference_triangles(draw.n_faces, scene.source)
     n = reference_raster_estimate(draw, scene)
     if n > MAX_REFERENCE_RASTER:
         raise SceneError(

@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import stat
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +62,16 @@ class MeshData:
     has_normals: bool = False
     notes: tuple[str, ...] = ()
     ignored: tuple[str, ...] = ()
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def face_geometry(self) -> tuple[np.ndarray, np.ndarray]:
+        """(unit face normals, cross products) of the faces in model space, computed
+        once per loaded mesh and shared by the normals, the inside-out check and the
+        draw data: each is a gather of every face's three vertices, the costliest
+        pass over a large mesh (its vertices are far apart in memory)."""
+        if "faces" not in self._cache:
+            self._cache["faces"] = face_normals(self.positions, self.faces)
+        return self._cache["faces"]
 
     @property
     def has_colors(self) -> bool:
@@ -83,6 +93,12 @@ class DrawData:
     object by object (a file's own included), with ``vertex_colors`` resolved to a
     bool; a vertex belongs to one material (vertices shared by faces of several are
     split), so per-vertex (Gouraud) shading knows which to use.
+
+    slots: per object, the material slots its faces index (what
+    :func:`draw_materials` turns into ``materials`` for a scene whose materials
+    changed, without preparing the mesh again); geometry: a token shared by every
+    copy of this draw that differs only in ``materials`` (the GPU backends key their
+    geometry buffers on it).
     """
 
     positions: np.ndarray
@@ -93,6 +109,8 @@ class DrawData:
     face_material: np.ndarray
     face_normals: np.ndarray
     materials: tuple[Material, ...]
+    slots: tuple = ()
+    geometry: object = field(default_factory=object, compare=False, repr=False)
 
     @property
     def n_faces(self) -> int:
@@ -105,13 +123,23 @@ def _normalize_rows(v: np.ndarray) -> np.ndarray:
         return np.where(n > NORMAL_EPS, v / np.where(n > NORMAL_EPS, n, 1.0), 0.0)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of [n, 3] rows by components: the same products and differences,
+    so the same bits, without its axis shuffling (a third of the time)."""
+    out = np.empty(a.shape, np.result_type(a, b))
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 def face_normals(positions: np.ndarray, faces: np.ndarray):
     """Unit face normals ``float64 [M, 3]`` (zero for degenerate faces) and the
     unnormalised cross products (length = twice the area)."""
     if len(faces) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    p = positions[faces]
-    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    p0, p1, p2 = (positions[faces[:, k]] for k in range(3))
+    cross = _cross(p1 - p0, p2 - p0)
     return _normalize_rows(cross), cross
 
 
@@ -126,12 +154,33 @@ def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return out
 
 
+def _vertex_sums(corner_vertex, fn, corner_w, n_v):
+    """Per-vertex sums of each corner's face normal (``fn`` [M, 3], a face per three
+    corners) times its weight (``corner_w`` [3M] or None for 1), in corner order, as
+    ``np.add.at`` forms them (so the same bits), one component at a time (no [3M, 3]
+    array)."""
+    out = np.empty((n_v, 3))
+    for k in range(3):
+        w = np.repeat(fn[:, k], 3)
+        if corner_w is not None:
+            w *= corner_w
+        out[:, k] = np.bincount(corner_vertex, w, minlength=n_v)
+    return out
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row dot products of [..., 3] arrays, by components (the same bits on every
+    CPU: no reduction whose order depends on its vector width)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
 def vertex_normals(
     positions: np.ndarray,
     faces: np.ndarray,
     weighting: str = "area",
     crease_deg: float = 180.0,
     where: str = "mesh",
+    geometry: tuple | None = None,
 ):
     """Vertex normals by weighted averaging, with optional crease splitting.
 
@@ -139,120 +188,154 @@ def vertex_normals(
     vertices, new vertices are appended and ``source_vertex`` (int64 [n_out]) maps each
     output vertex to its input vertex (use it to carry colours along).
     A vertex whose adjacent normals cancel takes its corner's face normal.
+
+    Corner c is corner ``c % 3`` of face ``c // 3``; arrays per corner are kept to
+    what the crease test needs, so memory stays near that of the mesh itself.
+    ``geometry``: :func:`face_normals` of these positions and faces, if at hand.
     """
     n_v = len(positions)
-    fn, cross = face_normals(positions, faces)
+    fn, cross = geometry if geometry is not None else face_normals(positions, faces)
     if weighting == "area":
-        w = np.repeat(np.linalg.norm(cross, axis=1)[:, None] * 0.5, 3, axis=1)
+        corner_w = np.repeat(np.linalg.norm(cross, axis=1) * 0.5, 3)
     elif weighting == "angle":
-        w = _corner_angles(positions, faces)
+        corner_w = _corner_angles(positions, faces).ravel()
     else:
-        w = np.ones(faces.shape)
-    corner_face = np.repeat(np.arange(len(faces)), 3)
+        corner_w = None
+    del cross
     corner_vertex = faces.ravel()
-    corner_w = w.ravel()
+    vsum = _vertex_sums(corner_vertex, fn, corner_w, n_v)
 
     if crease_deg >= 180.0 or len(faces) == 0:
-        acc = np.zeros((n_v, 3))
-        np.add.at(acc, corner_vertex, fn[corner_face] * corner_w[:, None])
-        normals = _normalize_rows(acc)
+        normals = _normalize_rows(vsum)
         # Adjacent normals cancelled (or only degenerate faces): use a face normal.
         bad = np.linalg.norm(normals, axis=1) == 0
         if bad.any():
             fallback = np.zeros((n_v, 3))
-            fallback[corner_vertex[::-1]] = fn[corner_face[::-1]]  # first corner wins
+            first = np.full(n_v, -1)
+            first[corner_vertex[::-1]] = np.arange(len(corner_vertex))[::-1]
+            fallback[bad] = fn[first[bad] // 3]  # the vertex's first corner's face
             normals[bad] = fallback[bad]
         return positions, faces, normals, np.arange(n_v)
 
     # Per-corner averaging: corner c = (face f, vertex v) sums the faces g around v
     # whose normal is within the crease angle of N_f.
-    cos_crease = np.cos(np.radians(crease_deg))
-    order = np.argsort(corner_vertex, kind="stable")
-    sorted_v = corner_vertex[order]
-    starts = np.searchsorted(sorted_v, np.arange(n_v))
-    ends = np.searchsorted(sorted_v, np.arange(n_v), side="right")
-    deg = (ends - starts)[corner_vertex]  # for each corner, the degree of its vertex
+    #
     # Fast path: where every face normal around a vertex lies within half the crease
     # angle of their mean direction, any two lie within the crease angle, so each
     # corner there sums all of the vertex's faces -- the plain vertex sum, formed in
-    # the same order (ascending corner) and so bit-identical. A cylinder cap's centre
-    # (degree = sections) would otherwise need degree^2 pairs.
-    contrib_all = fn[corner_face] * corner_w[:, None]
-    vsum = np.stack(
-        [
-            np.bincount(corner_vertex, contrib_all[:, k], minlength=n_v)
-            for k in range(3)
-        ],
-        axis=1,
-    )
-    mean = np.stack(
-        [
-            np.bincount(corner_vertex, fn[corner_face][:, k], minlength=n_v)
-            for k in range(3)
-        ],
-        axis=1,
-    )
-    mean = _normalize_rows(mean)
+    # the same order (ascending corner) and so bit-identical -- and the vertex stays
+    # one vertex. Only the other ("slow") vertices are split, their corners paired
+    # and merged (a cylinder cap's centre, degree = sections, would otherwise need
+    # degree^2 pairs; a smooth scan has few).
+    cos_crease = np.cos(np.radians(crease_deg))
+    mean = _normalize_rows(_vertex_sums(corner_vertex, fn, None, n_v))
     cos_half = np.cos(np.radians(crease_deg / 2.0))
-    near = np.sum(fn[corner_face] * mean[corner_vertex], axis=1) >= cos_half + 1e-12
-    fast_v = np.bincount(corner_vertex, ~near, minlength=n_v) == 0
-    acc = vsum[corner_vertex]
-    # Pairs (corner c, corner g at the same vertex) for the other corners, in chunks of
-    # whole corners so that memory stays bounded, each corner's sum formed in one
-    # np.bincount in input order like np.add.at.
-    slow = np.nonzero(~fast_v[corner_vertex])[0]
-    d_slow = deg[slow]
-    n_pairs = int(d_slow.sum())
-    if n_pairs > MAX_CREASE_PAIRS:
-        v = int(corner_vertex[slow[np.argmax(d_slow)]])
-        raise MeshError(
-            f"{where}: crease splitting at crease_deg = {crease_deg:g} needs "
-            f"{n_pairs:,} face pairs (vertex {v} joins {int(d_slow.max()):,} faces); "
-            f"the limit is {MAX_CREASE_PAIRS:,} (gpu_shading.mesh.MAX_CREASE_PAIRS): "
-            "use crease_deg = 180 or a coarser mesh"
-        )
-    pair_end = np.cumsum(d_slow)
-    i0 = 0
-    while i0 < len(slow):
-        base = int(pair_end[i0 - 1]) if i0 else 0
-        i1 = max(
-            int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), i0 + 1
-        )
-        i1 = min(i1, len(slow))
-        cs, d = slow[i0:i1], d_slow[i0:i1]
-        local = np.repeat(np.arange(len(cs)), d)
-        pair_c = cs[local]
-        offs = np.arange(len(pair_c)) - np.repeat(np.cumsum(d) - d, d)
-        pair_other = order[np.repeat(starts[corner_vertex[cs]], d) + offs]
-        nf = fn[corner_face[pair_c]]
-        ng = fn[corner_face[pair_other]]
-        keep = (np.sum(nf * ng, axis=1) >= cos_crease - 1e-12) | (pair_c == pair_other)
-        contrib = ng[keep] * corner_w[pair_other[keep], None]
-        for k in range(3):
-            acc[cs, k] = np.bincount(local[keep], contrib[:, k], minlength=len(cs))
-        i0 = i1
-    cn = _normalize_rows(acc)
-    bad = np.linalg.norm(cn, axis=1) == 0
-    cn[bad] = fn[corner_face[bad]]
-    # Merge corners of the same vertex whose normals agree (to ~1e-9). Integer keys and
-    # a stable lexsort: the same groups, order and first corners as np.unique(axis=0) on
-    # the float rows, two orders of magnitude faster (numpy's row-unique sorts
-    # structured rows) (docs/performance.md, "Figures behind the code").
-    key = np.concatenate(
-        [corner_vertex[:, None], np.round(cn * 1e9).astype(np.int64)], axis=1
-    )
-    order = np.lexsort(key.T[::-1])
-    sk = key[order]
-    new = np.ones(len(sk), bool)
-    new[1:] = (sk[1:] != sk[:-1]).any(axis=1)
-    inverse = np.empty(len(sk), np.int64)
-    inverse[order] = np.cumsum(new) - 1
-    first = order[new]
-    source_vertex = corner_vertex[first]
+    far = np.empty(faces.shape, bool)  # a corner's face beyond half the angle
+    for k in range(3):
+        far[:, k] = ~(_dot(fn, mean[faces[:, k]]) >= cos_half + 1e-12)
+    del mean
+    degree = np.bincount(corner_vertex, minlength=n_v)
+    slow_v = np.bincount(corner_vertex, far.ravel(), minlength=n_v) > 0
+    del far
+    vnorm = _normalize_rows(vsum)
+    del vsum
+    # A fast vertex whose sum vanishes gives each corner its face's normal (merged
+    # below like a slow vertex's corners), as the per-corner rule does.
+    zero_v = ~slow_v & (degree > 0) & (np.linalg.norm(vnorm, axis=1) == 0)
+    split_v = slow_v | zero_v
+    split = np.nonzero(split_v[corner_vertex])[0]  # the corners to merge, ascending
+    cn = np.empty((len(split), 3))
+    if len(split):
+        cv = corner_vertex[split]
+        slow_c = slow_v[cv]
+        cn[~slow_c] = fn[split[~slow_c] // 3]
+        sc = split[slow_c]  # corners of slow vertices, ascending
+        sv = corner_vertex[sc]
+        perm = np.argsort(sv, kind="stable")
+        order = sc[perm]  # grouped by vertex, ascending corners within a vertex
+        slow_deg = np.where(slow_v, degree, 0)
+        d_slow = degree[sv[perm]]  # per corner in that order: its vertex's degree
+        n_pairs = int(d_slow.sum())
+        if n_pairs > MAX_CREASE_PAIRS:
+            v = int(sv[perm][np.argmax(d_slow)])
+            raise MeshError(
+                f"{where}: crease splitting at crease_deg = {crease_deg:g} needs "
+                f"{n_pairs:,} face pairs (vertex {v} joins {int(d_slow.max()):,} "
+                f"faces); the limit is {MAX_CREASE_PAIRS:,} "
+                "(gpu_shading.mesh.MAX_CREASE_PAIRS): use crease_deg = 180 or a "
+                "coarser mesh"
+            )
+        starts = (np.cumsum(slow_deg) - slow_deg)[sv[perm]]  # its vertex's first
+        fo = fn[order // 3]  # face normals in vertex order: pairs gather nearby
+        wo = None if corner_w is None else corner_w[order]
+        acc_o = np.empty((len(order), 3))
+        # Pairs (corner c, corner g at the same vertex), c in vertex order, in chunks
+        # of whole corners so that memory stays bounded; each corner's sum over its g
+        # in ascending corner order, in one np.bincount, as np.add.at forms it (a
+        # pair outside the crease adds zero, which leaves a sum as it is).
+        pair_end = np.cumsum(d_slow)
+        i0 = 0
+        while i0 < len(order):
+            base = int(pair_end[i0 - 1]) if i0 else 0
+            i1 = max(
+                int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), i0 + 1
+            )
+            i1 = min(i1, len(order))
+            d = d_slow[i0:i1]
+            local = np.repeat(np.arange(i1 - i0), d)
+            offs = np.arange(len(local)) - np.repeat(np.cumsum(d) - d, d)
+            other = np.repeat(starts[i0:i1], d) + offs  # the pair's g, in vertex order
+            ng = fo[other]
+            keep = _dot(np.repeat(fo[i0:i1], d, axis=0), ng) >= cos_crease - 1e-12
+            keep |= (local + i0) == other
+            w = keep if wo is None else keep * wo[other]
+            for k in range(3):
+                acc_o[i0:i1, k] = np.bincount(local, ng[:, k] * w, minlength=i1 - i0)
+            i0 = i1
+        acc = np.empty_like(acc_o)
+        acc[perm] = acc_o  # back to ascending corners (sc)
+        del acc_o, fo
+        acc = _normalize_rows(acc)
+        bad = np.linalg.norm(acc, axis=1) == 0
+        acc[bad] = fn[sc[bad] // 3]
+        cn[slow_c] = acc
+        del acc
+    # Merge the split vertices' corners whose normals agree (to ~1e-9). Integer keys
+    # and a stable lexsort: the same groups, order and first corners as
+    # np.unique(axis=0) on the float rows, two orders of magnitude faster (numpy's
+    # row-unique sorts structured rows) (docs/performance.md, "Figures behind the
+    # code"). Two keys hold the four columns (vertex, x, y, z; |x| <= 1e9 < 2^30),
+    # in the same lexicographic order.
+    q = np.round(cn * 1e9).astype(np.int64) + (1 << 30)
+    sv_all = corner_vertex[split]
+    k_major = (sv_all << 31) | q[:, 0]
+    k_minor = (q[:, 1] << 31) | q[:, 2]
+    del q
+    order = np.lexsort((k_minor, k_major))
+    km, kn = k_major[order], k_minor[order]
+    new = np.ones(len(order), bool)
+    new[1:] = (km[1:] != km[:-1]) | (kn[1:] != kn[:-1])
+    del km, kn, k_major, k_minor
+    group = np.cumsum(new) - 1  # per sorted split corner: its group, in vertex order
+    first = order[new]  # the first corner (in input order) of each group
+    g_vertex = sv_all[first]
+    # Output vertices in vertex order, a split vertex's groups in key order: the order
+    # of merging every corner (fast vertices are one group each).
+    groups = (degree > 0).astype(np.int64)
+    groups[split_v] = np.bincount(g_vertex, minlength=n_v)[split_v]
+    out_start = np.cumsum(groups) - groups
+    corner_out = out_start[corner_vertex]  # fast corners: their vertex's only one
+    rank = np.arange(len(first)) - np.searchsorted(g_vertex, g_vertex)
+    split_out = np.empty(len(split), np.int64)
+    split_out[order] = out_start[g_vertex[group]] + rank[group]
+    corner_out[split] = split_out
+    source_vertex = np.repeat(np.arange(n_v), groups)
+    normals = vnorm[source_vertex]
+    normals[out_start[g_vertex] + rank] = cn[first]
     return (
         positions[source_vertex],
-        inverse.reshape(-1, 3).astype(np.int64),
-        cn[first],
+        corner_out.reshape(-1, 3),
+        normals,
         source_vertex,
     )
 
@@ -347,9 +430,7 @@ def _load_file(
         ignored=fm.ignored,
     )
     _check_faces(m, label)
-    p = np.where(np.isfinite(m.positions), m.positions, 0.0)[m.faces]
-    area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-    if not (area2 > 0).any():
+    if not _some_face_has_area(m.positions, m.faces):
         raise MeshError(
             f"{label}: {fm.found}: every face has zero area (e.g. faces[0] = "
             f"{m.faces[0].tolist()}), nothing to draw"
@@ -365,6 +446,18 @@ def _load_file(
     while len(_FILE_CACHE) > FILE_CACHE_SIZE:
         del _FILE_CACHE[next(iter(_FILE_CACHE))]
     return m
+
+
+def _some_face_has_area(positions: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether any face has a non-zero area: the first few thousand faces settle it
+    for any real mesh; all of them are looked at only when those are all flat."""
+    p = np.where(np.isfinite(positions), positions, 0.0)
+    for part in (faces[:4096], faces[4096:]):
+        if len(part):
+            _, cross = face_normals(p, part)
+            if (np.abs(cross) > 0).any(axis=1).any():
+                return True
+    return False
 
 
 def forget_files() -> None:
@@ -600,8 +693,9 @@ def weld_vertices(positions: np.ndarray, faces: np.ndarray, tol: float = 0.0):
 
 
 def _object_normals(m: MeshData, obj: Object, where: str = "mesh"):
-    """Normals for one object; returns (positions, faces, normals, colours)."""
-    colors = m.colors if m.colors is not None else np.ones_like(m.positions)
+    """Normals for one object; returns (positions, faces, normals, colours or None,
+    whether the faces are the mesh's own, so its face geometry applies)."""
+    colors = m.colors
     if obj.normals == "file":
         if m.normals is None:
             raise MeshError(
@@ -612,17 +706,21 @@ def _object_normals(m: MeshData, obj: Object, where: str = "mesh"):
         n = _normalize_rows(m.normals)
         zero = np.linalg.norm(n, axis=1) == 0
         if zero.any():  # zero-length input normals: fall back to the computed ones
-            _, _, computed, _ = vertex_normals(m.positions, m.faces, "area")
+            _, _, computed, _ = vertex_normals(
+                m.positions, m.faces, "area", geometry=m.face_geometry()
+            )
             n[zero] = computed[zero]
-        return m.positions, m.faces, n, colors
+        return m.positions, m.faces, n, colors, True
     positions, faces = m.positions, m.faces
+    geometry = m.face_geometry()
     if obj.weld is not None:
         positions, faces, kept = weld_vertices(positions, faces, obj.weld)
-        colors = colors[kept]
+        colors = None if colors is None else colors[kept]
+        geometry = None
     pos, faces, n, src = vertex_normals(
-        positions, faces, obj.normals, obj.crease_deg, where
+        positions, faces, obj.normals, obj.crease_deg, where, geometry
     )
-    return pos, faces, n, colors[src]
+    return pos, faces, n, None if colors is None else colors[src], geometry is not None
 
 
 def _check_world_range(pw: np.ndarray, faces: np.ndarray, where: str) -> None:
@@ -659,19 +757,62 @@ def object_materials(obj: Object, m: MeshData) -> tuple[list[Material], np.ndarr
     :class:`~gpu_shading.scene.FileMaterials` each face's file material (or its
     override by name; the default where the file gives none). Only the materials
     some face uses are listed, in the file's order, the default last."""
+    slots, local = material_slots(obj, m)
+    return slot_materials(obj, slots), local
+
+
+def material_slots(obj: Object, m: MeshData) -> tuple[tuple, np.ndarray]:
+    """The slots an object's faces index and each face's slot (int64 [n_faces]). A
+    slot is what decides a material without its values: ``(None, has_colors)`` for
+    the object's one material, ``(name, has_colors, material)`` for the file's
+    ``name`` (with what the file's material became), ``("", has_colors)`` for the
+    default of a file's faces. Slots depend on the mesh and on whether the object
+    uses the file's materials, never on material values."""
     n_f = len(m.faces)
-    spec = obj.material
-    if not isinstance(spec, FileMaterials):
-        return [resolve_vertex_colors(spec, m.has_colors)], np.zeros(n_f, np.int64)
-    table = [spec.for_name(fm.name) or fm.material for fm in m.file_materials]
-    table.append(spec.default)
+    if not isinstance(obj.material, FileMaterials):
+        return ((None, m.has_colors),), np.zeros(n_f, np.int64)
+    names = [fm.name for fm in m.file_materials]
     if m.face_material is None:
-        raw = np.full(n_f, len(table) - 1, np.int64)
+        raw = np.full(n_f, len(names), np.int64)
     else:
-        raw = np.where(m.face_material < 0, len(table) - 1, m.face_material)
+        raw = np.where(m.face_material < 0, len(names), m.face_material)
     used, local = np.unique(raw, return_inverse=True)
-    mats = [resolve_vertex_colors(table[int(j)], m.has_colors) for j in used]
-    return mats, local.ravel().astype(np.int64)
+    by_index = {i: fm for i, fm in enumerate(m.file_materials)}
+    slots = tuple(
+        (by_index[int(j)].name, m.has_colors, by_index[int(j)].material)
+        if int(j) in by_index
+        else ("", m.has_colors, None)
+        for j in used
+    )
+    return slots, local.ravel().astype(np.int64)
+
+
+def slot_materials(obj: Object, slots: tuple) -> list[Material]:
+    """The materials of an object's slots (:func:`material_slots`), from its
+    material now: its one, or each file material's override, file material or
+    default; ``vertex_colors = "auto"`` decided by whether the mesh has colours."""
+    spec = obj.material
+    out = []
+    for slot in slots:
+        name, has_colors = slot[0], slot[1]
+        if name is None:  # the object's one material
+            m = spec
+        elif name == "":  # faces the file gives no material
+            m = spec.default
+        else:
+            m = spec.for_name(name) or slot[2]
+        out.append(resolve_vertex_colors(m, has_colors))
+    return out
+
+
+def draw_materials(scene: Scene, slots: tuple) -> tuple[Material, ...]:
+    """``DrawData.materials`` for ``scene`` from a draw's ``slots`` (one entry per
+    object): the scene's materials now, on the geometry prepared before."""
+    return tuple(
+        m
+        for obj, obj_slots in zip(scene.objects, slots, strict=True)
+        for m in slot_materials(obj, obj_slots)
+    )
 
 
 def _split_by_material(p, n, c, f, local, n_mats):
@@ -683,62 +824,119 @@ def _split_by_material(p, n, c, f, local, n_mats):
     key = f.ravel() * n_mats + np.repeat(local, 3)
     uniq, inv = np.unique(key, return_inverse=True)
     src = uniq // n_mats
-    return p[src], n[src], c[src], inv.reshape(-1, 3), uniq % n_mats
+    c = None if c is None else c[src]
+    return p[src], n[src], c, inv.reshape(-1, 3), uniq % n_mats
 
 
 def _face_coloured(p, n, c, f, face_colors):
     """Every face with vertices of its own, coloured by its face colour (times the
     vertex colours): a flat colour per face whatever the shading mode."""
     corners = f.ravel()
-    c = c[corners] * np.repeat(face_colors, 3, axis=0)
+    fc = np.repeat(face_colors, 3, axis=0)
+    c = fc if c is None else c[corners] * fc
     return p[corners], n[corners], c, np.arange(len(corners)).reshape(-1, 3)
+
+
+def scene_triangles(scene: Scene) -> int:
+    """The triangles the scene's objects make, before any is prepared: primitives
+    counted from their parameters, inline meshes from their indices, mesh files read
+    (once: the read is kept for the render)."""
+    total = 0
+    for i, obj in enumerate(scene.objects):
+        spec = obj.mesh
+        if spec.kind == "file":
+            where = f"{scene.source}: objects[{i}]"
+            total += len(
+                load_mesh(spec, scene.base_dir, where, obj.normals == "file").faces
+            )
+        elif spec.kind == "triangles":
+            total += len(spec.get("indices") or ())
+        else:
+            total += primitives.triangle_count(spec.kind, dict(spec.params))
+    return total
+
+
+def _one(parts: list, empty: np.ndarray) -> np.ndarray:
+    """The parts joined: the one part itself (no copy) when there is one."""
+    if not parts:
+        return empty
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 def prepare(scene: Scene) -> DrawData:
     """Load every object, compute its normals, give each face its material and move
-    it to world space."""
-    pos_l, nrm_l, col_l, vmat_l, face_l, fmat_l = [], [], [], [], [], []
+    it to world space.
+
+    Arrays that do not change are not copied: an object placed with the identity
+    transform keeps its mesh's positions and face normals, one object's arrays are
+    the draw data's, and a scene without colours gets a broadcast of ones."""
+    pos_l, nrm_l, col_l, vmat_l, face_l, fmat_l, fn_l = [], [], [], [], [], [], []
     materials: list[Material] = []
+    slots: list[tuple] = []
     offset = 0
+    any_colors = False
     for i, obj in enumerate(scene.objects):
         where = f"{scene.source}: objects[{i}]"
         m = load_mesh(obj.mesh, scene.base_dir, where, obj.normals == "file")
-        p, f, n, c = _object_normals(m, obj, where)
-        mats, local = object_materials(obj, m)
+        p, f, n, c, own_faces = _object_normals(m, obj, where)
+        obj_slots, local = material_slots(obj, m)
+        mats = slot_materials(obj, obj_slots)
+        slots.append(obj_slots)
         if m.face_colors is not None:
             p, n, c, f = _face_coloured(p, n, c, f, m.face_colors)
         p, n, c, f, vm = _split_by_material(p, n, c, f, local, len(mats))
         world_from_model = obj.world_from_model()
-        pw = p @ world_from_model[:3, :3].T + world_from_model[:3, 3]
+        identity = np.array_equal(world_from_model, np.eye(4))
+        if identity:
+            pw, nw = p, n  # unit normals already, positions as they are
+        else:
+            pw = p @ world_from_model[:3, :3].T + world_from_model[:3, 3]
+            # Normals transform with the inverse transpose (non-uniform scale).
+            normal_from_model = np.linalg.inv(world_from_model[:3, :3]).T
+            nw = _normalize_rows(n @ normal_from_model.T)
         _check_world_range(pw, f, where)
         check_clip_precision(pw, f, scene.camera, where)
-        # Normals transform with the inverse transpose (non-uniform scale).
-        normal_from_model = np.linalg.inv(world_from_model[:3, :3]).T
-        nw = _normalize_rows(n @ normal_from_model.T)
         if np.linalg.det(world_from_model[:3, :3]) < 0:  # a mirror flips the winding
             f = f[:, [0, 2, 1]]
+        # Splitting and de-indexing keep each face's positions: its normal too.
+        fn_l.append(m.face_geometry()[0] if identity and own_faces else None)
         pos_l.append(pw)
         nrm_l.append(nw)
-        col_l.append(np.clip(c, 0.0, 1.0))
+        any_colors |= c is not None
+        col_l.append(c)
         vmat_l.append((vm + len(materials)).astype(np.int32))
-        face_l.append(f + offset)
+        face_l.append(f + offset if offset else f)
         fmat_l.append((local + len(materials)).astype(np.int32))
         materials.extend(mats)
         offset += len(pw)
-    if not pos_l:  # no objects: an empty scene renders the background
-        pos_l, nrm_l, col_l = [np.zeros((0, 3))], [np.zeros((0, 3))], [np.zeros((0, 3))]
-        vmat_l, fmat_l = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)]
-        face_l = [np.zeros((0, 3), np.int64)]
-    positions = np.concatenate(pos_l)
-    faces = np.concatenate(face_l).astype(np.int64)
-    fn, _ = face_normals(positions, faces)
+    positions = _one(pos_l, np.zeros((0, 3)))
+    faces = _one(face_l, np.zeros((0, 3), np.int64)).astype(np.int64, copy=False)
+    if fn_l and all(x is not None for x in fn_l):
+        fn = _one(fn_l, np.zeros((0, 3)))
+    else:
+        fn, _ = face_normals(positions, faces)
+    if any_colors:
+        colors = np.clip(
+            _one(
+                [
+                    np.ones_like(p) if c is None else c
+                    for p, c in zip(pos_l, col_l, strict=True)
+                ],
+                np.zeros((0, 3)),
+            ),
+            0.0,
+            1.0,
+        )
+    else:  # ones, without the memory: a read-only broadcast
+        colors = np.broadcast_to(np.ones(3), positions.shape)
     return DrawData(
         positions=positions,
-        normals=np.concatenate(nrm_l),
-        colors=np.concatenate(col_l),
-        vertex_material=np.concatenate(vmat_l),
+        normals=_one(nrm_l, np.zeros((0, 3))),
+        colors=colors,
+        vertex_material=_one(vmat_l, np.zeros(0, np.int32)),
         faces=faces,
-        face_material=np.concatenate(fmat_l),
+        face_material=_one(fmat_l, np.zeros(0, np.int32)),
         face_normals=fn,
         materials=tuple(materials),
+        slots=tuple(slots),
     )

@@ -314,9 +314,9 @@ class Backend:
         """Vertex (and index) buffers; re-packed only when the geometry (or the
         camera-relative origin) changes."""
         flat = mode.per_face
-        key = (id(draw), flat, flat_sample if flat else None, tuple(origin))
+        key = (id(draw.geometry), flat, flat_sample if flat else None, tuple(origin))
         V = wgpu.BufferUsage.VERTEX
-        if self._geometry_key == key and self._geometry_key_ref is draw:
+        if self._geometry_key == key and self._geometry_key_ref is draw.geometry:
             return
         if flat:
             flat_vertices = packing.pack_flat_vertices(draw, flat_sample, origin)
@@ -330,7 +330,7 @@ class Backend:
                 "indices", packing.pack_indices(draw), wgpu.BufferUsage.INDEX
             )
         self._geometry = (vertices, indices, 3 * draw.n_faces)
-        self._geometry_key, self._geometry_key_ref = key, draw
+        self._geometry_key, self._geometry_key_ref = key, draw.geometry
 
     def check_size(self, scene: Scene) -> None:
         """Raise SceneError naming ``output.size`` when the device cannot hold it:

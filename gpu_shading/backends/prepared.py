@@ -1,13 +1,16 @@
 """Prepared meshes kept across frames: a backend renders the same objects again
-without reloading files or recomputing normals."""
+without reloading files or recomputing normals -- after a camera, a light or a
+material changed (the geometry is keyed on what shapes it; the materials are looked
+up for each scene)."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
-from ..mesh import DrawData, prepare
-from ..scene import Scene
+from ..mesh import DrawData, draw_materials, prepare
+from ..scene import FileMaterials, Scene
 
 
 def _files(scene: Scene) -> tuple:
@@ -24,20 +27,39 @@ def _files(scene: Scene) -> tuple:
     return tuple(out)
 
 
+def geometry_key(scene: Scene) -> tuple:
+    """What the prepared geometry depends on: every object but its material values
+    (whether it uses a file's own materials splits its vertices by them), the folder
+    and the files' identities."""
+    objects = tuple(
+        (o.mesh, o.transform, o.normals, o.crease_deg, o.weld,
+         isinstance(o.material, FileMaterials))
+        for o in scene.objects
+    )  # fmt: skip
+    return (objects, scene.base_dir, _files(scene))
+
+
 class PreparedMeshes:
-    """The :class:`~gpu_shading.mesh.DrawData` of the last ``keep`` object sets."""
+    """The :class:`~gpu_shading.mesh.DrawData` of the last ``keep`` geometries, each
+    with the materials of the scene asked for (the same object while they stay the
+    same, so a backend's per-draw caches hold)."""
 
     def __init__(self, keep: int = 2):
         self.keep = keep
         self._entries: list[tuple[tuple, DrawData]] = []
 
     def get(self, scene: Scene) -> DrawData:
-        key = (scene.objects, scene.base_dir, _files(scene))
-        for i, (k, draw) in enumerate(self._entries):
-            if k == key:
-                self._entries.insert(0, self._entries.pop(i))
-                return draw
-        draw = prepare(scene)
+        key = geometry_key(scene)
+        found = next((i for i, (k, _) in enumerate(self._entries) if k == key), None)
+        if found is None:
+            draw = prepare(scene)
+            self._entries.insert(0, (key, draw))
+            del self._entries[self.keep :]
+            return draw
+        _, draw = self._entries.pop(found)
+        materials = draw_materials(scene, draw.slots)
+        if materials != draw.materials:
+            # Same geometry (its token travels with the copy), new materials.
+            draw = dataclasses.replace(draw, materials=materials)
         self._entries.insert(0, (key, draw))
-        del self._entries[self.keep :]
         return draw

@@ -34,7 +34,7 @@ from ..errors import SceneError, short_repr
 from ..limits import (
     GPU_MAX,
     GPU_MIN,
-    MAX_TRIANGLES,
+    MEMORY_CHECK_FROM,
     check_triangles,
     gpu_range_problem,
 )
@@ -603,7 +603,7 @@ def validate(scene: Scene) -> Scene:
         for o in objects
         if o.mesh.kind in primitives.PARAMS
     )
-    if total > MAX_TRIANGLES:
+    if total >= MEMORY_CHECK_FROM:
         check_triangles(
             total, scene.source, f"{len(objects)} objects' primitives together"
         )

@@ -520,3 +520,93 @@ def test_a_gltf_file_alone_is_lit_by_its_own_lights(tmp_path):
     ambient, point = scene.lights
     assert ambient == AmbientLight(intensity=framing.AMBIENT_INTENSITY)
     assert point.position == (0.0, 0.0, 4.0) and point.intensity == (3.0, 3.0, 3.0)
+
+
+# ------------------------------------------------------------ the fast OBJ parser
+
+
+_OBJ_CASES = {
+    "polygons, usemtl, colours, w, CRLF": "\r\n".join(
+        [
+            "# test", "mtllib a.mtl", "o thing", "v 0 0 0 1 0 0", "v 1 0 0 0 1 0",
+            "v 1 1 0", "v 0 1 0 1.0", "v 0 0 1 0.5 0.5 0.5", "vn 0 0 1", "vt 0 0",
+            "usemtl red", "f 1 2 3 4", "g x", "usemtl blue", "f 1 2 5", "s 1",
+            "usemtl red", "f 2 3 5", "l 1 2", "f 1 3 5 2 4",
+        ]
+    ) + "\r\n",
+    "v//vn": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 1 0\n"
+    "f 1//1 2//2 3//1\nf 1//2 3//1 2//2",
+    "v/vt/vn": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 1\nvn 0 0 1\n"
+    "f 1/1/1 2/2/1 3/1/1\nf 3/2/1 2/1/1 1/2/1\n",
+    "v/vt": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\n"
+    "f 1/1 2/1 3/1\nf 2/1 4/1 3/1\n",
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(_OBJ_CASES))
+@pytest.mark.parametrize("with_normals", [False, True])
+def test_the_fast_obj_parser_reads_what_the_line_parser_reads(name, with_normals):
+    from gpu_shading.meshfiles import obj as reader
+
+    data = _OBJ_CASES[name].encode()
+    fast = reader._parse_fast(data, with_normals)
+    lines = reader._parse_lines(data, "t", with_normals)
+    assert fast is not None
+    for key in lines.__dataclass_fields__:
+        a, b = getattr(lines, key), getattr(fast, key)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b, err_msg=key)
+        else:
+            assert a == b, key
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",  # relative indices
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 # a comment\n",  # a comment after
+        "v 0 0 0\nv 1 0 0\n  v 0 1 0\nf 1 2 3\n",  # an indented statement
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1//1 2//1 3//1\nvn 0 0 1\n",  # mixed
+        "v 0 0 x\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",  # not a number
+        "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n",  # a forward index
+    ],
+)
+def test_an_irregular_obj_goes_to_the_line_parser(text):
+    from gpu_shading.meshfiles import obj as reader
+
+    assert reader._parse_fast(text.encode(), True) is None
+
+
+def test_large_obj_files_read_alike_either_way(tmp_path, monkeypatch):
+    """Files written by other tools (tinyobjloader's, trimesh's exporter) and the demo
+    meshes: read_obj gives the same mesh through the fast parser as line by line."""
+    import trimesh
+
+    from gpu_shading.meshfiles import obj as reader
+
+    from support import ROOT
+
+    m = trimesh.creation.icosphere(2)
+    (tmp_path / "t.obj").write_text(
+        trimesh.exchange.obj.export_obj(m, include_normals=True)
+    )
+    paths = [
+        CUBE_VERTEX_COLOURS,
+        QUAD_COLOURED,
+        *sorted((ROOT / "demos" / "scenes" / "meshes").glob("*.obj")),
+        tmp_path / "t.obj",
+    ]
+    for path in paths:
+        data = path.read_bytes()
+        for with_normals in (False, True):
+            monkeypatch.setattr(reader, "FAST_FROM", 1 << 40)
+            slow = reader.read_obj(data, "t", with_normals, path.parent)
+            monkeypatch.setattr(reader, "FAST_FROM", 0)
+            assert reader._parse_fast(data, with_normals) is not None, path
+            fast = reader.read_obj(data, "t", with_normals, path.parent)
+            for key in ("positions", "faces", "normals", "colors", "face_material"):
+                a, b = getattr(slow, key), getattr(fast, key)
+                assert (a is None) == (b is None), (path, key)
+                if a is not None:
+                    np.testing.assert_array_equal(a, b, err_msg=f"{path} {key}")
+            assert slow.notes == fast.notes and slow.ignored == fast.ignored

@@ -229,7 +229,8 @@ def test_files_that_are_not_utf8_toml_are_errors(tmp_path):
             '[[objects]]\nmesh = { primitive = "uv_sphere", segments = 4096, '
             "rings = 4096 }",
             "objects[1].mesh",
-            "67,141,632 triangles; the limit is 2,000,000",
+            "67,141,632 triangles; preparing them needs about 28.1 GiB of memory "
+            "(450 bytes per triangle",
         ),
         (
             '[[objects]]\nmesh = { primitive = "torus", major_sections = 8192, '
@@ -249,7 +250,9 @@ def test_files_that_are_not_utf8_toml_are_errors(tmp_path):
         ),
     ],
 )
-def test_out_of_range_numbers_and_budgets_name_key_and_limit(tmp_path, patch, key, why):
+def test_out_of_range_numbers_and_budgets_name_key_and_limit(
+    tmp_path, patch, key, why, small_host
+):
     from gpu_shading import MeshError
     from gpu_shading.mesh import prepare
 
@@ -261,7 +264,15 @@ def test_out_of_range_numbers_and_budgets_name_key_and_limit(tmp_path, patch, ke
     assert len(msg) < 400 and "\n" not in msg
 
 
-def test_many_primitives_together_exceed_the_budget():
+@pytest.fixture
+def small_host(monkeypatch):
+    """A host with 2 GiB available: the memory budget alike on every machine."""
+    from gpu_shading import limits
+
+    monkeypatch.setattr(limits, "available_memory", lambda: 2 << 30)
+
+
+def test_many_primitives_together_exceed_the_budget(small_host):
     objs = [{"mesh": {"primitive": "icosphere", "subdivisions": 8}}] * 4
     with pytest.raises(
         SceneError, match=r"4 objects' primitives together makes 5,242,880"

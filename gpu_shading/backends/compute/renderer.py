@@ -249,7 +249,7 @@ class Backend:
         """One chunk's per-vertex and per-face shading inputs for a mesh drawn in a
         mode (``make()`` builds them): the same for every scene drawing this mesh in
         this mode, so a moving camera makes them once."""
-        mkey = (id(draw), key.shading, key.vertex_colors, ch)
+        mkey = (id(draw.geometry), key.shading, key.vertex_colors, ch)
         inputs = self._mesh_inputs.get(mkey)
         if inputs is None:
             inputs = self._mesh_inputs[mkey] = make()
@@ -258,12 +258,12 @@ class Backend:
     def bounds(self, draw: DrawData) -> tuple[np.ndarray, np.ndarray]:
         """The box of ``draw``'s vertices (world, float64 [3] each), kept for the last
         few meshes (a viewer's every frame is a new scene of the same mesh)."""
-        for d, lo, hi in self._bounds:
-            if d is draw:
+        for g, lo, hi in self._bounds:
+            if g is draw.geometry:
                 return lo, hi
         p = draw.positions
         lo, hi = (p.min(axis=0), p.max(axis=0)) if len(p) else (np.zeros(3),) * 2
-        self._bounds = [(draw, lo, hi), *self._bounds[: self.KEEP_FRAMES - 1]]
+        self._bounds = [(draw.geometry, lo, hi), *self._bounds[: self.KEEP_FRAMES - 1]]
         return lo, hi
 
     def render(
@@ -356,7 +356,7 @@ class _Frame:
         self.bgl, self.pipelines = prog.layouts[0], prog.pipelines
         self._chunk_inputs_cache: dict[Chunk, dict] = {}
         self._groups: dict = {}  # (chunk, extras, targets, generation) -> group
-        self._mesh_key = (id(draw), origin.tobytes())
+        self._mesh_key = (id(draw.geometry), origin.tobytes())
 
     def _tables(self, materials: np.ndarray, lights: np.ndarray) -> dict:
         """The buffers of the material and light bindings for this frame's TABLES:

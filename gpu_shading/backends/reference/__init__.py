@@ -53,8 +53,8 @@ import time
 
 from ... import color
 from ...frame import OUTPUTS, RenderResult
-from ...limits import check_output, check_reference_work
-from ...mesh import DrawData, prepare
+from ...limits import check_output, check_reference_triangles, check_reference_work
+from ...mesh import DrawData, prepare, scene_triangles
 from ...raster import (
     BATCH_PIXELS,
     clip_triangles,
@@ -101,6 +101,7 @@ class Backend:
     def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
         # Work that cannot finish in reasonable time or memory is refused up front.
         check_output(scene.output.width, scene.output.height, self.name, scene.source)
+        check_reference_triangles(scene_triangles(scene), scene.source)
         draw = self._meshes.get(scene)
         check_reference_work(draw, scene)
         return render(scene, draw)
