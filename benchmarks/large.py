@@ -8,8 +8,8 @@ internet, and ``--base FILE`` takes it, or any mesh, where it is) subdivided by
 trimesh's midpoint subdivision, each level four times the last: 69k, 276k, 1.1M,
 4.4M, 17.7M triangles, written as binary PLY by trimesh's exporter, in the order
 the grid and the subdivision leave them (a reconstruction's marching order is as
-coherent; a random order of faces makes every pass over them, ours and VTK's, about
-twice as slow on this machine).
+coherent; a random order slows every pass over the faces: PyVista's first image of
+the 1.1M mesh took 8.6 s shuffled and 3.1 s in this order, in one run).
 
 Per size, each in a fresh process:
 

@@ -24,6 +24,7 @@ import shlex
 import sys
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -134,8 +135,8 @@ def _effective_scene(scene, args):
     return scene
 
 
-def cmd_render(args) -> int:
-    scene = _effective_scene(load_scene_or_mesh(args.scene, args.size), args)
+def _renderer(args):
+    """The renderer ``args`` ask for (``--backend``, ``--no-specialize``)."""
     args.backend = resolve_backend(args.requested_backend)
     options = {}
     if args.no_specialize:
@@ -145,9 +146,19 @@ def cmd_render(args) -> int:
                 "with --backend pipeline or --backend compute"
             )
         options["specialize"] = False
+    return default_renderer(args.backend, **options)
+
+
+def cmd_render(args) -> int:
+    # The adapter and device (wgpu's import and set-up) are made on a second thread
+    # while this one reads the scene or mesh file (docs/performance.md, "Large
+    # meshes").
+    with ThreadPoolExecutor(1) as pool:
+        making = pool.submit(_renderer, args)
+        scene = _effective_scene(load_scene_or_mesh(args.scene, args.size), args)
+        renderer = making.result()  # (a scene error above wins: raised first)
     if args.explain:
         explain(scene, args)
-    renderer = default_renderer(args.backend, **options)
     if args.turntable is not None or args.compare is not None:
         return render_frames(scene, renderer, args)
     before = len(renderer.compilations()) if args.explain else 0

@@ -76,7 +76,7 @@ def _volume(positions: np.ndarray, faces: np.ndarray, cross=None) -> float:
         return float(t.sum() / 6.0)
     p = positions - c  # once per vertex, then gathered per face
     p0, p1, p2 = (p[faces[:, k]] for k in range(3))
-    # p0 . (p1 x p2) by components (numpy's cross shuffles axes; a third slower).
+    # p0 . (p1 x p2) by components (numpy's cross shuffles axes, see mesh._cross).
     t = p0[:, 0] * (p1[:, 1] * p2[:, 2] - p1[:, 2] * p2[:, 1])
     t += p0[:, 1] * (p1[:, 2] * p2[:, 0] - p1[:, 0] * p2[:, 2])
     t += p0[:, 2] * (p1[:, 0] * p2[:, 1] - p1[:, 1] * p2[:, 0])
@@ -85,8 +85,8 @@ def _volume(positions: np.ndarray, faces: np.ndarray, cross=None) -> float:
 
 def _weld_equal(positions: np.ndarray) -> np.ndarray:
     """For each vertex, the index of the first vertex at the same position (a
-    lexsort of the coordinates: np.unique(axis=0) sorts structured rows, ~10x
-    slower)."""
+    lexsort of the coordinates: np.unique(axis=0) sorts structured rows, twice as
+    slow (docs/performance.md, "Figures behind the code"))."""
     p = positions + 0.0  # -0.0 == 0.0
     order = np.lexsort(p.T[::-1])
     sp = p[order]

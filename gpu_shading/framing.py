@@ -137,7 +137,8 @@ def world_points(scene: Scene) -> np.ndarray:
             continue
         if obj.mesh.kind == "file":
             where += f" ({Path(obj.mesh.get('file')).name})"
-        warn_if_inside_out(m.positions, m.faces, where, m.face_geometry()[1])
+        fn, area = m.face_geometry()
+        warn_if_inside_out(m.positions, m.faces, where, fn * (2.0 * area)[:, None])
         mask = np.zeros(len(m.positions), bool)
         mask[m.faces.ravel()] = True  # a mask, not np.unique: no sort of 3M indices
         used = m.positions[mask]

@@ -47,9 +47,9 @@ GPU_MAX = 1e18
 MAX_REFERENCE_TRIANGLES = 2_000_000
 
 #: Host memory per triangle at the peak of loading a mesh file, its normals (crease
-#: splitting included) and the GPU upload: `python -m benchmarks --large` measured
-#: 387 bytes (compute, 4.4M triangles) and 341 (compute, 17.7M) of peak resident
-#: memory per triangle, the process's own ~150 MB included; 450 leaves a margin.
+#: splitting included) and the GPU upload (on lavapipe the GPU's buffers are host
+#: memory too): the most `python -m benchmarks --large` measured from 4.4M triangles
+#: up, with a margin (docs/performance.md, "Large meshes").
 HOST_BYTES_PER_TRIANGLE = 450
 
 #: Triangle indices are 32-bit on the GPU (u32 index and triangle-id buffers).

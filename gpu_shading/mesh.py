@@ -65,12 +65,15 @@ class MeshData:
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     def face_geometry(self) -> tuple[np.ndarray, np.ndarray]:
-        """(unit face normals, cross products) of the faces in model space, computed
-        once per loaded mesh and shared by the normals, the inside-out check and the
-        draw data: each is a gather of every face's three vertices, the costliest
-        pass over a large mesh (its vertices are far apart in memory)."""
+        """(unit face normals float64 [M, 3], face areas float64 [M]) in model
+        space, computed once per loaded mesh and shared by the normals, the
+        inside-out check and the draw data: each is a gather of every face's three
+        vertices, the costliest pass over a large mesh (its vertices are far apart in
+        memory). The areas, not the cross products, are kept: a third of the memory
+        (the cross product is ``2 area N``)."""
         if "faces" not in self._cache:
-            self._cache["faces"] = face_normals(self.positions, self.faces)
+            fn, cross = face_normals(self.positions, self.faces)
+            self._cache["faces"] = (fn, face_areas(cross))
         return self._cache["faces"]
 
     @property
@@ -125,7 +128,8 @@ def _normalize_rows(v: np.ndarray) -> np.ndarray:
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross`` of [n, 3] rows by components: the same products and differences,
-    so the same bits, without its axis shuffling (a third of the time)."""
+    so the same bits, without its axis shuffling (docs/performance.md, "Figures
+    behind the code")."""
     out = np.empty(a.shape, np.result_type(a, b))
     out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
     out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
@@ -141,6 +145,11 @@ def face_normals(positions: np.ndarray, faces: np.ndarray):
     p0, p1, p2 = (positions[faces[:, k]] for k in range(3))
     cross = _cross(p1 - p0, p2 - p0)
     return _normalize_rows(cross), cross
+
+
+def face_areas(cross: np.ndarray) -> np.ndarray:
+    """Face areas float64 [M] from the cross products of their edges."""
+    return np.linalg.norm(cross, axis=1) * 0.5
 
 
 def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -191,17 +200,21 @@ def vertex_normals(
 
     Corner c is corner ``c % 3`` of face ``c // 3``; arrays per corner are kept to
     what the crease test needs, so memory stays near that of the mesh itself.
-    ``geometry``: :func:`face_normals` of these positions and faces, if at hand.
+    ``geometry``: (unit face normals, face areas) of these positions and faces, if
+    at hand (:meth:`MeshData.face_geometry`).
     """
     n_v = len(positions)
-    fn, cross = geometry if geometry is not None else face_normals(positions, faces)
+    if geometry is None:
+        fn, cross = face_normals(positions, faces)
+        geometry = fn, face_areas(cross)
+        del cross
+    fn, area = geometry
     if weighting == "area":
-        corner_w = np.repeat(np.linalg.norm(cross, axis=1) * 0.5, 3)
+        corner_w = np.repeat(area, 3)
     elif weighting == "angle":
         corner_w = _corner_angles(positions, faces).ravel()
     else:
         corner_w = None
-    del cross
     corner_vertex = faces.ravel()
     vsum = _vertex_sums(corner_vertex, fn, corner_w, n_v)
 
@@ -274,13 +287,16 @@ def vertex_normals(
         # in ascending corner order, in one np.bincount, as np.add.at forms it (a
         # pair outside the crease adds zero, which leaves a sum as it is).
         pair_end = np.cumsum(d_slow)
-        i0 = 0
+        ranges, i0 = [], 0
         while i0 < len(order):
             base = int(pair_end[i0 - 1]) if i0 else 0
             i1 = max(
                 int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), i0 + 1
             )
-            i1 = min(i1, len(order))
+            ranges.append((i0, min(i1, len(order))))
+            i0 = ranges[-1][1]
+
+        def pairs(i0: int, i1: int) -> None:
             d = d_slow[i0:i1]
             local = np.repeat(np.arange(i1 - i0), d)
             offs = np.arange(len(local)) - np.repeat(np.cumsum(d) - d, d)
@@ -291,7 +307,9 @@ def vertex_normals(
             w = keep if wo is None else keep * wo[other]
             for k in range(3):
                 acc_o[i0:i1, k] = np.bincount(local, ng[:, k] * w, minlength=i1 - i0)
-            i0 = i1
+
+        for a, b in ranges:
+            pairs(a, b)
         acc = np.empty_like(acc_o)
         acc[perm] = acc_o  # back to ascending corners (sc)
         del acc_o, fo

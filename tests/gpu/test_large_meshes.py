@@ -92,3 +92,48 @@ def test_compute_matches_the_oracle_triangle_for_triangle_at_4_4m(
     np.testing.assert_array_equal(a.coverage, b.coverage)
     both = a.coverage & b.coverage
     np.testing.assert_array_equal(a.triangle_id[both], b.triangle_id[both])
+
+
+@pytest.mark.parametrize("backend", ["compute", "pipeline", "reference"])
+def test_camera_light_and_material_changes_keep_the_prepared_mesh(
+    gpu, monkeypatch, backend
+):
+    """A kept renderer prepares a mesh once: a new camera, a new light or a new
+    material (values, not whether the file's are used) reuse it, and the GPU
+    backends make no new geometry buffers for them."""
+    import dataclasses
+
+    from gpu_shading import Renderer
+    from gpu_shading.backends import prepared
+    from gpu_shading.scene import Material, PointLight
+    from gpu_shading.scene.validate import validate
+
+    calls = []
+    real = prepared.prepare
+    monkeypatch.setattr(prepared, "prepare", lambda s: calls.append(1) or real(s))
+    scene = validate(_sphere(3))  # as a render sees it (primitive defaults filled)
+    r = Renderer(backend)
+    first = r.render(scene).image
+    impl = r._impl
+    geometry = impl._meshes.get(scene).geometry
+    inputs = set(getattr(impl, "_mesh_inputs", {}))
+    obj = scene.objects[0]
+    variants = [
+        scene.with_camera(eye=(1.0, 0.5, 3.2)),
+        dataclasses.replace(scene, lights=(*scene.lights, PointLight((2, 2, 2)))),
+        dataclasses.replace(
+            scene,
+            objects=(dataclasses.replace(obj, material=Material(kd=(0.8, 0.1, 0.1))),),
+        ),
+    ]
+    images = [r.render(v).image for v in variants]
+    assert len(calls) == 1
+    assert all((im != first).any() for im in images)  # each change shows
+    assert all(impl._meshes.get(v).geometry is geometry for v in variants)
+    if backend == "compute":  # the per-mesh shading inputs: the same ones
+        assert set(impl._mesh_inputs) == inputs
+    if backend == "pipeline":  # the vertex and index buffers: the same ones
+        assert impl._geometry_key_ref is geometry
+    # The new material renders as a fresh renderer renders it.
+    again = Renderer(backend).render(variants[2]).image
+    np.testing.assert_array_equal(images[2], again)
