@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup vulkan x11 demo test bench lint clean
+.PHONY: setup vulkan x11 browser demo test bench lint clean
 
 setup: $(STAMP) vulkan
 
@@ -28,7 +28,11 @@ x11: $(STAMP)
 demo: setup
 	GPU_SHADING_ADAPTER=$${GPU_SHADING_ADAPTER:-auto} $(PY) -m demos.gallery --out out
 
-test: setup x11
+# tests/integration/test_batch.py opens the batch gallery in headless Chromium.
+browser:
+	@bash scripts/ensure_browser.sh
+
+test: setup x11 browser
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
 
 # The slow studies: thorough property tests, slow-marked tests, and the benchmarks

@@ -20,6 +20,8 @@ medians after warm-up, specialised and general interleaved (see
 oracle and frame time (:mod:`.visibility` parses the rest).
 ``--large``: meshes of 69k to 17.7M triangles from their files -- first image, warm
 frame, peak memory -- against PyVista in the same run (:mod:`.large` parses the rest).
+``--batch``: items per second of ``gpu-shading batch`` against a shell loop and a
+PyVista loop (:mod:`.batchbench` parses the rest).
 ``--targets``: every speed target (cold start, the public path, compute vs pipeline,
 the peers, the machine's limit) with its measured ratio and met / missed
 (:mod:`.speed` parses the rest: ``--sections``, ``--frames``, ``--json``).
@@ -383,6 +385,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import visibility
 
         return visibility.main([a for a in argv if a != "--visibility"])
+    if "--batch" in argv:  # collections against loops: .batchbench parses the rest
+        from . import batchbench
+
+        return batchbench.main([a for a in argv if a != "--batch"])
     if "--large" in argv:  # large meshes against PyVista: .large parses the rest
         from . import large
 

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import Renderer, effective_scene
+from .api import AUTO, Renderer, effective_scene
 from .errors import SceneError
 from .scene import Scene
 from .shading import SHADING_MODES
@@ -142,7 +142,7 @@ def turntable(
     scene: Scene | str,
     n: int,
     *,
-    backend: str = "reference",
+    backend: str = AUTO,
     modes: Sequence[str] | str | None = None,
     size: tuple[int, int] | None = None,
     renderer: Renderer | None = None,

@@ -9,6 +9,9 @@ gpu-shading scene MESH|SCENE.toml [-o scene.toml]   (the scene to start from)
 gpu-shading render SCENE.toml --turntable N -o spin.gif|spin.mp4 [--fps F]
                    [--compare flat,gouraud,phong] [--turn-lights]
 gpu-shading compare A.png B.png [--tolerance LSB] [--diff diff.png]
+gpu-shading batch INPUT... -o DIR [--size WxH] [--shading MODE] [--compare MODES]
+                  [--views N] [--backend B] [--workers N] [--timeout S] [--resume]
+                  [--shard I/N] [--scheduler tcp://HOST:PORT]
 gpu-shading view SCENE.toml      (needs the [viewer] extra)
 
 The benchmarks are not part of the package: ``python -m benchmarks --help`` in a
@@ -30,39 +33,22 @@ from pathlib import Path
 import numpy as np
 
 from .api import AUTO, BACKENDS, auto_reason, default_renderer, resolve_backend
-from .errors import DeviceError, MeshError, RenderWarning, SceneError, short_repr
+from .errors import (
+    DeviceError,
+    MeshError,
+    RenderWarning,
+    SceneError,
+    one_line,
+    short_repr,
+)
 from .fileinfo import file_lines, spell_out
 from .lighting import light_kinds
 from .options import parse_size
+from .png import write_png
 from .scene.toml import load_scene_or_mesh, scene_to_toml, write_scene
 from .shading import INTERPOLATIONS, SHADING_MODES
 
 LINEAR_SUFFIXES = (".npy", ".exr", ".tif", ".tiff")
-
-
-def write_png(path: Path, image: np.ndarray) -> None:
-    """An 8-bit RGB PNG of ``image`` (uint8 [H, W, 3]) with the standard library
-    alone: imageio's plugin look-up and PIL's import are a tenth of a cold start
-    (docs/performance.md, "Figures behind the code"). One IDAT of filter-0 rows,
-    deflated (PNG spec, ISO/IEC 15948)."""
-    import struct
-    import zlib
-
-    img = np.ascontiguousarray(image, np.uint8)
-    h, w = img.shape[:2]
-    rows = np.zeros((h, 1 + 3 * w), np.uint8)  # filter byte 0 (None) per row
-    rows[:, 1:] = img.reshape(h, 3 * w)
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        body = kind + data
-        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
-
-    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)  # 8-bit RGB
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n")
-        f.write(chunk(b"IHDR", header))
-        f.write(chunk(b"IDAT", zlib.compress(rows.tobytes(), 6)))
-        f.write(chunk(b"IEND", b""))
 
 
 def save_result(result, path: Path) -> None:
@@ -293,6 +279,68 @@ def cmd_scene(args) -> int:
     return 0
 
 
+def cmd_batch(args) -> int:
+    """Render a collection (``gpu_shading.batch``): exit 0 when every item is ok,
+    1 when some are not (each named in the summary and the log)."""
+    from . import batch
+
+    items = batch.collect(
+        args.inputs,
+        size=args.size,
+        shading=args.shading,
+        compare=args.compare,
+        views=args.views,
+    )
+    if args.shard:
+        items = batch.shard(items, *batch.parse_shard(args.shard))
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SceneError(
+                "--scheduler needs dask.distributed (pip install 'gpu-shading[batch]')"
+            ) from None
+        client = Client(args.scheduler)
+    try:
+        summary = batch.run(
+            items,
+            args.output,
+            backend=args.requested_backend,
+            workers=args.workers,
+            timeout=args.timeout,
+            resume=args.resume,
+            client=client,
+            progress=not args.quiet,
+        )
+    finally:
+        if client is not None:
+            client.close()
+    for line in summary.lines():
+        print(line)
+    return 0 if all(r.status == "ok" for r in summary.results) else 1
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"--workers {text!r}: a number >= 0")
+    return n
+
+
+def _seconds(text: str) -> float:
+    try:
+        s = float(text)
+    except ValueError:
+        s = -1.0
+    if not s > 0:
+        raise argparse.ArgumentTypeError(f"--timeout {text!r}: seconds > 0")
+    return s
+
+
 def cmd_compare(args) -> int:
     from .compare import compare_files
 
@@ -385,6 +433,41 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--shading", choices=SHADING_MODES)
     sc.add_argument("--interpolation", choices=INTERPOLATIONS)
     sc.add_argument("--size", type=parse_size, help="WxH")
+    b = sub.add_parser(
+        "batch", help="render many mesh and scene files (folders, globs, manifests)"
+    )
+    b.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="INPUT",
+        help="mesh or scene files, folders, globs, or .jsonl/.csv manifests",
+    )
+    b.add_argument("-o", "--output", required=True, metavar="DIR")
+    b.add_argument("--size", type=parse_size, help="WxH (default 256x256)")
+    b.add_argument("--shading", choices=SHADING_MODES)
+    b.add_argument("--compare", metavar="MODES", help="e.g. flat,gouraud,phong")
+    b.add_argument(
+        "--views", type=_frame_count, default=1, help="N turntable views per item"
+    )
+    b.add_argument(
+        "--backend",
+        dest="requested_backend",
+        choices=[AUTO, *BACKENDS],
+        default=AUTO,
+    )
+    b.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        help="worker processes (default: the cores; 0: this process)",
+    )
+    b.add_argument("--timeout", type=_seconds, help="seconds per item")
+    b.add_argument(
+        "--resume", action="store_true", help="skip items the log says are done"
+    )
+    b.add_argument("--shard", metavar="I/N", help="render only shard I of N")
+    b.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
     c = sub.add_parser("compare", help="compare two images pixel by pixel")
     c.add_argument("a")
     c.add_argument("b")
@@ -420,12 +503,6 @@ def _with_warning_lines(runner):
     return run
 
 
-def _one_line(exc: BaseException, limit: int = 2000) -> str:
-    """An exception's message on one line (errors are one line on stderr)."""
-    msg = " ".join(str(exc).split("\n"))
-    return msg if len(msg) <= limit else msg[: limit - 3] + "..."
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "bench":
@@ -443,12 +520,13 @@ def main(argv: list[str] | None = None) -> int:
         args.argv = argv
         handler = {"info": cmd_info, "render": cmd_render, "compare": cmd_compare}
         handler["scene"] = cmd_scene
+        handler["batch"] = cmd_batch
         runner = lambda: handler[args.command](args)  # noqa: E731
     runner = _with_warning_lines(runner)
     try:
         return runner()
     except (SceneError, MeshError, DeviceError, FileNotFoundError) as exc:
-        print(f"gpu-shading: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"gpu-shading: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except OSError as exc:  # writing the image: disk full, name too long, permissions
         where = f"{short_repr(str(exc.filename), 100)}: " if exc.filename else ""
@@ -466,7 +544,7 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(
             f"gpu-shading: internal error: {type(exc).__name__}: "
-            f"{_one_line(exc, 200)} (GPU_SHADING_DEBUG=1 shows the traceback)",
+            f"{one_line(exc, 200)} (GPU_SHADING_DEBUG=1 shows the traceback)",
             file=sys.stderr,
         )
         return 3

@@ -46,6 +46,13 @@ class FileFeatureWarning(RenderWarning):
     without it. One warning per file and feature."""
 
 
+def one_line(message: Any, limit: int = 2000) -> str:
+    """An exception's (or warning's) message on one line, cut to ``limit``
+    characters: errors are one line on stderr and in a batch's log."""
+    msg = " ".join(str(message).split("\n"))
+    return msg if len(msg) <= limit else msg[: limit - 3] + "..."
+
+
 def short_repr(value: Any, limit: int = 120) -> str:
     """``repr(value)`` cut to ``limit`` characters, for one-line error messages (an
     inline mesh or a 5,000-digit integer must not flood the terminal)."""

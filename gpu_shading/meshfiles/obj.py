@@ -194,7 +194,7 @@ def _parse_lines(data: bytes, where: str, with_normals: bool) -> _Parsed:
 
 #: Files from this size are first tried with :func:`_parse_fast`; smaller ones are
 #: parsed line by line, as fast for them (docs/performance.md, "Large meshes").
-FAST_FROM = 1 << 18
+FAST_FROM = 1 << 13
 #: Lines other than v, vn, vt, f and comments the fast parser handles one by one
 #: (o, g, s, usemtl, mtllib, ...); a file with more is parsed line by line.
 FAST_OTHER_LINES = 50_000

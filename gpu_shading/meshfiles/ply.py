@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshError
+from ..limits import check_triangles
 from . import FileMesh, Ignored, unit_colors
 
 _PLY_TYPES = {
@@ -381,6 +382,10 @@ def read_ply(data: bytes, where: str) -> FileMesh:
     if head is None:
         raise MeshError(f"{where}: not a PLY file (no 'ply' line)")
     fmt, elements, offset = head
+    # A face count beyond what the machine can prepare is refused from the header,
+    # before the body is read (a polygon makes at least one triangle).
+    faces_declared = sum(e.count for e in elements if e.name == "face")
+    check_triangles(faces_declared, where, "the file's header")
     els = read_body(fmt, elements, data[offset:], where)
     by_name = {e.name: e for e in elements}
     vert = els.get("vertex", {})

@@ -26,7 +26,7 @@ TESTS_DIR = Path(__file__).resolve().parents[1]
 #: package's own ``__init__``; "gpu.*" every module below ``gpu/``). A module may
 #: import from its own layer (without a cycle) and from the layers below.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("errors, enums and colour", ("errors", "enums", "shading", "color")),
+    ("errors, enums and colour", ("errors", "enums", "shading", "color", "png")),
     ("the scene model", ("scene", "scene.model")),
     (
         "formulas, meshes, limits and shader keys",
@@ -60,6 +60,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "notebook",
             "viewer",
             "testing",
+            "batch",
             "cli",
         ),
     ),
@@ -75,6 +76,7 @@ NOT_RENDERER = (
     "notebook",
     "viewer",
     "testing",
+    "batch",
     "cli",
 )
 
