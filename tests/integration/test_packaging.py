@@ -6,15 +6,13 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import sys
-import sysconfig
-import venv
 import zipfile
 from pathlib import Path
 
 from gpu_shading.gpu.shaders import load
 
-ROOT = Path(__file__).resolve().parents[2]
+from support import ROOT
+from support.wheel import build_wheel, install_in_fresh_venv
 
 
 def test_wgsl_loads_from_the_editable_install():
@@ -25,32 +23,9 @@ def test_wgsl_loads_from_the_editable_install():
 
 
 def test_wheel_ships_wgsl_and_loads_it_when_installed(tmp_path):
-    # Built from a clean copy of the tree: a local build/ folder left by an earlier
-    # install would otherwise go into the wheel as it is.
-    src = tmp_path / "src"
-    shutil.copytree(
-        ROOT,
-        src,
-        ignore=shutil.ignore_patterns(
-            ".git", ".venv", "build", "dist", "out", "*.egg-info", "__pycache__"
-        ),
-    )
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "-q",
-            "-w",
-            str(tmp_path / "dist"),
-            str(src),
-        ],
-        check=True,
-        capture_output=True,
-    )
-    (wheel,) = (tmp_path / "dist").glob("gpu_shading-*.whl")
+    # Built from a clean copy of the tree, installed in a fresh venv whose
+    # dependencies come from this interpreter (tests/support/wheel.py).
+    wheel = build_wheel(tmp_path)
     names = zipfile.ZipFile(wheel).namelist()
     shipped = {n for n in names if n.startswith("gpu_shading/wgsl/")}
     expected = {
@@ -61,33 +36,8 @@ def test_wheel_ships_wgsl_and_loads_it_when_installed(tmp_path):
     assert any("/" in n.removeprefix("gpu_shading/wgsl/") for n in expected)
     # The benchmarks (and their WGSL) are not in the wheel.
     assert not [n for n in names if "benchmarks" in n or "studies" in n]
-    # A fresh venv with only the wheel installed; its dependencies come from this
-    # interpreter's site-packages through a plain path entry (no editable finder).
-    env_dir = tmp_path / "venv"
-    venv.EnvBuilder(with_pip=False).create(env_dir)
-    py = env_dir / "bin" / "python"
-    site = subprocess.run(
-        [str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.strip()
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "install",
-            "--no-deps",
-            "-q",
-            "--target",
-            site,
-            str(wheel),
-        ],
-        check=True,
-        capture_output=True,
-    )
-    (Path(site) / "deps.pth").write_text(sysconfig.get_path("purelib") + "\n")
+    installed = install_in_fresh_venv(wheel, tmp_path / "venv")
+    py, site = installed.python, installed.site
     probe = (
         "import gpu_shading.gpu.shaders as s; print(s.wgsl_origin()); "
         "print(len(s.wgsl_source('common/lighting.wgsl'))); "
@@ -96,7 +46,7 @@ def test_wheel_ships_wgsl_and_loads_it_when_installed(tmp_path):
     out = subprocess.run(
         [str(py), "-c", probe], capture_output=True, text=True, check=True, cwd=tmp_path
     ).stdout.split()
-    assert Path(out[0]).resolve().is_relative_to(Path(site).resolve())
+    assert Path(out[0]).resolve().is_relative_to(site.resolve())
     assert int(out[1]) == len((ROOT / "wgsl" / "common" / "lighting.wgsl").read_text())
     assert int(out[2]) == len(load("compute/shade_wide32.wgsl"))
     # The benchmarks run against the installed wheel: a copy of benchmarks/ (and the
@@ -116,7 +66,7 @@ def test_wheel_ships_wgsl_and_loads_it_when_installed(tmp_path):
          "print(gpu_shading.__file__); print(benchmarks.__file__)"],
         capture_output=True, text=True, cwd=tmp_path / "bench", check=True,
     ).stdout.split()  # fmt: skip
-    assert Path(where[0]).resolve().is_relative_to(Path(site).resolve())
+    assert Path(where[0]).resolve().is_relative_to(site.resolve())
     assert Path(where[1]).resolve().is_relative_to(tmp_path / "bench")
     # The installed command says where the benchmarks are.
     cli = subprocess.run(

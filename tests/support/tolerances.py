@@ -6,6 +6,15 @@ Units: ``*_lsb`` are 8-bit levels of the gamma-encoded image (what a viewer sees
 
 from __future__ import annotations
 
+from gpu_shading.imagetest import ORACLE_EDGE_DISTANCE_PX, ORACLE_TOLERANCES
+
+#: The image figures against the oracle are the package's own (users' image tests
+#: compare with the oracle the same way): gpu_shading/imagetest.py holds them, with
+#: the reason for each; their ``atol`` is the 1 LSB of ``*_over_1lsb_fraction``
+#: (tests/unit/test_imagetest.py checks).
+_PIPELINE = ORACLE_TOLERANCES["pipeline"]
+_COMPUTE = ORACLE_TOLERANCES["compute"]
+
 TOLERANCES = {
     # --- lighting twins (tests/gpu/test_lighting_wgsl.py): float32 GPU vs float64 numpy
     # on the same float32 inputs.
@@ -31,19 +40,15 @@ TOLERANCES = {
     # (N.H after H = normalize(L + V)): a few float32 ulps of 1. GGX amplifies it by
     # d ln D / d(N.H), up to 4 / alpha^2 at the peak (see test_cook_torrance_twin).
     "twin_dot_abs": 3e-7,
-    # --- images (tests/gpu/test_pipeline.py): pipeline vs the float64 oracle.
-    # Largest shading difference on pixels both cover, in 8-bit levels. The brief's
-    # bound: float32 interpolation on lavapipe + approximate reciprocals (DESIGN.md:
-    # llvmpipe can differ by 2-3 levels between CPU vendors) + one quantisation step.
-    "image_max_lsb": 3,
-    # Differences of more than 1 level must be rare: at most this fraction of the
-    # common pixels (>= 99.9 % within 1 LSB) -- they come from values that sit on a
-    # rounding boundary of the 8-bit quantiser, which float32 crosses either way.
-    "image_over_1lsb_fraction": 1e-3,
+    # --- images (tests/gpu/test_pipeline.py): pipeline vs the float64 oracle, from
+    # the package (ORACLE_TOLERANCES["pipeline"]): the largest shading difference on
+    # pixels both cover, in 8-bit levels ...
+    "image_max_lsb": _PIPELINE.max_lsb,
+    # ... and the fraction of the common pixels allowed more than 1 level off.
+    "image_over_1lsb_fraction": _PIPELINE.fraction,
     # Coverage and triangle-id mismatches are allowed only where the pixel centre lies
-    # within this distance (pixels) of a triangle edge: one step of the 1/256 px
-    # sub-pixel grid, where lavapipe's snapping/fill rule and ours may disagree.
-    "edge_distance_px": 1.0 / 256.0,
+    # within this distance (pixels) of a triangle edge (ORACLE_EDGE_DISTANCE_PX).
+    "edge_distance_px": ORACLE_EDGE_DISTANCE_PX,
     # Depth (z_ndc) where both rasterised the same triangle: float32 transform and
     # interpolation of values near 1 (ulp 6e-8) for most pixels ...
     "depth_p99_abs": 1e-5,
@@ -73,11 +78,9 @@ TOLERANCES = {
     "interp_effect_min_lsb": 40,
     # --- compute backend (tests/gpu/test_compute.py, tests/gpu/test_compute_raster.py).
     # Shading vs the float64 oracle on pixels both cover with the same triangle, in
-    # linear8 levels: the brief's bound (>= 99.99 % within 1 LSB, max 3 LSB). Float32
-    # barycentrics from the exact integer edge functions + float32 lighting move a value
-    # across a quantiser boundary only where it sits within ~1e-6 of one.
-    "compute_image_max_lsb": 3,
-    "compute_over_1lsb_fraction": 1e-4,
+    # linear8 levels, from the package (ORACLE_TOLERANCES["compute"]).
+    "compute_image_max_lsb": _COMPUTE.max_lsb,
+    "compute_over_1lsb_fraction": _COMPUTE.fraction,
     # Depth ties: the GPU interpolates z_ndc in float32 (z rounded to float32, then
     # b = f32(E) / area with ~2 ulp reciprocal error, times |z_k - z_0| <= 1), so two
     # triangles whose float64 depths differ by less than this may be ordered either

@@ -60,6 +60,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "notebook",
             "viewer",
             "testing",
+            "imagetest",
+            "pytest_plugin",
             "batch",
             "cli",
         ),
