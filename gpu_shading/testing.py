@@ -31,6 +31,7 @@ from .backends.compute.raster import (
     Recorder,
     dispatch_2d,
 )
+from .backends.compute.texels import TexelTable
 from .errors import DeviceError
 from .frame import RenderResult, ScreenTriangles
 from .gpu.cache import device_cache
@@ -109,8 +110,12 @@ class GivenTriangles:
 
     def _slots_chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
         ch = Chunk(start, stop - start, None, 0)
-        for name in ("positions", "faces", "screen", "vert_z", "slot0", "clip_list"):
+        for name in ("positions", "screen", "vert_z", "slot0", "clip_list"):
             setattr(ch, name, stage.res.buffer(16, STORAGE, name))
+        # Textures the geometry passes of a mesh read (classify reads none).
+        ch.faces = TexelTable(stage.res, 0, "rgba32uint", "faces")
+        ch.screen_tex = TexelTable(stage.res, 0, "rgba32uint", "screen")
+        ch.vert_z_tex = TexelTable(stage.res, 0, "r32sint", "vert_z")
         stage.chunk_buffers(ch)
         stage.ensure(ch, 1, None)
         return ch

@@ -42,8 +42,8 @@ def patched(original, patch: list[tuple[str, str, str]], name: str, applied: set
     """``original`` (``wgsl_source``) with ``patch`` applied (each ``old`` must be
     there); the index of every replacement made is added to ``applied``."""
 
-    def source(file: str) -> str:
-        text = original(file)
+    def source(file: str, root: str | None = None) -> str:
+        text = original(file, root)
         for i, (f, old, new) in enumerate(patch):
             if f == file:
                 if old not in text:

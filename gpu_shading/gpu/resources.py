@@ -19,6 +19,13 @@ _BINDING_TYPE = {
     "read": wgpu.BufferBindingType.read_only_storage,
     "rw": wgpu.BufferBindingType.storage,
 }
+#: Sampled-texture bindings read with textureLoad (compute only): texture_2d<u32>,
+#: texture_2d<i32>, texture_2d<f32> of an unfilterable format (rgba32float ...).
+_TEXTURE_TYPE = {
+    "tex_u32": wgpu.TextureSampleType.uint,
+    "tex_i32": wgpu.TextureSampleType.sint,
+    "tex_f32": wgpu.TextureSampleType.unfilterable_float,
+}
 
 
 def padded(size: int) -> int:
@@ -71,27 +78,38 @@ class Resources:
         )
 
     def bind_group(self, layout, buffers: dict) -> wgpu.GPUBindGroup:
-        """A bind group of whole buffers, {binding: buffer}."""
+        """A bind group of whole buffers and textures, {binding: resource}: a buffer,
+        a texture view, or an object holding one as ``view`` (a compute backend's
+        :class:`~gpu_shading.backends.compute.texels.TexelTable`)."""
         self.created["bind_groups"] += 1
+
+        def resource(r):
+            if isinstance(r, wgpu.GPUBuffer):
+                return {"buffer": r, "offset": 0, "size": r.size}
+            return getattr(r, "view", r)
+
         return self.device.create_bind_group(
             layout=layout,
             entries=[
-                {"binding": b, "resource": {"buffer": buf, "offset": 0,
-                                            "size": buf.size}}
-                for b, buf in sorted(buffers.items())
+                {"binding": b, "resource": resource(r)}
+                for b, r in sorted(buffers.items())
             ],
-        )  # fmt: skip
+        )
 
 
 def compute_layout(device, kinds: dict[int, str]):
-    """A bind group layout from {binding: 'uniform' | 'read' | 'rw'} (compute only)."""
+    """A bind group layout from {binding: 'uniform' | 'read' | 'rw' | 'tex_u32' |
+    'tex_i32' | 'tex_f32'} (compute only; the last three: 2-d textures read with
+    textureLoad)."""
+
+    def entry(b: int, k: str) -> dict:
+        e = {"binding": b, "visibility": wgpu.ShaderStage.COMPUTE}
+        if k in _TEXTURE_TYPE:
+            e["texture"] = {"sample_type": _TEXTURE_TYPE[k], "view_dimension": "2d"}
+        else:
+            e["buffer"] = {"type": _BINDING_TYPE[k]}
+        return e
+
     return device.create_bind_group_layout(
-        entries=[
-            {
-                "binding": b,
-                "visibility": wgpu.ShaderStage.COMPUTE,
-                "buffer": {"type": _BINDING_TYPE[k]},
-            }
-            for b, k in sorted(kinds.items())
-        ]
+        entries=[entry(b, k) for b, k in sorted(kinds.items())]
     )

@@ -24,6 +24,17 @@ const FLAG_FLIPPED: u32 = 1u;
 const TILE_BITS: u32 = 4u;
 const TILE: i32 = 16;
 
+// The per-face and per-vertex tables the passes read at a per-invocation index (the
+// faces' corners, the snapped vertices) are 2-d textures TEXEL_ROW texels wide, read
+// with textureLoad: entry i is texel (i % TEXEL_ROW, i / TEXEL_ROW). llvmpipe loads a
+// storage buffer lane by lane, a texel for the whole SIMD group at once, about ten
+// times cheaper (gpu_shading/backends/compute/texels.py; mirrors its ROW_BITS).
+const TEXEL_ROW_BITS: u32 = 12u;
+
+fn texel_at(i: u32) -> vec2<u32> {
+    return vec2<u32>(i & ((1u << TEXEL_ROW_BITS) - 1u), i >> TEXEL_ROW_BITS);
+}
+
 // Invocations per workgroup of the 1-d passes (raster.WG in Python).
 const WG: u32 = 64u;
 // Width of the x dimension of a 2-d dispatch (dispatches are limited to 65535 per

@@ -259,8 +259,11 @@ fn kept(area: Wide) -> bool {
 // small; its record (class, ScreenTri, depth plane) stored where a later pass reads
 // it (RECORD_ALL).
 fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
-    let X = vec3<i32>(screen[i.x].X, screen[i.y].X, screen[i.z].X);
-    let Y = vec3<i32>(screen[i.x].Y, screen[i.y].Y, screen[i.z].Y);
+    let v0 = snapped(i.x);
+    let v1 = snapped(i.y);
+    let v2 = snapped(i.z);
+    let X = vec3<i32>(v0.X, v1.X, v2.X);
+    let Y = vec3<i32>(v0.Y, v1.Y, v2.Y);
     let area = twice_area(X, Y);
     if (!kept(area)) {
         if (RECORD_ALL) {
@@ -271,10 +274,9 @@ fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
     var t = screen_tri(X, Y, area, key);
     let c = classify_tri(f, t);
     let record = RECORD_ALL || c == CLASS_LARGE;
-    // (Loaded only by the lanes that need them: llvmpipe masks a branch's loads.)
     if (record || DEPTH_FROM_Z) {
-        t.z = oriented(t, vec3<f32>(screen[i.x].z, screen[i.y].z, screen[i.z].z));
-        t.w = oriented(t, vec3<f32>(screen[i.x].w, screen[i.y].w, screen[i.z].w));
+        t.z = oriented(t, vec3<f32>(v0.z, v1.z, v2.z));
+        t.w = oriented(t, vec3<f32>(v0.w, v1.w, v2.w));
     }
     if (record) {
         cls[f] = c;
@@ -324,8 +326,8 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
     if (f >= P.r.n_faces) {
         return;
     }
-    let i = vec3<u32>(faces[3u * f], faces[3u * f + 1u], faces[3u * f + 2u]);
-    let Z = vec3<i32>(vert_z[i.x], vert_z[i.y], vert_z[i.z]);
+    let i = face_corners(f);
+    let Z = vec3<i32>(vertex_z(i.x), vertex_z(i.y), vertex_z(i.z));
     // The corners' outcodes (0 inside every plane).
     let o = select(vec3<u32>(0u), vec3<u32>(~Z), Z < vec3<i32>(0));
     let key = (P.r.face_base + f) << FAN_BITS;
@@ -366,9 +368,10 @@ fn clip(@builtin(local_invocation_index) lid: u32,
     }
     let f = clip_list[i];
     // transform's clip-space vertices again (the same arithmetic, the same bits).
-    let c0 = clip_at(faces[3u * f]);
-    let c1 = clip_at(faces[3u * f + 1u]);
-    let c2 = clip_at(faces[3u * f + 2u]);
+    let corners = face_corners(f);
+    let c0 = clip_at(corners.x);
+    let c1 = clip_at(corners.y);
+    let c2 = clip_at(corners.z);
     let key = (P.r.face_base + f) << FAN_BITS;
     let e0 = vec3<f32>(1.0, 0.0, 0.0);
     let e1 = vec3<f32>(0.0, 1.0, 0.0);

@@ -14,10 +14,11 @@ struct Params {
 // Three floats a vertex (x, y, z), packed: the host writes them from the float64
 // positions without a fourth component (a viewer's every camera writes them again).
 @group(0) @binding(2) var<storage, read> positions: array<f32>;
-@group(0) @binding(3) var<storage, read> faces: array<u32>;
+// Per face, its corners (i0, i1, i2, 0) (common.wgsl texel_at).
+@group(0) @binding(3) var faces: texture_2d<u32>;
 // Per vertex, written by transform: the vertex after rules 1-4 (setup reads X, Y of
 // every face's vertices; the shade pass rebuilds an unclipped face's triangle from
-// them) ...
+// them), read by the later passes from its copy screen_in ...
 @group(0) @binding(4) var<storage, read_write> screen: array<ScreenVertex>;
 @group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
 @group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
@@ -33,6 +34,10 @@ struct Params {
 // (rule_exact.wgsl; 0 with the float32 rule), else ~outcode (negative: bit p set
 // outside plane p).
 @group(0) @binding(19) var<storage, read_write> vert_z: array<i32>;
+// Copies of screen (its four words as u32) and vert_z that the host makes after
+// transform, for setup: texels are read for a whole SIMD group at once.
+@group(0) @binding(20) var screen_in: texture_2d<u32>;
+@group(0) @binding(21) var vert_z_in: texture_2d<i32>;
 // Binding 13, the visibility buffer, is declared by vis64.wgsl or vis32.wgsl.
 @group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
 // Per 16 x 16 tile, indexed ty * tiles_x + tx (cleared for every chunk): the items
@@ -44,6 +49,22 @@ struct Params {
 // Indirect dispatch arguments: a separate group, bound only in the args_* passes
 // (a buffer may not be both bound as storage and read as indirect arguments).
 @group(1) @binding(0) var<storage, read_write> args: array<u32>;
+
+// Face f's corners.
+fn face_corners(f: u32) -> vec3<u32> {
+    return textureLoad(faces, texel_at(f), 0).xyz;
+}
+
+// Vertex v as transform wrote it, and its vert_z entry.
+fn snapped(v: u32) -> ScreenVertex {
+    let s = textureLoad(screen_in, texel_at(v), 0);
+    return ScreenVertex(bitcast<i32>(s.x), bitcast<i32>(s.y), bitcast<f32>(s.z),
+                        bitcast<f32>(s.w));
+}
+
+fn vertex_z(v: u32) -> i32 {
+    return textureLoad(vert_z_in, texel_at(v), 0).x;
+}
 
 // Vertex v's position (camera-relative).
 fn position(v: u32) -> vec3<f32> {

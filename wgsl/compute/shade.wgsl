@@ -75,7 +75,7 @@ fn light_vertices(@builtin(global_invocation_id) gid: vec3<u32>,
     if (v >= S.n_vertices) {
         return;
     }
-    let c = shade_point(position(v), normals[v].xyz, colors[v].xyz,
+    let c = shade_point(position(v), normal_at(v), color_at(v),
                         vertex_material_of(v));
     lit[v] = vec4<f32>(c, 1.0);
 }
@@ -88,16 +88,17 @@ fn light_faces(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     // The face normal at the sample point (shading.flat_samples).
-    let i0 = faces[3u * face];
+    let corners = face_corners(face);
+    let i0 = corners.x;
     var P = position(i0);
-    var C = colors[i0].xyz;
+    var C = color_at(i0);
     if (FLAT_CENTROID) {
-        let i1 = faces[3u * face + 1u];
-        let i2 = faces[3u * face + 2u];
+        let i1 = corners.y;
+        let i2 = corners.z;
         P = (position(i0) + position(i1) + position(i2)) / 3.0;
-        C = (colors[i0].xyz + colors[i1].xyz + colors[i2].xyz) / 3.0;
+        C = (color_at(i0) + color_at(i1) + color_at(i2)) / 3.0;
     }
-    lit[face] = vec4<f32>(shade_point(P, face_normals[face].xyz, C,
+    lit[face] = vec4<f32>(shade_point(P, face_normal_at(face), C,
                                       face_material_of(face)), 1.0);
 }
 
@@ -144,9 +145,9 @@ fn interpolated_point() -> bool {
 // made it from the same snapped vertices (setup stores no record for a small one):
 // 12 words read against the record's 16, and none stored.
 fn face_tri(i: vec3<u32>) -> ScreenTri {
-    let a = screen[i.x];
-    let b = screen[i.y];
-    let c = screen[i.z];
+    let a = snapped(i.x);
+    let b = snapped(i.y);
+    let c = snapped(i.z);
     let X = vec3<i32>(a.X, b.X, c.X);
     let Y = vec3<i32>(a.Y, b.Y, c.Y);
     var t = screen_tri(X, Y, twice_area(X, Y), 0u);
@@ -163,11 +164,12 @@ fn face_data(face: u32, key: u32) -> FaceData {
     // slots beyond n_faces, from slot0[face] on. raster.wgsl's setup clipped the
     // faces with a corner outside a plane of rule 2 (vert_z < 0).
     d.slot = face;
-    let i0 = faces[3u * face];
-    let i1 = faces[3u * face + 1u];
-    let i2 = faces[3u * face + 2u];
+    let corners = face_corners(face);
+    let i0 = corners.x;
+    let i1 = corners.y;
+    let i2 = corners.z;
     if (CLIPPED) {
-        let Z = vec3<i32>(vert_z[i0], vert_z[i1], vert_z[i2]);
+        let Z = vec3<i32>(vertex_z(i0), vertex_z(i1), vertex_z(i2));
         if (any(Z < vec3<i32>(0))) {
             d.slot = slot0[face] + (key & ((1u << FAN_BITS) - 1u));
         }
@@ -179,22 +181,22 @@ fn face_data(face: u32, key: u32) -> FaceData {
         d.t = face_tri(vec3<u32>(i0, i1, i2));
     }
     if (MODE == MODE_FLAT) {
-        d.a0 = lit[face].xyz;  // one colour per face, lit once by light_faces
+        d.a0 = lit_at(face);  // one colour per face, lit once by light_faces
         return d;
     }
     if (MODE == MODE_GOURAUD) {
-        d.a0 = lit[i0].xyz;
-        d.a1 = lit[i1].xyz;
-        d.a2 = lit[i2].xyz;
+        d.a0 = lit_at(i0);
+        d.a1 = lit_at(i1);
+        d.a2 = lit_at(i2);
         return d;
     }
-    d.a0 = normals[i0].xyz;
-    d.a1 = normals[i1].xyz;
-    d.a2 = normals[i2].xyz;
+    d.a0 = normal_at(i0);
+    d.a1 = normal_at(i1);
+    d.a2 = normal_at(i2);
     if (VERTEX_COLORS) {
-        d.c0 = colors[i0].xyz;
-        d.c1 = colors[i1].xyz;
-        d.c2 = colors[i2].xyz;
+        d.c0 = color_at(i0);
+        d.c1 = color_at(i1);
+        d.c2 = color_at(i2);
     }
     if (interpolated_point()) {
         d.p0 = position(i0);

@@ -27,19 +27,23 @@ struct Shade {
 // The raster stage's records of the triangles it stored: clipped fans and large
 // triangles (an unclipped face's triangle is rebuilt from `screen`: face_tri).
 @group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
-// The raster stage's snapped vertices and their vert_z (raster_bindings.wgsl).
-@group(0) @binding(25) var<storage, read> screen: array<ScreenVertex>;
-@group(0) @binding(26) var<storage, read> vert_z: array<i32>;
+// The raster stage's snapped vertices and their vert_z (raster_bindings.wgsl
+// screen_in, vert_z_in: textures, common.wgsl texel_at).
+@group(0) @binding(25) var screen: texture_2d<u32>;
+@group(0) @binding(26) var vert_z: texture_2d<i32>;
 @group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
 @group(0) @binding(5) var<storage, read> slot0: array<u32>;
-@group(0) @binding(6) var<storage, read> faces: array<u32>;
+// Per face, its corners (i0, i1, i2, 0): a texture (raster_bindings.wgsl).
+@group(0) @binding(6) var faces: texture_2d<u32>;
 // Positions, lights and Frame.eye are relative to the eye (camera-relative).
 // The raster stage's packed positions: three floats a vertex (raster_bindings.wgsl).
 @group(0) @binding(7) var<storage, read> positions: array<f32>;
-@group(0) @binding(8) var<storage, read> normals: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read> colors: array<vec4<f32>>;
+// Per vertex: normal, colour (x, y, z, 0); per face: its normal. Textures
+// (common.wgsl texel_at), read through normal_at, color_at, face_normal_at.
+@group(0) @binding(8) var normals: texture_2d<f32>;
+@group(0) @binding(9) var colors: texture_2d<f32>;
 @group(0) @binding(10) var<storage, read> vertex_material: array<u32>;
-@group(0) @binding(11) var<storage, read> face_normals: array<vec4<f32>>;
+@group(0) @binding(11) var face_normals: texture_2d<f32>;
 @group(0) @binding(12) var<storage, read> face_material: array<u32>;
 // The material and light tables: in uniform buffers of TABLE_SIZE entries where both
 // fit (TABLES = 0), else in storage buffers (TABLES = 1; the other pair is bound to
@@ -69,6 +73,8 @@ fn material_at(i: u32) -> Material {
 // The illumination model's result where it is evaluated less often than per pixel:
 // per vertex (Gouraud, light_vertices) or per face (flat, light_faces).
 @group(0) @binding(15) var<storage, read_write> lit: array<vec4<f32>>;
+// The same, copied by the host after the light pass, for the shade pass (lit_at).
+@group(0) @binding(27) var lit_in: texture_2d<f32>;
 // color.gamma_lut, [3, 256] (entry i in lut[i / 4][i % 4]: a uniform array's stride is
 // 16 bytes); a placeholder when GAMMA_LUT is false. Uniform rather than storage for the
 // same reason as the tables (docs/performance.md, "Figures behind the code").
@@ -84,6 +90,38 @@ fn material_at(i: u32) -> Material {
 // The image as packed RGB8, 3 bytes a pixel: written by pack_rgb (per-pixel path), or
 // by gather and shade_quads (QUADS).
 @group(0) @binding(22) var<storage, read_write> rgb_out: array<u32>;
+// Face f's corners; vertex v as the raster stage snapped it, and its vert_z entry.
+fn face_corners(f: u32) -> vec3<u32> {
+    return textureLoad(faces, texel_at(f), 0).xyz;
+}
+
+fn snapped(v: u32) -> ScreenVertex {
+    let s = textureLoad(screen, texel_at(v), 0);
+    return ScreenVertex(bitcast<i32>(s.x), bitcast<i32>(s.y), bitcast<f32>(s.z),
+                        bitcast<f32>(s.w));
+}
+
+fn vertex_z(v: u32) -> i32 {
+    return textureLoad(vert_z, texel_at(v), 0).x;
+}
+
+fn normal_at(v: u32) -> vec3<f32> {
+    return textureLoad(normals, texel_at(v), 0).xyz;
+}
+
+fn color_at(v: u32) -> vec3<f32> {
+    return textureLoad(colors, texel_at(v), 0).xyz;
+}
+
+fn face_normal_at(f: u32) -> vec3<f32> {
+    return textureLoad(face_normals, texel_at(f), 0).xyz;
+}
+
+// Entry i (a vertex, or a face in flat mode) of lit, as the light pass wrote it.
+fn lit_at(i: u32) -> vec3<f32> {
+    return textureLoad(lit_in, texel_at(i), 0).xyz;
+}
+
 // Vertex v's position (camera-relative).
 fn position(v: u32) -> vec3<f32> {
     return vec3<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u]);

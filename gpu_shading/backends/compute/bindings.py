@@ -1,9 +1,10 @@
 """The compute backend's bindings and buffer layouts, named once.
 
 Each table maps a binding name to its number and kind (``uniform``, ``read``,
-``rw``) as the WGSL declares it: :class:`Raster` for compute/raster.wgsl (group 0),
-:class:`Shade` for compute/shade.wgsl. The structured dtypes follow the WGSL structs
-(tests/gpu/test_packing.py checks their sizes against the shaders).
+``rw``, or a texture read with textureLoad: ``tex_u32``, ``tex_i32``, ``tex_f32``,
+:mod:`.texels`) as the WGSL declares it: :class:`Raster` for compute/raster.wgsl
+(group 0), :class:`Shade` for compute/shade.wgsl. The structured dtypes follow the
+WGSL structs (tests/gpu/test_packing.py checks their sizes against the shaders).
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ class Raster(IntEnum):
 
     PARAMS = 0
     POSITIONS = 2
-    FACES = 3
-    SCREEN = 4  # per vertex: ScreenVertex (snapped X, Y, z_ndc, w)
+    FACES = 3  # texture: per face, its corners (i0, i1, i2, 0)
+    SCREEN = 4  # per vertex: ScreenVertex (snapped X, Y, z_ndc, w), transform writes
     TRIS = 5
     CLIP_BARY = 6
     SLOT0 = 7
@@ -35,12 +36,16 @@ class Raster(IntEnum):
     TILE_HEAD = 17  # per tile: the head of raster_owned's item list
     TILE_LIST = 18  # the tiles raster_owned rasterizes
     VERT_Z = 19  # per vertex: fixed-point depth, or ~outcode outside a plane
+    SCREEN_TEX = 20  # texture: SCREEN copied after transform, which later passes read
+    VERT_Z_TEX = 21  # texture: VERT_Z, likewise
 
 
 RASTER_KINDS = {b: "rw" for b in Raster} | {
     Raster.PARAMS: "uniform",
     Raster.POSITIONS: "read",
-    Raster.FACES: "read",
+    Raster.FACES: "tex_u32",
+    Raster.SCREEN_TEX: "tex_u32",
+    Raster.VERT_Z_TEX: "tex_i32",
 }
 #: Group 1 of the ``args_*`` passes: the indirect dispatch arguments.
 ARGS_KINDS = {0: "rw"}
@@ -55,12 +60,12 @@ class Shade(IntEnum):
     TRIS = 3
     CLIP_BARY = 4
     SLOT0 = 5
-    FACES = 6
+    FACES = 6  # texture (Raster.FACES)
     POSITIONS = 7
-    NORMALS = 8
-    COLORS = 9
+    NORMALS = 8  # texture
+    COLORS = 9  # texture
     VERTEX_MATERIAL = 10
-    FACE_NORMALS = 11
+    FACE_NORMALS = 11  # texture
     FACE_MATERIAL = 12
     MATERIALS = 13  # uniform, TABLE_SIZE entries (TABLES = 0)
     LIGHTS = 14  # uniform, TABLE_SIZE entries (TABLES = 0)
@@ -74,8 +79,10 @@ class Shade(IntEnum):
     RGB = 22  # the image as packed RGB8 (pack_rgb)
     MATERIALS_BIG = 23  # storage: the materials when a table exceeds TABLE_SIZE
     LIGHTS_BIG = 24  # storage: the lights, likewise
-    SCREEN = 25  # the raster stage's snapped vertices (Raster.SCREEN)
-    VERT_Z = 26  # their depth or outcode (Raster.VERT_Z): which faces were clipped
+    SCREEN = 25  # texture: the raster stage's snapped vertices (Raster.SCREEN_TEX)
+    VERT_Z = 26  # texture: their depth or outcode (Raster.VERT_Z_TEX): which faces
+    # were clipped
+    LIT_TEX = 27  # texture: LIT, copied after the light pass, for the shade pass
 
 
 SHADE_KINDS = {b: "read" for b in Shade} | {
@@ -91,6 +98,13 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.PIXELS: "rw",
     Shade.PIX_COUNT: "rw",
     Shade.RGB: "rw",
+    Shade.FACES: "tex_u32",
+    Shade.SCREEN: "tex_u32",
+    Shade.VERT_Z: "tex_i32",
+    Shade.NORMALS: "tex_f32",
+    Shade.COLORS: "tex_f32",
+    Shade.FACE_NORMALS: "tex_f32",
+    Shade.LIT_TEX: "tex_f32",
 }
 
 #: Entries of the uniform light and material tables of the shade module

@@ -62,6 +62,7 @@ from .bindings import (
 )
 from .chunks import Chunk, binding_limit, plan_chunks
 from .programs import check_device, check_output, check_rule, raster_programs
+from .texels import TexelTable
 
 #: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
 #: SMALL_SIDE, is rasterized by one invocation (a loop over its box); larger ones go
@@ -133,6 +134,10 @@ class Recorder:
         self.end()
         self.encoder.copy_buffer_to_buffer(*args)
 
+    def copy_buffer_to_texture(self, *args) -> None:
+        self.end()
+        self.encoder.copy_buffer_to_texture(*args)
+
     def resolve_query_set(self, *args) -> None:
         self.end()
         self.encoder.resolve_query_set(*args)
@@ -191,6 +196,9 @@ class MeshFaces:
     ) -> None:
         nv, nf = -(-ch.n_vertices // WG), -(-ch.n_faces // WG)
         stage.run(encoder, ch, "transform", dispatch_2d(nv))
+        # What transform wrote, into the textures setup and the shade pass read.
+        ch.screen_tex.copy(encoder)
+        ch.vert_z_tex.copy(encoder)
         setup = "setup_records" if record_all else "setup"
         stage.run(encoder, ch, setup, dispatch_2d(nf))
         stage.run(encoder, ch, "args_clip", (1, 1, 1))
@@ -409,9 +417,12 @@ class RasterStage:
         k, res = stop - start, self.res
         ch = Chunk(start, k, ids, n)
         ch.positions = res.buffer_with(pos, STORAGE, "positions")
-        ch.faces = res.buffer_with(faces.ravel(), STORAGE, "faces")
+        ch.faces = TexelTable(res, k, "rgba32uint", "faces")
+        ch.faces.write(self.device.queue, np.pad(faces, ((0, 0), (0, 1))))
         ch.screen = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "screen")
         ch.vert_z = res.buffer(4 * max(n, 1), STORAGE, "vert_z")
+        ch.screen_tex = TexelTable(res, n, "rgba32uint", "screen", ch.screen)
+        ch.vert_z_tex = TexelTable(res, n, "r32sint", "vert_z", ch.vert_z)
         ch.slot0 = res.buffer(4 * max(k, 1), STORAGE, "slot0")
         ch.clip_list = res.buffer(4 * max(k, 1), STORAGE, "clip_list")
         self.chunk_buffers(ch)
@@ -475,6 +486,8 @@ class RasterStage:
                     Raster.FACES: ch.faces,
                     Raster.SCREEN: ch.screen,
                     Raster.VERT_Z: ch.vert_z,
+                    Raster.SCREEN_TEX: ch.screen_tex,
+                    Raster.VERT_Z_TEX: ch.vert_z_tex,
                     Raster.TRIS: ch.tris,
                     Raster.CLIP_BARY: ch.clip_bary,
                     Raster.SLOT0: ch.slot0,

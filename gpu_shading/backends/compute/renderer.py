@@ -71,6 +71,7 @@ from .raster import (
     check_owned,
     may_clip,
 )
+from .texels import TexelTable
 
 #: Bytes of the uniform light table (and of the uniform placeholder: the largest of
 #: the shade module's uniform arrays).
@@ -179,6 +180,7 @@ class Backend:
         # large as the largest uniform array (the tables, the LUT), and read-write
         # stand-ins, one each (read-write bindings may not share a buffer).
         self.placeholder = self.inputs.placeholder(STORAGE)
+        self.texel_placeholder = TexelTable(self.res, 0, "rgba32float", "unused")
         self.table_placeholder = self.inputs.placeholder(STORAGE, 64)
         self.uniform_placeholder = self.inputs.placeholder(U.UNIFORM, LIGHT_TABLE_BYTES)
         self.scratch = [self.inputs.placeholder(STORAGE, 16, k) for k in (1, 2, 3, 4)]
@@ -426,22 +428,29 @@ class _Frame:
         # One material: the shaders read table entry 0, no index (ONE_MATERIAL).
         indexed = not self.key.one_material
 
+        # Read per pixel at the corners' indices: textures (texels.py).
+        tables = {
+            Shade.NORMALS: (mode.uses_vertex_normals, draw.normals, n, per_vertex),
+            Shade.COLORS: (self.key.vertex_colors, draw.colors, n, per_vertex),
+            Shade.FACE_NORMALS: (
+                mode.per_face,
+                draw.face_normals,
+                m,
+                lambda a: a[faces],
+            ),
+        }
+        inputs = {}
+        for b, (needed, data, count, part) in tables.items():
+            if not needed:
+                inputs[b] = self.backend.texel_placeholder
+                continue
+            t = TexelTable(res, count, "rgba32float", b.name.lower())
+            t.write(self.device.queue, _vec4(part(data), count))
+            inputs[b] = t
         make = {
-            Shade.NORMALS: (
-                mode.uses_vertex_normals,
-                lambda: _vec4(per_vertex(draw.normals), n),
-            ),
-            Shade.COLORS: (
-                self.key.vertex_colors,
-                lambda: _vec4(per_vertex(draw.colors), n),
-            ),
             Shade.VERTEX_MATERIAL: (
                 indexed and mode.per_vertex,  # light_vertices
                 lambda: np.asarray(per_vertex(draw.vertex_material), np.uint32),
-            ),
-            Shade.FACE_NORMALS: (
-                mode.per_face,
-                lambda: _vec4(draw.face_normals[faces], m),
             ),
             Shade.FACE_MATERIAL: (
                 indexed and not mode.per_vertex,
@@ -449,16 +458,20 @@ class _Frame:
             ),
         }
         placeholder = self.backend.placeholder
-        inputs = {
+        inputs |= {
             b: res.buffer_with(data(), S, b.name.lower()) if needed else placeholder
             for b, (needed, data) in make.items()
         }
-        # Lit once per vertex (Gouraud) or once per face (flat), read per pixel.
+        # Lit once per vertex (Gouraud) or once per face (flat), read per pixel from
+        # its copy in a texture (encode copies it after the light pass).
         if mode.per_vertex or mode.per_face:
             count = n if mode.per_vertex else m
-            inputs[Shade.LIT] = res.buffer(VERTEX_BYTES * max(count, 1), S, "lit")
+            lit = res.buffer(VERTEX_BYTES * max(count, 1), S, "lit")
+            inputs[Shade.LIT] = lit
+            inputs[Shade.LIT_TEX] = TexelTable(res, count, "rgba32float", "lit", lit)
         else:
             inputs[Shade.LIT] = self.backend.scratch[2]
+            inputs[Shade.LIT_TEX] = self.backend.texel_placeholder
         return inputs
 
     def by_quads(self) -> bool:
@@ -517,8 +530,8 @@ class _Frame:
                     Shade.FRAME: self.backend.frame_buf,
                     Shade.VIS: st.vis_buf,
                     Shade.TRIS: ch.tris,
-                    Shade.SCREEN: ch.screen,
-                    Shade.VERT_Z: ch.vert_z,
+                    Shade.SCREEN: ch.screen_tex,
+                    Shade.VERT_Z: ch.vert_z_tex,
                     Shade.CLIP_BARY: ch.clip_bary,
                     Shade.SLOT0: ch.slot0,
                     Shade.FACES: ch.faces,
@@ -578,6 +591,9 @@ class _Frame:
                     enc, self.pipelines["light_faces"], [bg],
                     -(-ch.n_faces // WG), "light_faces",
                 )  # fmt: skip
+            lit = self.chunk_inputs(ch)[Shade.LIT_TEX]
+            if lit.source is not None:
+                lit.copy(enc)  # for the shade pass
             st.dispatch_with(enc, shade, [bg], 0, "shade", indirect=(b.shade_args, 0))
         if not quads:
             st.dispatch_with(
