@@ -15,8 +15,9 @@ replacements never applied (a file this adapter's modules do not load, such as
 vis64.wgsl under the two-pass visibility) is refused, unless the variant file names
 that file in ``OPTIONAL_FILES`` (scripts/ab/revision.py: another revision's shaders).
 
-Scenes: ``dense``, ``large``, ``quad`` (``python -m benchmarks --backends``) and
-``sphere`` (the 81,920-triangle standard scene).
+Scenes: ``dense``, ``large``, ``quad`` (``python -m benchmarks --backends``),
+``sphere`` (the 81,920-triangle standard scene) and ``scanned`` (the targets'
+71,318 irregular triangles in random order, ``benchmarks.speed.scanned_scene``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import gpu_shading.gpu.shaders as shaders
 from benchmarks import machine
 from benchmarks.bench import SCENES, bench_scene
 from benchmarks.scenes import sphere_scene
-from benchmarks.speed import STANDARD_SUBDIVISIONS
+from benchmarks.speed import STANDARD_SUBDIVISIONS, scanned_scene
 from gpu_shading.gpu.cache import device_cache
 from gpu_shading.gpu.device import get_gpu
 from gpu_shading.mesh import prepare
@@ -96,18 +97,19 @@ def probes(scene, variants: dict, optional=frozenset()) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scene", choices=(*SCENES, "sphere"))
+    ap.add_argument("scene", choices=(*SCENES, "sphere", "scanned"))
     ap.add_argument("variants", help="a Python file defining VARIANTS")
     ap.add_argument("--frames", type=int, default=9)
     ap.add_argument("--top", type=int, default=5, help="passes shown per variant")
     args = ap.parse_args(argv)
     defs = runpy.run_path(args.variants)
     variants = {"base": [], **defs["VARIANTS"]}
-    scene = (
-        sphere_scene(STANDARD_SUBDIVISIONS)
-        if args.scene == "sphere"
-        else bench_scene(args.scene)
-    )
+    if args.scene == "sphere":
+        scene = sphere_scene(STANDARD_SUBDIVISIONS)
+    elif args.scene == "scanned":
+        scene = scanned_scene()
+    else:
+        scene = bench_scene(args.scene)
     ps = probes(scene, variants, defs.get("OPTIONAL_FILES", frozenset()))
     samples: dict[str, list[dict]] = {v: [] for v in ps}
     for _ in range(args.frames):

@@ -9,9 +9,7 @@ calls per pixel)."""
 
 R = "compute/raster.wgsl"
 V = "compute/vis64.wgsl"
-VIS_WRITE = (
-    "    if (v > atomicLoad(&vis[pix])) {\n        atomicMax(&vis[pix], v);\n    }"
-)
+VIS_WRITE = "    atomicMax(&vis[pix], vis_value(depth, key));"
 
 VARIANTS = {
     # Small triangles classified, not rasterized.
@@ -73,14 +71,23 @@ VARIANTS = {
             "            emit_face(f, key, i, Z);\n        }",
         )
     ],
-    # The visibility write without its plain load first (every covered pixel takes
-    # the locked max) ...
-    "max without load": [(V, VIS_WRITE, "    atomicMax(&vis[pix], v);")],
+    # The visibility write with a plain load first, which lets most losing writes
+    # skip the locked max (what it was before issue 30) ...
+    "load first": [
+        (
+            V,
+            VIS_WRITE,
+            "    let v = vis_value(depth, key);\n"
+            "    if (v > atomicLoad(&vis[pix])) {\n"
+            "        atomicMax(&vis[pix], v);\n    }",
+        )
+    ],
     # ... and the load alone (the max never taken: the image is empty).
     "load, max never": [
         (
             V,
             VIS_WRITE,
+            "    let v = vis_value(depth, key);\n"
             "    if (v == atomicLoad(&vis[pix]) + 12345lu) {\n"
             "        atomicMax(&vis[pix], v);\n    }",
         )

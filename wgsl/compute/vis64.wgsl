@@ -17,9 +17,10 @@
 override VIS_PASS: u32 = 0u;
 
 fn vis_write(pix: u32, depth: u32, key: u32) {
-    let v = vis_value(depth, key);
-    // A plain load first: most losing writes then skip the locked read-modify-write.
-    if (v > atomicLoad(&vis[pix])) {
-        atomicMax(&vis[pix], v);
-    }
+    // One locked read-modify-write, without a plain load first: llvmpipe runs each
+    // storage access as a loop over the SIMD group's lanes, each about as dear as the
+    // other on AMD Zen 3, so the load that let losing writes skip the max cost more
+    // than it saved there (setup 9-15 % slower: docs/performance.md, "What llvmpipe
+    // charges"; the fifth round measured the opposite on an Intel Xeon).
+    atomicMax(&vis[pix], vis_value(depth, key));
 }
