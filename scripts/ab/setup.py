@@ -50,7 +50,7 @@ VARIANTS = {
     # raster_box without its coverage masks: every box through the loop that writes
     # as it goes (what it was before the seventh round).
     "no coverage mask": [
-        (R, "    if (nx <= MASK_W && ny <= MASK_H) {", "    if (false) {"),
+        (R, "    if (nx <= MASK_W && ny <= 2 * MASK_H) {", "    if (false) {"),
     ],
     # The transform's exact float64 snapping (rules 3-4, once per vertex) replaced by
     # a float32 scale.

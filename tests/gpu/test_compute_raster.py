@@ -356,18 +356,19 @@ def test_small_boxes_at_the_side_limit_exact_depth(gpu):
 
 @pytest.mark.parametrize("path", ["small", "small_i32"])
 def test_small_boxes_of_every_shape_around_the_mask(raster, path):
-    """Small triangles whose pixel boxes are every shape from 1 x 1 to 9 x 5 pixels,
+    """Small triangles whose pixel boxes are every shape from 1 x 1 to 9 x 9 pixels,
     overlapping, some over the image's edges: compute/raster.wgsl's raster_box takes
     boxes up to 2 x 2 through mask_2x2, up to MASK_W x MASK_H = 8 x 4 through mask_box
-    (a coverage mask, then one write per set bit) and larger ones through its
-    writing loop; every pixel must get the oracle's triangle and depth."""
+    (a coverage mask, then one write per set bit), up to 8 x 8 through two masks
+    (rows 0-3, then 4-7) and larger ones through its writing loop; every pixel must
+    get the oracle's triangle and depth."""
     w, h = 48, 40
     r = raster(w, h, **PATHS[path])
     rng = np.random.default_rng(5)
     X, Y, z = [], [], []
     for nx in range(1, 10):
-        for ny in range(1, 6):
-            for k in range(12):
+        for ny in range(1, 10):
+            for k in range(8):
                 x0 = int(rng.integers(-3, w - nx + 3))
                 y0 = int(rng.integers(-3, h - ny + 3))
                 # Extents that take in exactly the pixel centres x0 .. x0 + nx - 1

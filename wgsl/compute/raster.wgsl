@@ -133,8 +133,9 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
     return c;
 }
 
-// A box of at most MASK_W x MASK_H pixels is rasterized through a coverage mask
-// (raster_box): bit MASK_W r + c for the pixel centre in row r, column c.
+// A box of at most MASK_W x 2 MASK_H pixels is rasterized through coverage masks
+// (raster_box), one word per MASK_H rows: bit MASK_W r + c for the pixel centre in row
+// r, column c of the word's rows.
 const MASK_W: i32 = 8;
 const MASK_H: i32 = 4;
 
@@ -188,7 +189,9 @@ fn mask_box(E0: Wide3, e: Edges, step_x: Wide3, step_y: Wide3, nx: i32, n: i32)
 // the mask first, then one write per set bit, its pixel's edge functions anew from
 // edge_at (the same integers as stepping): on the dense mesh a group's writes take
 // half the loop steps, and setup is faster (docs/performance.md, "Figures behind the
-// code"). A larger box is one flat loop over its pixel centres, writing as it goes.
+// code"). Boxes of 5 to 8 rows take two masks (issue 30: the scanned mesh's setup
+// 11-15 % faster, the sphere's 7 %, the dense mesh's 5 % slower). A larger box is
+// one flat loop over its pixel centres, writing as it goes.
 fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     let e = tri_edges(t);
     let b = pixel_box(t, P.r.width, P.r.height);
@@ -198,18 +201,30 @@ fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     let ny = b.y1 - b.y0 + 1;
     let n = nx * ny;
     var row = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0));
-    if (nx <= MASK_W && ny <= MASK_H) {
+    if (nx <= MASK_W && ny <= 2 * MASK_H) {
         var mask: u32;
+        var mask2 = 0u;
         if (nx <= 2 && ny <= 2) {
             mask = mask_2x2(row, e, step_x, step_y, nx, ny);
-        } else {
+        } else if (ny <= MASK_H) {
             mask = mask_box(row, e, step_x, step_y, nx, n);
+        } else {
+            // Up to 2 MASK_H rows: the first MASK_H rows' mask, then the others'.
+            mask = mask_box(row, e, step_x, step_y, nx, nx * MASK_H);
+            let sy2 = wide3_add(step_y, step_y);
+            let row4 = wide3_add(row, wide3_add(sy2, sy2));
+            mask2 = mask_box(row4, e, step_x, step_y, nx, nx * (ny - MASK_H));
         }
-        while (mask != 0u) {
-            let k = firstTrailingBit(mask);
-            mask &= mask - 1u;
+        // One write per set bit, the first mask's before the second's.
+        while ((mask | mask2) != 0u) {
+            let first = mask != 0u;
+            let m = select(mask2, mask, first);
+            let k = firstTrailingBit(m);
+            let rest = m & (m - 1u);
+            mask = select(mask, rest, first);
+            mask2 = select(rest, mask2, first);
             let px = b.x0 + i32(k % u32(MASK_W));
-            let py = b.y0 + i32(k / u32(MASK_W));
+            let py = b.y0 + i32(k / u32(MASK_W)) + select(MASK_H, 0, first);
             let E = edge_at(t, e, pixel_centre(px), pixel_centre(py));
             covered(u32(py) * P.r.width + u32(px), pixel_depth(d, E), t.key);
         }
