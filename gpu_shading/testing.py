@@ -110,9 +110,10 @@ class GivenTriangles:
 
     def _slots_chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
         ch = Chunk(start, stop - start, None, 0)
-        for name in ("positions", "screen", "vert_z", "slot0", "clip_list"):
+        for name in ("screen", "vert_z", "slot0", "clip_list"):
             setattr(ch, name, stage.res.buffer(16, STORAGE, name))
         # Textures the geometry passes of a mesh read (classify reads none).
+        ch.positions = TexelTable(stage.res, 0, "rgba32float", "positions")
         ch.faces = TexelTable(stage.res, 0, "rgba32uint", "faces")
         ch.screen_tex = TexelTable(stage.res, 0, "rgba32uint", "screen")
         ch.vert_z_tex = TexelTable(stage.res, 0, "r32sint", "vert_z")

@@ -11,9 +11,9 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
-// Three floats a vertex (x, y, z), packed: the host writes them from the float64
-// positions without a fourth component (a viewer's every camera writes them again).
-@group(0) @binding(2) var<storage, read> positions: array<f32>;
+// Per vertex (x, y, z, 0), camera-relative: a texture (texel_at), which the host
+// writes again for each new camera (a viewer's every frame).
+@group(0) @binding(2) var positions: texture_2d<f32>;
 // Per face, its corners (i0, i1, i2, 0) (common.wgsl texel_at).
 @group(0) @binding(3) var faces: texture_2d<u32>;
 // Per vertex, written by transform: the vertex after rules 1-4 (setup reads X, Y of
@@ -68,5 +68,5 @@ fn vertex_z(v: u32) -> i32 {
 
 // Vertex v's position (camera-relative).
 fn position(v: u32) -> vec3<f32> {
-    return vec3<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u]);
+    return textureLoad(positions, texel_at(v), 0).xyz;
 }

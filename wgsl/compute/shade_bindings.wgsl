@@ -36,8 +36,8 @@ struct Shade {
 // Per face, its corners (i0, i1, i2, 0): a texture (raster_bindings.wgsl).
 @group(0) @binding(6) var faces: texture_2d<u32>;
 // Positions, lights and Frame.eye are relative to the eye (camera-relative).
-// The raster stage's packed positions: three floats a vertex (raster_bindings.wgsl).
-@group(0) @binding(7) var<storage, read> positions: array<f32>;
+// The raster stage's positions (raster_bindings.wgsl): a texture.
+@group(0) @binding(7) var positions: texture_2d<f32>;
 // Per vertex: normal, colour (x, y, z, 0); per face: its normal. Textures
 // (common.wgsl texel_at), read through normal_at, color_at, face_normal_at.
 @group(0) @binding(8) var normals: texture_2d<f32>;
@@ -124,7 +124,7 @@ fn lit_at(i: u32) -> vec3<f32> {
 
 // Vertex v's position (camera-relative).
 fn position(v: u32) -> vec3<f32> {
-    return vec3<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u]);
+    return textureLoad(positions, texel_at(v), 0).xyz;
 }
 
 // Whether a pixel is covered, from the low word of its visibility entry: ~key, where

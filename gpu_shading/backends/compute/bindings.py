@@ -18,7 +18,7 @@ class Raster(IntEnum):
     """Group 0 of compute/raster.wgsl."""
 
     PARAMS = 0
-    POSITIONS = 2
+    POSITIONS = 2  # texture: per vertex (x, y, z, 0), camera-relative
     FACES = 3  # texture: per face, its corners (i0, i1, i2, 0)
     SCREEN = 4  # per vertex: ScreenVertex (snapped X, Y, z_ndc, w), transform writes
     TRIS = 5
@@ -42,7 +42,7 @@ class Raster(IntEnum):
 
 RASTER_KINDS = {b: "rw" for b in Raster} | {
     Raster.PARAMS: "uniform",
-    Raster.POSITIONS: "read",
+    Raster.POSITIONS: "tex_f32",
     Raster.FACES: "tex_u32",
     Raster.SCREEN_TEX: "tex_u32",
     Raster.VERT_Z_TEX: "tex_i32",
@@ -61,7 +61,7 @@ class Shade(IntEnum):
     CLIP_BARY = 4
     SLOT0 = 5
     FACES = 6  # texture (Raster.FACES)
-    POSITIONS = 7
+    POSITIONS = 7  # texture (Raster.POSITIONS)
     NORMALS = 8  # texture
     COLORS = 9  # texture
     VERTEX_MATERIAL = 10
@@ -101,6 +101,7 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.FACES: "tex_u32",
     Shade.SCREEN: "tex_u32",
     Shade.VERT_Z: "tex_i32",
+    Shade.POSITIONS: "tex_f32",
     Shade.NORMALS: "tex_f32",
     Shade.COLORS: "tex_f32",
     Shade.FACE_NORMALS: "tex_f32",
@@ -194,8 +195,8 @@ SHADE_PARAMS_DTYPE = np.dtype(
     }
 )
 
-#: Bytes per vertex of the largest per-vertex buffers (snapped vertices, normals,
-#: colours, Gouraud colours: 16 bytes; the positions are 12).
+#: Bytes per vertex of the largest per-vertex buffers and textures (positions,
+#: snapped vertices, normals, colours, Gouraud colours: 16 bytes).
 VERTEX_BYTES = 16
 #: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
 SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize

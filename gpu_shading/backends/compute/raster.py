@@ -62,7 +62,8 @@ from .bindings import (
 )
 from .chunks import Chunk, binding_limit, plan_chunks
 from .programs import check_device, check_output, check_rule, raster_programs
-from .texels import TexelTable
+from .texels import ROW, TexelTable
+from .texels import rows as texel_rows
 
 #: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
 #: SMALL_SIDE, is rasterized by one invocation (a loop over its box); larger ones go
@@ -352,7 +353,8 @@ class RasterStage:
         self._params_generation = -1
         self._params_for = None  # (clip_from_gpu bytes, cull) last written
         self.n_vertices = self.n_faces = 0
-        self._mesh = None  # (positions float32 [N, 3], faces uint32 [M, 3]) on the host
+        # (positions float32 [>= N, 4], faces uint32 [M, 3]) on the host
+        self._mesh = None
         self.mesh_key = None  # what the renderer uploaded (its mesh and origin)
         self.params_host = np.zeros(1, RASTER_PARAMS_DTYPE)
         self.timer = PassTimer(self.device, res, self.timestamps)
@@ -374,10 +376,12 @@ class RasterStage:
         n, m = len(positions), len(faces)
         if m >= 1 << (32 - FAN_BITS):
             raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
-        p3 = np.zeros((max(n, 1), 3), np.float32)
-        p3[:n] = positions
+        # Rows of four floats, as many as the positions texture has texels, so that an
+        # unsplit mesh's are uploaded without another copy (texels.py).
+        p4 = np.zeros((texel_rows(n) * ROW, 4), np.float32)
+        p4[:n, :3] = positions
         f = np.ascontiguousarray(faces, np.uint32).reshape(m, 3)
-        self._mesh = (p3, f)
+        self._mesh = (p4, f)
         self.n_vertices, self.n_faces = n, m
         ranges, own_vertices = plan_chunks(m, n, self.limit)
         self.set_chunks([self.mesh_chunk(a, b, own_vertices) for a, b in ranges])
@@ -390,33 +394,35 @@ class RasterStage:
         mesh uploaded."""
         if self._mesh is None or len(world) != self.n_vertices:
             return False
-        p3 = self._mesh[0]
-        # float64 difference, rounded once into the packed float32 rows (a viewer's
-        # every frame; writing rows of four instead cost several times more).
-        np.subtract(world, origin, out=p3[: len(world)], casting="same_kind")
+        p4 = self._mesh[0]
+        # float64 difference, rounded once into the float32 rows (a viewer's every
+        # frame: 1.4x the time of packed rows of three in numpy, 2.2 against 1.6 ms
+        # for 163,842 vertices, for a transform pass that reads them as texels).
+        np.subtract(world, origin, out=p4[: len(world), :3], casting="same_kind")
         for ch in self.chunks:
-            pos = p3 if ch.vertex_ids is None else p3[ch.vertex_ids]
-            self.device.queue.write_buffer(ch.positions, 0, np.ascontiguousarray(pos))
+            pos = p4 if ch.vertex_ids is None else p4[ch.vertex_ids]
+            ch.positions.write(self.device.queue, pos)
         return True
 
     def mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
         """A chunk of the uploaded mesh's faces [start, stop) with its buffers;
         ``own_vertices``: with only the vertices they use (re-indexed), else all of
         them."""
-        p3, f = self._mesh
+        p4, f = self._mesh
         faces = f[start:stop]
         if own_vertices:
-            used = np.zeros(len(p3), bool)
+            used = np.zeros(len(p4), bool)
             used[faces.ravel()] = True
             ids = np.flatnonzero(used)
-            local = np.zeros(len(p3), np.uint32)
+            local = np.zeros(len(p4), np.uint32)
             local[ids] = np.arange(len(ids), dtype=np.uint32)
-            faces, pos, n = local[faces], p3[ids], len(ids)
+            faces, pos, n = local[faces], p4[ids], len(ids)
         else:
-            ids, pos, n = None, p3, self.n_vertices
+            ids, pos, n = None, p4, self.n_vertices
         k, res = stop - start, self.res
         ch = Chunk(start, k, ids, n)
-        ch.positions = res.buffer_with(pos, STORAGE, "positions")
+        ch.positions = TexelTable(res, n, "rgba32float", "positions")
+        ch.positions.write(self.device.queue, pos)
         ch.faces = TexelTable(res, k, "rgba32uint", "faces")
         ch.faces.write(self.device.queue, np.pad(faces, ((0, 0), (0, 1))))
         ch.screen = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "screen")

@@ -61,8 +61,14 @@ class TexelTable:
         """Upload ``data`` ([>= n, components] or [>= n], the format's dtype): entry
         i into texel i."""
         size, dtype, comps = FORMATS[self.fmt]
-        a = np.zeros((self.rows * ROW, comps), dtype)
-        a[: self.n] = np.asarray(data, dtype).reshape(-1, comps)[: self.n]
+        a = np.asarray(data)
+        if not (
+            a.shape == (self.rows * ROW, comps)
+            and a.dtype == dtype
+            and a.flags.c_contiguous
+        ):  # else already the texture's rows, uploaded as they are
+            a = np.zeros((self.rows * ROW, comps), dtype)
+            a[: self.n] = np.asarray(data, dtype).reshape(-1, comps)[: self.n]
         queue.write_texture(
             {"texture": self.texture},
             a,
