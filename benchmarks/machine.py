@@ -1,12 +1,15 @@
 """What a measurement ran on: every table the studies print or write records the CPU
-model and the adapter, because lavapipe's frame times are CPU times and differ
-between CPU vendors (approximate reciprocals included)."""
+model, its vector ISA (AVX2, AVX-512, NEON), llvmpipe's vector width and the adapter,
+because lavapipe's frame times are CPU times and differ between CPU vendors
+(approximate reciprocals included; the compute passes took two to four times as long
+on a 2-core AMD EPYC as on a 2-core Intel Xeon before issue 30: docs/performance.md)."""
 
 from __future__ import annotations
 
 import importlib.metadata
 import os
 import platform
+import re
 from pathlib import Path
 
 from . import peers
@@ -25,6 +28,50 @@ def cpu_model() -> str:
     return platform.processor() or "unknown CPU"
 
 
+def vector_isa() -> str:
+    """The widest SIMD instruction set llvmpipe can use on this CPU: ``AVX-512``,
+    ``AVX2``, ``AVX``, ``SSE4.1``, ``NEON`` (ARM64), else ``none`` (from the
+    ``/proc/cpuinfo`` flags; ``platform.machine()`` elsewhere)."""
+    flags: set[str] = set()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key = line.split(":", 1)[0].strip().lower()
+            if key in ("flags", "features"):
+                flags = set(line.split(":", 1)[1].split())
+                break
+    except OSError:
+        pass
+    for flag, name in (
+        ("avx512f", "AVX-512"),
+        ("avx2", "AVX2"),
+        ("avx", "AVX"),
+        ("sse4_1", "SSE4.1"),
+        ("asimd", "NEON"),
+    ):
+        if flag in flags:
+            return name
+    if platform.machine().lower() in ("arm64", "aarch64"):
+        return "NEON"
+    return "none"
+
+
+def vector_bits(gpu=None) -> int | None:
+    """llvmpipe's vector width in bits, as its adapter describes itself
+    (``llvmpipe (LLVM 15.0.6, 256 bits)``; llvmpipe's LP_NATIVE_VECTOR_WIDTH sets
+    it); None for another adapter."""
+    text = "" if gpu is None else str(gpu.info.get("device") or "")
+    m = re.search(r"llvmpipe \(.*?(\d+) bits\)", text)
+    return int(m.group(1)) if m else None
+
+
+def cpu_label(gpu=None) -> str:
+    """The CPU a table was measured on, with its vector ISA and llvmpipe's width:
+    ``AMD EPYC, AVX2, llvmpipe 256 bits`` (the key of docs/targets.json)."""
+    bits = vector_bits(gpu)
+    width = f", llvmpipe {bits} bits" if bits else ""
+    return f"{cpu_model()}, {vector_isa()}{width}"
+
+
 def cores() -> int | None:
     """The cores this process may run on."""
     try:
@@ -40,8 +87,12 @@ def adapter(gpu) -> dict:
 
 
 def describe(gpu=None) -> str:
-    """One line for the head of a table: CPU model, cores, adapter."""
-    line = f"CPU: {cpu_model()}, {cores()} cores"
+    """One line for the head of a table: CPU model, its vector ISA, cores, llvmpipe's
+    vector width and the adapter."""
+    line = f"CPU: {cpu_model()} ({vector_isa()}), {cores()} cores"
+    bits = vector_bits(gpu)
+    if bits:
+        line += f"; llvmpipe vectors: {bits} bits"
     if gpu is None:
         return line + "; adapter: none"
     a = adapter(gpu)
@@ -79,6 +130,8 @@ def machine(gpu=None, absent: dict | None = None) -> dict:
         "platform": platform.platform(),
         "python": platform.python_version(),
         "cpu": cpu_model(),
+        "vector_isa": vector_isa(),
+        "vector_bits": vector_bits(gpu),
         "cores": cores(),
         "memory_bytes": _memory_bytes(),
         "versions": versions,

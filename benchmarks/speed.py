@@ -400,6 +400,11 @@ def compute_vs_pipeline(frames: int, warmup: int, passes: dict) -> list[Target]:
 # ------------------------------------------------------------------ peers
 
 
+#: Issue 30's bar for PyVista with equal work (one sample per pixel), beside issue
+#: 14's 5x.
+PYVISTA_EQUAL_WORK = 1.5
+
+
 def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
     """Compute through ``gpu_shading.render`` against pygfx (>= 10x) and PyVista
     (>= 5x), same triangles and size, the peers timed in their own processes just
@@ -439,6 +444,15 @@ def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
                     )
                     continue
                 theirs = rec["median_s"]
+                note = f"{peer} {rec.get('version')}"
+                if peer == "pyvista":
+                    # Equal work: benchmarks.peers turns VTK's anti-aliasing off.
+                    r = theirs / ours
+                    note += (
+                        ", one sample per pixel as ours (anti-aliasing off; VTK's "
+                        f"default is 8x MSAA); issue 30's bar >= {PYVISTA_EQUAL_WORK:g}"
+                        f"x: {'met' if r >= PYVISTA_EQUAL_WORK else 'missed'}"
+                    )
                 out.append(
                     Target(
                         f"peers: {peer} / compute render(), {sname}",
@@ -446,7 +460,7 @@ def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
                         theirs / ours,
                         want,
                         at_most=False,
-                        note=f"{peer} {rec.get('version')}",
+                        note=note,
                     )
                 )
     return out
@@ -618,16 +632,100 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--repeat", type=int, default=1, help="runs of every ratio (median reported)"
     )
-    ap.add_argument("--json")
+    ap.add_argument("--json", help="also write this run's rows to this file")
+    ap.add_argument(
+        "--write",
+        metavar="FILE",
+        help="merge this run's table into FILE (docs/targets.json: one table per "
+        "CPU, vector ISA and llvmpipe width; the other CPUs' tables kept)",
+    )
     args = ap.parse_args(argv)
     sections = [s for s in args.sections.split(",") if s]
     bad = [s for s in sections if s not in SECTIONS]
     if bad:
         ap.error(f"unknown section {bad[0]!r}: choose from {', '.join(SECTIONS)}")
-    rows = run(sections, args.frames, args.warmup, max(1, args.repeat))
+    repeat = max(1, args.repeat)
+    rows = run(sections, args.frames, args.warmup, repeat)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
+    if args.write:
+        from gpu_shading.gpu.device import get_gpu
+
+        gpu = get_gpu()
+        how = (
+            f"python -m benchmarks --targets --sections {','.join(sections)} "
+            f"--frames {args.frames} --warmup {args.warmup} --repeat {repeat}"
+        )
+        write_table(Path(args.write), machine.cpu_label(gpu), table(gpu, how, rows))
     return 0
+
+
+#: What a targets file says of itself (docs/targets.json).
+TARGETS_ABOUT = (
+    "The speed targets (python -m benchmarks --targets), one table per CPU they were "
+    "measured on: its model, vector ISA and llvmpipe's vector width "
+    "(benchmarks.machine.cpu_label). --write merges a run's table in and keeps the "
+    "other CPUs'."
+)
+
+
+def table(gpu, how: str, rows: list[dict]) -> dict:
+    """One CPU's entry of a targets file: what it ran on, how, and its rows."""
+    commit = None
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+        ).stdout.strip()
+    except OSError:
+        pass
+    return {
+        "machine": {
+            "cpu": machine.cpu_model(),
+            "vector_isa": machine.vector_isa(),
+            "llvmpipe_vector_bits": machine.vector_bits(gpu),
+            "cores": machine.cores(),
+            "adapter": machine.adapter(gpu),
+            # Other work competes for the same cores: recorded, not hidden.
+            "load_average": [round(x, 2) for x in os.getloadavg()],
+        },
+        "measured": time.strftime("%Y-%m-%d"),
+        "commit": commit or None,
+        "command": how,
+        "rows": rows,
+    }
+
+
+def read_tables(path: Path) -> dict:
+    """The per-CPU tables of a targets file ({label: table}); a file in the format
+    before issue 30 (one list of rows, measured on the 2-core Intel Xeon of the
+    README) becomes that CPU's table."""
+    if not path.exists():
+        return {}
+    data = json.loads(path.read_text())
+    if isinstance(data, list):
+        return {
+            "Intel Xeon, ISA not recorded, llvmpipe 256 bits": {
+                "machine": {"cpu": "Intel Xeon", "cores": 2, "vector_isa": None,
+                            "llvmpipe_vector_bits": 256},
+                "measured": "2026-12-15",
+                "commit": "8986a5a",
+                "command": "gpu-shading bench --targets --repeat 3",
+                "rows": data,
+            }
+        }  # fmt: skip
+    return dict(data.get("tables", {}))
+
+
+def write_table(path: Path, label: str, entry: dict) -> None:
+    """Put ``entry`` in the targets file at ``path`` under ``label`` (the CPU's),
+    keeping the other CPUs' tables."""
+    tables = read_tables(path)
+    tables[label] = entry
+    out = {"about": TARGETS_ABOUT, "tables": dict(sorted(tables.items()))}
+    path.write_text(json.dumps(out, indent=2) + "\n")
 
 
 if __name__ == "__main__":
