@@ -37,7 +37,7 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>,
     let p1 = min(p0 + GATHER_RUN, npx);
     var covered = 0u;  // bit j: pixel p0 + j
     for (var pix = p0; pix < p1; pix++) {
-        if (is_hit(vis[pix].x)) {
+        if (is_hit(vis_low(pix))) {
             covered |= 1u << (pix - p0);
         } else {
             if (!QUADS) {

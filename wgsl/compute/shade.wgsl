@@ -304,7 +304,7 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let pix = pixels[i];
-    let key = ~vis[pix].x;
+    let key = ~vis_low(pix);
     // The winning face in this chunk's numbering (wraps around below face_base).
     let face = (key >> FAN_BITS) - S.face_base;
     if (face >= S.n_faces) {
@@ -340,7 +340,7 @@ struct QuadPixel {
 
 fn quad_pixel(i: u32, last: u32) -> QuadPixel {
     let pix = min(i, last);
-    let low = vis[pix].x;
+    let low = vis_low(pix);
     return QuadPixel(pix, ~low, is_hit(low));
 }
 

@@ -23,7 +23,9 @@ struct Shade {
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> S: Shade;
-@group(0) @binding(2) var<storage, read> vis: array<vec2<u32>>;
+// The raster stage's visibility buffer (vis64.wgsl, vis32.wgsl), copied by the host
+// into a texture: two words a pixel, texel_at(pixel); read through vis_low.
+@group(0) @binding(2) var vis: texture_2d<u32>;
 // The raster stage's records of the triangles it stored: clipped fans and large
 // triangles (an unclipped face's triangle is rebuilt from `screen`: face_tri).
 @group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
@@ -127,10 +129,16 @@ fn position(v: u32) -> vec3<f32> {
     return textureLoad(positions, texel_at(v), 0).xyz;
 }
 
+// The low word of pixel pix's visibility entry: ~key, or 0 where no triangle covers
+// it.
+fn vis_low(pix: u32) -> u32 {
+    return textureLoad(vis, texel_at(pix), 0).x;
+}
+
 // Whether a pixel is covered, from the low word of its visibility entry: ~key, where
 // key = face << FAN_BITS | fan index is never 0xffffffff (a fan has at most 7
 // triangles), so the word is nonzero for a triangle and 0 in the cleared buffer (both
-// visibility schemes). Reading this word alone halves the loads of gather and shade.
+// visibility schemes).
 fn is_hit(low: u32) -> bool {
     return low != 0u;
 }

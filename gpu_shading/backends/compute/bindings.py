@@ -56,7 +56,7 @@ class Shade(IntEnum):
 
     FRAME = 0
     PARAMS = 1
-    VIS = 2
+    VIS = 2  # texture: the raster stage's visibility buffer, copied
     TRIS = 3
     CLIP_BARY = 4
     SLOT0 = 5
@@ -98,6 +98,7 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
     Shade.PIXELS: "rw",
     Shade.PIX_COUNT: "rw",
     Shade.RGB: "rw",
+    Shade.VIS: "tex_u32",
     Shade.FACES: "tex_u32",
     Shade.SCREEN: "tex_u32",
     Shade.VERT_Z: "tex_i32",

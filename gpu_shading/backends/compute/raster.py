@@ -339,6 +339,8 @@ class RasterStage:
         self.item_limit = self.limit // ITEM_BYTES
         npx = width * height
         self.vis_buf = res.buffer(8 * npx, STORAGE, "vis")
+        # Its copy for gather and the shade pass, which read it per pixel (texels.py).
+        self.vis_tex = TexelTable(res, npx, "rg32uint", "vis", self.vis_buf)
         self.hits = res.buffer(4 * npx if count_hits else 4, STORAGE, "hits")
         self.tiles_x = -(-width // TILE)
         n_tiles = self.tiles_x * -(-height // TILE) if self.owned_max else 1

@@ -239,7 +239,7 @@ class Backend:
         """Drop the shading bind groups over ``stage``'s buffers (the stage is gone,
         or its buffers changed): they would keep its buffers alive; and the mesh
         inputs of chunks no stage has any more."""
-        groups, vis = self._shade_groups, stage.vis_buf
+        groups, vis = self._shade_groups, stage.vis_tex
         self._shade_groups = {
             k: g for k, g in groups.items() if dict(k[1:])[Shade.VIS] is not vis
         }
@@ -528,7 +528,7 @@ class _Frame:
             if gkey not in self._groups:
                 buffers = {
                     Shade.FRAME: self.backend.frame_buf,
-                    Shade.VIS: st.vis_buf,
+                    Shade.VIS: st.vis_tex,
                     Shade.TRIS: ch.tris,
                     Shade.SCREEN: ch.screen_tex,
                     Shade.VERT_Z: ch.vert_z_tex,
@@ -563,6 +563,7 @@ class _Frame:
         chunk_groups = self.bind_groups(extras)
         enc = st.encoder()
         st.encode(enc)
+        st.vis_tex.copy(enc)  # what gather and the shade pass read
         npx = self.width * self.height
         quads = self.by_quads()  # the chunks bind_groups bound
         name = shade_pipeline(self.key, extras, self.clips, quads, self.reuse)

@@ -29,6 +29,7 @@ ROW = 1 << ROW_BITS
 FORMATS = {
     "rgba32uint": (16, np.uint32, 4),
     "r32sint": (4, np.int32, 1),
+    "rg32uint": (8, np.uint32, 2),
     "rgba32float": (16, np.float32, 4),
 }
 
