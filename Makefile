@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup vulkan x11 browser demo test bench lint clean
+.PHONY: setup vulkan x11 browser demo test test-128 bench lint clean
 
 setup: $(STAMP) vulkan
 
@@ -34,6 +34,17 @@ browser:
 
 test: setup x11 browser
 	GPU_SHADING_ADAPTER=cpu $(PY) -m pytest
+	GPU_SHADING_ADAPTER=cpu $(PY) scripts/render_manifest.py --check docs/manifest.json
+	@$(MAKE) --no-print-directory test-128
+
+# The GPU tests again with llvmpipe's 128-bit vectors (what it compiles for on CPUs
+# without AVX2 and on ARM64), then the manifest at that width: every demo scene, backend,
+# mode and interpolation must hash as recorded, as at the default width just above
+# (docs/backends.md, "128-bit vectors"). test_vector_width's 256/128 pair ran above.
+test-128: setup
+	GPU_SHADING_ADAPTER=cpu LP_NATIVE_VECTOR_WIDTH=128 $(PY) -m pytest tests/gpu \
+	  --deselect tests/gpu/test_vector_width.py::test_128_bit_vectors_do_not_crash_and_match_256
+	GPU_SHADING_ADAPTER=cpu LP_NATIVE_VECTOR_WIDTH=128 $(PY) scripts/render_manifest.py --check docs/manifest.json
 
 # The slow studies: thorough property tests, slow-marked tests, and the benchmarks
 # (compute vs pipeline, specialised vs general, the speed targets, the accuracy-vs-time

@@ -64,6 +64,13 @@ quantisation and the LUT are identical by construction (a float32 re-implementat
 could round differently at the quantiser's .5 boundaries; cost: docs/backends.md).
 Readback rows are padded to 256 bytes for any width (``gpu.readback``).
 
+A forced llvmpipe vector width (``LP_NATIVE_VECTOR_WIDTH=128``) once crashed this
+backend's Gouraud/Phong draws with heap corruption: Mesa 22.3's on-disk shader cache
+handed them code compiled at 256 bits. The shaders here are not the cause and do not
+change for it; the workaround is a cache folder per width, chosen in ``gpu.device``
+before the adapter exists (``_shader_cache_per_vector_width``; docs/backends.md,
+"128-bit vectors").
+
 Known differences from the oracle's raster rules: lavapipe snaps to its own sub-pixel
 grid, applies its own fill rule and clips at its own guard band, so coverage may
 differ at pixel centres within ~1/256 px of an edge

@@ -119,6 +119,62 @@ def _quiet_wsi_probe() -> None:
     os.environ["XDG_RUNTIME_DIR"] = path
 
 
+#: The sub-folder of the Mesa shader cache that holds one forced vector width's code.
+_WIDTH_DIR = re.compile(r"lp-vector-width-[\w.-]+")
+
+
+def _shader_cache_per_vector_width() -> None:
+    """Give llvmpipe a shader cache of its own for a forced ``LP_NATIVE_VECTOR_WIDTH``.
+
+    Why: Mesa's llvmpipe (22.3.6 with LLVM 15 here, under lavapipe) keeps the machine
+    code it JIT-compiles in an on-disk cache whose keys hold neither the vector width
+    nor anything that changes with it (Mesa's lp_disk_cache_create hashes the driver
+    build, the gallivm perf flags and the CPU caps; a shader's key is its variant key
+    and NIR). A process run with ``LP_NATIVE_VECTOR_WIDTH=128`` on a machine whose
+    cache was filled at the default 256 bits loads the 8-wide code into a driver that
+    sizes its buffers for 4-wide vectors, and the JIT code writes past them: heap
+    corruption, exit 134 (``malloc(): invalid next size``) or 139, depending on the
+    run (seen first on the pipeline backend's Gouraud/Phong draws, issue 30;
+    ``scripts/repro_llvmpipe_128.py`` shows it without this package). Nothing in this
+    project's buffers, bind groups or readbacks is involved: with a cache of the
+    right width the same renders never crash, and their images are the same.
+
+    So when the width is forced, ``MESA_SHADER_CACHE_DIR`` points at a sub-folder
+    named after it, below the user's cache folder when one is set, else below Mesa's
+    default (``$XDG_CACHE_HOME`` or ``~/.cache``, then ``mesa_shader_cache``). No
+    image changes (the same shaders, compiled for the width in use); the cost is one
+    cold compile per shader the first time a width is used. A child process that
+    inherits the folder but not the width goes back to the parent folder. Must run
+    before the first adapter enumeration: llvmpipe opens its cache when lavapipe
+    creates its screen. A cache turned off (``MESA_SHADER_CACHE_DISABLE``) is left
+    off. It lives here rather than in the pipeline backend, where the crash showed,
+    because the cache serves every llvmpipe shader (the compute backend's too) and
+    has to be chosen before the adapter exists (docs/backends.md, "128-bit
+    vectors"; no upstream report of the bug was found)."""
+    env = os.environ
+    if env.get("MESA_SHADER_CACHE_DISABLE", "").strip().lower() in ("1", "true", "yes"):
+        return
+    width = re.sub(r"[^\w.-]", "", env.get("LP_NATIVE_VECTOR_WIDTH", ""))
+    home = env.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    default = os.path.join(home, "mesa_shader_cache")
+    base = env.get("MESA_SHADER_CACHE_DIR") or default
+    inherited = _WIDTH_DIR.fullmatch(os.path.basename(os.path.normpath(base)))
+    if inherited:
+        base = os.path.dirname(os.path.normpath(base))
+    if width:
+        path = os.path.join(base, f"lp-vector-width-{width}")
+        try:  # Mesa makes only the last level; without the folder it caches nothing
+            os.makedirs(path, exist_ok=True)
+        except OSError:
+            pass
+        env["MESA_SHADER_CACHE_DIR"] = path
+    elif inherited:
+        if base == default:
+            env.pop("MESA_SHADER_CACHE_DIR", None)
+        else:
+            env["MESA_SHADER_CACHE_DIR"] = base
+
+
 _IDENTIFIER = re.compile(r"[A-Za-z_]\w*")
 
 
@@ -163,6 +219,7 @@ def _fast_ffi_types() -> None:
 
 def _enumerate() -> list:
     _quiet_wsi_probe()
+    _shader_cache_per_vector_width()
     _fast_ffi_types()
     try:
         # Only Vulkan: lavapipe and every hardware driver we target speak it, and the
