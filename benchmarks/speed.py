@@ -407,30 +407,30 @@ PYVISTA_EQUAL_WORK = 1.5
 
 def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
     """Compute through ``gpu_shading.render`` against pygfx (>= 10x) and PyVista
-    (>= 5x), same triangles and size, the peers timed in their own processes just
-    after ours."""
+    (>= 5x), same triangles and size, each peer timed in its own process between two
+    timings of ours (before and after it), against whose geometric mean it is taken:
+    a machine whose load changes during the run then moves both sides alike."""
     import gpu_shading
     from gpu_shading.mesh import prepare
 
     from . import peers
     from .timing import time_frames
 
+    def time_ours(scene) -> float:
+        fn = lambda s=scene: gpu_shading.render(s, backend="compute")  # noqa: E731
+        return float(np.median(time_frames(fn, frames, warmup)))
+
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         for sname, scene in scenes.items():
             draw = prepare(scene)
             path = peers.write_scene(Path(tmp) / f"{sname}.npz", scene, draw)
-            ours = float(
-                np.median(
-                    time_frames(
-                        lambda s=scene: gpu_shading.render(s, backend="compute"),
-                        frames,
-                        warmup,
-                    )
-                )
-            )
+            after = time_ours(scene)
             for peer, want in (("pygfx", 10.0), ("pyvista", 5.0)):
+                before = after
                 rec = peers.run_peer(peer, path, frames, warmup)
+                after = time_ours(scene)
+                ours = float(np.sqrt(before * after))
                 if not rec.get("ok"):
                     out.append(
                         Target(
@@ -444,7 +444,10 @@ def peer_targets(scenes: dict, frames: int, warmup: int) -> list[Target]:
                     )
                     continue
                 theirs = rec["median_s"]
-                note = f"{peer} {rec.get('version')}"
+                note = (
+                    f"{peer} {rec.get('version')}; compute before / after it "
+                    f"{1e3 * before:.1f} / {1e3 * after:.1f} ms"
+                )
                 if peer == "pyvista":
                     # Equal work: benchmarks.peers turns VTK's anti-aliasing off.
                     r = theirs / ours

@@ -73,3 +73,37 @@ def test_an_even_number_of_runs_reports_the_worse_middle_run():
     (lower,) = speed.merge_runs(runs(False))
     assert upper.ratio == 1.4 and "1.20-1.40x" in upper.note
     assert lower.ratio == 1.2
+
+
+def test_targets_file_keeps_one_table_per_cpu(tmp_path):
+    """docs/targets.json: a run's table goes under its CPU's label and the other
+    CPUs' tables stay; a file of the old format (a list of rows) is the Intel Xeon's
+    table."""
+    import json
+
+    path = tmp_path / "targets.json"
+    path.write_text(json.dumps([{"target": "t", "ratio": 1.0}]))
+    speed.write_table(path, "AMD EPYC, AVX2, llvmpipe 256 bits", {"rows": []})
+    speed.write_table(path, "AMD EPYC, AVX2, llvmpipe 128 bits", {"rows": [1]})
+    speed.write_table(path, "AMD EPYC, AVX2, llvmpipe 256 bits", {"rows": [2]})
+    tables = speed.read_tables(path)
+    assert sorted(tables) == [
+        "AMD EPYC, AVX2, llvmpipe 128 bits",
+        "AMD EPYC, AVX2, llvmpipe 256 bits",
+        "Intel Xeon, ISA not recorded, llvmpipe 256 bits",
+    ]
+    assert tables["AMD EPYC, AVX2, llvmpipe 256 bits"]["rows"] == [2]
+    xeon = tables["Intel Xeon, ISA not recorded, llvmpipe 256 bits"]
+    assert xeon["rows"] == [{"target": "t", "ratio": 1.0}]
+
+
+def test_machine_names_the_vector_isa_and_llvmpipe_width():
+    from benchmarks import machine
+
+    class Gpu:
+        info = {"device": "llvmpipe (LLVM 15.0.6, 128 bits)"}
+
+    assert machine.vector_bits(Gpu()) == 128
+    assert machine.vector_bits(None) is None
+    assert machine.vector_isa() in ("AVX-512", "AVX2", "AVX", "SSE4.1", "NEON", "none")
+    assert machine.cpu_label(Gpu()).endswith(", llvmpipe 128 bits")
