@@ -115,6 +115,7 @@ class GivenTriangles:
         # Textures the geometry passes of a mesh read (classify reads none).
         ch.positions = TexelTable(stage.res, 0, "rgba32float", "positions")
         ch.faces = TexelTable(stage.res, 0, "rgba32uint", "faces")
+        ch.setup_order = ch.faces
         ch.screen_tex = TexelTable(stage.res, 0, "rgba32uint", "screen")
         ch.vert_z_tex = TexelTable(stage.res, 0, "r32sint", "vert_z")
         stage.chunk_buffers(ch)

@@ -258,6 +258,43 @@ def test_dense_sphere_end_to_end(gpu):
     assert bad == explained and worst <= 1
 
 
+def test_faces_in_random_order_are_walked_spatially_with_the_same_image(
+    gpu, monkeypatch
+):
+    """A mesh in random face order (a scan's, or a shuffle's), with exact duplicates
+    of some faces after them (depth ties the lowest face must win): setup walks it in
+    a spatial order (raster.setup_order), and the G-buffer is the oracle's on every
+    pixel and the image the same as walked in the faces' own order."""
+    from gpu_shading.backends.compute import raster
+
+    sphere = Object(mesh=MeshSpec("icosphere", (("radius", 1.0), ("subdivisions", 4))))
+    base = Scene(
+        camera=Camera(eye=(0.2, 0.3, 3.0), fov_deg=40),
+        lights=(AmbientLight((0.1,) * 3), DirectionalLight((1, 1, 1), (0.8,) * 3)),
+        objects=(sphere,),
+        shading=Shading(mode="phong"),
+        output=Output(width=128, height=128),
+    )
+    draw = prepare(base)
+    rng = np.random.default_rng(30)
+    faces = draw.faces[rng.permutation(draw.n_faces)]
+    faces = np.concatenate([faces, faces[rng.choice(len(faces), 300, replace=False)]])
+    mesh = triangles(draw.positions, faces)
+    scene = replace(base, objects=(replace(sphere, mesh=mesh),))
+    assert raster.setup_order(draw.positions, faces) is not None
+    if _exact_rule({}):
+        bad, _, _ = check_raster_explained(scene)
+        assert bad == 0
+    p = testing.ComputeProbe(scene)
+    walked = p.render().image
+    assert p.stage.chunks[0].setup_order is not p.stage.chunks[0].faces
+    monkeypatch.setattr(raster, "COHERENT_SHARE", 0.0)  # the faces' own order
+    q = testing.ComputeProbe(scene)
+    own = q.render().image
+    assert q.stage.chunks[0].setup_order is q.stage.chunks[0].faces
+    assert np.array_equal(walked, own)
+
+
 def test_dyadic_orthographic_scene_exact(gpu):
     """Dyadic vertices, orthographic camera, power-of-two viewport: float32 and
     float64 transforms snap identically, so the images' coverage and ids are the

@@ -337,11 +337,15 @@ fn emit_fan(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
 @compute @workgroup_size(64)
 fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
          @builtin(num_workgroups) nwg: vec3<u32>) {
-    let f = gid.x + gid.y * nwg.x * WG;
-    if (f >= P.r.n_faces) {
+    let at = gid.x + gid.y * nwg.x * WG;
+    if (at >= P.r.n_faces) {
         return;
     }
-    let i = face_corners(f);
+    // The face setup takes at this place (setup_order) and its index f, by which
+    // every later pass knows it (its key, its records).
+    let face = textureLoad(setup_order, texel_at(at), 0);
+    let f = face.w;
+    let i = face.xyz;
     let Z = vec3<i32>(vertex_z(i.x), vertex_z(i.y), vertex_z(i.z));
     // The corners' outcodes (0 inside every plane).
     let o = select(vec3<u32>(0u), vec3<u32>(~Z), Z < vec3<i32>(0));

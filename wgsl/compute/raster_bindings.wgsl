@@ -14,7 +14,7 @@ struct Params {
 // Per vertex (x, y, z, 0), camera-relative: a texture (texel_at), which the host
 // writes again for each new camera (a viewer's every frame).
 @group(0) @binding(2) var positions: texture_2d<f32>;
-// Per face, its corners (i0, i1, i2, 0) (common.wgsl texel_at).
+// Per face f, its corners and f: (i0, i1, i2, f) (common.wgsl texel_at).
 @group(0) @binding(3) var faces: texture_2d<u32>;
 // Per vertex, written by transform: the vertex after rules 1-4 (setup reads X, Y of
 // every face's vertices; the shade pass rebuilds an unclipped face's triangle from
@@ -38,6 +38,9 @@ struct Params {
 // transform, for setup: texels are read for a whole SIMD group at once.
 @group(0) @binding(20) var screen_in: texture_2d<u32>;
 @group(0) @binding(21) var vert_z_in: texture_2d<i32>;
+// Setup's invocation i takes texel i: a face's corners and its index f (faces' own
+// texels, or the same in a spatial order: raster.py setup_order).
+@group(0) @binding(22) var setup_order: texture_2d<u32>;
 // Binding 13, the visibility buffer, is declared by vis64.wgsl or vis32.wgsl.
 @group(0) @binding(14) var<storage, read_write> hits: array<atomic<u32>>;
 // Per 16 x 16 tile, indexed ty * tiles_x + tx (cleared for every chunk): the items

@@ -38,6 +38,7 @@ class Raster(IntEnum):
     VERT_Z = 19  # per vertex: fixed-point depth, or ~outcode outside a plane
     SCREEN_TEX = 20  # texture: SCREEN copied after transform, which later passes read
     VERT_Z_TEX = 21  # texture: VERT_Z, likewise
+    SETUP_ORDER = 22  # texture: FACES (and each face's index) in the order setup takes
 
 
 RASTER_KINDS = {b: "rw" for b in Raster} | {
@@ -46,6 +47,7 @@ RASTER_KINDS = {b: "rw" for b in Raster} | {
     Raster.FACES: "tex_u32",
     Raster.SCREEN_TEX: "tex_u32",
     Raster.VERT_Z_TEX: "tex_i32",
+    Raster.SETUP_ORDER: "tex_u32",
 }
 #: Group 1 of the ``args_*`` passes: the indirect dispatch arguments.
 ARGS_KINDS = {0: "rw"}

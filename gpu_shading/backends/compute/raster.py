@@ -236,6 +236,48 @@ def may_clip(lo, hi, clip_from_gpu: np.ndarray, width: int, height: int) -> bool
         return not bool((d > CLIP_MARGIN * scale).all())
 
 
+#: setup_order: a mesh whose consecutive faces share a vertex less often than this
+#: (sampled) is walked in a spatial order instead (a mesh from a scanner or a
+#: shuffle; an exporter's or a subdivision's order shares far more often).
+COHERENT_SHARE = 0.3
+
+
+def _spread_bits(q: np.ndarray) -> np.ndarray:
+    """The 10 low bits of q (uint) two zero bits apart (a Morton code's axis)."""
+    x = q.astype(np.uint64) & np.uint64(0x3FF)
+    for shift, mask in ((16, 0x030000FF), (8, 0x0300F00F), (4, 0x030C30C3),
+                        (2, 0x09249249)):  # fmt: skip
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
+
+
+def setup_order(positions: np.ndarray, faces: np.ndarray) -> np.ndarray | None:
+    """The order setup walks a chunk's faces in: None (their own order) where
+    consecutive faces mostly share a vertex, else the Morton order of their centroids
+    (int64 [M]). In random order a SIMD group's vertex fetches and visibility atomics
+    miss the cache: the scanned mesh's setup took 24-37 % less in Morton order
+    (docs/performance.md). Only the order changes: each face keeps its index, which is
+    its key (ties go to the lowest face), so the image is the same.
+    positions float [N, >= 3], faces int [M, 3]."""
+    m = len(faces)
+    if m < 2:
+        return None
+    pick = np.unique(np.linspace(0, m - 2, min(m - 1, 4096)).astype(np.int64))
+    a, b = faces[pick], faces[pick + 1]
+    shared = (a[:, :, None] == b[:, None, :]).any(axis=(1, 2)).mean()
+    if shared >= COHERENT_SHARE:
+        return None
+    c = positions[faces, :3].mean(axis=1)
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = np.nan_to_num((c - lo) / np.maximum(hi - lo, 1e-30) * 1023.0)
+    q = np.clip(q, 0, 1023).astype(np.uint32)
+    code = _spread_bits(q[:, 0])
+    code |= _spread_bits(q[:, 1]) << np.uint64(1)
+    code |= _spread_bits(q[:, 2]) << np.uint64(2)
+    return np.argsort(code, kind="stable")
+
+
 def dispatch_2d(n: int) -> tuple[int, int, int]:
     """Workgroup counts (x, y, 1) for n workgroups; shaders index ``x + y * nx``."""
     if n <= 0:
@@ -425,8 +467,16 @@ class RasterStage:
         ch = Chunk(start, k, ids, n)
         ch.positions = TexelTable(res, n, "rgba32float", "positions")
         ch.positions.write(self.device.queue, pos)
+        # (i0, i1, i2, f) per face f; setup reads them in setup_order's order.
+        ids_f = np.arange(k, dtype=np.uint32)
         ch.faces = TexelTable(res, k, "rgba32uint", "faces")
-        ch.faces.write(self.device.queue, np.pad(faces, ((0, 0), (0, 1))))
+        ch.faces.write(self.device.queue, np.column_stack([faces, ids_f]))
+        order = setup_order(pos, faces)
+        ch.setup_order = ch.faces
+        if order is not None:
+            ch.setup_order = TexelTable(res, k, "rgba32uint", "setup_order")
+            rows = np.column_stack([faces[order], ids_f[order]])
+            ch.setup_order.write(self.device.queue, rows)
         ch.screen = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "screen")
         ch.vert_z = res.buffer(4 * max(n, 1), STORAGE, "vert_z")
         ch.screen_tex = TexelTable(res, n, "rgba32uint", "screen", ch.screen)
@@ -492,6 +542,7 @@ class RasterStage:
                     Raster.PARAMS: ch.params,
                     Raster.POSITIONS: ch.positions,
                     Raster.FACES: ch.faces,
+                    Raster.SETUP_ORDER: ch.setup_order,
                     Raster.SCREEN: ch.screen,
                     Raster.VERT_Z: ch.vert_z,
                     Raster.SCREEN_TEX: ch.screen_tex,
