@@ -28,6 +28,7 @@ import numpy as np
 from .machine import describe
 
 ROOT = Path(__file__).resolve().parents[1]
+PYVISTA = "PyVista loop, one Plotter"
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
 
 
@@ -84,25 +85,37 @@ def shell_loop(files: list[Path], out: Path) -> float:
     return time.perf_counter() - t0
 
 
-def ours(files: list[Path], out: Path, workers: int) -> tuple[float, int]:
-    """Seconds for the batch with ``workers`` processes (a fresh pool), and the
-    number of items it rendered ok; in a fresh process, as the command is run."""
+def steady_rate(stamps: list[float]) -> float:
+    """Items per second after the first quarter of the results (start-up, the
+    workers' devices and pipelines, left out): the rate a long batch runs at."""
+    k = len(stamps) // 4
+    if len(stamps) - k < 2 or stamps[-1] <= stamps[k]:
+        return float("nan")
+    return (len(stamps) - 1 - k) / (stamps[-1] - stamps[k])
+
+
+def ours(files: list[Path], out: Path, workers: int) -> tuple[float, int, float]:
+    """Seconds for the batch with ``workers`` processes (a fresh pool), the number
+    of items it rendered ok, and its steady rate; in a fresh process, as the
+    command is run."""
     code = (
         "import json, sys, time, warnings; warnings.simplefilter('ignore');"
         "t = time.perf_counter();"
         "from gpu_shading import batch;"
         f"items = batch.collect({[str(f) for f in files]!r}, size=(256, 256));"
-        f"s = batch.run(items, {str(out)!r}, workers={workers}, pages=False);"
-        "print(json.dumps([time.perf_counter() - t, "
-        "sum(r.status == 'ok' for r in s.results)]))"
+        "stamps, ok = [], 0\n"
+        "if __name__ == '__main__':\n"
+        f"    for r in batch.iter_results(items, {str(out)!r}, workers={workers}):\n"
+        "        stamps.append(time.perf_counter() - t); ok += r.status == 'ok'\n"
+        "    print(json.dumps([time.perf_counter() - t, ok, stamps]))"
     )
     t0 = time.perf_counter()
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if p.returncode:
         raise RuntimeError(p.stderr[-2000:])
-    _, ok = json.loads(p.stdout.strip().splitlines()[-1])
-    return wall, ok
+    _, ok, stamps = json.loads(p.stdout.strip().splitlines()[-1])
+    return wall, ok, steady_rate(stamps)
 
 
 _PYVISTA = """
@@ -112,7 +125,7 @@ import pyvista as pv
 files = {files!r}
 pl = pv.Plotter(off_screen=True, window_size=[256, 256])
 pl.disable_anti_aliasing()
-ok = 0
+ok, stamps = 0, []
 for f in files:
     try:
         mesh = pv.read(f)
@@ -124,14 +137,15 @@ for f in files:
     pl.reset_camera()
     pl.screenshot({out!r} + "/" + str(ok) + ".png")
     ok += 1
-print(json.dumps([time.perf_counter() - t, ok]))
+    stamps.append(time.perf_counter() - t)
+print(json.dumps([time.perf_counter() - t, ok, stamps]))
 """
 
 
-def pyvista_loop(files: list[Path], out: Path) -> tuple[float, int] | None:
+def pyvista_loop(files: list[Path], out: Path) -> tuple[float, int, float] | None:
     """Seconds for one PyVista Plotter reused over every file (``pv.read``, smooth
-    shading split at 30 degrees, no anti-aliasing, a screenshot), and the files it
-    rendered; None without PyVista."""
+    shading split at 30 degrees, no anti-aliasing, a screenshot), the files it
+    rendered and its steady rate; None without PyVista."""
     out.mkdir(parents=True, exist_ok=True)
     code = _PYVISTA.format(files=[str(f) for f in files], out=str(out))
     t0 = time.perf_counter()
@@ -139,8 +153,8 @@ def pyvista_loop(files: list[Path], out: Path) -> tuple[float, int] | None:
     wall = time.perf_counter() - t0
     if p.returncode:
         return None
-    _, ok = json.loads(p.stdout.strip().splitlines()[-1])
-    return wall, ok
+    _, ok, stamps = json.loads(p.stdout.strip().splitlines()[-1])
+    return wall, ok, steady_rate(stamps)
 
 
 def main(argv=None) -> int:
@@ -169,25 +183,32 @@ def main(argv=None) -> int:
     rows = {}
     sub = files[: args.loop_items]
     t = shell_loop(sub, tmp / "loop")
-    rows["shell loop"] = {"items": len(sub), "seconds": t, "rate": len(sub) / t}
+    rows["shell loop"] = {"items": len(sub), "seconds": t, "rate": len(sub) / t,
+                          "steady": len(sub) / t}  # fmt: skip
     for w in (1, 2):
-        t, ok = ours(files, tmp / f"batch{w}", w)
-        rows[f"batch, {w} worker{'s' * (w > 1)}"] = {
-            "items": ok, "seconds": t, "rate": len(files) / t}  # fmt: skip
+        t, ok, steady = ours(files, tmp / f"batch{w}", w)
+        rows[f"batch, {w} worker{'s' * (w > 1)}"] = dict(
+            items=ok, seconds=t, rate=len(files) / t, steady=steady
+        )
     pv = pyvista_loop(files, tmp / "pyvista")
     if pv is not None:
-        rows["PyVista loop, one Plotter"] = {
-            "items": pv[1], "seconds": pv[0], "rate": pv[1] / pv[0]}  # fmt: skip
-    print(f"{'':28s} {'items':>6s} {'seconds':>8s} {'items/s':>8s}")
+        rows[PYVISTA] = dict(
+            items=pv[1], seconds=pv[0], rate=pv[1] / pv[0], steady=pv[2]
+        )
+    # items/s: of the whole run, as a user waits for it (interpreter, imports and
+    # workers included); steady: after the first quarter of the items.
+    print(f"{'':28s} {'items':>6s} {'seconds':>8s} {'items/s':>8s} {'steady':>8s}")
     for name, r in rows.items():
-        print(f"{name:28s} {r['items']:6d} {r['seconds']:8.1f} {r['rate']:8.2f}")
-    base = rows["shell loop"]["rate"]
-    two = rows["batch, 2 workers"]["rate"]
-    print(f"batch (2 workers) / shell loop: {two / base:.1f}x")
-    if pv is not None:
-        pv_rate = rows["PyVista loop, one Plotter"]["rate"]
-        print(f"batch (2 workers) / PyVista loop: {two / pv_rate:.1f}x")
-    print(f"2 workers / 1 worker: {two / rows['batch, 1 worker']['rate']:.2f}x")
+        print(f"{name:28s} {r['items']:6d} {r['seconds']:8.1f} {r['rate']:8.2f} "
+              f"{r['steady']:8.2f}")  # fmt: skip
+    one, two = rows["batch, 1 worker"], rows["batch, 2 workers"]
+    for key, what in (("rate", "whole run"), ("steady", "steady")):
+        line = f"{what}: batch (2 workers) / shell loop "
+        line += f"{two[key] / rows['shell loop']['rate']:.1f}x"
+        if pv is not None:
+            line += f", / PyVista loop {two[key] / rows[PYVISTA][key]:.2f}x"
+        line += f"; 2 workers / 1 worker {two[key] / one[key]:.2f}x"
+        print(line)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
     shutil.rmtree(tmp, ignore_errors=True)
