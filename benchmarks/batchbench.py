@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .machine import describe
+from .machine import describe_here
 
 ROOT = Path(__file__).resolve().parents[1]
 PYVISTA = "PyVista loop, one Plotter"
@@ -166,13 +166,7 @@ def main(argv=None) -> int:
     p.add_argument("--folder", help="a folder of mesh files to use instead")
     p.add_argument("--json", help="also write the figures here")
     args = p.parse_args(argv)
-    try:
-        from gpu_shading.gpu.device import get_gpu
-
-        gpu = get_gpu()
-    except Exception:  # noqa: BLE001 (the table says: no adapter)
-        gpu = None
-    print(describe(gpu))
+    print(describe_here())
     tmp = Path(tempfile.mkdtemp(prefix="gpu-shading-batchbench-"))
     if args.folder:
         files = sorted(f for f in Path(args.folder).rglob("*")

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .machine import describe
+from .machine import describe_here
 from .speed import scanned_mesh
 
 #: Size label -> subdivision levels over the base mesh.
@@ -266,13 +266,7 @@ def main(argv=None) -> int:
     p.add_argument("--timeout", type=float, default=900.0, help="per process (s)")
     p.add_argument("--json", help="also write the rows here")
     args = p.parse_args(argv)
-    try:
-        from gpu_shading.gpu.device import get_gpu
-
-        gpu = get_gpu()
-    except Exception:  # noqa: BLE001 (the table says: no adapter)
-        gpu = None
-    print(describe(gpu))
+    print(describe_here())
     print(f"peak memory: ru_maxrss of each process; {resource.getpagesize()} B pages")
     rows = run(args)
     _ratios(rows)

@@ -102,6 +102,18 @@ def describe(gpu=None) -> str:
     )
 
 
+def describe_here() -> str:
+    """:func:`describe` of this machine's adapter, or of none where no wgpu adapter
+    can be made (the table then says so)."""
+    try:
+        from gpu_shading.gpu.device import get_gpu
+
+        gpu = get_gpu()
+    except Exception:  # noqa: BLE001 (the table says: no adapter)
+        gpu = None
+    return describe(gpu)
+
+
 def _memory_bytes() -> int | None:
     try:
         import psutil

@@ -5,6 +5,7 @@ real headless browser shows."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -209,12 +210,13 @@ def test_views_and_compare_write_side_by_side_turntables(tmp_path):
 # --------------------------------------------------------------------------- Dask
 
 
-def test_the_same_batch_on_a_dask_cluster(tmp_path):
+@contextlib.contextmanager
+def _dask_client():
+    """A client of a local cluster of two worker processes, one thread each; a task
+    whose worker dies is not retried (a crash costs its item, as locally)."""
     distributed = pytest.importorskip("distributed")
     import dask
 
-    items = batch.collect([MODELS / "gltf", MODELS / "obj" / "cube-vertexcol.obj"],
-                          size=(40, 40))  # fmt: skip
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         with (
             distributed.LocalCluster(
@@ -225,11 +227,18 @@ def test_the_same_batch_on_a_dask_cluster(tmp_path):
             ) as cluster,
             distributed.Client(cluster) as client,
         ):
-            s = batch.run(items, tmp_path / "out", client=client, timeout=60)
-            assert all(r.status == "ok" for r in s.results), s.lines()
-            workers = {r.worker for r in s.results}
-            # The same log and resume semantics: nothing left to do the second time.
-            again = batch.run(items, tmp_path / "out", client=client, resume=True)
+            yield client
+
+
+def test_the_same_batch_on_a_dask_cluster(tmp_path):
+    items = batch.collect([MODELS / "gltf", MODELS / "obj" / "cube-vertexcol.obj"],
+                          size=(40, 40))  # fmt: skip
+    with _dask_client() as client:
+        s = batch.run(items, tmp_path / "out", client=client, timeout=60)
+        assert all(r.status == "ok" for r in s.results), s.lines()
+        workers = {r.worker for r in s.results}
+        # The same log and resume semantics: nothing left to do the second time.
+        again = batch.run(items, tmp_path / "out", client=client, resume=True)
     assert again.results == [] and again.skipped == len(items)
     assert len(_log(tmp_path / "out")) == len(items) and len(workers) >= 1
     local = batch.run(items, tmp_path / "local", workers=0)
@@ -293,26 +302,14 @@ def test_the_gallery_page_shows_every_item_in_a_real_browser(tmp_path):
 
 
 def test_a_dask_worker_that_crashes_or_hangs_costs_one_item(tmp_path):
-    distributed = pytest.importorskip("distributed")
-    import dask
-
     folder = tmp_path / "in"
     folder.mkdir()
     for name in ("a", "crash", "hang", "b"):
         shutil.copy(MODELS / "gltf" / "Box.gltf", folder / f"{name}.gltf")
     items = batch.collect([folder], size=(32, 32))
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        with (
-            distributed.LocalCluster(
-                n_workers=2,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-            ) as cluster,
-            distributed.Client(cluster) as client,
-        ):
-            s = batch.run(items, tmp_path / "out", client=client, timeout=5,
-                          work=misbehaving)  # fmt: skip
+    with _dask_client() as client:
+        s = batch.run(items, tmp_path / "out", client=client, timeout=5,
+                      work=misbehaving)  # fmt: skip
     by = {r.name: r.status for r in s.results}
     assert by == {"a": "ok", "b": "ok", "crash": "crashed", "hang": "timeout"}, (
         s.lines()
