@@ -120,8 +120,14 @@ class DrawData:
         return int(self.faces.shape[0])
 
 
+def _row_norms(v: np.ndarray) -> np.ndarray:
+    """Lengths of [..., 3] rows: the bits of ``np.linalg.norm(v, axis=-1)`` (the
+    squares summed in order), four times as fast on [n, 3] rows."""
+    return np.sqrt(_dot(v, v))
+
+
 def _normalize_rows(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = _row_norms(v)[..., None]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > NORMAL_EPS, v / np.where(n > NORMAL_EPS, n, 1.0), 0.0)
 
@@ -149,7 +155,7 @@ def face_normals(positions: np.ndarray, faces: np.ndarray):
 
 def face_areas(cross: np.ndarray) -> np.ndarray:
     """Face areas float64 [M] from the cross products of their edges."""
-    return np.linalg.norm(cross, axis=1) * 0.5
+    return _row_norms(cross) * 0.5
 
 
 def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -181,6 +187,23 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row dot products of [..., 3] arrays, by components (the same bits on every
     CPU: no reduction whose order depends on its vector width)."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def _crease_sums(f: np.ndarray, w: np.ndarray | None, cos_crease: float) -> np.ndarray:
+    """Per corner of ``n`` vertices of degree ``d`` (``f``: the corners' face normals
+    [n, d, 3], corners ascending; ``w``: their weights [n, d] or None for 1): the sum
+    over the vertex's corners g, ascending, of ``N_g w_g`` where N_g lies within the
+    crease of the corner's own normal (itself always), term by term from 0."""
+    acc = np.zeros(f.shape)
+    lim = cos_crease - 1e-12
+    for g in range(f.shape[1]):
+        fg = f[:, g]  # [n, 3]
+        keep = _dot(f, fg[:, None, :]) >= lim  # [n, d]: corner c against g
+        keep[:, g] = True
+        wg = keep if w is None else keep * w[:, g, None]
+        for k in range(3):
+            acc[:, :, k] += fg[:, None, k] * wg
+    return acc
 
 
 def vertex_normals(
@@ -221,7 +244,7 @@ def vertex_normals(
     if crease_deg >= 180.0 or len(faces) == 0:
         normals = _normalize_rows(vsum)
         # Adjacent normals cancelled (or only degenerate faces): use a face normal.
-        bad = np.linalg.norm(normals, axis=1) == 0
+        bad = _dot(normals, normals) == 0
         if bad.any():
             fallback = np.zeros((n_v, 3))
             first = np.full(n_v, -1)
@@ -234,122 +257,96 @@ def vertex_normals(
     # whose normal is within the crease angle of N_f.
     #
     # Fast path: where every face normal around a vertex lies within half the crease
-    # angle of their mean direction, any two lie within the crease angle, so each
-    # corner there sums all of the vertex's faces -- the plain vertex sum, formed in
-    # the same order (ascending corner) and so bit-identical -- and the vertex stays
-    # one vertex. Only the other ("slow") vertices are split, their corners paired
-    # and merged (a cylinder cap's centre, degree = sections, would otherwise need
-    # degree^2 pairs; a smooth scan has few).
+    # angle of one direction (the vertex's own normal is taken: any direction would
+    # do, this one is at hand), any two lie within the crease angle, so each corner
+    # there sums all of the vertex's faces -- the plain vertex sum, formed in the
+    # same order (ascending corner) and so bit-identical -- and the vertex stays one
+    # vertex. Only the other ("slow") vertices are split, their corners paired and
+    # merged (a cylinder cap's centre, degree = sections, would otherwise need
+    # degree^2 pairs; a smooth scan has few). Which vertices take the fast path
+    # changes the time, never the result.
     cos_crease = np.cos(np.radians(crease_deg))
-    mean = _normalize_rows(_vertex_sums(corner_vertex, fn, None, n_v))
+    vnorm = _normalize_rows(vsum)
+    del vsum
     cos_half = np.cos(np.radians(crease_deg / 2.0))
     far = np.empty(faces.shape, bool)  # a corner's face beyond half the angle
     for k in range(3):
-        far[:, k] = ~(_dot(fn, mean[faces[:, k]]) >= cos_half + 1e-12)
-    del mean
+        far[:, k] = ~(_dot(fn, vnorm[faces[:, k]]) >= cos_half + 1e-12)
     degree = np.bincount(corner_vertex, minlength=n_v)
     slow_v = np.bincount(corner_vertex, far.ravel(), minlength=n_v) > 0
     del far
-    vnorm = _normalize_rows(vsum)
-    del vsum
-    # A fast vertex whose sum vanishes gives each corner its face's normal (merged
-    # below like a slow vertex's corners), as the per-corner rule does.
-    zero_v = ~slow_v & (degree > 0) & (np.linalg.norm(vnorm, axis=1) == 0)
-    split_v = slow_v | zero_v
-    split = np.nonzero(split_v[corner_vertex])[0]  # the corners to merge, ascending
-    cn = np.empty((len(split), 3))
-    if len(split):
-        cv = corner_vertex[split]
-        slow_c = slow_v[cv]
-        cn[~slow_c] = fn[split[~slow_c] // 3]
-        sc = split[slow_c]  # corners of slow vertices, ascending
-        sv = corner_vertex[sc]
-        perm = np.argsort(sv, kind="stable")
-        order = sc[perm]  # grouped by vertex, ascending corners within a vertex
-        slow_deg = np.where(slow_v, degree, 0)
-        d_slow = degree[sv[perm]]  # per corner in that order: its vertex's degree
-        n_pairs = int(d_slow.sum())
-        if n_pairs > MAX_CREASE_PAIRS:
-            v = int(sv[perm][np.argmax(d_slow)])
-            raise MeshError(
-                f"{where}: crease splitting at crease_deg = {crease_deg:g} needs "
-                f"{n_pairs:,} face pairs (vertex {v} joins {int(d_slow.max()):,} "
-                f"faces); the limit is {MAX_CREASE_PAIRS:,} "
-                "(gpu_shading.mesh.MAX_CREASE_PAIRS): use crease_deg = 180 or a "
-                "coarser mesh"
-            )
-        starts = (np.cumsum(slow_deg) - slow_deg)[sv[perm]]  # its vertex's first
-        fo = fn[order // 3]  # face normals in vertex order: pairs gather nearby
-        wo = None if corner_w is None else corner_w[order]
-        acc_o = np.empty((len(order), 3))
-        # Pairs (corner c, corner g at the same vertex), c in vertex order, in chunks
-        # of whole corners so that memory stays bounded; each corner's sum over its g
-        # in ascending corner order, in one np.bincount, as np.add.at forms it (a
-        # pair outside the crease adds zero, which leaves a sum as it is).
-        pair_end = np.cumsum(d_slow)
-        ranges, i0 = [], 0
-        while i0 < len(order):
-            base = int(pair_end[i0 - 1]) if i0 else 0
-            i1 = max(
-                int(np.searchsorted(pair_end, base + PAIR_CHUNK, side="right")), i0 + 1
-            )
-            ranges.append((i0, min(i1, len(order))))
-            i0 = ranges[-1][1]
-
-        def pairs(i0: int, i1: int) -> None:
-            d = d_slow[i0:i1]
-            local = np.repeat(np.arange(i1 - i0), d)
-            offs = np.arange(len(local)) - np.repeat(np.cumsum(d) - d, d)
-            other = np.repeat(starts[i0:i1], d) + offs  # the pair's g, in vertex order
-            ng = fo[other]
-            keep = _dot(np.repeat(fo[i0:i1], d, axis=0), ng) >= cos_crease - 1e-12
-            keep |= (local + i0) == other
-            w = keep if wo is None else keep * wo[other]
-            for k in range(3):
-                acc_o[i0:i1, k] = np.bincount(local, ng[:, k] * w, minlength=i1 - i0)
-
-        for a, b in ranges:
-            pairs(a, b)
-        acc = np.empty_like(acc_o)
-        acc[perm] = acc_o  # back to ascending corners (sc)
-        del acc_o, fo
-        acc = _normalize_rows(acc)
-        bad = np.linalg.norm(acc, axis=1) == 0
-        acc[bad] = fn[sc[bad] // 3]
-        cn[slow_c] = acc
-        del acc
-    # Merge the split vertices' corners whose normals agree (to ~1e-9). Integer keys
-    # and a stable lexsort: the same groups, order and first corners as
-    # np.unique(axis=0) on the float rows, two orders of magnitude faster (numpy's
-    # row-unique sorts structured rows) (docs/performance.md, "Figures behind the
-    # code"). Two keys hold the four columns (vertex, x, y, z; |x| <= 1e9 < 2^30),
-    # in the same lexicographic order.
-    q = np.round(cn * 1e9).astype(np.int64) + (1 << 30)
-    sv_all = corner_vertex[split]
-    k_major = (sv_all << 31) | q[:, 0]
-    k_minor = (q[:, 1] << 31) | q[:, 2]
-    del q
-    order = np.lexsort((k_minor, k_major))
-    km, kn = k_major[order], k_minor[order]
-    new = np.ones(len(order), bool)
-    new[1:] = (km[1:] != km[:-1]) | (kn[1:] != kn[:-1])
-    del km, kn, k_major, k_minor
-    group = np.cumsum(new) - 1  # per sorted split corner: its group, in vertex order
-    first = order[new]  # the first corner (in input order) of each group
-    g_vertex = sv_all[first]
-    # Output vertices in vertex order, a split vertex's groups in key order: the order
-    # of merging every corner (fast vertices are one group each).
+    # Only the slow vertices' corners are split: a vertex whose sum vanishes is slow
+    # (no corner's face lies near a zero direction), and its corners take their
+    # faces' normals below, as the per-corner rule gives them.
+    slow_c = np.flatnonzero(slow_v[corner_vertex])  # their corners, ascending
+    sv = corner_vertex[slow_c]
+    perm = np.argsort(sv, kind="stable")
+    order = slow_c[perm]  # grouped by vertex, ascending corners within a vertex
+    del slow_c
+    sv = sv[perm]
+    del perm
+    d_slow = degree[sv]  # per corner in that order: its vertex's degree
+    n_pairs = int(d_slow.sum())
+    if n_pairs > MAX_CREASE_PAIRS:
+        v = int(sv[np.argmax(d_slow)])
+        raise MeshError(
+            f"{where}: crease splitting at crease_deg = {crease_deg:g} needs "
+            f"{n_pairs:,} face pairs (vertex {v} joins {int(d_slow.max()):,} "
+            f"faces); the limit is {MAX_CREASE_PAIRS:,} "
+            "(gpu_shading.mesh.MAX_CREASE_PAIRS): use crease_deg = 180 or a "
+            "coarser mesh"
+        )
+    fo = fn[order // 3]  # face normals in vertex order: pairs gather nearby
+    wo = None if corner_w is None else corner_w[order]
+    # The slow vertices taken by degree d as [vertices, d] tables of their corners
+    # (ascending), in chunks of whole vertices that bound memory; a table per
+    # degree, not a pair list: no index arithmetic per pair (docs/performance.md,
+    # "Figures behind the code"). Per vertex: its corners' normals
+    # (:func:`_crease_sums`, normalised; one that vanishes takes its face's normal),
+    # merged where they agree to ~1e-9 -- integer keys, sorted per vertex with a
+    # stable lexsort: the same groups, order and first corners as np.unique(axis=0)
+    # on the float rows -- into the vertex's output vertices, in key order, each
+    # with the normal of its first corner.
+    first_o = np.flatnonzero(np.r_[True, sv[1:] != sv[:-1]]) if len(sv) else sv
+    slow_list = sv[first_o]  # the slow vertices, ascending
+    deg_o = d_slow[first_o]  # and their degrees
+    del d_slow
+    rank_o = np.empty(len(order), np.int64)  # per corner: its output vertex's rank
+    n_groups = np.empty(len(first_o), np.int64)  # per slow vertex: output vertices
+    group_rows, group_normals = [], []  # (slow vertex index, rank), normal
+    for d in np.unique(deg_o).tolist():
+        which = np.flatnonzero(deg_o == d)
+        rows = max(1, PAIR_CHUNK // (d * d))
+        for r0 in range(0, len(which), rows):
+            sel = which[r0 : r0 + rows]
+            idx = first_o[sel, None] + np.arange(d)  # [n, d] into order
+            w = None if wo is None else wo[idx]
+            acc = _normalize_rows(_crease_sums(fo[idx], w, cos_crease))
+            bad = _dot(acc, acc) == 0
+            acc[bad] = fn[order[idx][bad] // 3]
+            q = np.round(acc * 1e9).astype(np.int64)
+            s = np.lexsort((q[..., 2], q[..., 1], q[..., 0]), axis=-1)
+            qs = np.take_along_axis(q, s[..., None], axis=1)
+            new = np.ones(s.shape, bool)
+            new[:, 1:] = (qs[:, 1:] != qs[:, :-1]).any(axis=2)
+            g_sorted = np.cumsum(new, axis=1) - 1
+            rank = np.empty_like(s)
+            np.put_along_axis(rank, s, g_sorted, axis=1)
+            rank_o[idx] = rank
+            n_groups[sel] = g_sorted[:, -1] + 1
+            r, j = np.nonzero(new)  # row-major: by vertex, then by rank
+            group_rows.append((sel[r], g_sorted[r, j]))
+            group_normals.append(acc[r, s[r, j]])
+    # Output vertices in vertex order, a split vertex's in key order.
     groups = (degree > 0).astype(np.int64)
-    groups[split_v] = np.bincount(g_vertex, minlength=n_v)[split_v]
+    groups[slow_list] = n_groups
     out_start = np.cumsum(groups) - groups
     corner_out = out_start[corner_vertex]  # fast corners: their vertex's only one
-    rank = np.arange(len(first)) - np.searchsorted(g_vertex, g_vertex)
-    split_out = np.empty(len(split), np.int64)
-    split_out[order] = out_start[g_vertex[group]] + rank[group]
-    corner_out[split] = split_out
+    corner_out[order] += rank_o
     source_vertex = np.repeat(np.arange(n_v), groups)
     normals = vnorm[source_vertex]
-    normals[out_start[g_vertex] + rank] = cn[first]
+    for (g_v, g_rank), g_n in zip(group_rows, group_normals, strict=True):
+        normals[out_start[slow_list[g_v]] + g_rank] = g_n
     return (
         positions[source_vertex],
         corner_out.reshape(-1, 3),
@@ -722,7 +719,7 @@ def _object_normals(m: MeshData, obj: Object, where: str = "mesh"):
                 "'angle' or 'uniform' to compute them"
             )
         n = _normalize_rows(m.normals)
-        zero = np.linalg.norm(n, axis=1) == 0
+        zero = _dot(n, n) == 0
         if zero.any():  # zero-length input normals: fall back to the computed ones
             _, _, computed, _ = vertex_normals(
                 m.positions, m.faces, "area", geometry=m.face_geometry()

@@ -374,3 +374,69 @@ def test_inline_indices_that_are_not_finite_integers():
         )
         with pytest.raises(MeshError, match=r"indices\[0\] = .*: not integers"):
             load_mesh(tri)
+
+
+def _corner_rule(P, F, weighting, crease_deg):
+    """vertex_normals' documented rule, one corner at a time in plain Python: each
+    corner (face f, vertex v) sums w_g N_g over v's corners g, ascending, whose face
+    normal lies within the crease of N_f; a vanishing sum takes N_f; a vertex's corners
+    whose normals agree to 1e-9 share an output vertex (in key order, with the normal
+    of its first corner); unreferenced vertices are dropped."""
+    eps = 1e-20
+
+    def unit(x):
+        n = np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+        return x / n if n > eps else np.zeros(3)
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    cross = [np.cross(P[b] - P[a], P[c] - P[a]) for a, b, c in F]
+    fn = [unit(x) for x in cross]
+    w = [np.sqrt(dot(x, x)) * 0.5 if weighting == "area" else 1.0 for x in cross]
+    cos = np.cos(np.radians(crease_deg))
+    corners = {}  # vertex -> its corners, ascending
+    for c, v in enumerate(F.ravel()):
+        corners.setdefault(int(v), []).append(c)
+    out_p, out_n, out_f = [], [], np.empty(F.size, np.int64)
+    for v in sorted(corners):
+        normals = {}
+        for c in corners[v]:
+            acc = np.zeros(3)
+            for g in corners[v]:
+                if g == c or dot(fn[g // 3], fn[c // 3]) >= cos - 1e-12:
+                    acc = acc + fn[g // 3] * w[g // 3]
+            n = unit(acc)
+            normals[c] = fn[c // 3] if dot(n, n) == 0 else n
+        keys = {
+            c: tuple(np.round(x * 1e9).astype(np.int64)) for c, x in normals.items()
+        }
+        for key in sorted(set(keys.values())):
+            first = min(c for c in keys if keys[c] == key)
+            for c in keys:
+                if keys[c] == key:
+                    out_f[c] = len(out_p)
+            out_p.append(P[v])
+            out_n.append(normals[first])
+    return np.array(out_p), out_f.reshape(-1, 3), np.array(out_n)
+
+
+@pytest.mark.parametrize("weighting", ["area", "uniform"])
+@pytest.mark.parametrize("crease_deg", [1.0, 30.0, 60.0, 120.0])
+def test_crease_normals_are_the_corner_rule_bit_for_bit(weighting, crease_deg):
+    # Noisy shapes with every kind of vertex: smooth ones (the fast path), split ones,
+    # a degenerate face, a cancelling pair and an unreferenced vertex.
+    rng = np.random.default_rng(7)
+    ico = trimesh.creation.icosphere(subdivisions=1)
+    P = ico.vertices + rng.normal(0, 0.08, ico.vertices.shape)
+    cyl = trimesh.creation.cylinder(radius=1, height=1, sections=12)
+    P = np.vstack([P, cyl.vertices + 3.0, [[9.0, 9, 9]]])
+    n_ico = len(ico.vertices)
+    F = np.vstack(
+        [ico.faces, cyl.faces + n_ico, [[0, 0, 1]], [[2, 3, 4], [2, 4, 3]]]
+    ).astype(np.int64)
+    P2, F2, N2, src = vertex_normals(P, F, weighting, crease_deg)
+    P1, F1, N1 = _corner_rule(P, F, weighting, crease_deg)
+    assert P2.tobytes() == P1.tobytes() and (P2 == P[src]).all()
+    assert (F2 == F1).all()
+    assert N2.tobytes() == N1.tobytes()
