@@ -541,6 +541,34 @@ def test_second_frame_allocates_nothing(gpu):
     assert r.created == with_extras
 
 
+def test_a_frame_reads_back_its_image_and_counters_in_one_map(gpu, monkeypatch):
+    """A frame of the 8-bit image alone maps one staging buffer: the image with the
+    counters after it (each map waits for the queue and copies out); the counters it
+    read are the ones the stage's own read-back gives."""
+    from gpu_shading.gpu import readback
+
+    scene = lights_scene("phong", "perspective")
+    b = compute.Backend(gpu)
+    b.render(scene, ("image",))
+    maps = []
+    real = readback.map_read
+
+    def counted(staging, size=None):
+        maps.append(staging)
+        return real(staging, size)
+
+    monkeypatch.setattr(readback, "map_read", counted)
+    image = b.render(scene, ("image",)).image
+    assert len(maps) == 1
+    st = b.stage(scene.output.width, scene.output.height)
+    enc = st.encoder()
+    st.encode(enc)
+    st.encode_readback(enc)
+    gpu.device.queue.submit([enc.finish()])
+    assert np.array_equal(st.counters, st.read_counters())
+    assert np.array_equal(image, b.render(scene, ("image",)).image)
+
+
 def test_clip_capacity_grows_then_stays(gpu):
     """Hundreds of triangles crossing the near plane overflow the initial clipped-fan
     capacity: the first frame grows the buffers and renders again, matching the
@@ -769,11 +797,11 @@ def test_owned_tiles_from_the_second_frame(gpu):
     scene = load_scene(DEMO_DIR / "lowpoly_sphere.toml")
     p = testing.ComputeProbe(scene, gpu=gpu)
     first = p.render(linear=False, gbuffer=False).image.copy()
-    c = p.stage.read_counters()[0]
+    c = p.stage.counters[0]  # as the frame read them, with its image
     assert c[C_SPILL] > 0 and c[C_ITEMS] == 0, "first frame: every item with atomics"
     assert p.stage.owned_active
     second = p.render(linear=False, gbuffer=False).image
-    c = p.stage.read_counters()[0]
+    c = p.stage.counters[0]
     assert c[C_ITEMS] > 0 and c[C_SPILL] == 0, "then: owned tiles"
     assert np.array_equal(first, second)
 

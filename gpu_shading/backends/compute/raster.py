@@ -672,12 +672,17 @@ class RasterStage:
                 self.run(encoder, ch, "raster_small_id", indirect=ARGS_SMALL_ID)
                 self.run(encoder, ch, "raster_tiles_id", indirect=ARGS_TILES)
 
-    def encode_readback(self, encoder: Recorder, vis: bool = False) -> None:
+    def encode_readback(
+        self, encoder: Recorder, vis: bool = False, counters=None
+    ) -> None:
+        """Record the copies of the counters (into the stage's staging buffer, or
+        ``counters`` = (staging buffer, byte offset): a frame maps them with its image
+        in one read-back, then gives them to :meth:`overflowed`) and, with ``vis``,
+        of the visibility buffer."""
+        dst, base = (self.counters_staging, 0) if counters is None else counters
+        size = 4 * N_COUNTERS
         for i, ch in enumerate(self.chunks):
-            size = 4 * N_COUNTERS
-            encoder.copy_buffer_to_buffer(
-                ch.counters, 0, self.counters_staging, i * size, size
-            )
+            encoder.copy_buffer_to_buffer(ch.counters, 0, dst, base + i * size, size)
         if vis:
             if self.vis_staging is None:
                 npx = self.width * self.height
@@ -715,13 +720,18 @@ class RasterStage:
         c = map_array(self.counters_staging, 4 * N_COUNTERS * n, np.uint32)
         return c.reshape(n, N_COUNTERS)
 
-    def overflowed(self) -> bool:
-        """Read the counters of the frame just submitted; grow what overflowed (or
-        halve a chunk that cannot grow within the binding limit). A frame with large
-        triangles turns the owned tiles on for the next ones (its result is the same
-        either way)."""
+    def overflowed(self, counters: np.ndarray | None = None) -> bool:
+        """Read the counters of the frame just submitted (or take them: ``counters``,
+        uint32 [chunks * N_COUNTERS], read back with the frame's image); grow what
+        overflowed (or halve a chunk that cannot grow within the binding limit). A
+        frame with large triangles turns the owned tiles on for the next ones (its
+        result is the same either way)."""
         chunks, changed = [], False
-        self.counters = counters = self.read_counters()
+        if counters is None:
+            counters = self.read_counters()
+        else:
+            counters = np.asarray(counters, np.uint32).reshape(-1, N_COUNTERS)
+        self.counters = counters
         if self.owned_max and not self.owned_active and counters[:, C_SPILL].any():
             self.owned_active = True  # large triangles: owned tiles from the next frame
         for ch, c in zip(self.chunks, counters, strict=True):

@@ -45,7 +45,13 @@ from ...gpu.resources import MAP_READ, STORAGE, Resources, U
 from ...mesh import DrawData
 from ...scene import Scene
 from ..prepared import PreparedMeshes
-from .bindings import SHADE_PARAMS_DTYPE, TABLE_SIZE, VERTEX_BYTES, Shade
+from .bindings import (
+    N_COUNTERS,
+    SHADE_PARAMS_DTYPE,
+    TABLE_SIZE,
+    VERTEX_BYTES,
+    Shade,
+)
 from .chunks import Chunk, binding_limit
 from .programs import (
     GATHER_KEY,
@@ -600,14 +606,19 @@ class _Frame:
             st.dispatch_with(
                 enc, b.gather["pack_rgb"], [first], -(-npx // (4 * WG)), "pack_rgb"
             )
+        # The image and, after it, the chunks' counters in one staging buffer: one
+        # read-back a frame (each map waits for the queue and copies out).
         size = rgb_bytes(npx)
+        total = size + 4 * N_COUNTERS * len(st.chunks)
+        staging = b.staging("rgb", total)
         src = b.res.named("rgb", size, STORAGE)
-        enc.copy_buffer_to_buffer(src, 0, b.staging("rgb", size), 0, size)
+        enc.copy_buffer_to_buffer(src, 0, staging, 0, size)
         if extras:
             for name in ("linear", "bary"):
-                src, size = b.target(name, 16, npx), 16 * npx
-                enc.copy_buffer_to_buffer(src, 0, b.staging(name, size), 0, size)
-        st.encode_readback(enc, vis=gbuffer)
+                src, n = b.target(name, 16, npx), 16 * npx
+                enc.copy_buffer_to_buffer(src, 0, b.staging(name, n), 0, n)
+        st.encode_readback(enc, vis=gbuffer, counters=(staging, size))
+        self._readback = (staging, size, total)
         return enc.finish()
 
     def render(self, *, linear: bool = True, gbuffer: bool = True) -> RenderResult:
@@ -627,7 +638,9 @@ class _Frame:
         while True:
             frames += 1
             self.device.queue.submit([self.encode(extras, gbuffer)])
-            if self.stage.overflowed():
+            staging, size, total = self._readback
+            raw = map_array(staging, total, np.uint8)
+            if self.stage.overflowed(raw[size:].view(np.uint32)):
                 continue  # grown or split: rendered again
             if not self.clips and self.stage.clipped():
                 # may_clip's bound is conservative, so this is not expected; the
@@ -637,10 +650,8 @@ class _Frame:
                 continue
             break
         H, W = self.height, self.width
-        size = rgb_bytes(H * W)
-        rgb = map_array(b.staging("rgb", size), size, np.uint8)
         t1 = time.perf_counter()
-        image = rgb[: 3 * H * W].reshape(H, W, 3)
+        image = raw[: 3 * H * W].reshape(H, W, 3)
         lin = gb = None
         if extras:
             lin4 = map_array(b.staging("linear", 16 * H * W), 16 * H * W, np.float32)
