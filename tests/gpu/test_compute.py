@@ -999,3 +999,46 @@ def test_a_new_camera_makes_no_buffers_and_no_bind_groups(gpu):
     images = [b.render(moved(k), ("image",)).image.copy() for k in range(2, 5)]
     assert dict(b.res.created) == made
     assert not np.array_equal(images[0], images[1])  # the camera did move
+
+
+def test_the_next_mesh_takes_over_the_raster_buffers_there_are(gpu):
+    """A kept renderer's next mesh (a batch's next file), unsplit like the one before
+    and no larger than its buffers, rasterizes in that mesh's buffers, textures and
+    bind groups (raster.Spare), with the image a fresh renderer gives; a mesh far
+    larger gets new ones; the first mesh again, the image it had."""
+
+    def sized(name):
+        scene = load_scene(DEMO_DIR / name)
+        return replace(scene, output=replace(scene.output, width=96, height=64))
+
+    big, small = sized("knot_file.toml"), sized("lowpoly_sphere.toml")
+    b = compute.Backend(gpu)
+    first = b.render(big, ("image",)).image.copy()
+    st = b.stage(96, 64)
+    (old,) = st.chunks
+    kept = {a: getattr(old, a) for a in ("positions", "faces", "tris", "items", "bg0")}
+    textures = b.res.created["textures"]
+    image = b.render(small, ("image",)).image.copy()
+    (ch,) = st.chunks
+    assert ch is not old and ch.n_faces < old.n_faces
+    for attr, obj in kept.items():
+        assert getattr(ch, attr) is obj, attr
+    assert ch.positions.n == ch.n_vertices and ch.faces.n == ch.n_faces
+    # The raster stage made no texture (the shading inputs of the mesh did).
+    assert b.res.created["textures"] - textures < 4
+    assert np.array_equal(image, compute.Backend(gpu).render(small, ("image",)).image)
+    assert np.array_equal(b.render(big, ("image",)).image, first)
+    huge = replace(
+        big, objects=(replace(big.objects[0], mesh=_small_triangles(40000)),)
+    )
+    b.render(huge, ("image",))
+    (ch,) = st.chunks
+    assert ch.tris is not kept["tris"] and ch.positions is not kept["positions"]
+
+
+def _small_triangles(n: int) -> MeshSpec:
+    """``n`` small random triangles about the origin."""
+    rng = np.random.default_rng(5)
+    c = rng.uniform(-1, 1, (n, 1, 3))
+    p = (c + rng.uniform(-0.02, 0.02, (n, 3, 3))).reshape(-1, 3)
+    return triangles(p, np.arange(3 * n).reshape(n, 3))

@@ -54,6 +54,9 @@ class Chunk:
         self.vertex_ids, self.n_vertices = vertex_ids, n_vertices
         self.clip_capacity = self.item_capacity = self.slot_capacity = 0
         self.bg0 = None
+        # What its bind groups bind: {name: (binding/resource ids, resources)}
+        # (raster.Spare hands a group to a successor binding the same).
+        self.bound: dict[str, tuple] = {}
 
     @property
     def face_range(self) -> slice:

@@ -32,13 +32,14 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
+import wgpu
 
 from ...errors import DeviceError
 from ...frame import ScreenTriangles, guard, plane_distances
 from ...gpu.device import Gpu
 from ...gpu.inputs import PassTimer
 from ...gpu.readback import map_array
-from ...gpu.resources import MAP_READ, STORAGE, Resources, U
+from ...gpu.resources import MAP_READ, STORAGE, Resources, U, padded
 from .bindings import (
     ARGS_BINS,
     ARGS_BYTES,
@@ -307,6 +308,58 @@ def ceil_pow2(n: int) -> int:
     return 1 << max(0, int(n - 1).bit_length())
 
 
+class Spare:
+    """The buffers, textures and bind groups of a chunk the stage renders no more
+    (the previous mesh's), handed to the chunk that replaces it where they fit: a kept
+    renderer's next mesh of similar size makes none (each creation and release costs
+    the host more than the frame's upload of the data). Each is handed out once; a
+    buffer fits where it has the usage and the bytes, at most ``slack`` times those
+    asked for (or 1 MiB), so that a large mesh's are not kept for small ones. The
+    passes read what the chunk's counts (its parameters) cover, which the new chunk
+    writes first, never the rest. ``chunk`` None: everything is made new."""
+
+    def __init__(self, res: Resources, chunk: Chunk | None, slack: int = 4):
+        self.res, self.chunk, self.slack = res, chunk, slack
+        self._given: set[int] = set()
+        # What each of the chunk's bind groups binds (Chunk.bound).
+        self._bound = {} if chunk is None else chunk.bound
+
+    def _take(self, attr: str, fits):
+        obj = None if self.chunk is None else getattr(self.chunk, attr, None)
+        if obj is None or id(obj) in self._given or not fits(obj):
+            return None
+        self._given.add(id(obj))
+        return obj
+
+    def buffer(self, attr: str, size: int, usage) -> wgpu.GPUBuffer:
+        """The chunk's buffer ``attr`` if it fits ``size`` bytes of ``usage``, else a
+        new one (labelled ``attr``)."""
+        need = padded(size)
+        cap = max(self.slack * need, 1 << 20)
+        buf = self._take(attr, lambda b: b.usage == usage and need <= b.size <= cap)
+        return self.res.buffer(size, usage, attr) if buf is None else buf
+
+    def table(self, attr: str, n: int, fmt: str, source=None) -> TexelTable:
+        """The chunk's texel table ``attr`` refitted to ``n`` entries
+        (:meth:`TexelTable.refit`), else a new one."""
+        t = self._take(attr, lambda t: t.refit(n, fmt, source, self.slack))
+        return TexelTable(self.res, n, fmt, attr, source) if t is None else t
+
+    def group(self, ch: Chunk, attr: str, layout, resources: dict):
+        """The chunk's bind group ``attr`` where it binds these very ``resources``
+        ({binding: buffer or table}), else a new one; ``ch`` (the new chunk) records
+        what it binds (the resources too: their ids stay unique while it lives)."""
+        key = tuple(sorted((int(b), id(r)) for b, r in resources.items()))
+        old = self._bound.get(attr)
+        group = None
+        if old is not None and old[0] == key:
+            group = self._take(attr, lambda g: True)
+        if group is None:
+            group = self.res.bind_group(layout, resources)
+        ch.bound[attr] = (key, tuple(resources.values()))
+        return group
+
+
 class RasterStage:
     """The geometry passes (transform, setup, binning, raster) and their buffers for
     one output size. Buffers grow when a frame overflows them (then the frame is
@@ -428,7 +481,11 @@ class RasterStage:
         self._mesh = (p4, f)
         self.n_vertices, self.n_faces = n, m
         ranges, own_vertices = plan_chunks(m, n, self.limit)
-        self.set_chunks([self.mesh_chunk(a, b, own_vertices) for a, b in ranges])
+        # An unsplit mesh after an unsplit one (a batch's next file) takes over the
+        # buffers, textures and bind groups there are, where they are large enough.
+        old = self.chunks[0] if len(self.chunks) == 1 else None
+        spare = Spare(self.res, old if len(ranges) == 1 and not own_vertices else None)
+        self.set_chunks([self.mesh_chunk(a, b, own_vertices, spare) for a, b in ranges])
 
     def move_mesh(self, world: np.ndarray, origin: np.ndarray) -> bool:
         """New positions for the faces uploaded last (a camera that moved: the GPU's
@@ -448,10 +505,12 @@ class RasterStage:
             ch.positions.write(self.device.queue, pos)
         return True
 
-    def mesh_chunk(self, start: int, stop: int, own_vertices: bool) -> Chunk:
+    def mesh_chunk(
+        self, start: int, stop: int, own_vertices: bool, spare: Spare | None = None
+    ) -> Chunk:
         """A chunk of the uploaded mesh's faces [start, stop) with its buffers;
         ``own_vertices``: with only the vertices they use (re-indexed), else all of
-        them."""
+        them; ``spare``: a chunk no longer rendered whose buffers it may take."""
         p4, f = self._mesh
         faces = f[start:stop]
         if own_vertices:
@@ -463,37 +522,40 @@ class RasterStage:
             faces, pos, n = local[faces], p4[ids], len(ids)
         else:
             ids, pos, n = None, p4, self.n_vertices
-        k, res = stop - start, self.res
+        k = stop - start
+        sp = Spare(self.res, None) if spare is None else spare
         ch = Chunk(start, k, ids, n)
-        ch.positions = TexelTable(res, n, "rgba32float", "positions")
+        ch.positions = sp.table("positions", n, "rgba32float")
         ch.positions.write(self.device.queue, pos)
         # (i0, i1, i2, f) per face f; setup reads them in setup_order's order.
         ids_f = np.arange(k, dtype=np.uint32)
-        ch.faces = TexelTable(res, k, "rgba32uint", "faces")
+        ch.faces = sp.table("faces", k, "rgba32uint")
         ch.faces.write(self.device.queue, np.column_stack([faces, ids_f]))
         order = setup_order(pos, faces)
         ch.setup_order = ch.faces
         if order is not None:
-            ch.setup_order = TexelTable(res, k, "rgba32uint", "setup_order")
+            ch.setup_order = sp.table("setup_order", k, "rgba32uint")
             rows = np.column_stack([faces[order], ids_f[order]])
             ch.setup_order.write(self.device.queue, rows)
-        ch.screen = res.buffer(VERTEX_BYTES * max(n, 1), STORAGE, "screen")
-        ch.vert_z = res.buffer(4 * max(n, 1), STORAGE, "vert_z")
-        ch.screen_tex = TexelTable(res, n, "rgba32uint", "screen", ch.screen)
-        ch.vert_z_tex = TexelTable(res, n, "r32sint", "vert_z", ch.vert_z)
-        ch.slot0 = res.buffer(4 * max(k, 1), STORAGE, "slot0")
-        ch.clip_list = res.buffer(4 * max(k, 1), STORAGE, "clip_list")
-        self.chunk_buffers(ch)
-        self.ensure(ch, min(max(256, k // 16), self.slot_limit - k), None)
+        ch.screen = sp.buffer("screen", VERTEX_BYTES * max(n, 1), STORAGE)
+        ch.vert_z = sp.buffer("vert_z", 4 * max(n, 1), STORAGE)
+        ch.screen_tex = sp.table("screen_tex", n, "rgba32uint", ch.screen)
+        ch.vert_z_tex = sp.table("vert_z_tex", n, "r32sint", ch.vert_z)
+        ch.slot0 = sp.buffer("slot0", 4 * max(k, 1), STORAGE)
+        ch.clip_list = sp.buffer("clip_list", 4 * max(k, 1), STORAGE)
+        self.chunk_buffers(ch, sp)
+        self.ensure(ch, min(max(256, k // 16), self.slot_limit - k), None, sp)
         return ch
 
-    def chunk_buffers(self, ch: Chunk) -> None:
-        """A new chunk's parameters, counters and indirect arguments."""
-        res = self.res
-        ch.params = res.buffer(RASTER_PARAMS_DTYPE.itemsize, U.UNIFORM | U.COPY_DST)
-        ch.counters = res.buffer(4 * N_COUNTERS, STORAGE, "counters")
-        ch.args = res.buffer(ARGS_BYTES, U.STORAGE | U.INDIRECT, "args")
-        ch.bg1 = res.bind_group(self.bgl1, {0: ch.args})
+    def chunk_buffers(self, ch: Chunk, spare: Spare | None = None) -> None:
+        """A new chunk's parameters, counters and indirect arguments (``spare``'s
+        where it has them)."""
+        sp = Spare(self.res, None) if spare is None else spare
+        ch.params = sp.buffer("params", RASTER_PARAMS_DTYPE.itemsize,
+                              U.UNIFORM | U.COPY_DST)  # fmt: skip
+        ch.counters = sp.buffer("counters", 4 * N_COUNTERS, STORAGE)
+        ch.args = sp.buffer("args", ARGS_BYTES, U.STORAGE | U.INDIRECT)
+        ch.bg1 = sp.group(ch, "bg1", self.bgl1, {0: ch.args})
 
     def set_chunks(self, chunks: list[Chunk]) -> None:
         """Use these chunks from the next frame on (staging and queries sized)."""
@@ -509,10 +571,17 @@ class RasterStage:
         tiles = -(-self.width // TILE) * -(-self.height // TILE)
         return min(max(4096, 2 * tiles), self.item_limit)
 
-    def ensure(self, ch: Chunk, clip_capacity: int, item_capacity: int | None) -> None:
+    def ensure(
+        self,
+        ch: Chunk,
+        clip_capacity: int,
+        item_capacity: int | None,
+        spare: Spare | None = None,
+    ) -> None:
         """(Re)allocate a chunk's slot-sized and item buffers for these capacities
-        (``item_capacity`` None: the default) and its bind group."""
-        res = self.res
+        (``item_capacity`` None: the default) and its bind group (``spare``'s where it
+        has them: a new chunk)."""
+        sp = Spare(self.res, None) if spare is None else spare
         changed = False
         if item_capacity is None:
             item_capacity = ch.item_capacity or self._default_items()
@@ -520,23 +589,25 @@ class RasterStage:
         if clip_capacity > ch.clip_capacity or slots > ch.slot_capacity:
             ch.clip_capacity = clip_capacity
             ch.slot_capacity = slots
-            ch.tris = res.buffer(SLOT_BYTES * slots, STORAGE, "tris")
-            ch.clip_bary = res.buffer(
-                CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), STORAGE, "clip_bary"
+            ch.tris = sp.buffer("tris", SLOT_BYTES * slots, STORAGE)
+            ch.clip_bary = sp.buffer(
+                "clip_bary", CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), STORAGE
             )
-            ch.cls = res.buffer(4 * slots, STORAGE, "cls")
+            ch.cls = sp.buffer("cls", 4 * slots, STORAGE)
             exact = self.rule == "exact"
-            ch.tri_depth = res.buffer(
-                DEPTH_BYTES * slots if exact else 16, STORAGE, "tri_depth"
+            ch.tri_depth = sp.buffer(
+                "tri_depth", DEPTH_BYTES * slots if exact else 16, STORAGE
             )
-            ch.large = res.buffer(4 * slots, STORAGE, "large")
+            ch.large = sp.buffer("large", 4 * slots, STORAGE)
             changed = True
         if item_capacity > ch.item_capacity:
             ch.item_capacity = item_capacity
-            ch.items = res.buffer(ITEM_BYTES * item_capacity, STORAGE, "items")
+            ch.items = sp.buffer("items", ITEM_BYTES * item_capacity, STORAGE)
             changed = True
         if changed or ch.bg0 is None:
-            ch.bg0 = res.bind_group(
+            ch.bg0 = sp.group(
+                ch,
+                "bg0",
                 self.bgl0,
                 {
                     Raster.PARAMS: ch.params,

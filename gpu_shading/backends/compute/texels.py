@@ -47,10 +47,33 @@ class TexelTable:
     def __init__(self, res: Resources, n: int, fmt: str, label: str, source=None):
         self.n, self.fmt, self.source = int(n), fmt, source
         self.texel_bytes = FORMATS[fmt][0]
-        self.rows = rows(n)
+        self.capacity_rows = rows(n)  # the texture's rows (refit may lower n)
         usage = wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST
-        self.texture = res.texture(label, (ROW, self.rows), fmt, usage)
+        self.texture = res.texture(label, (ROW, self.capacity_rows), fmt, usage)
         self.view = self.texture.create_view()
+
+    @property
+    def rows(self) -> int:
+        """Rows its ``n`` entries take (what :meth:`write` uploads)."""
+        return rows(self.n)
+
+    def refit(self, n: int, fmt: str, source=None, slack: int = 4) -> bool:
+        """Hold ``n`` entries of ``fmt`` from now on, in the texture there is (a
+        kept renderer's next mesh: no texture, view or bind group made): True where
+        it is of that format and source and has the rows, at most ``slack`` times
+        those needed (or 16), so that a large mesh's textures are not kept for small
+        ones; else False, nothing changed. The shaders read entries below ``n``
+        only (a chunk's counts, in its parameters), so the rows beyond are never
+        read."""
+        need = rows(n)
+        if not (
+            fmt == self.fmt
+            and source is self.source
+            and need <= self.capacity_rows <= max(slack * need, 16)
+        ):
+            return False
+        self.n = int(n)
+        return True
 
     @property
     def size(self) -> int:
@@ -60,7 +83,7 @@ class TexelTable:
 
     def write(self, queue, data: np.ndarray) -> None:
         """Upload ``data`` ([>= n, components] or [>= n], the format's dtype): entry
-        i into texel i."""
+        i into texel i (the rows the entries take: :attr:`rows`)."""
         size, dtype, comps = FORMATS[self.fmt]
         a = np.asarray(data)
         if not (
