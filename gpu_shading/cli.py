@@ -503,8 +503,30 @@ def _with_warning_lines(runner):
     return run
 
 
+#: glibc's mallopt parameters (malloc.h).
+M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
+
+
+def keep_freed_memory() -> bool:
+    """Have glibc keep freed memory for the next array instead of handing it back,
+    and serve large arrays from that heap too (no mmap per array). A fresh array's
+    every page otherwise costs a fault on first touch, and numpy's temporaries over a
+    large mesh are fresh each time: 4.4M triangles, 7.1 s -> 5.9 s to the first image,
+    its peak 9 % higher (docs/performance.md, "Large meshes"). For the command line's
+    short-lived process only, never on import. False where the C library has no
+    mallopt (not glibc)."""
+    import ctypes
+
+    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)
+    if mallopt is None:
+        return False
+    mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+    return bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    keep_freed_memory()
     if argv and argv[0] == "bench":
         print(
             "gpu-shading: error: the benchmarks live in the source repository, outside "

@@ -61,17 +61,21 @@ def _closed_volume(positions, faces, volume: float) -> float | None:
     return volume if closed_and_oriented(positions, faces) else None
 
 
-def _volume(positions: np.ndarray, faces: np.ndarray, cross=None) -> float:
+def _volume(positions: np.ndarray, faces: np.ndarray, cross=None, centre=None) -> float:
     """Sum of p0 . (p1 x p2) / 6 about the bounding box's centre c: the sum does not
     depend on the origin, but its rounding does (a 1e-3 mesh at 1e4 from the origin
     has triple products of 1e12 that would cancel to a volume of 4e-9). With the
     faces' cross products ``(p1 - p0) x (p2 - p0)`` at hand (``cross`` [M, 3]), the
-    same sum is ``(p0 - c) . cross``: one gather of the faces instead of three."""
-    used = np.zeros(len(positions), bool)
-    used[faces.ravel()] = True
-    c = 0.5 * (positions[used].min(axis=0) + positions[used].max(axis=0))
+    same sum is ``(p0 - c) . cross``: one gather of the faces instead of three.
+    ``centre``: c, if at hand."""
+    if centre is None:
+        used = np.zeros(len(positions), bool)
+        used[faces.ravel()] = True
+        c = 0.5 * (positions[used].min(axis=0) + positions[used].max(axis=0))
+    else:
+        c = centre
     if cross is not None:
-        p0 = positions[faces[:, 0]] - c
+        p0 = np.take(positions, faces[:, 0], axis=0) - c
         t = p0[:, 0] * cross[:, 0] + p0[:, 1] * cross[:, 1] + p0[:, 2] * cross[:, 2]
         return float(t.sum() / 6.0)
     p = positions - c  # once per vertex, then gathered per face
@@ -115,14 +119,17 @@ def closed_and_oriented(positions: np.ndarray, faces: np.ndarray) -> bool:
     return not (directed[1:] == directed[:-1]).any()
 
 
-def warn_if_inside_out(positions, faces, where: str, cross=None) -> float | None:
+def warn_if_inside_out(
+    positions, faces, where: str, cross=None, centre=None
+) -> float | None:
     """Warn (:class:`InsideOutWarning`) when the mesh is closed and wound inside out;
     returns its signed volume when negative (None otherwise). The volume comes first:
     the closedness test (a sort of the edges) runs only for a negative one.
-    ``cross``: the faces' cross products, if at hand (see :func:`_volume`)."""
+    ``cross``: the faces' cross products, ``centre``: the bounding box centre of the
+    vertices the faces use, if at hand (see :func:`_volume`)."""
     if len(faces) == 0:
         return None
-    volume = _volume(positions, faces, cross)
+    volume = _volume(positions, faces, cross, centre)
     if volume >= 0:
         return None  # outwards or open: cheap, and the usual case
     v = _closed_volume(positions, faces, volume)

@@ -100,24 +100,41 @@ def bounding_sphere(points: np.ndarray) -> Sphere | None:
     A single point gets radius 1e-9 of its distance from the origin (or 1e-9).
     """
     p = np.asarray(points, np.float64).reshape(-1, 3)
-    if len(p) == 0:
+    return _sphere(np.ascontiguousarray(p.T))
+
+
+def _distance2(cols: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Squared distances of points by component ([3, N]) from ``c``: the squares
+    summed in order, as ``((p - c) ** 2).sum(axis=1)`` sums them (the same bits)."""
+    d = cols[0] - c[0]
+    d2 = d * d
+    for k in (1, 2):
+        np.subtract(cols[k], c[k], out=d)
+        d *= d
+        d2 += d
+    return d2
+
+
+def _sphere(cols: np.ndarray) -> Sphere | None:
+    """:func:`bounding_sphere` of points by component, float64 [3, N] contiguous."""
+    if cols.shape[1] == 0:
         return None
-    box_c = 0.5 * (p.min(axis=0) + p.max(axis=0))
-    box_r = float(np.sqrt(((p - box_c) ** 2).sum(axis=1).max()))
-    a = p[np.argmax(((p - p[0]) ** 2).sum(axis=1))]
-    b = p[np.argmax(((p - a) ** 2).sum(axis=1))]
+    box_c = 0.5 * (cols.min(axis=1) + cols.max(axis=1))
+    box_r = float(np.sqrt(_distance2(cols, box_c).max()))
+    a = cols[:, np.argmax(_distance2(cols, cols[:, 0]))]
+    b = cols[:, np.argmax(_distance2(cols, a))]
     c, r = 0.5 * (a + b), 0.5 * float(np.linalg.norm(b - a))
     for _ in range(64):  # each step takes in the farthest point; a few suffice
-        d2 = ((p - c) ** 2).sum(axis=1)
+        d2 = _distance2(cols, c)
         far = int(np.argmax(d2))
         d = math.sqrt(d2[far])
         if d <= r * (1.0 + 1e-12):
             break
         r_new = 0.5 * (r + d)
-        c = c + (d - r_new) / d * (p[far] - c)
+        c = c + (d - r_new) / d * (cols[:, far] - c)
         r = r_new
     # The loop may stop early on pathological input: make sure every point is inside.
-    r = max(r, float(np.sqrt(((p - c) ** 2).sum(axis=1).max())))
+    r = max(r, float(np.sqrt(_distance2(cols, c).max())))
     center, radius = (c, r) if r < box_r else (box_c, box_r)
     if radius <= 0.0:
         radius = 1e-9 * max(1.0, float(np.abs(center).max()))
@@ -129,7 +146,12 @@ def world_points(scene: Scene) -> np.ndarray:
     use (unreferenced vertices do not count): the set framing has to see. A closed
     mesh wound inside out warns (:class:`~gpu_shading.diagnose.InsideOutWarning`):
     framed and lit from the front, it would show its unlit side."""
-    out = [np.zeros((0, 3))]
+    return _world_columns(scene).T
+
+
+def _world_columns(scene: Scene) -> np.ndarray:
+    """:func:`world_points` by component: float64 [3, N], contiguous."""
+    out = [np.zeros((3, 0))]
     for i, obj in enumerate(scene.objects):
         where = f"{scene.source}: objects[{i}]"
         m = load_mesh(obj.mesh, scene.base_dir, where, obj.normals == "file")
@@ -138,18 +160,26 @@ def world_points(scene: Scene) -> np.ndarray:
         if obj.mesh.kind == "file":
             where += f" ({Path(obj.mesh.get('file')).name})"
         fn, area = m.face_geometry()
-        warn_if_inside_out(m.positions, m.faces, where, fn * (2.0 * area)[:, None])
-        mask = np.zeros(len(m.positions), bool)
-        mask[m.faces.ravel()] = True  # a mask, not np.unique: no sort of 3M indices
-        used = m.positions[mask]
+        used = m.used_columns()
+        centre = 0.5 * (used.min(axis=1) + used.max(axis=1))
+        cross = fn * (2.0 * area)[:, None]
+        warn_if_inside_out(m.positions, m.faces, where, cross, centre)
+        del cross
         world_from_model = obj.world_from_model()
-        out.append(used @ world_from_model[:3, :3].T + world_from_model[:3, 3])
-    return np.concatenate(out)
+        if np.array_equal(world_from_model, np.eye(4)):
+            # What the product below gives for the identity: x*1 + 0 + 0 is x, and
+            # -0.0 becomes 0.0.
+            out.append(used + 0.0)
+        else:
+            rows = np.ascontiguousarray(used.T)
+            world = rows @ world_from_model[:3, :3].T + world_from_model[:3, 3]
+            out.append(np.ascontiguousarray(world.T))
+    return out[-1] if len(out) == 2 else np.concatenate(out, axis=1)
 
 
 def scene_sphere(scene: Scene) -> Sphere | None:
     """The bounding sphere of all objects of ``scene`` in world space."""
-    return bounding_sphere(world_points(scene))
+    return _sphere(_world_columns(scene))
 
 
 # ------------------------------------------------------------------------ camera

@@ -76,6 +76,16 @@ class MeshData:
             self._cache["faces"] = (fn, face_areas(cross))
         return self._cache["faces"]
 
+    def used_columns(self) -> np.ndarray:
+        """The positions of the vertices a face uses, by component: float64
+        [3, n_used], contiguous, in vertex order
+        (framing, the inside-out check's box). Sums over points run 10x as fast on
+        planes as on [n, 3] rows (docs/performance.md, "Figures behind the code").
+        Not kept: framing needs it once."""
+        used = np.zeros(len(self.positions), bool)
+        used[self.faces.ravel()] = True  # a mask, not np.unique: no sort
+        return np.ascontiguousarray(self.positions.T)[:, used]
+
     @property
     def has_colors(self) -> bool:
         """Whether the mesh has vertex or face colours (``vertex_colors = "auto"``
@@ -127,9 +137,19 @@ def _row_norms(v: np.ndarray) -> np.ndarray:
 
 
 def _normalize_rows(v: np.ndarray) -> np.ndarray:
-    n = _row_norms(v)[..., None]
+    """[..., 3] rows made unit; zero where a row's length is at most NORMAL_EPS."""
+    n = _row_norms(v)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(n > NORMAL_EPS, v / np.where(n > NORMAL_EPS, n, 1.0), 0.0)
+        out = v / n[..., None]
+    out[~(n > NORMAL_EPS)] = 0.0
+    return out
+
+
+def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``a[index]`` for an [n, k] array: ``np.take`` copies whole rows, 2.5x as fast
+    as fancy indexing on [1.1M, 3] rows (docs/performance.md, "Figures behind the
+    code"); the same values."""
+    return np.take(a, index, axis=0)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -148,7 +168,7 @@ def face_normals(positions: np.ndarray, faces: np.ndarray):
     unnormalised cross products (length = twice the area)."""
     if len(faces) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    p0, p1, p2 = (positions[faces[:, k]] for k in range(3))
+    p0, p1, p2 = (_rows(positions, faces[:, k]) for k in range(3))
     cross = _cross(p1 - p0, p2 - p0)
     return _normalize_rows(cross), cross
 
@@ -160,7 +180,7 @@ def face_areas(cross: np.ndarray) -> np.ndarray:
 
 def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Interior angle of each face at each of its corners: float64 [M, 3]."""
-    p = positions[faces]
+    p = _rows(positions, faces)
     out = np.zeros(faces.shape)
     for k in range(3):
         a = _normalize_rows(p[:, (k + 1) % 3] - p[:, k])
@@ -191,19 +211,26 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _crease_sums(f: np.ndarray, w: np.ndarray | None, cos_crease: float) -> np.ndarray:
     """Per corner of ``n`` vertices of degree ``d`` (``f``: the corners' face normals
-    [n, d, 3], corners ascending; ``w``: their weights [n, d] or None for 1): the sum
-    over the vertex's corners g, ascending, of ``N_g w_g`` where N_g lies within the
-    crease of the corner's own normal (itself always), term by term from 0."""
+    by component, [3, n, d], corners ascending; ``w``: their weights [n, d] or None
+    for 1): the sum over the vertex's corners g, ascending, of ``N_g w_g`` where N_g
+    lies within the crease of the corner's own normal (itself always), term by term
+    from 0; by component, [3, n, d] (contiguous planes: 3x as fast as [n, d, 3]
+    rows)."""
     acc = np.zeros(f.shape)
     lim = cos_crease - 1e-12
-    for g in range(f.shape[1]):
-        fg = f[:, g]  # [n, 3]
-        keep = _dot(f, fg[:, None, :]) >= lim  # [n, d]: corner c against g
+    for g in range(f.shape[2]):
+        fg = f[:, :, g, None]  # [3, n, 1]
+        keep = _dot3(f, fg) >= lim  # [n, d]: corner c against g
         keep[:, g] = True
         wg = keep if w is None else keep * w[:, g, None]
         for k in range(3):
-            acc[:, :, k] += fg[:, None, k] * wg
+            acc[k] += fg[k] * wg
     return acc
+
+
+def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`_dot` of arrays by component ([3, ...]): the same products and sums."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def vertex_normals(
@@ -271,7 +298,7 @@ def vertex_normals(
     cos_half = np.cos(np.radians(crease_deg / 2.0))
     far = np.empty(faces.shape, bool)  # a corner's face beyond half the angle
     for k in range(3):
-        far[:, k] = ~(_dot(fn, vnorm[faces[:, k]]) >= cos_half + 1e-12)
+        far[:, k] = ~(_dot(fn, _rows(vnorm, faces[:, k])) >= cos_half + 1e-12)
     degree = np.bincount(corner_vertex, minlength=n_v)
     slow_v = np.bincount(corner_vertex, far.ravel(), minlength=n_v) > 0
     del far
@@ -296,7 +323,7 @@ def vertex_normals(
             "(gpu_shading.mesh.MAX_CREASE_PAIRS): use crease_deg = 180 or a "
             "coarser mesh"
         )
-    fo = fn[order // 3]  # face normals in vertex order: pairs gather nearby
+    fo = np.ascontiguousarray(_rows(fn, order // 3).T)  # [3, corners], vertex order
     wo = None if corner_w is None else corner_w[order]
     # The slow vertices taken by degree d as [vertices, d] tables of their corners
     # (ascending), in chunks of whole vertices that bound memory; a table per
@@ -314,21 +341,27 @@ def vertex_normals(
     rank_o = np.empty(len(order), np.int64)  # per corner: its output vertex's rank
     n_groups = np.empty(len(first_o), np.int64)  # per slow vertex: output vertices
     group_rows, group_normals = [], []  # (slow vertex index, rank), normal
-    for d in np.unique(deg_o).tolist():
+    for d in np.flatnonzero(np.bincount(deg_o)).tolist() if len(deg_o) else []:
         which = np.flatnonzero(deg_o == d)
         rows = max(1, PAIR_CHUNK // (d * d))
         for r0 in range(0, len(which), rows):
             sel = which[r0 : r0 + rows]
             idx = first_o[sel, None] + np.arange(d)  # [n, d] into order
             w = None if wo is None else wo[idx]
-            acc = _normalize_rows(_crease_sums(fo[idx], w, cos_crease))
-            bad = _dot(acc, acc) == 0
-            acc[bad] = fn[order[idx][bad] // 3]
+            acc = _crease_sums(fo[:, idx], w, cos_crease)  # [3, n, d]
+            length = np.sqrt(_dot3(acc, acc))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                acc /= length
+            bad = ~(length > NORMAL_EPS)  # vanished: the corner's face normal
+            if bad.any():
+                acc[:, bad] = fn[order[idx][bad] // 3].T
             q = np.round(acc * 1e9).astype(np.int64)
-            s = np.lexsort((q[..., 2], q[..., 1], q[..., 0]), axis=-1)
-            qs = np.take_along_axis(q, s[..., None], axis=1)
-            new = np.ones(s.shape, bool)
-            new[:, 1:] = (qs[:, 1:] != qs[:, :-1]).any(axis=2)
+            s = np.lexsort((q[2], q[1], q[0]), axis=-1)
+            new = np.zeros(s.shape, bool)  # a sorted corner starts a group
+            new[:, 0] = True
+            for k in range(3):
+                qs = np.take_along_axis(q[k], s, axis=1)
+                new[:, 1:] |= qs[:, 1:] != qs[:, :-1]
             g_sorted = np.cumsum(new, axis=1) - 1
             rank = np.empty_like(s)
             np.put_along_axis(rank, s, g_sorted, axis=1)
@@ -336,7 +369,7 @@ def vertex_normals(
             n_groups[sel] = g_sorted[:, -1] + 1
             r, j = np.nonzero(new)  # row-major: by vertex, then by rank
             group_rows.append((sel[r], g_sorted[r, j]))
-            group_normals.append(acc[r, s[r, j]])
+            group_normals.append(acc[:, r, s[r, j]].T)
     # Output vertices in vertex order, a split vertex's in key order.
     groups = (degree > 0).astype(np.int64)
     groups[slow_list] = n_groups
@@ -344,11 +377,11 @@ def vertex_normals(
     corner_out = out_start[corner_vertex]  # fast corners: their vertex's only one
     corner_out[order] += rank_o
     source_vertex = np.repeat(np.arange(n_v), groups)
-    normals = vnorm[source_vertex]
+    normals = _rows(vnorm, source_vertex)
     for (g_v, g_rank), g_n in zip(group_rows, group_normals, strict=True):
         normals[out_start[slow_list[g_v]] + g_rank] = g_n
     return (
-        positions[source_vertex],
+        _rows(positions, source_vertex),
         corner_out.reshape(-1, 3),
         normals,
         source_vertex,
@@ -592,7 +625,9 @@ def load_mesh(
         m = _inline(spec, where)
     else:
         m = _primitive(spec)
-    return validate_mesh(m, where)
+    if "valid" not in m._cache:  # a file read once is validated once
+        m._cache["valid"] = validate_mesh(m, where)
+    return m._cache["valid"]
 
 
 def _check_faces(m: MeshData, where: str) -> None:

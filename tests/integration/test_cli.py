@@ -231,3 +231,11 @@ def test_backend_auto_without_an_adapter_is_the_oracle(tmp_path):
         assert why.startswith("no wgpu adapter (GPU_SHADING_ADAPTER=gpu")
     else:  # a machine with a GPU
         assert backend == "compute" and why.startswith("adapter ")
+
+
+def test_the_command_line_keeps_freed_memory_on_glibc():
+    import platform
+
+    from gpu_shading.cli import keep_freed_memory
+
+    assert keep_freed_memory() is (platform.libc_ver()[0] == "glibc")

@@ -52,6 +52,55 @@ def test_bounding_sphere_contains_every_point_and_is_tight():
     assert framing.bounding_sphere(np.zeros((0, 3))) is None
 
 
+def _ritter_rows(p):
+    """The sphere :func:`framing.bounding_sphere` documents, on [N, 3] rows."""
+    box_c = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    box_r = float(np.sqrt(((p - box_c) ** 2).sum(axis=1).max()))
+    a = p[np.argmax(((p - p[0]) ** 2).sum(axis=1))]
+    b = p[np.argmax(((p - a) ** 2).sum(axis=1))]
+    c, r = 0.5 * (a + b), 0.5 * float(np.linalg.norm(b - a))
+    for _ in range(64):
+        d2 = ((p - c) ** 2).sum(axis=1)
+        far = int(np.argmax(d2))
+        d = math.sqrt(d2[far])
+        if d <= r * (1.0 + 1e-12):
+            break
+        r_new = 0.5 * (r + d)
+        c = c + (d - r_new) / d * (p[far] - c)
+        r = r_new
+    r = max(r, float(np.sqrt(((p - c) ** 2).sum(axis=1).max())))
+    return (tuple(c), r) if r < box_r else (tuple(box_c), box_r)
+
+
+def test_bounding_sphere_by_planes_is_the_rows_sphere_bit_for_bit():
+    # The sphere is found on [3, N] planes: the same squares, summed in the same
+    # order, as on rows.
+    rng = np.random.default_rng(3)
+    for k in range(40):
+        n = int(rng.integers(2, 5000))
+        p = rng.normal(size=(n, 3)) * rng.uniform(1e-3, 1e4, 3) + rng.normal(size=3)
+        s = framing.bounding_sphere(p)
+        c, r = _ritter_rows(p)
+        assert (s.center, s.radius) == (c, r), k
+
+
+def test_world_points_are_the_used_vertices_moved():
+    from gpu_shading.scene import MeshSpec, Object, Scene, make_transform
+
+    p = [[-0.0, 1, 2], [3, 4, 5], [6, 7, 8], [9, 9, 9], [1, 0, 0]]
+    spec = MeshSpec(
+        "triangles", (("indices", ((0, 1, 2), (1, 4, 2))), ("positions", p))
+    )
+    t = make_transform(translate=(1, 2, 3), rotate_deg=(10, 20, 30), scale=(2, 1, 1))
+    scene = Scene(objects=(Object(mesh=spec), Object(mesh=spec, transform=t)))
+    w = framing.world_points(scene)
+    used = np.array(p)[[0, 1, 2, 4]]  # vertex 3 is used by no face
+    m = np.array(t)
+    assert w.shape == (8, 3)
+    assert w[:4].tobytes() == (used + 0.0).tobytes()  # -0.0 as 0.0, as x @ I gives
+    assert w[4:].tobytes() == (used @ m[:3, :3].T + m[:3, 3]).tobytes()
+
+
 def test_bounding_sphere_of_a_long_thin_box_uses_its_box():
     # Ritter's sphere can be larger than the box's: the smaller one is kept.
     p = np.array([[x, y, 0.0] for x in (0.0, 10.0) for y in (0.0, 1.0)])

@@ -440,3 +440,28 @@ def test_crease_normals_are_the_corner_rule_bit_for_bit(weighting, crease_deg):
     assert P2.tobytes() == P1.tobytes() and (P2 == P[src]).all()
     assert (F2 == F1).all()
     assert N2.tobytes() == N1.tobytes()
+
+
+def test_a_file_read_once_is_validated_once(tmp_path, monkeypatch):
+    import gpu_shading.mesh as mesh_mod
+
+    path = tmp_path / "box.ply"
+    path.write_bytes(trimesh.exchange.ply.export_ply(trimesh.creation.box()))
+    mesh_mod.forget_files()
+    calls = []
+    real = mesh_mod.validate_mesh
+    monkeypatch.setattr(
+        mesh_mod,
+        "validate_mesh",
+        lambda m, where: calls.append(where) or real(m, where),
+    )
+    first = load_mesh(spec("file", file="box.ply"), str(tmp_path), "a")
+    again = load_mesh(spec("file", file="box.ply"), str(tmp_path), "b")
+    assert again is first and calls == ["a"]
+    # An inline mesh is new each time: validated each time, its errors named.
+    bad = MeshSpec(
+        "triangles", (("indices", ((0, 1, 5),)), ("positions", [[0, 0, 0]] * 3))
+    )
+    for where in ("x", "y"):
+        with pytest.raises(MeshError, match=rf"{where}: faces\[0\] = \[0, 1, 5\]"):
+            load_mesh(bad, ".", where)
