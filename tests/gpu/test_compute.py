@@ -1028,6 +1028,17 @@ def test_the_next_mesh_takes_over_the_raster_buffers_there_are(gpu):
     assert b.res.created["textures"] - textures < 4
     assert np.array_equal(image, compute.Backend(gpu).render(small, ("image",)).image)
     assert np.array_equal(b.render(big, ("image",)).image, first)
+    # A mesh walked in a spatial order (setup_order), then one in its own order:
+    # the second writes its faces into the first's order table, keeping the group.
+    scattered = replace(
+        big, objects=(replace(big.objects[0], mesh=_small_triangles(3000)),)
+    )
+    b.render(scattered, ("image",))
+    (ch,) = st.chunks
+    assert ch.setup_order is not ch.faces
+    bg0 = ch.bg0
+    assert np.array_equal(b.render(small, ("image",)).image, image)
+    assert st.chunks[0].bg0 is bg0
     huge = replace(
         big, objects=(replace(big.objects[0], mesh=_small_triangles(40000)),)
     )

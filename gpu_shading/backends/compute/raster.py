@@ -339,11 +339,15 @@ class Spare:
         buf = self._take(attr, lambda b: b.usage == usage and need <= b.size <= cap)
         return self.res.buffer(size, usage, attr) if buf is None else buf
 
-    def table(self, attr: str, n: int, fmt: str, source=None) -> TexelTable:
+    def table(
+        self, attr: str, n: int, fmt: str, source=None, make: bool = True
+    ) -> TexelTable | None:
         """The chunk's texel table ``attr`` refitted to ``n`` entries
-        (:meth:`TexelTable.refit`), else a new one."""
+        (:meth:`TexelTable.refit`), else a new one (``make`` False: None)."""
         t = self._take(attr, lambda t: t.refit(n, fmt, source, self.slack))
-        return TexelTable(self.res, n, fmt, attr, source) if t is None else t
+        if t is None and make:
+            return TexelTable(self.res, n, fmt, attr, source)
+        return t
 
     def group(self, ch: Chunk, attr: str, layout, resources: dict):
         """The chunk's bind group ``attr`` where it binds these very ``resources``
@@ -533,9 +537,16 @@ class RasterStage:
         ch.faces.write(self.device.queue, np.column_stack([faces, ids_f]))
         order = setup_order(pos, faces)
         ch.setup_order = ch.faces
-        if order is not None:
-            ch.setup_order = sp.table("setup_order", k, "rgba32uint")
-            rows = np.column_stack([faces[order], ids_f[order]])
+        # A table of its own where the mesh needs another order, or where the spare
+        # chunk has one (then the faces' own order written into it: a texture
+        # write costs less than the new bind group binding the faces there would).
+        kept = None if order is not None else sp.table("setup_order", k, "rgba32uint",
+                                                        make=False)  # fmt: skip
+        if order is not None or kept is not None:
+            ch.setup_order = kept or sp.table("setup_order", k, "rgba32uint")
+            rows = np.column_stack([faces, ids_f])
+            if order is not None:
+                rows = rows[order]
             ch.setup_order.write(self.device.queue, rows)
         ch.screen = sp.buffer("screen", VERTEX_BYTES * max(n, 1), STORAGE)
         ch.vert_z = sp.buffer("vert_z", 4 * max(n, 1), STORAGE)
