@@ -26,6 +26,7 @@ from typing import Protocol
 from .diagnose import warn_if_background_only
 from .errors import DeviceError, SceneError, short_repr
 from .frame import OUTPUTS, RenderResult, parse_outputs
+from .mesh import DrawData
 from .scene import Scene
 from .scene.toml import load_scene, load_scene_or_mesh  # noqa: F401 (public)
 from .scene.validate import validate
@@ -47,6 +48,8 @@ class Backend(Protocol):
     name: str
 
     def render(self, scene: Scene, outputs: frozenset[str]) -> RenderResult: ...
+
+    def prepare(self, scene: Scene) -> DrawData: ...
 
     def compilations(self, scene: Scene | None = None) -> list: ...
 
@@ -196,6 +199,13 @@ class Renderer:
         ``shading``, ``size`` and ``interpolation`` override the scene's."""
         scene = effective_scene(scene, shading, size, interpolation)
         return _rendered(self._impl, scene, parse_outputs(outputs))
+
+    def prepare(self, scene: Scene | str) -> DrawData:
+        """Read ``scene``'s mesh files and compute its normals now, as its next
+        :meth:`render` would, and keep the result for it (and for every render of
+        the same geometry: a moved camera, a new light or material). Returns the
+        :class:`~gpu_shading.mesh.DrawData`."""
+        return self._impl.prepare(effective_scene(scene))
 
     def compilations(self, scene: Scene | None = None) -> list:
         """The modules and pipelines compiled for this renderer (with ``scene``: those

@@ -43,6 +43,7 @@ from .errors import (
 )
 from .fileinfo import file_lines, spell_out
 from .lighting import light_kinds
+from .mesh import forget_files
 from .options import parse_size
 from .png import write_png
 from .scene.toml import load_scene_or_mesh, scene_to_toml, write_scene
@@ -148,6 +149,12 @@ def cmd_render(args) -> int:
     if args.turntable is not None or args.compare is not None:
         return render_frames(scene, renderer, args)
     before = len(renderer.compilations()) if args.explain else 0
+    if args.backend != "reference":  # (the oracle counts the file's triangles again)
+        # One render: once its draw data is prepared, the process needs the file no
+        # more, and its arrays go before the frame's buffers come (4.4M triangles:
+        # 190 MB less at the peak; docs/performance.md, "Large meshes").
+        renderer.prepare(scene)
+        forget_files()
     # Read back only what the output file needs: the 8-bit image for a PNG.
     linear = Path(args.output).suffix.lower() in LINEAR_SUFFIXES
     t0 = time.perf_counter()

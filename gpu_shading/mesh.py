@@ -625,9 +625,10 @@ def load_mesh(
         m = _inline(spec, where)
     else:
         m = _primitive(spec)
-    if "valid" not in m._cache:  # a file read once is validated once
-        m._cache["valid"] = validate_mesh(m, where)
-    return m._cache["valid"]
+    if "cleaned" not in m._cache:  # a file read once is validated once
+        m._cache["cleaned"] = _cleaned(m, where)
+    cleaned = m._cache["cleaned"]
+    return dataclasses.replace(m, **cleaned) if cleaned else m
 
 
 def _check_faces(m: MeshData, where: str) -> None:
@@ -650,6 +651,12 @@ def validate_mesh(m: MeshData, where: str = "mesh") -> MeshData:
     Vertices that no face references are accepted whatever they hold: they are never
     drawn. Every other non-finite value names its first index.
     """
+    cleaned = _cleaned(m, where)
+    return dataclasses.replace(m, **cleaned) if cleaned else m
+
+
+def _cleaned(m: MeshData, where: str) -> dict:
+    """:func:`validate_mesh`'s checks; returns the arrays it replaces, by name."""
     n = len(m.positions)
     _check_faces(m, where)
     used = np.zeros(n, bool)
@@ -695,7 +702,7 @@ def validate_mesh(m: MeshData, where: str = "mesh") -> MeshData:
                 f"{where}: face_material must give each of the {n_f} faces an index "
                 f"into its {k} materials, or -1"
             )
-    return dataclasses.replace(m, **cleaned) if cleaned else m
+    return cleaned
 
 
 def weld_vertices(positions: np.ndarray, faces: np.ndarray, tol: float = 0.0):
@@ -826,7 +833,11 @@ def material_slots(obj: Object, m: MeshData) -> tuple[tuple, np.ndarray]:
         raw = np.full(n_f, len(names), np.int64)
     else:
         raw = np.where(m.face_material < 0, len(names), m.face_material)
-    used, local = np.unique(raw, return_inverse=True)
+    # np.unique(raw, return_inverse=True) by counting: raw holds small indices, and
+    # sorting a face per element took 40 ms at 1.1M faces.
+    present = np.bincount(raw, minlength=len(names) + 1) > 0
+    used = np.flatnonzero(present)
+    local = (np.cumsum(present) - 1)[raw]
     by_index = {i: fm for i, fm in enumerate(m.file_materials)}
     slots = tuple(
         (by_index[int(j)].name, m.has_colors, by_index[int(j)].material)

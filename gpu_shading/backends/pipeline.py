@@ -301,6 +301,11 @@ class Backend:
             constants,
         )
 
+    def prepare(self, scene: Scene) -> DrawData:
+        """The scene's draw data, prepared now (files read, normals) and kept for
+        its next frame."""
+        return self._meshes.get(scene)
+
     def compilations(
         self, scene: Scene | None = None, specialize: bool | None = None
     ) -> list[Compilation]:

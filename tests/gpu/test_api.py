@@ -105,6 +105,30 @@ def test_an_image_only_output_needs_no_linear_buffers(gpu):
         r.render(scene, outputs=("linear",))
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_prepare_reads_the_files_once_for_the_renders_after(
+    gpu, backend, tmp_path, monkeypatch
+):
+    import trimesh
+
+    from gpu_shading import mesh
+
+    path = tmp_path / "m.ply"
+    path.write_bytes(trimesh.exchange.ply.export_ply(trimesh.creation.icosphere(2)))
+    scene = api.effective_scene(path, size=(32, 32))
+    r = gpu_shading.Renderer(backend)
+    draw = r.prepare(scene)
+    assert draw.n_faces == 320
+    mesh.forget_files()  # what the command line does after preparing
+    reads = []
+    real = mesh.read_file
+    monkeypatch.setattr(mesh, "read_file", lambda *a: reads.append(a) or real(*a))
+    r.render(scene.with_shading(mode="flat"))
+    r.render(scene.with_camera(eye=(0.5, 0.5, 4.0)))
+    # The oracle counts the file's triangles before each render: one read.
+    assert len(reads) == (1 if backend == "reference" else 0)
+
+
 def test_a_changed_mesh_file_is_loaded_again(gpu, tmp_path):
     import trimesh
 

@@ -239,3 +239,21 @@ def test_the_command_line_keeps_freed_memory_on_glibc():
     from gpu_shading.cli import keep_freed_memory
 
     assert keep_freed_memory() is (platform.libc_ver()[0] == "glibc")
+
+
+def test_a_render_lets_go_of_its_mesh_file_before_the_frame(tmp_path, monkeypatch):
+    import trimesh
+
+    from gpu_shading import mesh
+
+    path = tmp_path / "m.ply"
+    path.write_bytes(trimesh.exchange.ply.export_ply(trimesh.creation.icosphere(2)))
+    held = []
+    real = mesh.forget_files
+    monkeypatch.setattr(
+        "gpu_shading.cli.forget_files",
+        lambda: held.append(len(mesh._FILE_CACHE)) or real(),
+    )
+    png = tmp_path / "m.png"
+    assert main(["render", str(path), "-o", str(png), "--backend", "compute"]) == 0
+    assert held == [1] and not mesh._FILE_CACHE and iio.imread(png).any()

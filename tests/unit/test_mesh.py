@@ -449,11 +449,9 @@ def test_a_file_read_once_is_validated_once(tmp_path, monkeypatch):
     path.write_bytes(trimesh.exchange.ply.export_ply(trimesh.creation.box()))
     mesh_mod.forget_files()
     calls = []
-    real = mesh_mod.validate_mesh
+    real = mesh_mod._cleaned
     monkeypatch.setattr(
-        mesh_mod,
-        "validate_mesh",
-        lambda m, where: calls.append(where) or real(m, where),
+        mesh_mod, "_cleaned", lambda m, where: calls.append(where) or real(m, where)
     )
     first = load_mesh(spec("file", file="box.ply"), str(tmp_path), "a")
     again = load_mesh(spec("file", file="box.ply"), str(tmp_path), "b")

@@ -281,6 +281,11 @@ class Backend:
         f = self.frame(scene, draw)
         return f.render(linear="linear" in outputs, gbuffer="gbuffer" in outputs)
 
+    def prepare(self, scene: Scene) -> DrawData:
+        """The scene's draw data, prepared now (files read, normals) and kept for
+        its next frame."""
+        return self._meshes.get(scene)
+
     def compilations(self, scene: Scene | None = None) -> list[Compilation]:
         """The compute modules and pipelines compiled on this device (with
         ``scene``: the raster stage's and the shading passes' for its key)."""

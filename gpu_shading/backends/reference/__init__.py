@@ -98,11 +98,16 @@ class Backend:
     def __init__(self) -> None:
         self._meshes = PreparedMeshes()
 
-    def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
+    def prepare(self, scene: Scene) -> DrawData:
+        """The scene's draw data, prepared now (files read, normals) and kept for
+        its next frame."""
         # Work that cannot finish in reasonable time or memory is refused up front.
         check_output(scene.output.width, scene.output.height, self.name, scene.source)
         check_reference_triangles(scene_triangles(scene), scene.source)
-        draw = self._meshes.get(scene)
+        return self._meshes.get(scene)
+
+    def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
+        draw = self.prepare(scene)
         check_reference_work(draw, scene)
         return render(scene, draw)
 
