@@ -213,11 +213,18 @@ def test_views_and_compare_write_side_by_side_turntables(tmp_path):
 @contextlib.contextmanager
 def _dask_client():
     """A client of a local cluster of two worker processes, one thread each; a task
-    whose worker dies is not retried (a crash costs its item, as locally)."""
+    whose worker dies is not retried (a crash costs its item, as locally). Each
+    worker is handed one task at a time (worker-saturation 1.0; the default 1.1
+    hands a one-thread worker a second one to hold, which its crash would count as
+    a failure of that task too)."""
     distributed = pytest.importorskip("distributed")
     import dask
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    config = {
+        "distributed.scheduler.allowed-failures": 0,
+        "distributed.scheduler.worker-saturation": 1.0,
+    }
+    with dask.config.set(config):
         with (
             distributed.LocalCluster(
                 n_workers=2,
