@@ -29,7 +29,7 @@ from . import camera as cam_mod
 from . import color
 from .errors import BackgroundOnlyWarning, InsideOutWarning
 from .frame import SUBPIXEL, RenderResult
-from .mesh import DrawData, prepare
+from .mesh import FACE_BLOCK, DrawData, prepare
 from .raster import setup
 from .scene import Scene
 
@@ -61,22 +61,30 @@ def _closed_volume(positions, faces, volume: float) -> float | None:
     return volume if closed_and_oriented(positions, faces) else None
 
 
-def _volume(positions: np.ndarray, faces: np.ndarray, cross=None, centre=None) -> float:
+def _volume(positions: np.ndarray, faces: np.ndarray, geometry=None, centre=None):
     """Sum of p0 . (p1 x p2) / 6 about the bounding box's centre c: the sum does not
     depend on the origin, but its rounding does (a 1e-3 mesh at 1e4 from the origin
     has triple products of 1e12 that would cancel to a volume of 4e-9). With the
-    faces' cross products ``(p1 - p0) x (p2 - p0)`` at hand (``cross`` [M, 3]), the
-    same sum is ``(p0 - c) . cross``: one gather of the faces instead of three.
-    ``centre``: c, if at hand."""
+    faces' unit normals and areas at hand (``geometry``, as
+    :meth:`~gpu_shading.mesh.MeshData.face_geometry` gives them), the same sum is
+    ``(p0 - c) . cross`` with ``cross = 2 area N = (p1 - p0) x (p2 - p0)``: one
+    gather of the faces instead of three, a block of faces at a time (the terms
+    are the same, summed once). ``centre``: c, if at hand."""
     if centre is None:
         used = np.zeros(len(positions), bool)
         used[faces.ravel()] = True
         c = 0.5 * (positions[used].min(axis=0) + positions[used].max(axis=0))
     else:
         c = centre
-    if cross is not None:
-        p0 = np.take(positions, faces[:, 0], axis=0) - c
-        t = p0[:, 0] * cross[:, 0] + p0[:, 1] * cross[:, 1] + p0[:, 2] * cross[:, 2]
+    if geometry is not None:
+        fn, area = geometry
+        t = np.empty(len(faces))
+        for s in range(0, len(faces), FACE_BLOCK):
+            e = s + FACE_BLOCK
+            cross = fn[s:e] * (2.0 * area[s:e])[:, None]
+            p0 = np.take(positions, faces[s:e, 0], axis=0) - c
+            t[s:e] = p0[:, 0] * cross[:, 0] + p0[:, 1] * cross[:, 1]
+            t[s:e] += p0[:, 2] * cross[:, 2]
         return float(t.sum() / 6.0)
     p = positions - c  # once per vertex, then gathered per face
     p0, p1, p2 = (p[faces[:, k]] for k in range(3))
@@ -120,16 +128,16 @@ def closed_and_oriented(positions: np.ndarray, faces: np.ndarray) -> bool:
 
 
 def warn_if_inside_out(
-    positions, faces, where: str, cross=None, centre=None
+    positions, faces, where: str, geometry=None, centre=None
 ) -> float | None:
     """Warn (:class:`InsideOutWarning`) when the mesh is closed and wound inside out;
     returns its signed volume when negative (None otherwise). The volume comes first:
     the closedness test (a sort of the edges) runs only for a negative one.
-    ``cross``: the faces' cross products, ``centre``: the bounding box centre of the
-    vertices the faces use, if at hand (see :func:`_volume`)."""
+    ``geometry``: the faces' unit normals and areas, ``centre``: the bounding box
+    centre of the vertices the faces use, if at hand (see :func:`_volume`)."""
     if len(faces) == 0:
         return None
-    volume = _volume(positions, faces, cross, centre)
+    volume = _volume(positions, faces, geometry, centre)
     if volume >= 0:
         return None  # outwards or open: cheap, and the usual case
     v = _closed_volume(positions, faces, volume)

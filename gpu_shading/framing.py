@@ -159,12 +159,9 @@ def _world_columns(scene: Scene) -> np.ndarray:
             continue
         if obj.mesh.kind == "file":
             where += f" ({Path(obj.mesh.get('file')).name})"
-        fn, area = m.face_geometry()
         used = m.used_columns()
         centre = 0.5 * (used.min(axis=1) + used.max(axis=1))
-        cross = fn * (2.0 * area)[:, None]
-        warn_if_inside_out(m.positions, m.faces, where, cross, centre)
-        del cross
+        warn_if_inside_out(m.positions, m.faces, where, m.face_geometry(), centre)
         world_from_model = obj.world_from_model()
         if np.array_equal(world_from_model, np.eye(4)):
             # What the product below gives for the identity: x*1 + 0 + 0 is x, and

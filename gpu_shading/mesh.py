@@ -72,8 +72,7 @@ class MeshData:
         memory). The areas, not the cross products, are kept: a third of the memory
         (the cross product is ``2 area N``)."""
         if "faces" not in self._cache:
-            fn, cross = face_normals(self.positions, self.faces)
-            self._cache["faces"] = (fn, face_areas(cross))
+            self._cache["faces"] = face_geometry(self.positions, self.faces)
         return self._cache["faces"]
 
     def used_columns(self) -> np.ndarray:
@@ -84,7 +83,10 @@ class MeshData:
         Not kept: framing needs it once."""
         used = np.zeros(len(self.positions), bool)
         used[self.faces.ravel()] = True  # a mask, not np.unique: no sort
-        return np.ascontiguousarray(self.positions.T)[:, used]
+        planes = np.ascontiguousarray(self.positions.T)
+        # np.compress keeps the planes contiguous (a[:, mask] is column-major: its
+        # sums over points then run at a thirtieth of the speed).
+        return planes if used.all() else np.compress(used, planes, axis=1)
 
     @property
     def has_colors(self) -> bool:
@@ -178,6 +180,27 @@ def face_areas(cross: np.ndarray) -> np.ndarray:
     return _row_norms(cross) * 0.5
 
 
+FACE_BLOCK = 1 << 16
+"""Faces per block in the passes that gather every face's vertices
+(:func:`face_geometry`, the crease test, the signed volume): a block's temporaries
+(1.5 MB each) are reused from the allocator where the whole mesh's would be new
+memory, touched page by page -- twice as fast at 4.4M triangles, the same bits
+(docs/performance.md, "Figures behind the code")."""
+
+
+def face_geometry(positions: np.ndarray, faces: np.ndarray):
+    """(unit face normals float64 [M, 3], face areas float64 [M]): the bits of
+    :func:`face_normals` and :func:`face_areas` (every step works row by row),
+    computed :data:`FACE_BLOCK` faces at a time."""
+    m = len(faces)
+    fn, area = np.empty((m, 3)), np.empty(m)
+    for s in range(0, m, FACE_BLOCK):
+        e = s + FACE_BLOCK
+        fn[s:e], cross = face_normals(positions, faces[s:e])
+        area[s:e] = face_areas(cross)
+    return fn, area
+
+
 def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Interior angle of each face at each of its corners: float64 [M, 3]."""
     p = _rows(positions, faces)
@@ -255,9 +278,7 @@ def vertex_normals(
     """
     n_v = len(positions)
     if geometry is None:
-        fn, cross = face_normals(positions, faces)
-        geometry = fn, face_areas(cross)
-        del cross
+        geometry = face_geometry(positions, faces)
     fn, area = geometry
     if weighting == "area":
         corner_w = np.repeat(area, 3)
@@ -297,8 +318,11 @@ def vertex_normals(
     del vsum
     cos_half = np.cos(np.radians(crease_deg / 2.0))
     far = np.empty(faces.shape, bool)  # a corner's face beyond half the angle
-    for k in range(3):
-        far[:, k] = ~(_dot(fn, _rows(vnorm, faces[:, k])) >= cos_half + 1e-12)
+    for s in range(0, len(faces), FACE_BLOCK):  # a block's gathers at a time
+        e = s + FACE_BLOCK
+        for k in range(3):
+            n_k = _rows(vnorm, faces[s:e, k])
+            far[s:e, k] = ~(_dot(fn[s:e], n_k) >= cos_half + 1e-12)
     degree = np.bincount(corner_vertex, minlength=n_v)
     slow_v = np.bincount(corner_vertex, far.ravel(), minlength=n_v) > 0
     del far
@@ -975,7 +999,7 @@ def prepare(scene: Scene) -> DrawData:
     if fn_l and all(x is not None for x in fn_l):
         fn = _one(fn_l, np.zeros((0, 3)))
     else:
-        fn, _ = face_normals(positions, faces)
+        fn, _ = face_geometry(positions, faces)
     if any_colors:
         colors = np.clip(
             _one(

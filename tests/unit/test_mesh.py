@@ -463,3 +463,41 @@ def test_a_file_read_once_is_validated_once(tmp_path, monkeypatch):
     for where in ("x", "y"):
         with pytest.raises(MeshError, match=rf"{where}: faces\[0\] = \[0, 1, 5\]"):
             load_mesh(bad, ".", where)
+
+
+def test_blocked_face_passes_are_the_whole_mesh_passes_bit_for_bit(monkeypatch):
+    # Face geometry, the crease test and the signed volume go a block of faces at a
+    # time (their temporaries a block's, not the mesh's); a block of 7 faces here
+    # splits every pass, with a ragged last block.
+    import gpu_shading.diagnose as diagnose
+    import gpu_shading.mesh as mesh_mod
+
+    rng = np.random.default_rng(11)
+    ico = trimesh.creation.icosphere(subdivisions=2)
+    P = ico.vertices * 1e-2 + rng.normal(0, 3e-4, ico.vertices.shape) + 7e2
+    F = np.asarray(ico.faces, np.int64)[rng.permutation(len(ico.faces))]
+    fn, cross = mesh_mod.face_normals(P, F)
+    whole = [fn, mesh_mod.face_areas(cross)]
+    c = 0.5 * (P.min(axis=0) + P.max(axis=0))
+    p0 = P[F[:, 0]] - c
+    volume = float((p0[:, 0] * cross[:, 0] + p0[:, 1] * cross[:, 1]
+                    + p0[:, 2] * cross[:, 2]).sum() / 6.0)  # fmt: skip
+    unblocked = [x.tobytes() for x in vertex_normals(P, F, "area", 30.0)]
+    monkeypatch.setattr(mesh_mod, "FACE_BLOCK", 7)
+    monkeypatch.setattr(diagnose, "FACE_BLOCK", 7)
+    blocked = mesh_mod.face_geometry(P, F)
+    assert [x.tobytes() for x in blocked] == [x.tobytes() for x in whole]
+    assert diagnose._volume(P, F, blocked, c) == volume > 0
+    assert [x.tobytes() for x in vertex_normals(P, F, "area", 30.0)] == unblocked
+
+
+def test_used_columns_are_contiguous_planes_of_the_used_vertices():
+    # Sums over points run on contiguous [3, n] planes (a[:, mask] would give a
+    # column-major array).
+    P = np.arange(30.0).reshape(10, 3)
+    for faces in ([[0, 1, 2], [2, 3, 9]], [[0, 1, 2], [3, 4, 5], [6, 7, 8], [9, 0, 1]]):
+        spec = MeshSpec("triangles", (("indices", faces), ("positions", P.tolist())))
+        u = load_mesh(spec).used_columns()
+        used = np.unique(faces)
+        assert u.flags.c_contiguous and u.shape == (3, len(used))
+        assert (u == P[used].T).all()
