@@ -148,8 +148,8 @@ def _normalize_rows(v: np.ndarray) -> np.ndarray:
 
 
 def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """``a[index]`` for an [n, k] array: ``np.take`` copies whole rows, 2.5x as fast
-    as fancy indexing on [1.1M, 3] rows (docs/performance.md, "Figures behind the
+    """``a[index]`` for an [n, k] array: ``np.take`` copies whole rows, 3x as fast
+    as fancy indexing for 1.1M [n, 3] rows (docs/performance.md, "Figures behind the
     code"); the same values."""
     return np.take(a, index, axis=0)
 
@@ -858,7 +858,8 @@ def material_slots(obj: Object, m: MeshData) -> tuple[tuple, np.ndarray]:
     else:
         raw = np.where(m.face_material < 0, len(names), m.face_material)
     # np.unique(raw, return_inverse=True) by counting: raw holds small indices, and
-    # sorting a face per element took 40 ms at 1.1M faces.
+    # sorting a face per element took 21.5 ms at 1.1M faces against 1.5 ms
+    # (docs/performance.md, "Figures behind the code").
     present = np.bincount(raw, minlength=len(names) + 1) > 0
     used = np.flatnonzero(present)
     local = (np.cumsum(present) - 1)[raw]
