@@ -683,29 +683,25 @@ def _cleaned(m: MeshData, where: str) -> dict:
     """:func:`validate_mesh`'s checks; returns the arrays it replaces, by name."""
     n = len(m.positions)
     _check_faces(m, where)
-    used = np.zeros(n, bool)
-    used[m.faces.ravel()] = True
-    bad = used & ~np.isfinite(m.positions).all(axis=1)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise MeshError(
-            f"{where}: positions[{i}] = {m.positions[i].tolist()}: not finite"
-        )
+    used = None  # which vertices a face uses: found only if a value is not finite
     cleaned = {}
-    if not np.isfinite(m.positions).all():
-        cleaned["positions"] = np.where(used[:, None], m.positions, 0.0)
-    for name, fill in (("normals", 0.0), ("colors", 1.0)):
+    for name, fill in (("positions", 0.0), ("normals", 0.0), ("colors", 1.0)):
         a = getattr(m, name)
         if a is None:
             continue
         if len(a) != n:
             raise MeshError(f"{where}: {name} has {len(a)} rows for {n} vertices")
-        bad = used & ~np.isfinite(a).all(axis=1)
+        finite = np.isfinite(a).all(axis=1)
+        if finite.all():
+            continue
+        if used is None:
+            used = np.zeros(n, bool)
+            used[m.faces.ravel()] = True
+        bad = used & ~finite
         if bad.any():
             i = int(np.argmax(bad))
             raise MeshError(f"{where}: {name}[{i}] = {a[i].tolist()}: not finite")
-        if not np.isfinite(a).all():
-            cleaned[name] = np.where(used[:, None], a, fill)
+        cleaned[name] = np.where(used[:, None], a, fill)
     n_f = len(m.faces)
     if m.face_colors is not None:
         if len(m.face_colors) != n_f:
@@ -811,6 +807,8 @@ def _check_world_range(pw: np.ndarray, faces: np.ndarray, where: str) -> None:
         return
     with np.errstate(over="ignore", invalid="ignore"):
         big = ~(np.abs(pw) <= GPU_MAX).all(axis=1)
+    if not big.any():
+        return
     # Only vertices a face uses count. A mask rather than np.setdiff1d: np.unique
     # without return_index imports numpy.ma, a visible part of a cold CLI render.
     used = np.zeros(len(pw), bool)
