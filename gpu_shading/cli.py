@@ -149,13 +149,12 @@ def cmd_render(args) -> int:
     if args.turntable is not None or args.compare is not None:
         return render_frames(scene, renderer, args)
     before = len(renderer.compilations()) if args.explain else 0
-    if args.backend != "reference":  # (the oracle counts the file's triangles again)
-        # One render: once its draw data is prepared, the process needs the file no
-        # more, and its arrays go before the frame's buffers come (4.4M triangles:
-        # 130 MB less at the peak on compute, 300 MB on the pipeline backend;
-        # docs/performance.md, "Large meshes").
-        renderer.prepare(scene)
-        forget_files()
+    # One render: once its draw data is prepared, the process needs the file no
+    # more, and its arrays go before the frame's buffers come (4.4M triangles: 130
+    # MB less at the peak on compute, 300 MB on the pipeline backend;
+    # docs/performance.md, "Large meshes").
+    renderer.prepare(scene)
+    forget_files()
     # Read back only what the output file needs: the 8-bit image for a PNG.
     linear = Path(args.output).suffix.lower() in LINEAR_SUFFIXES
     t0 = time.perf_counter()

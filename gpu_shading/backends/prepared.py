@@ -48,10 +48,14 @@ class PreparedMeshes:
         self.keep = keep
         self._entries: list[tuple[tuple, DrawData]] = []
 
-    def get(self, scene: Scene) -> DrawData:
+    def get(self, scene: Scene, before=None) -> DrawData:
+        """The scene's draw data, prepared now unless its geometry is kept;
+        ``before``: a check (a callable) run only when it is prepared now."""
         key = geometry_key(scene)
         found = next((i for i, (k, _) in enumerate(self._entries) if k == key), None)
         if found is None:
+            if before is not None:
+                before()
             draw = prepare(scene)
             self._entries.insert(0, (key, draw))
             del self._entries[self.keep :]

@@ -125,8 +125,8 @@ def test_prepare_reads_the_files_once_for_the_renders_after(
     monkeypatch.setattr(mesh, "read_file", lambda *a: reads.append(a) or real(*a))
     r.render(scene.with_shading(mode="flat"))
     r.render(scene.with_camera(eye=(0.5, 0.5, 4.0)))
-    # The oracle counts the file's triangles before each render: one read.
-    assert len(reads) == (1 if backend == "reference" else 0)
+    # The oracle's triangle budget is checked when the mesh is prepared: no read.
+    assert reads == []
 
 
 def test_a_changed_mesh_file_is_loaded_again(gpu, tmp_path):

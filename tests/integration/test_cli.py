@@ -8,6 +8,7 @@ from pathlib import Path
 
 import imageio.v3 as iio
 import numpy as np
+import pytest
 
 from gpu_shading.cli import main
 
@@ -241,7 +242,12 @@ def test_the_command_line_keeps_freed_memory_on_glibc():
     assert keep_freed_memory() is (platform.libc_ver()[0] == "glibc")
 
 
-def test_a_render_lets_go_of_its_mesh_file_before_the_frame(tmp_path, monkeypatch):
+@pytest.mark.parametrize("backend", ["compute", "pipeline", "reference"])
+def test_a_render_lets_go_of_its_mesh_file_before_the_frame(
+    tmp_path, monkeypatch, backend
+):
+    # The file is not read again after it was let go: the oracle's triangle budget
+    # is checked when the mesh is prepared, not at every frame.
     import trimesh
 
     from gpu_shading import mesh
@@ -255,5 +261,5 @@ def test_a_render_lets_go_of_its_mesh_file_before_the_frame(tmp_path, monkeypatc
         lambda: held.append(len(mesh._FILE_CACHE)) or real(),
     )
     png = tmp_path / "m.png"
-    assert main(["render", str(path), "-o", str(png), "--backend", "compute"]) == 0
+    assert main(["render", str(path), "-o", str(png), "--backend", backend]) == 0
     assert held == [1] and not mesh._FILE_CACHE and iio.imread(png).any()

@@ -101,10 +101,15 @@ class Backend:
     def prepare(self, scene: Scene) -> DrawData:
         """The scene's draw data, prepared now (files read, normals) and kept for
         its next frame."""
-        # Work that cannot finish in reasonable time or memory is refused up front.
+        # Work that cannot finish in reasonable time or memory is refused up front
+        # (the triangles counted from the files before a mesh is prepared).
         check_output(scene.output.width, scene.output.height, self.name, scene.source)
-        check_reference_triangles(scene_triangles(scene), scene.source)
-        return self._meshes.get(scene)
+        return self._meshes.get(
+            scene,
+            before=lambda: check_reference_triangles(
+                scene_triangles(scene), scene.source
+            ),
+        )
 
     def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
         draw = self.prepare(scene)
