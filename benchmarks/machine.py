@@ -12,20 +12,11 @@ import platform
 import re
 from pathlib import Path
 
+from gpu_shading.imagetest import cpu_model  # noqa: F401 (the tables' CPU)
+
 from . import peers
 
 _ADAPTER_KEYS = ("device", "adapter_type", "backend_type", "description", "vendor")
-
-
-def cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def vector_isa() -> str:

@@ -287,10 +287,10 @@ def vertex_normals(
     else:
         corner_w = None
     corner_vertex = faces.ravel()
-    vsum = _vertex_sums(corner_vertex, fn, corner_w, n_v)
+    vnorm = _normalize_rows(_vertex_sums(corner_vertex, fn, corner_w, n_v))
 
     if crease_deg >= 180.0 or len(faces) == 0:
-        normals = _normalize_rows(vsum)
+        normals = vnorm
         # Adjacent normals cancelled (or only degenerate faces): use a face normal.
         bad = _dot(normals, normals) == 0
         if bad.any():
@@ -314,8 +314,6 @@ def vertex_normals(
     # degree^2 pairs; a smooth scan has few). Which vertices take the fast path
     # changes the time, never the result.
     cos_crease = np.cos(np.radians(crease_deg))
-    vnorm = _normalize_rows(vsum)
-    del vsum
     cos_half = np.cos(np.radians(crease_deg / 2.0))
     far = np.empty(faces.shape, bool)  # a corner's face beyond half the angle
     for s in range(0, len(faces), FACE_BLOCK):  # a block's gathers at a time
@@ -667,20 +665,15 @@ def _check_faces(m: MeshData, where: str) -> None:
             )
 
 
-def validate_mesh(m: MeshData, where: str = "mesh") -> MeshData:
+def _cleaned(m: MeshData, where: str) -> dict:
     """Reject out-of-range indices, mis-sized attributes and NaN/Inf where a face
-    uses it; returns the mesh with unused non-finite values replaced (positions by 0,
-    normals by 0 = undefined, colours by 1), so no backend ever sees a NaN.
+    uses it; returns the arrays to replace, by name: unused non-finite values
+    replaced (positions by 0, normals by 0 = undefined, colours by 1), so no backend
+    ever sees a NaN (:func:`load_mesh` applies them).
 
     Vertices that no face references are accepted whatever they hold: they are never
     drawn. Every other non-finite value names its first index.
     """
-    cleaned = _cleaned(m, where)
-    return dataclasses.replace(m, **cleaned) if cleaned else m
-
-
-def _cleaned(m: MeshData, where: str) -> dict:
-    """:func:`validate_mesh`'s checks; returns the arrays it replaces, by name."""
     n = len(m.positions)
     _check_faces(m, where)
     used = None  # which vertices a face uses: found only if a value is not finite

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import base64
 import json
-import platform
 import tempfile
 import time
 import warnings
@@ -22,19 +21,10 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from gpu_shading.imagetest import cpu_model
 from gpu_shading.mesh import forget_files, load_mesh
 from gpu_shading.meshfiles.ply import read_ply
 from gpu_shading.scene import MeshSpec
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def _ours(path: Path):
@@ -96,7 +86,7 @@ def main(argv=None) -> int:
     p.add_argument("--subdivisions", type=int, default=8)
     args = p.parse_args(argv)
     warnings.simplefilter("ignore")
-    print(f"CPU: {_cpu()}; trimesh {trimesh.__version__}")
+    print(f"CPU: {cpu_model()}; trimesh {trimesh.__version__}")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         gl = _triangle_gltf(folder)
