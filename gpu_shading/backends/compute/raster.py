@@ -63,8 +63,7 @@ from .bindings import (
 )
 from .chunks import Chunk, binding_limit, plan_chunks
 from .programs import check_device, check_output, check_rule, raster_programs
-from .texels import ROW, TexelTable
-from .texels import rows as texel_rows
+from .texels import TexelTable, host_rows
 
 #: A triangle whose pixel box has at most SMALL_MAX pixels, and no side longer than
 #: SMALL_SIDE, is rasterized by one invocation (a loop over its box); larger ones go
@@ -479,7 +478,7 @@ class RasterStage:
             raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
         # Rows of four floats, as many as the positions texture has texels, so that an
         # unsplit mesh's are uploaded without another copy (texels.py).
-        p4 = np.zeros((texel_rows(n) * ROW, 4), np.float32)
+        p4 = host_rows(n, "rgba32float")
         p4[:n, :3] = positions
         f = np.ascontiguousarray(faces, np.uint32).reshape(m, 3)
         self._mesh = (p4, f)
@@ -505,9 +504,19 @@ class RasterStage:
         # for 163,842 vertices, for a transform pass that reads them as texels).
         np.subtract(world, origin, out=p4[: len(world), :3], casting="same_kind")
         for ch in self.chunks:
-            pos = p4 if ch.vertex_ids is None else p4[ch.vertex_ids]
+            pos = self._chunk_positions(p4, ch.vertex_ids)
             ch.positions.write(self.device.queue, pos)
         return True
+
+    @staticmethod
+    def _chunk_positions(p4: np.ndarray, ids: np.ndarray | None) -> np.ndarray:
+        """A chunk's positions texture rows: the mesh's (``ids`` None), or those of
+        its own vertices gathered into rows of their own."""
+        if ids is None:
+            return p4
+        pos = host_rows(len(ids), "rgba32float")
+        np.take(p4, ids, axis=0, out=pos[: len(ids)])
+        return pos
 
     def mesh_chunk(
         self, start: int, stop: int, own_vertices: bool, spare: Spare | None = None
@@ -523,30 +532,30 @@ class RasterStage:
             ids = np.flatnonzero(used)
             local = np.zeros(len(p4), np.uint32)
             local[ids] = np.arange(len(ids), dtype=np.uint32)
-            faces, pos, n = local[faces], p4[ids], len(ids)
+            faces, n = local[faces], len(ids)
         else:
-            ids, pos, n = None, p4, self.n_vertices
+            ids, n = None, self.n_vertices
+        pos = self._chunk_positions(p4, ids)
         k = stop - start
         sp = Spare(self.res, None) if spare is None else spare
         ch = Chunk(start, k, ids, n)
         ch.positions = sp.table("positions", n, "rgba32float")
         ch.positions.write(self.device.queue, pos)
         # (i0, i1, i2, f) per face f; setup reads them in setup_order's order.
-        ids_f = np.arange(k, dtype=np.uint32)
+        rows = host_rows(k, "rgba32uint")
+        rows[:k, :3] = faces
+        rows[:k, 3] = np.arange(k, dtype=np.uint32)
         ch.faces = sp.table("faces", k, "rgba32uint")
-        ch.faces.write(self.device.queue, np.column_stack([faces, ids_f]))
+        ch.faces.write(self.device.queue, rows)
         order = setup_order(pos, faces)
-        ch.setup_order = ch.faces
         # A table of its own where the mesh needs another order, or where the spare
         # chunk has one (then the faces' own order written into it: a texture
         # write costs less than the new bind group binding the faces there would).
-        kept = None if order is not None else sp.table("setup_order", k, "rgba32uint",
-                                                        make=False)  # fmt: skip
-        if order is not None or kept is not None:
-            ch.setup_order = kept or sp.table("setup_order", k, "rgba32uint")
-            rows = np.column_stack([faces, ids_f])
+        own = sp.table("setup_order", k, "rgba32uint", make=order is not None)
+        ch.setup_order = ch.faces if own is None else own
+        if own is not None:
             if order is not None:
-                rows = rows[order]
+                rows[:k] = np.take(rows[:k], order, axis=0)
             ch.setup_order.write(self.device.queue, rows)
         ch.screen = sp.buffer("screen", VERTEX_BYTES * max(n, 1), STORAGE)
         ch.vert_z = sp.buffer("vert_z", 4 * max(n, 1), STORAGE)

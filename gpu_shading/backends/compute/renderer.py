@@ -77,7 +77,7 @@ from .raster import (
     check_owned,
     may_clip,
 )
-from .texels import TexelTable
+from .texels import TexelTable, host_rows
 
 #: Bytes of the uniform light table (and of the uniform placeholder: the largest of
 #: the shade module's uniform arrays).
@@ -95,12 +95,6 @@ def rgb_bytes(npx: int) -> int:
     """Bytes of the packed RGB8 image of ``npx`` pixels as pack_rgb writes it: three
     words per four pixels."""
     return 12 * -(-npx // 4)
-
-
-def _vec4(a: np.ndarray, n: int) -> np.ndarray:
-    out = np.zeros((max(n, 1), 4), np.float32)
-    out[:n, :3] = a
-    return out
 
 
 class Backend:
@@ -456,7 +450,9 @@ class _Frame:
                 inputs[b] = self.backend.texel_placeholder
                 continue
             t = TexelTable(res, count, "rgba32float", b.name.lower())
-            t.write(self.device.queue, _vec4(part(data), count))
+            rows = host_rows(count, "rgba32float")
+            rows[:count, :3] = part(data)
+            t.write(self.device.queue, rows)
             inputs[b] = t
         make = {
             Shade.VERTEX_MATERIAL: (

@@ -39,6 +39,14 @@ def rows(n: int) -> int:
     return max(1, -(-int(n) // ROW))
 
 
+def host_rows(n: int, fmt: str) -> np.ndarray:
+    """Zeroed host rows for a table of ``n`` entries of ``fmt``: [whole rows' texels,
+    components] of the format's dtype, what :meth:`TexelTable.write` uploads as it
+    is (fill the first ``n``; the rest of the last row stays zero)."""
+    _, dtype, comps = FORMATS[fmt]
+    return np.zeros((rows(n) * ROW, comps), dtype)
+
+
 class TexelTable:
     """``n`` entries of one texel each, in a texture of format ``fmt`` ``ROW`` texels
     wide (``view``: what a bind group binds), optionally filled from a storage buffer
@@ -90,8 +98,8 @@ class TexelTable:
             a.shape == (self.rows * ROW, comps)
             and a.dtype == dtype
             and a.flags.c_contiguous
-        ):  # else already the texture's rows, uploaded as they are
-            a = np.zeros((self.rows * ROW, comps), dtype)
+        ):  # else already the texture's rows (host_rows), uploaded as they are
+            a = host_rows(self.n, self.fmt)
             a[: self.n] = np.asarray(data, dtype).reshape(-1, comps)[: self.n]
         queue.write_texture(
             {"texture": self.texture},
