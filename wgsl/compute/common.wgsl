@@ -99,6 +99,13 @@ struct ScreenVertex {
     w: f32,
 }
 
+// A ScreenVertex from its four words (a texel of the screen-vertex texture that the
+// host copies from the array transform writes).
+fn screen_vertex(s: vec4<u32>) -> ScreenVertex {
+    return ScreenVertex(bitcast<i32>(s.x), bitcast<i32>(s.y), bitcast<f32>(s.z),
+                        bitcast<f32>(s.w));
+}
+
 // Barycentrics of a clipped triangle's vertices in its original face (rows b[k]).
 struct ClipBary {
     b0: vec4<f32>,

@@ -60,9 +60,7 @@ fn face_corners(f: u32) -> vec3<u32> {
 
 // Vertex v as transform wrote it, and its vert_z entry.
 fn snapped(v: u32) -> ScreenVertex {
-    let s = textureLoad(screen_in, texel_at(v), 0);
-    return ScreenVertex(bitcast<i32>(s.x), bitcast<i32>(s.y), bitcast<f32>(s.z),
-                        bitcast<f32>(s.w));
+    return screen_vertex(textureLoad(screen_in, texel_at(v), 0));
 }
 
 fn vertex_z(v: u32) -> i32 {

@@ -35,7 +35,7 @@ struct Shade {
 @group(0) @binding(26) var vert_z: texture_2d<i32>;
 @group(0) @binding(4) var<storage, read> clip_bary: array<ClipBary>;
 @group(0) @binding(5) var<storage, read> slot0: array<u32>;
-// Per face, its corners (i0, i1, i2, 0): a texture (raster_bindings.wgsl).
+// Per face f, its corners and f: (i0, i1, i2, f), a texture (raster_bindings.wgsl).
 @group(0) @binding(6) var faces: texture_2d<u32>;
 // Positions, lights and Frame.eye are relative to the eye (camera-relative).
 // The raster stage's positions (raster_bindings.wgsl): a texture.
@@ -98,9 +98,7 @@ fn face_corners(f: u32) -> vec3<u32> {
 }
 
 fn snapped(v: u32) -> ScreenVertex {
-    let s = textureLoad(screen, texel_at(v), 0);
-    return ScreenVertex(bitcast<i32>(s.x), bitcast<i32>(s.y), bitcast<f32>(s.z),
-                        bitcast<f32>(s.w));
+    return screen_vertex(textureLoad(screen, texel_at(v), 0));
 }
 
 fn vertex_z(v: u32) -> i32 {
