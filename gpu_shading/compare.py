@@ -285,6 +285,13 @@ def _linear(x) -> np.ndarray:
     return np.asarray(a, np.float64)
 
 
+def ids_comparable(cov_a, tid_a, cov_b, tid_b) -> bool:
+    """Whether two renders' triangle ids can be compared: both have an id on every
+    pixel they cover (a pipeline render without ``primitive-index`` has -1
+    everywhere). ``cov_*``: bool [H, W] coverage; ``tid_*``: int [H, W] ids."""
+    return bool((tid_a[cov_a] >= 0).all() and (tid_b[cov_b] >= 0).all())
+
+
 def compare_images(
     a: RenderResult | np.ndarray,
     b: RenderResult | np.ndarray,
@@ -330,8 +337,7 @@ def compare_images(
         )
         if edge_mask is not None:
             extra["coverage_mismatch_off_edge"] = int((mismatch & ~edge_mask).sum())
-        has_ids = (ga.triangle_id[ca] >= 0).all() and (gb.triangle_id[cb] >= 0).all()
-        if has_ids:
+        if ids_comparable(ca, ga.triangle_id, cb, gb.triangle_id):
             tri = compared & (ga.triangle_id != gb.triangle_id)
             extra["triangle_mismatch"] = int(tri.sum())
             if edge_mask is not None:
@@ -420,6 +426,7 @@ __all__ = [
     "compare_images",
     "difference_image",
     "edge_proximity_mask",
+    "ids_comparable",
     "load_image",
     "oracle_edge_mask",
 ]

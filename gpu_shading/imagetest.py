@@ -555,7 +555,7 @@ def gbuffer_difference(
     everywhere, and then ids are not compared)."""
     both = got_cov & want_cov
     tri = None
-    if (got_tid[got_cov] >= 0).all() and (want_tid[want_cov] >= 0).all():
+    if compare.ids_comparable(got_cov, got_tid, want_cov, want_tid):
         tri = both & (got_tid != want_tid)
     return GBufferDifference(got_cov & ~want_cov, want_cov & ~got_cov, tri, on_edge)
 
