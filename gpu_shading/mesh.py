@@ -212,14 +212,17 @@ def _corner_angles(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return out
 
 
-def _vertex_sums(corner_vertex, fn, corner_w, n_v):
+def _vertex_sums(corner_vertex, fn, face_w, corner_w, n_v):
     """Per-vertex sums of each corner's face normal (``fn`` [M, 3], a face per three
-    corners) times its weight (``corner_w`` [3M] or None for 1), in corner order, as
-    ``np.add.at`` forms them (so the same bits), one component at a time (no [3M, 3]
-    array)."""
+    corners) times its weight -- its face's (``face_w`` [M]), its own (``corner_w``
+    [3M]), or 1 where both are None -- in corner order, as ``np.add.at`` forms them
+    (so the same bits), one component at a time (no [3M, 3] array). A face's weight
+    multiplies its normal once, before the three corners repeat the product: the
+    same product per corner as repeating both (docs/performance.md, "Figures behind
+    the code")."""
     out = np.empty((n_v, 3))
     for k in range(3):
-        w = np.repeat(fn[:, k], 3)
+        w = np.repeat(fn[:, k] if face_w is None else fn[:, k] * face_w, 3)
         if corner_w is not None:
             w *= corner_w
         out[:, k] = np.bincount(corner_vertex, w, minlength=n_v)
@@ -280,14 +283,12 @@ def vertex_normals(
     if geometry is None:
         geometry = face_geometry(positions, faces)
     fn, area = geometry
-    if weighting == "area":
-        corner_w = np.repeat(area, 3)
-    elif weighting == "angle":
-        corner_w = _corner_angles(positions, faces).ravel()
-    else:
-        corner_w = None
+    face_w = area if weighting == "area" else None  # else 1, or the corner's angle
+    corner_w = (
+        _corner_angles(positions, faces).ravel() if weighting == "angle" else None
+    )
     corner_vertex = faces.ravel()
-    vnorm = _normalize_rows(_vertex_sums(corner_vertex, fn, corner_w, n_v))
+    vnorm = _normalize_rows(_vertex_sums(corner_vertex, fn, face_w, corner_w, n_v))
 
     if crease_deg >= 180.0 or len(faces) == 0:
         normals = vnorm
@@ -322,7 +323,8 @@ def vertex_normals(
             n_k = _rows(vnorm, faces[s:e, k])
             far[s:e, k] = ~(_dot(fn[s:e], n_k) >= cos_half + 1e-12)
     degree = np.bincount(corner_vertex, minlength=n_v)
-    slow_v = np.bincount(corner_vertex, far.ravel(), minlength=n_v) > 0
+    slow_v = np.zeros(n_v, bool)  # a vertex with a far corner
+    slow_v[corner_vertex[far.ravel()]] = True
     del far
     # Only the slow vertices' corners are split: a vertex whose sum vanishes is slow
     # (no corner's face lies near a zero direction), and its corners take their
@@ -345,8 +347,13 @@ def vertex_normals(
             "(gpu_shading.mesh.MAX_CREASE_PAIRS): use crease_deg = 180 or a "
             "coarser mesh"
         )
-    fo = np.ascontiguousarray(_rows(fn, order // 3).T)  # [3, corners], vertex order
-    wo = None if corner_w is None else corner_w[order]
+    order_f = order // 3  # the corners' faces
+    fo = np.ascontiguousarray(_rows(fn, order_f).T)  # [3, corners], vertex order
+    if corner_w is not None:
+        wo = corner_w[order]
+    else:
+        wo = None if face_w is None else face_w[order_f]
+    del order_f
     # The slow vertices taken by degree d as [vertices, d] tables of their corners
     # (ascending), in chunks of whole vertices that bound memory; a table per
     # degree, not a pair list: no index arithmetic per pair (docs/performance.md,
