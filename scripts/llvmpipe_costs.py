@@ -17,7 +17,9 @@ Mesa 22.3's llvmpipe turns each storage-buffer load, store or atomic *instructio
 into a loop over the SIMD group's lanes (not a gather), whatever the number of
 components it loads: one ``vec4<f32>`` costs about what one ``f32`` does, four
 ``f32`` four times as much; workgroup memory goes through the same loop. A uniform
-buffer read at a per-lane index is an AVX2 gather.
+buffer read at a per-lane index is an AVX2 gather. The ``*_untaken`` kernels put the
+operation in a branch no lane takes (a condition the compiler cannot decide): a
+texel fetch costs there what it costs outside, a storage load nothing.
 """
 
 from __future__ import annotations
@@ -144,6 +146,36 @@ KERNELS = {
     "atomic_add32_one": (
         "one u32 atomicAdd on a single counter",
         "atomicAdd(&vis32[0], 1u); acc = f32(j);",
+    ),
+    "tex_u32x4_untaken": (
+        "one textureLoad of an rgba32uint texture in a branch no lane takes",
+        "acc = f32(j); if (table[0].x < 0.0) {"
+        " acc += f32(textureLoad(utex, vec2<u32>(j & 1023u, (j >> 10u) & 1023u), 0).x); }",
+    ),
+    "tex_u32x4x3_untaken": (
+        "three textureLoads of an rgba32uint texture in a branch no lane takes",
+        "acc = f32(j); if (table[0].x < 0.0) {"
+        " let v = textureLoad(utex, vec2<u32>(j & 1023u, (j >> 10u) & 1023u), 0)"
+        " + textureLoad(utex, vec2<u32>((j + 1u) & 1023u, (j >> 10u) & 1023u), 0)"
+        " + textureLoad(utex, vec2<u32>((j + 2u) & 1023u, (j >> 10u) & 1023u), 0);"
+        " acc += f32(v.x + v.y + v.z + v.w); }",
+    ),
+    "vec4_untaken": (
+        "one vec4<f32> storage load in a branch no lane takes",
+        "acc = f32(j); if (table[0].x < 0.0) {"
+        " let v = a4[j & 0x3ffffu]; acc += v.x + v.y + v.z + v.w; }",
+    ),
+    "alu16": (
+        "16 steps of f32 arithmetic with a sine",
+        "var s = f32(j);"
+        + "".join(f" s = s * 1.0001 + sin(s + {k}.0);" for k in range(16))
+        + " acc = s;",
+    ),
+    "alu16_untaken": (
+        "the same 16 steps in a branch no lane takes",
+        "acc = f32(j); if (table[0].x < 0.0) { var s = acc;"
+        + "".join(f" s = s * 1.0001 + sin(s + {k}.0);" for k in range(16))
+        + " acc = s; }",
     ),
     "loop8": (
         "8 iterations of arithmetic in a loop",
