@@ -150,7 +150,8 @@ KERNELS = {
     "tex_u32x4_untaken": (
         "one textureLoad of an rgba32uint texture in a branch no lane takes",
         "acc = f32(j); if (table[0].x < 0.0) {"
-        " acc += f32(textureLoad(utex, vec2<u32>(j & 1023u, (j >> 10u) & 1023u), 0).x); }",
+        " let v = textureLoad(utex, vec2<u32>(j & 1023u, (j >> 10u) & 1023u), 0);"
+        " acc += f32(v.x); }",
     ),
     "tex_u32x4x3_untaken": (
         "three textureLoads of an rgba32uint texture in a branch no lane takes",
