@@ -209,11 +209,11 @@ fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
         } else if (ny <= MASK_H) {
             mask = mask_box(row, e, step_x, step_y, nx, n);
         } else {
-            // Up to 2 MASK_H rows: the first MASK_H rows' mask, then the others'.
+            // Up to 2 MASK_H rows: the first MASK_H rows' mask, then the others'
+            // from the edge functions at row MASK_H (the integers stepping reaches).
             mask = mask_box(row, e, step_x, step_y, nx, nx * MASK_H);
-            let sy2 = wide3_add(step_y, step_y);
-            let row4 = wide3_add(row, wide3_add(sy2, sy2));
-            mask2 = mask_box(row4, e, step_x, step_y, nx, nx * (ny - MASK_H));
+            let below = edge_at(t, e, pixel_centre(b.x0), pixel_centre(b.y0 + MASK_H));
+            mask2 = mask_box(below, e, step_x, step_y, nx, nx * (ny - MASK_H));
         }
         // One write per set bit, the first mask's before the second's.
         while ((mask | mask2) != 0u) {

@@ -323,6 +323,11 @@ class Spare:
         # What each of the chunk's bind groups binds (Chunk.bound).
         self._bound = {} if chunk is None else chunk.bound
 
+    @classmethod
+    def of(cls, res: Resources, spare: Spare | None) -> Spare:
+        """``spare``, or one that makes everything new."""
+        return cls(res, None) if spare is None else spare
+
     def _take(self, attr: str, fits):
         obj = None if self.chunk is None else getattr(self.chunk, attr, None)
         if obj is None or id(obj) in self._given or not fits(obj):
@@ -537,7 +542,7 @@ class RasterStage:
             ids, n = None, self.n_vertices
         pos = self._chunk_positions(p4, ids)
         k = stop - start
-        sp = Spare(self.res, None) if spare is None else spare
+        sp = Spare.of(self.res, spare)
         ch = Chunk(start, k, ids, n)
         ch.positions = sp.table("positions", n, "rgba32float")
         ch.positions.write(self.device.queue, pos)
@@ -570,7 +575,7 @@ class RasterStage:
     def chunk_buffers(self, ch: Chunk, spare: Spare | None = None) -> None:
         """A new chunk's parameters, counters and indirect arguments (``spare``'s
         where it has them)."""
-        sp = Spare(self.res, None) if spare is None else spare
+        sp = Spare.of(self.res, spare)
         ch.params = sp.buffer("params", RASTER_PARAMS_DTYPE.itemsize,
                               U.UNIFORM | U.COPY_DST)  # fmt: skip
         ch.counters = sp.buffer("counters", 4 * N_COUNTERS, STORAGE)
@@ -579,9 +584,8 @@ class RasterStage:
 
     def set_chunks(self, chunks: list[Chunk]) -> None:
         """Use these chunks from the next frame on (staging and queries sized)."""
-        res = self.res
-        if len(chunks) != len(self.chunks) or self.counters_staging is None:
-            self.counters_staging = res.buffer(4 * N_COUNTERS * len(chunks), MAP_READ)
+        if len(chunks) != len(self.chunks):
+            self.counters_staging = None  # made again at its size where it is used
         self.chunks = chunks
         self.generation += 1
         # At most 11 raster and 2 shading passes per chunk and the 3 gather passes.
@@ -601,7 +605,7 @@ class RasterStage:
         """(Re)allocate a chunk's slot-sized and item buffers for these capacities
         (``item_capacity`` None: the default) and its bind group (``spare``'s where it
         has them: a new chunk)."""
-        sp = Spare(self.res, None) if spare is None else spare
+        sp = Spare.of(self.res, spare)
         changed = False
         if item_capacity is None:
             item_capacity = ch.item_capacity or self._default_items()
@@ -770,8 +774,13 @@ class RasterStage:
         ``counters`` = (staging buffer, byte offset): a frame maps them with its image
         in one read-back, then gives them to :meth:`overflowed`) and, with ``vis``,
         of the visibility buffer."""
-        dst, base = (self.counters_staging, 0) if counters is None else counters
         size = 4 * N_COUNTERS
+        if counters is None:
+            if self.counters_staging is None:
+                n = size * len(self.chunks)
+                self.counters_staging = self.res.buffer(n, MAP_READ)
+            counters = (self.counters_staging, 0)
+        dst, base = counters
         for i, ch in enumerate(self.chunks):
             encoder.copy_buffer_to_buffer(ch.counters, 0, dst, base + i * size, size)
         if vis:

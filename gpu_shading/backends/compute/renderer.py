@@ -565,7 +565,9 @@ class _Frame:
         )
 
     def encode(self, extras: bool, gbuffer: bool):
-        """The command buffer of one frame: raster stage, shading, copies."""
+        """The command buffer of one frame (raster stage, shading, copies) and where
+        its read-back lands: (command buffer, (staging buffer, image bytes, total
+        bytes)), the chunks' counters after the image."""
         st = self.stage
         chunk_groups = self.bind_groups(extras)
         enc = st.encoder()
@@ -619,8 +621,7 @@ class _Frame:
                 src, n = b.target(name, 16, npx), 16 * npx
                 enc.copy_buffer_to_buffer(src, 0, b.staging(name, n), 0, n)
         st.encode_readback(enc, vis=gbuffer, counters=(staging, size))
-        self._readback = (staging, size, total)
-        return enc.finish()
+        return enc.finish(), (staging, size, total)
 
     def render(self, *, linear: bool = True, gbuffer: bool = True) -> RenderResult:
         """One frame. ``linear``: also read back the linear float colour (float32
@@ -638,8 +639,8 @@ class _Frame:
         frames = 0
         while True:
             frames += 1
-            self.device.queue.submit([self.encode(extras, gbuffer)])
-            staging, size, total = self._readback
+            commands, (staging, size, total) = self.encode(extras, gbuffer)
+            self.device.queue.submit([commands])
             raw = map_array(staging, total, np.uint8)
             if self.stage.overflowed(raw[size:].view(np.uint32)):
                 continue  # grown or split: rendered again
