@@ -75,6 +75,7 @@ class GivenTriangles:
 
     unit = "triangle"
     clips = False
+    records_all = True  # the given triangles are uploaded into their records
 
     def __init__(self):
         self._rec = None  # the given triangles, SCREEN_TRI_DTYPE

@@ -16,7 +16,7 @@ VARIANTS = {
     "no inline raster": [
         (
             R,
-            "    if (c == CLASS_SMALL) {\n        raster_box(f, t, d);\n    }",
+            "    if (c == CLASS_SMALL) {\n        raster_box(t, d);\n    }",
             "",
         )
     ],

@@ -20,7 +20,12 @@ from test_compute_raster import assert_faces_same_or_depth_tie
 
 from gpu_shading import api, testing
 from gpu_shading.backends import reference
-from gpu_shading.backends.compute.bindings import C_ITEMS, C_SPILL, TABLE_SIZE
+from gpu_shading.backends.compute.bindings import (
+    C_ITEMS,
+    C_LARGE,
+    C_SPILL,
+    TABLE_SIZE,
+)
 from gpu_shading.backends.compute.programs import TABLES_STORAGE, TABLES_UNIFORM
 from gpu_shading.compare import compare_images
 from gpu_shading.errors import DeviceError, SceneError
@@ -600,6 +605,41 @@ def test_clip_capacity_grows_then_stays(gpu):
     fresh = testing.ComputeProbe(scene, draw).screen_triangles()
     assert per_face(fresh) == per_face(r.screen_triangles())
     assert (fresh.face >= 0).all() and len(fresh.face) > n
+
+
+def test_large_list_grows_then_stays(gpu):
+    """Only the large triangles (and clipped fans) have records: a dense mesh's take
+    the default large list, a sixteenth of its faces or 4096, not one per face. With
+    every triangle large (small=(0, 0)) the 6,400 faces overflow that list: the first
+    frame grows it and renders again, the image the same as the small path's and the
+    oracle's; later frames need one pass and allocate nothing."""
+    n = 40
+    gx, gy = np.meshgrid(np.linspace(-1, 1, 2 * n + 1), np.linspace(-1, 1, n + 1))
+    pos = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
+    i = (np.arange(n)[:, None] * (2 * n + 1) + np.arange(2 * n)).ravel()
+    quads = np.stack([i, i + 1, i + 2 * n + 2, i + 2 * n + 1], 1)
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    camera = Camera(eye=(0, 0, 3), target=(0, 0, 0), fov_deg=45, near=0.5, far=10)
+    scene = unlit([triangles(pos, faces)], camera, 160, 120)
+    draw = prepare(scene)
+    small = testing.ComputeProbe(scene, draw)
+    ch = small.stage.chunks[0]
+    assert ch.n_faces == 6400 and ch.large_capacity == 4096
+    assert ch.record_capacity == ch.clip_capacity + ch.large_capacity
+    ref = small.render()
+    r = testing.ComputeProbe(scene, draw, small=(0, 0))
+    first = r.render()
+    assert first.timings["frames"] > 1
+    assert int(r.stage.counters[0, C_LARGE]) == 6400
+    assert r.stage.chunks[0].large_capacity >= 6400
+    created = r.created
+    second = r.render()
+    assert second.timings["frames"] == 1 and r.created == created
+    for out in (first, second):
+        assert np.array_equal(out.image, ref.image)
+        assert np.array_equal(out.gbuffer.triangle_id, ref.gbuffer.triangle_id)
+    bad, explained, _ = check_raster_explained(scene, small=(0, 0))
+    assert bad == explained
 
 
 def test_timestamps_per_pass(gpu):

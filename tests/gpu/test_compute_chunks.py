@@ -128,10 +128,13 @@ def test_split_render_identical_to_unsplit(gpu, mode):
     assert counts == {1, 2, 3, 4, 5, 6}
 
 
-@pytest.mark.parametrize("options", [{"vis": "two-pass"}, {"wide": "i32"}])
+@pytest.mark.parametrize(
+    "options", [{"vis": "two-pass"}, {"wide": "i32"}, {"small": (0, 0)}], ids=str
+)
 def test_split_render_identical_in_every_visibility_scheme(gpu, options):
     """The two-pass scheme keeps the nearest depth of every chunk before any chunk
-    picks its key."""
+    picks its key; with every triangle large, each chunk's large list and records
+    are its own."""
     scene = lights_scene("phong", "screen", size=(W, H))
     draw = prepare(scene)
     ref = testing.ComputeProbe(scene, draw, **options).render()

@@ -17,8 +17,10 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>,
     if (s >= P.r.n_faces) {
         return;
     }
-    var t = tris[s];
+    // Slot s's record (face_record: clip_capacity is 0 here).
+    let r = face_record(s);
+    var t = tris[r];
     t.inv_area = 1.0 / wide_to_f32(twice_area(t.X, t.Y));
-    tris[s] = t;
-    classify_and_raster(s, t, depth_plane(s, t));
+    tris[r] = t;
+    classify_and_raster(r, t, depth_plane(r, t));
 }

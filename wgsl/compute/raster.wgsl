@@ -51,6 +51,24 @@ override COUNT_HITS: bool = false;
 // are stored.)
 override RECORD_ALL: bool = false;
 
+// Where the records are (raster.py RasterStage.ensure sizes them): the clipped fans'
+// first, fan slot s at s - n_faces (clip_bary's index too; the shade pass reads both),
+// then the faces'. With RECORD_ALL face f's is at clip_capacity + f; without, only
+// the large faces have one, at clip_capacity + their place in the large list, so a
+// dense mesh's records take a few large_capacity entries, not one per face.
+fn fan_record(slot: u32) -> u32 {
+    return slot - P.r.n_faces;
+}
+
+fn face_record(f: u32) -> u32 {
+    return P.r.clip_capacity + f;
+}
+
+// Slot s's record where every slot has one (RECORD_ALL).
+fn slot_record(s: u32) -> u32 {
+    return select(face_record(s), fan_record(s), s >= P.r.n_faces);
+}
+
 fn flat_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
 }
@@ -111,7 +129,7 @@ fn transform(@builtin(global_invocation_id) gid: vec3<u32>,
 // (rule_exact.wgsl pixel_depth).
 const SMALL_SPAN: i32 = 64 * SUBPIXEL;
 
-fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
+fn classify_tri(t: ScreenTri) -> u32 {
     let b = pixel_box(t, P.r.width, P.r.height);
     let nx = b.x1 - b.x0 + 1;
     let ny = b.y1 - b.y0 + 1;
@@ -124,13 +142,22 @@ fn classify_tri(slot: u32, t: ScreenTri) -> u32 {
             c = CLASS_SMALL;
         } else {
             c = CLASS_LARGE;
-            let i = atomicAdd(&counters[C_LARGE], 1u);
-            if (i < P.r.large_capacity) {
-                large[i] = slot;
-            }
         }
     }
     return c;
+}
+
+// A large triangle's place in the large list. C_LARGE counts them all: beyond
+// large_capacity none is listed, and the host grows the list and renders again.
+fn next_large() -> u32 {
+    return atomicAdd(&counters[C_LARGE], 1u);
+}
+
+// List the large triangle whose record is `r` at place i.
+fn list_large(i: u32, r: u32) {
+    if (i < P.r.large_capacity) {
+        large[i] = r;
+    }
 }
 
 // A box of at most MASK_W x 2 MASK_H pixels is rasterized through coverage masks
@@ -192,7 +219,7 @@ fn mask_box(E0: Wide3, e: Edges, step_x: Wide3, step_y: Wide3, nx: i32, n: i32)
 // code"). Boxes of 5 to 8 rows take two masks (issue 30: the scanned mesh's setup
 // 11-15 % faster, the sphere's 7 %, the dense mesh's 5 % slower). A larger box is
 // one flat loop over its pixel centres, writing as it goes.
-fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
+fn raster_box(t: ScreenTri, d: DepthPlane) {
     let e = tri_edges(t);
     let b = pixel_box(t, P.r.width, P.r.height);
     let step_x = edge_step_x(e);
@@ -248,14 +275,18 @@ fn raster_box(slot: u32, t: ScreenTri, d: DepthPlane) {
     }
 }
 
-// Classify (the class stored), then rasterize at once if small (saves re-reading the
-// triangle and its depth plane d). In the two-pass visibility scheme the id pass runs
-// raster_small over the slots instead.
-fn classify_and_raster(slot: u32, t: ScreenTri, d: DepthPlane) {
-    let c = classify_tri(slot, t);
-    cls[slot] = c;
+// Classify the triangle whose record (stored) is `r`: the class stored, a large one
+// listed, a small one rasterized at once (saves re-reading the triangle and its depth
+// plane d). In the two-pass visibility scheme the id pass runs raster_small over the
+// slots instead.
+fn classify_and_raster(r: u32, t: ScreenTri, d: DepthPlane) {
+    let c = classify_tri(t);
+    cls[r] = c;
+    if (c == CLASS_LARGE) {
+        list_large(next_large(), r);
+    }
     if (c == CLASS_SMALL) {
-        raster_box(slot, t, d);
+        raster_box(t, d);
     }
 }
 
@@ -272,7 +303,7 @@ fn kept(area: Wide) -> bool {
 // An unclipped face f with corners i and their vert_z entries Z (all >= 0): oriented
 // (rule 5) from its vertices' snapped positions, classified, rasterized at once if
 // small; its record (class, ScreenTri, depth plane) stored where a later pass reads
-// it (RECORD_ALL).
+// it (a large one, or every one with RECORD_ALL).
 fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
     let v0 = snapped(i.x);
     let v1 = snapped(i.y);
@@ -282,24 +313,33 @@ fn emit_face(f: u32, key: u32, i: vec3<u32>, Z: vec3<i32>) {
     let area = twice_area(X, Y);
     if (!kept(area)) {
         if (RECORD_ALL) {
-            cls[f] = CLASS_NONE;
+            cls[face_record(f)] = CLASS_NONE;
         }
         return;
     }
     var t = screen_tri(X, Y, area, key);
-    let c = classify_tri(f, t);
-    let record = RECORD_ALL || c == CLASS_LARGE;
+    let c = classify_tri(t);
+    var r = face_record(f);
+    var record = RECORD_ALL;
+    if (c == CLASS_LARGE) {
+        let i = next_large();
+        if (!RECORD_ALL) {
+            r = P.r.clip_capacity + i;
+            record = i < P.r.large_capacity;
+        }
+        list_large(i, r);
+    }
     if (record || DEPTH_FROM_Z) {
         t.z = oriented(t, vec3<f32>(v0.z, v1.z, v2.z));
         t.w = oriented(t, vec3<f32>(v0.w, v1.w, v2.w));
     }
     if (record) {
-        cls[f] = c;
-        tris[f] = t;
+        cls[r] = c;
+        tris[r] = t;
     }
-    let d = store_depth(f, t, oriented_i(t, Z), record);
+    let d = store_depth(r, t, oriented_i(t, Z), record);
     if (c == CLASS_SMALL) {
-        raster_box(f, t, d);
+        raster_box(t, d);
     }
 }
 
@@ -315,23 +355,24 @@ fn emit_fan(slot: u32, key: u32, c0: vec4<f32>, c1: vec4<f32>, c2: vec4<f32>,
     let X = vec3<i32>(s0.x, s1.x, s2.x);
     let Y = vec3<i32>(s0.y, s1.y, s2.y);
     let area = twice_area(X, Y);
+    let r = fan_record(slot);
     if (!kept(area)) {
-        cls[slot] = CLASS_NONE;
+        cls[r] = CLASS_NONE;
         return;
     }
     var t = screen_tri(X, Y, area, key);
     t.z = oriented(t, vec3<f32>(c0.z / c0.w, c1.z / c1.w, c2.z / c2.w));
     t.w = oriented(t, vec3<f32>(c0.w, c1.w, c2.w));
-    tris[slot] = t;
+    tris[r] = t;
     let Z = vec3<i32>(vertex_depth(c0), vertex_depth(c1), vertex_depth(c2));
-    let d = store_depth(slot, t, oriented_i(t, Z), true);
+    let d = store_depth(r, t, oriented_i(t, Z), true);
     var bb = array<vec3<f32>, 3>(b0, b1, b2);
     if ((t.flags & FLAG_FLIPPED) != 0u) {
         bb = array<vec3<f32>, 3>(b0, b2, b1);
     }
-    clip_bary[slot - P.r.n_faces] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
-                                             vec4<f32>(bb[2], 0.0));
-    classify_and_raster(slot, t, d);
+    clip_bary[r] = ClipBary(vec4<f32>(bb[0], 0.0), vec4<f32>(bb[1], 0.0),
+                            vec4<f32>(bb[2], 0.0));
+    classify_and_raster(r, t, d);
 }
 
 @compute @workgroup_size(64)
@@ -352,7 +393,7 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
     let key = (P.r.face_base + f) << FAN_BITS;
     if ((o.x & o.y & o.z) != 0u) {
         if (RECORD_ALL) {
-            cls[f] = CLASS_NONE;  // entirely outside one plane: dropped
+            cls[face_record(f)] = CLASS_NONE;  // entirely outside one plane: dropped
         }
         return;
     }
@@ -365,7 +406,7 @@ fn setup(@builtin(global_invocation_id) gid: vec3<u32>,
     // otherwise cost every face its full price.) Its fans' slots start at slot0[f]
     // (the shade pass reads it for a face with a corner outside, vert_z < 0).
     if (RECORD_ALL) {
-        cls[f] = CLASS_NONE;
+        cls[face_record(f)] = CLASS_NONE;
     }
     let n = atomicAdd(&counters[C_TO_CLIP], 1u);
     slot0[f] = 0xffffffffu;
@@ -469,11 +510,15 @@ fn raster_small(@builtin(local_invocation_index) lid: u32,
                 @builtin(workgroup_id) wid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
     let s = flat_index(wid, nwg) * WG + lid;
-    if (s >= live_slots() || cls[s] != CLASS_SMALL) {
+    if (s >= live_slots()) {
         return;
     }
-    let t = tris[s];
-    raster_box(s, t, depth_plane(s, t));
+    let r = slot_record(s);
+    if (cls[r] != CLASS_SMALL) {
+        return;
+    }
+    let t = tris[r];
+    raster_box(t, depth_plane(r, t));
 }
 
 fn tile_rejected(t: ScreenTri, e: Edges, x0: i32, y0: i32, x1: i32, y1: i32) -> bool {
@@ -495,8 +540,8 @@ fn bin_large(@builtin(local_invocation_index) lid: u32,
     if (li >= min(atomicLoad(&counters[C_LARGE]), P.r.large_capacity)) {
         return;
     }
-    let slot = large[li];
-    let t = tris[slot];
+    let r = large[li];
+    let t = tris[r];
     let e = tri_edges(t);
     let b = pixel_box(t, P.r.width, P.r.height);
     let tx0 = b.x0 >> TILE_BITS;
@@ -513,7 +558,7 @@ fn bin_large(@builtin(local_invocation_index) lid: u32,
         if (tile_rejected(t, e, x0, y0, x1, y1)) {
             continue;
         }
-        bin_item(slot, tx, ty);
+        bin_item(r, tx, ty);
     }
 }
 
@@ -524,11 +569,11 @@ fn bin_large(@builtin(local_invocation_index) lid: u32,
 // iterations.
 override OWNED_MAX: u32 = 0u;
 
-// List a (triangle, tile) item: items raster_owned takes from the start of the items
+// List a (triangle, tile) item, the triangle by its record r: items raster_owned takes from the start of the items
 // buffer, linked into their tile's list; those left to raster_tiles from the end back.
 // When the two meet the host sees C_ITEMS + C_SPILL > item_capacity, grows the buffer
 // and renders again.
-fn bin_item(slot: u32, tx: i32, ty: i32) {
+fn bin_item(r: u32, tx: i32, ty: i32) {
     let at = u32(tx) | (u32(ty) << 16u);
     var owned = false;
     if (OWNED_MAX > 0u) {
@@ -542,14 +587,14 @@ fn bin_item(slot: u32, tx: i32, ty: i32) {
             let k = atomicAdd(&counters[C_ITEMS], 1u);
             if (k < P.r.item_capacity) {
                 let next = atomicExchange(&tile_head[tile], k + 1u);
-                items[k] = vec4<u32>(slot, at, next, 0u);
+                items[k] = vec4<u32>(r, at, next, 0u);
             }
         }
     }
     if (!owned) {
         let j = atomicAdd(&counters[C_SPILL], 1u);
         if (j < P.r.item_capacity) {
-            items[P.r.item_capacity - 1u - j] = vec4<u32>(slot, at, 0u, 0u);
+            items[P.r.item_capacity - 1u - j] = vec4<u32>(r, at, 0u, 0u);
         }
     }
 }

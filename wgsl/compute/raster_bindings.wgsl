@@ -20,13 +20,17 @@ struct Params {
 // every face's vertices; the shade pass rebuilds an unclipped face's triangle from
 // them), read by the later passes from its copy screen_in ...
 @group(0) @binding(4) var<storage, read_write> screen: array<ScreenVertex>;
+// The records (raster.wgsl fan_record, face_record): a triangle's ScreenTri, its class
+// and its depth plane (tri_depth, rule_exact.wgsl), for the clipped fans and the faces
+// a later pass reads.
 @group(0) @binding(5) var<storage, read_write> tris: array<ScreenTri>;
 @group(0) @binding(6) var<storage, read_write> clip_bary: array<ClipBary>;
 // Per clipped face (setup and clip write it for those alone): its fans' first slot.
 @group(0) @binding(7) var<storage, read_write> slot0: array<u32>;
 @group(0) @binding(8) var<storage, read_write> cls: array<u32>;
 @group(0) @binding(9) var<storage, read_write> large: array<u32>;
-// (triangle slot, tile x | tile y << 16, next item + 1 in the tile's list, 0).
+// The large list: records (raster.wgsl list_large).
+// Items: (triangle record, tile x | tile y << 16, next item + 1 in the tile's list, 0).
 @group(0) @binding(10) var<storage, read_write> items: array<vec4<u32>>;
 @group(0) @binding(11) var<storage, read_write> counters: array<atomic<u32>>;
 @group(0) @binding(12) var<storage, read_write> clip_list: array<u32>;

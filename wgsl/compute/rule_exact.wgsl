@@ -6,14 +6,15 @@
 // and one exact test each way, so they do not depend on how division rounds.
 // rule_f32.wgsl provides the same functions in float32 (the fallback).
 //
-// Declares binding 15 of raster_bindings.wgsl's table (per-slot fixed-point depths).
+// Declares binding 15 of raster_bindings.wgsl's table (the records' fixed-point depths).
 //
 // #include compute/wide64.wgsl
 // #include compute/edges.wgsl
 
 alias Real = f64;
 
-// Z_0, Z_1 - Z_0, Z_2 - Z_0 (rule 7) of each screen triangle, in its slot.
+// Z_0, Z_1 - Z_0, Z_2 - Z_0 (rule 7) of each screen triangle, in its record
+// (raster.wgsl fan_record, face_record).
 @group(0) @binding(15) var<storage, read_write> tri_depth: array<vec4<i32>>;
 
 // Fractional bits of the fixed-point depth: Z = floor(2^28 z_ndc) (reference
@@ -102,13 +103,13 @@ fn vertex_depth(c: vec4<f32>) -> i32 {
     return i32(clamp(q, 0.0, DEPTH_ONE));
 }
 
-// The depth plane of the oriented triangle t in `slot` with its vertices' depths Z
+// The depth plane of the oriented triangle t of record `r` with its vertices' depths Z
 // (vertex_depth, in t's vertex order), for setup's inline rasterization; stored for
 // the passes that read it back (depth_plane) where `store`.
-fn store_depth(slot: u32, t: ScreenTri, Z: vec3<i32>, store: bool) -> DepthPlane {
+fn store_depth(r: u32, t: ScreenTri, Z: vec3<i32>, store: bool) -> DepthPlane {
     let dz = vec3<i32>(Z.x, Z.y - Z.x, Z.z - Z.x);
     if (store) {
-        tri_depth[slot] = vec4<i32>(dz, 0);
+        tri_depth[r] = vec4<i32>(dz, 0);
     }
     let A = twice_area(t.X, t.Y);
     return DepthPlane(dz, A, 1.0 / f64(A));
@@ -123,9 +124,9 @@ struct DepthPlane {
     inv_a: f64,     // 1 / A, for the candidate quotient only
 }
 
-fn depth_plane(slot: u32, t: ScreenTri) -> DepthPlane {
+fn depth_plane(r: u32, t: ScreenTri) -> DepthPlane {
     let A = twice_area(t.X, t.Y);
-    return DepthPlane(tri_depth[slot].xyz, A, 1.0 / f64(A));
+    return DepthPlane(tri_depth[r].xyz, A, 1.0 / f64(A));
 }
 
 // floor(N / A) and the remainder N - A floor(N / A) in [0, A), for A > 0: q modulo

@@ -57,7 +57,7 @@ struct DepthPlane {
 
 // Nothing to store per triangle: the depth is interpolated from ScreenTri.z (Z is
 // vertex_depth's, unused).
-fn store_depth(slot: u32, t: ScreenTri, Z: vec3<i32>, store: bool) -> DepthPlane {
+fn store_depth(r: u32, t: ScreenTri, Z: vec3<i32>, store: bool) -> DepthPlane {
     return DepthPlane(t.z, t.inv_area);
 }
 
@@ -69,7 +69,7 @@ fn vertex_depth(c: vec4<f32>) -> i32 {
 // This rule's depth test reads ScreenTri.z.
 const DEPTH_FROM_Z: bool = true;
 
-fn depth_plane(slot: u32, t: ScreenTri) -> DepthPlane {
+fn depth_plane(r: u32, t: ScreenTri) -> DepthPlane {
     return DepthPlane(t.z, t.inv_area);
 }
 

@@ -175,7 +175,8 @@ fn face_data(face: u32, key: u32) -> FaceData {
         }
     }
     if (CLIPPED && d.slot >= S.n_faces) {
-        d.t = tris[d.slot];
+        // A fan's record and barycentrics (raster.wgsl fan_record).
+        d.t = tris[d.slot - S.n_faces];
         d.cb = clip_bary[d.slot - S.n_faces];
     } else {
         d.t = face_tri(vec3<u32>(i0, i1, i2));

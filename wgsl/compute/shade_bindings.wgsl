@@ -26,8 +26,9 @@ struct Shade {
 // The raster stage's visibility buffer (vis64.wgsl, vis32.wgsl), copied by the host
 // into a texture: two words a pixel, texel_at(pixel); read through vis_low.
 @group(0) @binding(2) var vis: texture_2d<u32>;
-// The raster stage's records of the triangles it stored: clipped fans and large
-// triangles (an unclipped face's triangle is rebuilt from `screen`: face_tri).
+// The raster stage's records of the triangles it stored (raster.wgsl fan_record): the
+// clipped fans' first, then large triangles' (an unclipped face's triangle is rebuilt
+// from `screen`: face_tri).
 @group(0) @binding(3) var<storage, read> tris: array<ScreenTri>;
 // The raster stage's snapped vertices and their vert_z (raster_bindings.wgsl
 // screen_in, vert_z_in: textures, common.wgsl texel_at).

@@ -33,11 +33,12 @@ struct Column {
     depth: DepthWalk,
 }
 
-fn column_start(slot: u32, x: i32, y0: i32) -> Column {
-    let t = tris[slot];
+// r: the triangle's record (raster.wgsl's large list and items carry it).
+fn column_start(r: u32, x: i32, y0: i32) -> Column {
+    let t = tris[r];
     let b = pixel_box(t, P.r.width, P.r.height);
     let e = tri_edges(t);
-    let d = depth_plane(slot, t);
+    let d = depth_plane(r, t);
     let E = edge_at(t, e, pixel_centre(x), pixel_centre(y0));
     let step = edge_step_y(e);
     return Column(t, e, d, b, x >= b.x0 && x <= b.x1, E, step, depth_walk(d, E, step));

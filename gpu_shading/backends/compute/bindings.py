@@ -117,10 +117,10 @@ SHADE_KINDS = {b: "read" for b in Shade} | {
 #: in storage buffers (TABLES = 1).
 TABLE_SIZE = 1024
 
-#: Counter words the host reads (mirror C_CLIP, C_ITEMS, C_SPILL in
-#: compute/common.wgsl): clipped-fan slots, and the items raster_owned and raster_tiles
-#: take (stored from either end of one buffer).
-C_CLIP, C_ITEMS, C_SPILL = 2, 3, 6
+#: Counter words the host reads (mirror C_LARGE, C_CLIP, C_ITEMS, C_SPILL in
+#: compute/common.wgsl): large triangles, clipped-fan slots, and the items raster_owned
+#: and raster_tiles take (stored from either end of one buffer).
+C_LARGE, C_CLIP, C_ITEMS, C_SPILL = 1, 2, 3, 6
 N_COUNTERS = 8
 #: Byte offsets of the indirect dispatch arguments in the ``args`` buffer.
 ARGS_SMALL_ID, ARGS_BINS, ARGS_TILES, ARGS_CLIP, ARGS_OWNED = 0, 16, 32, 48, 64
@@ -201,9 +201,10 @@ SHADE_PARAMS_DTYPE = np.dtype(
 #: Bytes per vertex of the largest per-vertex buffers and textures (positions,
 #: snapped vertices, normals, colours, Gouraud colours: 16 bytes).
 VERTEX_BYTES = 16
-#: Bytes per slot of the largest per-triangle buffer (``tris``: ScreenTri).
+#: Bytes per record of the largest per-triangle buffer (``tris``: ScreenTri), which
+#: has one per slot where every slot's record is kept (raster.RasterStage.ensure).
 SLOT_BYTES = SCREEN_TRI_DTYPE.itemsize
-#: Bytes per slot of ``tri_depth`` (exact rule: vec4<i32> Z_0, Z_1 - Z_0, Z_2 - Z_0).
+#: Bytes per record of ``tri_depth`` (exact rule: vec4<i32> Z_0, Z_1 - Z_0, Z_2 - Z_0).
 DEPTH_BYTES = 16
 #: Fractional bits of the exact rule's fixed-point depth (reference DEPTH_BITS).
 DEPTH_BITS = 28

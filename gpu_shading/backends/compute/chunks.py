@@ -52,7 +52,11 @@ class Chunk:
     def __init__(self, face_base: int, n_faces: int, vertex_ids, n_vertices: int):
         self.face_base, self.n_faces = face_base, n_faces
         self.vertex_ids, self.n_vertices = vertex_ids, n_vertices
-        self.clip_capacity = self.item_capacity = self.slot_capacity = 0
+        # Clipped-fan slots, tile items, large-list entries and records (raster.py
+        # RasterStage.ensure).
+        self.clip_capacity = self.item_capacity = 0
+        self.large_capacity = self.record_capacity = 0
+        self.clip_bary = self.large = None
         self.bg0 = None
         # What its bind groups bind: {name: (binding/resource ids, resources)}
         # (raster.Spare hands a group to a successor binding the same).

@@ -49,6 +49,7 @@ from .bindings import (
     ARGS_TILES,
     C_CLIP,
     C_ITEMS,
+    C_LARGE,
     C_SPILL,
     CLIP_BARY_DTYPE,
     DEPTH_BITS,
@@ -161,6 +162,9 @@ class GeometrySource(Protocol):
     unit: str
     #: Whether the geometry passes clip (make clipped fans that may outgrow a chunk).
     clips: bool
+    #: Whether every slot has a record (the host uploads them), not only the large
+    #: triangles' and clipped fans' (:meth:`RasterStage.ensure`).
+    records_all: bool
 
     def chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
         """A new chunk of slots [start, stop) with its buffers (a split halves)."""
@@ -185,6 +189,7 @@ class MeshFaces:
 
     unit = "face"
     clips = True
+    records_all = False
 
     def chunk(self, stage: RasterStage, start: int, stop: int) -> Chunk:
         return stage.mesh_chunk(start, stop, True)
@@ -429,6 +434,10 @@ class RasterStage:
         # passes); both paths give the same image.
         self.owned_max = check_owned(owned_max, self.vis)
         self.owned_active = bool(owned_max)
+        # A record (ScreenTri, class, depth plane: 84 bytes) per slot where a pass
+        # reads every slot's (the two-pass id pass, given triangles,
+        # screen_triangles), else only the large triangles' and clipped fans'.
+        self.records_all = self.vis == "two-pass" or self.source.records_all
         self.counters = np.zeros((0, N_COUNTERS), np.uint32)  # of the last frame read
         prog = raster_programs(
             self.device, self.vis, self.wide, count_hits, tile_rows, self.rule,
@@ -477,7 +486,8 @@ class RasterStage:
     # ------------------------------------------------------------------ buffers
 
     def set_mesh(self, positions: np.ndarray, faces: np.ndarray) -> None:
-        """Upload the world-space mesh: positions float [N, 3], faces int [M, 3]."""
+        """Upload the world-space mesh: positions float [N, 3], faces int [M, 3]
+        (kept, not copied: not to be changed while the stage renders them)."""
         n, m = len(positions), len(faces)
         if m >= 1 << (32 - FAN_BITS):
             raise DeviceError(f"{m} triangles: at most {1 << (32 - FAN_BITS)} fit")
@@ -485,7 +495,10 @@ class RasterStage:
         # unsplit mesh's are uploaded without another copy (texels.py).
         p4 = host_rows(n, "rgba32float")
         p4[:n, :3] = positions
-        f = np.ascontiguousarray(faces, np.uint32).reshape(m, 3)
+        # The faces as given (the draw data's int64, kept anyway): each chunk's are
+        # cast into its texture rows, a uint32 copy of all would be 12 bytes a face
+        # more at the peak.
+        f = np.asarray(faces).reshape(m, 3)
         self._mesh = (p4, f)
         self.n_vertices, self.n_faces = n, m
         ranges, own_vertices = plan_chunks(m, n, self.limit)
@@ -595,34 +608,68 @@ class RasterStage:
         tiles = -(-self.width // TILE) * -(-self.height // TILE)
         return min(max(4096, 2 * tiles), self.item_limit)
 
+    def large_limit(self, ch: Chunk, clip_capacity: int) -> int:
+        """The most large-list entries chunk ``ch`` may have with this many clip
+        slots: one per slot, within its records' binding."""
+        return min(ch.n_faces + clip_capacity, self.slot_limit - clip_capacity)
+
     def ensure(
         self,
         ch: Chunk,
         clip_capacity: int,
         item_capacity: int | None,
         spare: Spare | None = None,
+        large_capacity: int | None = None,
     ) -> None:
-        """(Re)allocate a chunk's slot-sized and item buffers for these capacities
-        (``item_capacity`` None: the default) and its bind group (``spare``'s where it
-        has them: a new chunk)."""
+        """(Re)allocate a chunk's record, list and item buffers for these capacities
+        (None: the chunk's, or the default) and its bind group (``spare``'s where it
+        has them: a new chunk). Capacities only grow.
+
+        The records (``tris``, ``cls``, ``tri_depth``: 84 bytes each with the exact
+        rule) are the clipped fans' (``clip_capacity``), then the faces': one per
+        large-list entry (``large_capacity``; by default a sixteenth of the faces, at
+        least 4096; grown when a frame lists more), and at least one per face with
+        :attr:`records_all` (the large list then has an entry per slot).
+        A dense mesh's faces are nearly all small and rasterized at once, and the
+        buffers' pages are all touched (wgpu clears a buffer before its first use), so
+        one record per face was 88 bytes a face of peak memory (compute/raster.wgsl
+        fan_record)."""
         sp = Spare.of(self.res, spare)
         changed = False
         if item_capacity is None:
             item_capacity = ch.item_capacity or self._default_items()
-        slots = ch.n_faces + clip_capacity
-        if clip_capacity > ch.clip_capacity or slots > ch.slot_capacity:
+        clip_capacity = max(clip_capacity, ch.clip_capacity)
+        if self.records_all:
+            # A list entry per slot: it never overflows, so the records (given
+            # triangles uploaded once) are never made anew after the upload.
+            large_capacity = ch.n_faces + clip_capacity
+        elif large_capacity is None:
+            large_capacity = ch.large_capacity or max(4096, ch.n_faces // 16)
+        large = min(max(large_capacity, ch.large_capacity),
+                    self.large_limit(ch, clip_capacity))  # fmt: skip
+        # Setup without RECORD_ALL stores a large face's record by its place in the
+        # large list, which may run beyond the faces' where fans are large too.
+        records = clip_capacity + max(large, ch.n_faces if self.records_all else 0)
+        # Each buffer made anew only where it grows (the given triangles' records,
+        # uploaded once, stay where the large list grows).
+        if records > ch.record_capacity:
+            ch.record_capacity = records
+            ch.tris = sp.buffer("tris", SLOT_BYTES * records, STORAGE)
+            ch.cls = sp.buffer("cls", 4 * records, STORAGE)
+            exact = self.rule == "exact"
+            ch.tri_depth = sp.buffer(
+                "tri_depth", DEPTH_BYTES * records if exact else 16, STORAGE
+            )
+            changed = True
+        if clip_capacity > ch.clip_capacity or ch.clip_bary is None:
             ch.clip_capacity = clip_capacity
-            ch.slot_capacity = slots
-            ch.tris = sp.buffer("tris", SLOT_BYTES * slots, STORAGE)
             ch.clip_bary = sp.buffer(
                 "clip_bary", CLIP_BARY_DTYPE.itemsize * max(clip_capacity, 1), STORAGE
             )
-            ch.cls = sp.buffer("cls", 4 * slots, STORAGE)
-            exact = self.rule == "exact"
-            ch.tri_depth = sp.buffer(
-                "tri_depth", DEPTH_BYTES * slots if exact else 16, STORAGE
-            )
-            ch.large = sp.buffer("large", 4 * slots, STORAGE)
+            changed = True
+        if large > ch.large_capacity or ch.large is None:
+            ch.large_capacity = large
+            ch.large = sp.buffer("large", 4 * max(large, 1), STORAGE)
             changed = True
         if item_capacity > ch.item_capacity:
             ch.item_capacity = item_capacity
@@ -687,7 +734,7 @@ class RasterStage:
         for ch in self.chunks:
             h["n_faces"], h["n_vertices"] = ch.n_faces, ch.n_vertices
             h["item_capacity"] = ch.item_capacity
-            h["large_capacity"] = ch.slot_capacity
+            h["large_capacity"] = ch.large_capacity
             h["clip_capacity"] = ch.clip_capacity
             h["face_base"] = ch.face_base
             self.source.params(h, ch)
@@ -836,9 +883,11 @@ class RasterStage:
             self.owned_active = True  # large triangles: owned tiles from the next frame
         for ch, c in zip(self.chunks, counters, strict=True):
             clips, items = int(c[C_CLIP]), int(c[C_ITEMS]) + int(c[C_SPILL])
+            n_large = int(c[C_LARGE])
             grow_clip = self.source.clips and clips > ch.clip_capacity
             grow_items = items > ch.item_capacity
-            if not (grow_clip or grow_items):
+            grow_large = n_large > ch.large_capacity
+            if not (grow_clip or grow_items or grow_large):
                 chunks.append(ch)
                 continue
             changed = True
@@ -847,10 +896,14 @@ class RasterStage:
                 clip_cap = min(ceil_pow2(clips), self.slot_limit - ch.n_faces)
             if grow_items:
                 item_cap = min(ceil_pow2(items), self.item_limit)
-            if clips > clip_cap and grow_clip or items > item_cap:
+            # Counted against the clip slots of the frame that listed them: with
+            # more fans, more may be large (the next frame counts again).
+            large_cap = min(ceil_pow2(n_large), self.large_limit(ch, clip_cap))
+            over = clips > clip_cap and grow_clip or items > item_cap
+            if over or n_large > large_cap:
                 chunks.extend(self._split(ch))
             else:
-                self.ensure(ch, clip_cap, item_cap)
+                self.ensure(ch, clip_cap, item_cap, large_capacity=large_cap)
                 chunks.append(ch)
         if len(chunks) != len(self.chunks):
             self.set_chunks(chunks)
@@ -889,7 +942,12 @@ class RasterStage:
         uploaded, as the oracle's ``setup`` gives them: in (face, fan index) order;
         w from float32, z the fixed-point depth Z / 2^28 (exact rule) or float32
         z_ndc. Runs the geometry passes with every record stored (``record_all``)
-        until nothing overflows; the next frame writes its parameters again."""
+        until nothing overflows; the next frame writes its parameters again. The
+        stage keeps a record per slot from then on (:attr:`records_all`)."""
+        if not self.records_all:
+            self.records_all = True
+            for ch in self.chunks:
+                self.ensure(ch, ch.clip_capacity, None)
         while True:
             self.sync_params(clip_from_gpu, cull_backfaces)
             enc = self.encoder()
@@ -899,25 +957,31 @@ class RasterStage:
             if not self.overflowed():
                 break
         queue = self.device.queue
+
+        def by_slot(ch: Chunk, n_clip: int, buf, size: int) -> bytes:
+            # Records in slot order: the faces' (from record clip_capacity on), then
+            # the fans' (from record 0; compute/raster.wgsl fan_record).
+            faces = (size * ch.clip_capacity, size * ch.n_faces)
+            parts = [faces, (0, size * n_clip)]
+            return b"".join(queue.read_buffer(buf, a, n) for a, n in parts if n)
+
         recs, barys, depths = [], [], []
         for ch, c in zip(self.chunks, self.read_counters(), strict=True):
-            n_slots = ch.n_faces + min(int(c[C_CLIP]), ch.clip_capacity)
+            n_clip = min(int(c[C_CLIP]), ch.clip_capacity)
+            n_slots = ch.n_faces + n_clip
             if n_slots == 0:
                 continue
             rec = np.frombuffer(
-                queue.read_buffer(ch.tris, 0, SLOT_BYTES * n_slots), SCREEN_TRI_DTYPE
+                by_slot(ch, n_clip, ch.tris, SLOT_BYTES), SCREEN_TRI_DTYPE
             )
-            cls = np.frombuffer(queue.read_buffer(ch.cls, 0, 4 * n_slots), np.uint32)
-            n_clip = n_slots - ch.n_faces
+            cls = np.frombuffer(by_slot(ch, n_clip, ch.cls, 4), np.uint32)
             cb = np.frombuffer(
                 queue.read_buffer(ch.clip_bary, 0, max(16, 48 * n_clip)), np.float32
             )[: 12 * n_clip].reshape(n_clip, 3, 4)[..., :3]
             live = np.nonzero(cls != 0)[0]
             if self.rule == "exact":
-                dz = np.frombuffer(
-                    queue.read_buffer(ch.tri_depth, 0, DEPTH_BYTES * n_slots),
-                    np.int32,
-                ).reshape(n_slots, 4)[live]
+                dz = by_slot(ch, n_clip, ch.tri_depth, DEPTH_BYTES)
+                dz = np.frombuffer(dz, np.int32).reshape(n_slots, 4)[live]
                 z0 = dz[:, :1].astype(np.int64)
                 Z = np.concatenate([z0, z0 + dz[:, 1:3]], axis=1)
                 depths.append(Z / float(1 << DEPTH_BITS))
