@@ -104,7 +104,9 @@ class DrawData:
     colors: float64 [N, 3] (vertex colours, ones when the mesh has none);
     vertex_material: int32 [N]; faces: int64 [M, 3] (global vertex indices);
     face_material: int32 [M]; face_normals: float64 [M, 3] (unit geometric normals from
-    the winding, zero for degenerate faces); materials: every material a face uses,
+    the winding, zero for degenerate faces; kept by :func:`prepare` for a shading per
+    face, else computed on first use: 107 MB at 4.4M triangles that a smooth render's
+    peak does without); materials: every material a face uses,
     object by object (a file's own included), with ``vertex_colors`` resolved to a
     bool; a vertex belongs to one material (vertices shared by faces of several are
     split), so per-vertex (Gouraud) shading knows which to use.
@@ -122,14 +124,26 @@ class DrawData:
     vertex_material: np.ndarray
     faces: np.ndarray
     face_material: np.ndarray
-    face_normals: np.ndarray
     materials: tuple[Material, ...]
     slots: tuple = ()
     geometry: object = field(default_factory=object, compare=False, repr=False)
+    # face_normals as prepare kept them (None: computed on first use, into _cache,
+    # which copies made by dataclasses.replace share with their geometry).
+    _face_normals: np.ndarray | None = field(default=None, repr=False)
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_faces(self) -> int:
         return int(self.faces.shape[0])
+
+    @property
+    def face_normals(self) -> np.ndarray:
+        """Unit geometric face normals, float64 [M, 3] (:func:`face_geometry`)."""
+        if self._face_normals is not None:
+            return self._face_normals
+        if "face_normals" not in self._cache:
+            self._cache["face_normals"] = face_geometry(self.positions, self.faces)[0]
+        return self._cache["face_normals"]
 
 
 def _row_norms(v: np.ndarray) -> np.ndarray:
@@ -995,10 +1009,14 @@ def prepare(scene: Scene) -> DrawData:
         offset += len(pw)
     positions = _one(pos_l, np.zeros((0, 3)))
     faces = _one(face_l, np.zeros((0, 3), np.int64)).astype(np.int64, copy=False)
-    if fn_l and all(x is not None for x in fn_l):
-        fn = _one(fn_l, np.zeros((0, 3)))
-    else:
-        fn, _ = face_geometry(positions, faces)
+    # Face normals where the shading reads them per face; else computed if a later
+    # use asks (DrawData.face_normals), the file mesh's freed with the file.
+    fn = None
+    if scene.shading.mode.per_face:
+        if fn_l and all(x is not None for x in fn_l):
+            fn = _one(fn_l, np.zeros((0, 3)))
+        else:
+            fn, _ = face_geometry(positions, faces)
     if any_colors:
         colors = np.clip(
             _one(
@@ -1020,7 +1038,7 @@ def prepare(scene: Scene) -> DrawData:
         vertex_material=_one(vmat_l, np.zeros(0, np.int32)),
         faces=faces,
         face_material=_one(fmat_l, np.zeros(0, np.int32)),
-        face_normals=fn,
         materials=tuple(materials),
         slots=tuple(slots),
+        _face_normals=fn,
     )

@@ -433,25 +433,26 @@ class _Frame:
         # One material: the shaders read table entry 0, no index (ONE_MATERIAL).
         indexed = not self.key.one_material
 
-        # Read per pixel at the corners' indices: textures (texels.py).
+        # Read per pixel at the corners' indices: textures (texels.py). Each array
+        # is asked for only where needed (the face normals are computed on first use
+        # where the draw data has none: a smooth mode's).
         tables = {
-            Shade.NORMALS: (mode.uses_vertex_normals, draw.normals, n, per_vertex),
-            Shade.COLORS: (self.key.vertex_colors, draw.colors, n, per_vertex),
-            Shade.FACE_NORMALS: (
-                mode.per_face,
-                draw.face_normals,
-                m,
-                lambda a: a[faces],
+            Shade.NORMALS: (
+                mode.uses_vertex_normals,
+                lambda: per_vertex(draw.normals),
+                n,
             ),
+            Shade.COLORS: (self.key.vertex_colors, lambda: per_vertex(draw.colors), n),
+            Shade.FACE_NORMALS: (mode.per_face, lambda: draw.face_normals[faces], m),
         }
         inputs = {}
-        for b, (needed, data, count, part) in tables.items():
+        for b, (needed, data, count) in tables.items():
             if not needed:
                 inputs[b] = self.backend.texel_placeholder
                 continue
             t = TexelTable(res, count, "rgba32float", b.name.lower())
             rows = host_rows(count, "rgba32float")
-            rows[:count, :3] = part(data)
+            rows[:count, :3] = data()
             t.write(self.device.queue, rows)
             inputs[b] = t
         make = {
