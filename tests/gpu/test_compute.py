@@ -609,7 +609,7 @@ def test_clip_capacity_grows_then_stays(gpu):
 
 def test_large_list_grows_then_stays(gpu):
     """Only the large triangles (and clipped fans) have records: a dense mesh's take
-    the default large list, a sixteenth of its faces or 4096, not one per face. With
+    the default large list, 1/64 of its faces or 4096, not one per face. With
     every triangle large (small=(0, 0)) the 6,400 faces overflow that list: the first
     frame grows it and renders again, the image the same as the small path's and the
     oracle's; later frames need one pass and allocate nothing."""

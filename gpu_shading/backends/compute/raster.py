@@ -89,6 +89,13 @@ OWNED_MAX = 2048
 FAN_BITS = 3
 WG = 64
 DISPATCH_X = 32768
+#: A new chunk of k faces has room for k / RECORD_SHARE clipped fans (at least 256)
+#: and as many large triangles (at least 4096); a frame that makes more grows the
+#: buffers and renders again. Each such slot costs 132 bytes (a fan's record and
+#: barycentrics) or 88 (a large face's record and list entry), touched on every frame:
+#: at 4.4M triangles a sixteenth was 13 bytes a triangle of the peak, 1/64 is 3.4; the
+#: default views of the large meshes clip and list none.
+RECORD_SHARE = 64
 #: may_clip's margin, relative to the magnitude of the terms of a plane distance: far
 #: above float32's rounding of the positions, the matrix and the transform (a few
 #: units of 2^-24 of those terms).
@@ -582,7 +589,7 @@ class RasterStage:
         ch.slot0 = sp.buffer("slot0", 4 * max(k, 1), STORAGE)
         ch.clip_list = sp.buffer("clip_list", 4 * max(k, 1), STORAGE)
         self.chunk_buffers(ch, sp)
-        self.ensure(ch, min(max(256, k // 16), self.slot_limit - k), None, sp)
+        self.ensure(ch, min(max(256, k // RECORD_SHARE), self.slot_limit - k), None, sp)
         return ch
 
     def chunk_buffers(self, ch: Chunk, spare: Spare | None = None) -> None:
@@ -627,13 +634,13 @@ class RasterStage:
 
         The records (``tris``, ``cls``, ``tri_depth``: 84 bytes each with the exact
         rule) are the clipped fans' (``clip_capacity``), then the faces': one per
-        large-list entry (``large_capacity``; by default a sixteenth of the faces, at
-        least 4096; grown when a frame lists more), and at least one per face with
-        :attr:`records_all` (the large list then has an entry per slot).
-        A dense mesh's faces are nearly all small and rasterized at once, and the
-        buffers' pages are all touched (wgpu clears a buffer before its first use), so
-        one record per face was 88 bytes a face of peak memory (compute/raster.wgsl
-        fan_record)."""
+        large-list entry (``large_capacity``; by default 1/:data:`RECORD_SHARE` of
+        the faces, at least 4096; grown when a frame lists more), and at least one
+        per face with :attr:`records_all` (the large list then has an entry per
+        slot). A dense mesh's faces are nearly all small and rasterized at once, and
+        the buffers' pages are all touched (wgpu clears a buffer before its first
+        use), so one record per face was 88 bytes a face of peak memory
+        (compute/raster.wgsl fan_record)."""
         sp = Spare.of(self.res, spare)
         changed = False
         if item_capacity is None:
@@ -644,7 +651,7 @@ class RasterStage:
             # triangles uploaded once) are never made anew after the upload.
             large_capacity = ch.n_faces + clip_capacity
         elif large_capacity is None:
-            large_capacity = ch.large_capacity or max(4096, ch.n_faces // 16)
+            large_capacity = ch.large_capacity or max(4096, ch.n_faces // RECORD_SHARE)
         large = min(max(large_capacity, ch.large_capacity),
                     self.large_limit(ch, clip_capacity))  # fmt: skip
         # Setup without RECORD_ALL stores a large face's record by its place in the
