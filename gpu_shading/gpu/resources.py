@@ -33,6 +33,14 @@ def padded(size: int) -> int:
     return max(16, -(-int(size) // 16) * 16)
 
 
+def byte_view(data) -> np.ndarray:
+    """``data``'s bytes as a flat uint8 array, a view where it is contiguous: what a
+    queue write takes without the copy ``tobytes`` makes (a 4.4M-triangle mesh's
+    vertices are 122 MB)."""
+    a = np.ascontiguousarray(data)
+    return a.reshape(-1).view(np.uint8)
+
+
 class Resources:
     """Creates (and counts) a renderer's GPU objects on ``device``."""
 
@@ -48,9 +56,9 @@ class Resources:
 
     def buffer_with(self, data: np.ndarray, usage, label: str = "") -> wgpu.GPUBuffer:
         """A new buffer holding ``data``."""
-        raw = np.ascontiguousarray(data).tobytes()
-        buf = self.buffer(len(raw), usage | U.COPY_DST, label)
-        if raw:
+        raw = byte_view(data)
+        buf = self.buffer(raw.nbytes, usage | U.COPY_DST, label)
+        if raw.nbytes:
             self.device.queue.write_buffer(buf, 0, raw)
         return buf
 
@@ -65,10 +73,10 @@ class Resources:
 
     def upload(self, name: str, data: np.ndarray, usage) -> wgpu.GPUBuffer:
         """:meth:`named` holding ``data`` (written every call)."""
-        data = np.ascontiguousarray(data)
-        buf = self.named(name, data.nbytes, usage | U.COPY_DST)
-        if data.nbytes:
-            self.device.queue.write_buffer(buf, 0, data.tobytes())
+        raw = byte_view(data)
+        buf = self.named(name, raw.nbytes, usage | U.COPY_DST)
+        if raw.nbytes:
+            self.device.queue.write_buffer(buf, 0, raw)
         return buf
 
     def texture(self, label: str, size: tuple[int, int], fmt: str, usage):
