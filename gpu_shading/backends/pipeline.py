@@ -95,7 +95,7 @@ from ..gpu.cache import Compilation, PipelineCache
 from ..gpu.device import Gpu, get_gpu
 from ..gpu.inputs import FrameInputs, PassTimer, ShadingInputs, check_output
 from ..gpu.inputs import gbuffer as gbuffer_from
-from ..gpu.resources import MAP_READ, Resources
+from ..gpu.resources import MAP_READ, Resources, U
 from ..gpu.shaders import load
 from ..mesh import DrawData
 from ..scene import Scene
@@ -106,6 +106,14 @@ ID_FORMAT = "r32uint"
 DEPTH_FORMAT = "depth32float"
 #: Cleared triangle id: no triangle.
 NO_TRIANGLE = 0xFFFFFFFF
+#: On a software adapter a mesh of more triangles is drawn in parts of this many, each
+#: part submitted and finished before the next: llvmpipe bins all of a draw's
+#: triangles into its scenes before it rasterizes them, and those scenes held about
+#: 120 bytes a triangle (the 1.1M-triangle mesh's peak in one draw 680-720 MiB, in
+#: parts of 65,536 triangles 551; docs/performance.md, "Large meshes"). The parts
+#: draw in order into the same targets (each after the first loads them), so the
+#: image and the ties of equal depths are the same.
+DRAW_PART = 131072
 
 #: Entry file stem per (interpolation, screen_varyings choice): ``wgsl/pipeline/``
 #: ``<stem>.wgsl``, ``<stem>_id.wgsl`` with the triangle-id target.
@@ -176,6 +184,10 @@ class Backend:
         self.timestamps = timestamps and self.gpu.has("timestamp-query")
         self.timer = PassTimer(self.device, self.res, self.timestamps)
         self.timer.reserve(1)
+        # Written at the end of each part but the last, mapped to wait for it.
+        self._part_done = None
+        self._draw_part = self.res.buffer(16, U.UNIFORM | U.COPY_DST, "draw_part")
+        self._first_face = 0  # what _draw_part holds (a new buffer is zeros)
         self.inputs = ShadingInputs(self.res)
         self._targets = None  # (size, colour, id, depth textures and views)
         self._bind_group = None
@@ -200,6 +212,13 @@ class Backend:
                     }
                     for b in (1, 2)
                 ),
+                # The draw part's first face, for the triangle id
+                # (pipeline/fragment_id.wgsl).
+                {
+                    "binding": 3,
+                    "visibility": wgpu.ShaderStage.FRAGMENT,
+                    "buffer": {"type": "uniform"},
+                },
             ]
         )
         self._layout = self.device.create_pipeline_layout(
@@ -344,6 +363,25 @@ class Backend:
         self._geometry = (vertices, indices, 3 * draw.n_faces)
         self._geometry_key, self._geometry_key_ref = key, draw.geometry
 
+    def _draw_parts(self, count: int) -> list[tuple[int, int]]:
+        """(first vertex or index, count) of each draw of a frame: one, or on a
+        software adapter parts of :data:`DRAW_PART` triangles."""
+        step = 3 * DRAW_PART
+        if not self.gpu.is_software or count <= step:
+            return [(0, count)]
+        parts = [(a, min(step, count - a)) for a in range(0, count, step)]
+        self.timer.reserve(len(parts))
+        return parts
+
+    def _finish_part(self, encoder) -> None:
+        """Submit ``encoder`` (a part of a frame's draw) and wait until the device
+        has run it: a write to a small buffer, mapped."""
+        if self._part_done is None:
+            self._part_done = self.res.buffer(4, MAP_READ, "part_done")
+        encoder.clear_buffer(self._part_done)
+        self.device.queue.submit([encoder.finish()])
+        readback.map_read(self._part_done, 4)
+
     def check_size(self, scene: Scene) -> None:
         """Raise SceneError naming ``output.size`` when the device cannot hold it:
         its textures, and the float colour's readback in one buffer."""
@@ -391,7 +429,7 @@ class Backend:
                 entries=[
                     {"binding": b, "resource": {"buffer": buf, "offset": 0,
                                                 "size": buf.size}}
-                    for b, buf in enumerate((frame, lights, mats))
+                    for b, buf in enumerate((frame, lights, mats, self._draw_part))
                 ],
             )  # fmt: skip
             self._bind_key = bind_key
@@ -428,32 +466,42 @@ class Backend:
                     "store_op": "store",
                 }
             )
-        encoder = self.device.create_command_encoder()
         self.timer.start_frame()
-        timestamp_writes = {}
-        if (writes := self.timer.writes("render_pass")) is not None:
-            timestamp_writes["timestamp_writes"] = writes
-        rpass = encoder.begin_render_pass(
-            color_attachments=attachments,
-            depth_stencil_attachment={
-                "view": dep.create_view(),
-                "depth_clear_value": 1.0,
-                "depth_load_op": "clear",
-                "depth_store_op": "store",
-            },
-            **timestamp_writes,
-        )
         vertices, indices, count = self._geometry
-        if count:
-            rpass.set_pipeline(pipe)
-            rpass.set_bind_group(0, self._bind_group)
-            rpass.set_vertex_buffer(0, vertices)
-            if indices is None:  # flat: de-indexed
-                rpass.draw(count)
-            else:
-                rpass.set_index_buffer(indices, "uint32")
-                rpass.draw_indexed(count)
-        rpass.end()
+        parts = self._draw_parts(count)
+        for k, (first, n) in enumerate(parts):
+            encoder = self.device.create_command_encoder()
+            timestamp_writes = {}
+            if (writes := self.timer.writes("render_pass")) is not None:
+                timestamp_writes["timestamp_writes"] = writes
+            load = "clear" if k == 0 else "load"
+            rpass = encoder.begin_render_pass(
+                color_attachments=[{**a, "load_op": load} for a in attachments],
+                depth_stencil_attachment={
+                    "view": dep.create_view(),
+                    "depth_clear_value": 1.0,
+                    "depth_load_op": load,
+                    "depth_store_op": "store",
+                },
+                **timestamp_writes,
+            )
+            # Its first face, for the triangle id: written before its submission.
+            if first // 3 != self._first_face:
+                self._first_face = first // 3
+                face = np.array([self._first_face, 0, 0, 0], np.uint32)
+                self.device.queue.write_buffer(self._draw_part, 0, face)
+            if n:
+                rpass.set_pipeline(pipe)
+                rpass.set_bind_group(0, self._bind_group)
+                rpass.set_vertex_buffer(0, vertices)
+                if indices is None:  # flat: de-indexed
+                    rpass.draw(n, 1, first)
+                else:
+                    rpass.set_index_buffer(indices, "uint32")
+                    rpass.draw_indexed(n, 1, first)
+            rpass.end()
+            if k + 1 < len(parts):
+                self._finish_part(encoder)
         readback.copy_texture(encoder, col, stage_col, W, H, 16)
         if gbuffer:
             readback.copy_texture(encoder, dep, stage_dep, W, H, 4, aspect="depth-only")

@@ -124,6 +124,31 @@ def test_same_scene_again_allocates_nothing(renderer):
     assert sum(testing.created(fresh).values()) == first
 
 
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+def test_a_draw_in_parts_is_the_draw_in_one(renderer, mode, monkeypatch):
+    """On a software adapter a large mesh is drawn in parts of DRAW_PART triangles,
+    each finished before the next (llvmpipe's binned scenes stay small). With parts
+    of 97 triangles the knot's frame is the one-draw frame to the bit: image,
+    coverage, depth and triangle ids (the ties of equal depth go the same way), the
+    indexed draws and flat's de-indexed one alike; the timed passes sum over parts."""
+    assert renderer.gpu.is_software
+    scene, draw = _scene_and_draw(SCENES / "knot_file.toml", MATRIX_SIZE)
+    scene = scene.with_shading(mode=mode)
+    one = renderer.render(scene, draw=draw)
+    monkeypatch.setattr(pipeline, "DRAW_PART", 97)
+    assert len(renderer._draw_parts(3 * draw.n_faces)) > 10
+    parts = renderer.render(scene, draw=draw)
+    assert np.array_equal(one.image, parts.image)
+    assert np.array_equal(one.linear, parts.linear)
+    for name in ("coverage", "depth", "triangle_id"):
+        assert np.array_equal(getattr(one.gbuffer, name), getattr(parts.gbuffer, name))
+    timed = pipeline.Backend(timestamps=True)
+    if timed.timestamps:
+        out = timed.render(scene, draw=draw)
+        assert out.timings["render_pass"] > 0.0
+        assert len(timed.timer.names) == len(timed._draw_parts(3 * draw.n_faces))
+
+
 def test_size_beyond_the_device_limit_names_output_size(renderer):
     limit = renderer.gpu.limits["max-texture-dimension-2d"]
     scene, _ = _scene_and_draw(SCENES / "spheres.toml", None)
