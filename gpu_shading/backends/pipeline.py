@@ -107,12 +107,13 @@ DEPTH_FORMAT = "depth32float"
 #: Cleared triangle id: no triangle.
 NO_TRIANGLE = 0xFFFFFFFF
 #: On a software adapter a mesh of more triangles is drawn in parts of this many, each
-#: part submitted and finished before the next: llvmpipe bins all of a draw's
-#: triangles into its scenes before it rasterizes them, and those scenes held about
-#: 120 bytes a triangle (the 1.1M-triangle mesh's peak in one draw 680-720 MiB, in
-#: parts of 65,536 triangles 551; docs/performance.md, "Large meshes"). The parts
-#: draw in order into the same targets (each after the first loads them), so the
-#: image and the ties of equal depths are the same.
+#: part submitted on its own, the host waiting for part k - 1 once part k is submitted:
+#: llvmpipe bins all of a draw's triangles into its scenes before it rasterizes them,
+#: about 120 bytes a triangle (the 1.1M-triangle mesh's peak 674-720 MiB in one draw,
+#: 579-583 in parts). Each part costs a render pass (the warm frame at 1.1M 361 ->
+#: 419 ms, at 4.4M 940 -> 1,250; docs/performance.md, "Large meshes"). The parts draw
+#: in order into the same targets (each after the first loads them), so the image and
+#: the ties of equal depths are the same.
 DRAW_PART = 131072
 
 #: Entry file stem per (interpolation, screen_varyings choice): ``wgsl/pipeline/``
@@ -184,8 +185,9 @@ class Backend:
         self.timestamps = timestamps and self.gpu.has("timestamp-query")
         self.timer = PassTimer(self.device, self.res, self.timestamps)
         self.timer.reserve(1)
-        # Written at the end of each part but the last, mapped to wait for it.
-        self._part_done = None
+        # Written at the end of each part but the last, by turns, mapped to wait for
+        # the part before the one just submitted.
+        self._part_done: list = []
         self._draw_part = self.res.buffer(16, U.UNIFORM | U.COPY_DST, "draw_part")
         self._first_face = 0  # what _draw_part holds (a new buffer is zeros)
         self.inputs = ShadingInputs(self.res)
@@ -373,14 +375,16 @@ class Backend:
         self.timer.reserve(len(parts))
         return parts
 
-    def _finish_part(self, encoder) -> None:
-        """Submit ``encoder`` (a part of a frame's draw) and wait until the device
-        has run it: a write to a small buffer, mapped."""
-        if self._part_done is None:
-            self._part_done = self.res.buffer(4, MAP_READ, "part_done")
-        encoder.clear_buffer(self._part_done)
+    def _finish_part(self, encoder, k: int) -> None:
+        """Submit ``encoder`` (part ``k`` of a frame's draw), then wait until the
+        device has run part k - 1 (a write to one of two small buffers, mapped): at
+        most two parts' scenes at a time, and the device never waits for the host."""
+        if not self._part_done:
+            self._part_done = [self.res.buffer(4, MAP_READ, "part_done") for _ in "ab"]
+        encoder.clear_buffer(self._part_done[k % 2])
         self.device.queue.submit([encoder.finish()])
-        readback.map_read(self._part_done, 4)
+        if k:
+            readback.map_read(self._part_done[(k - 1) % 2], 4)
 
     def check_size(self, scene: Scene) -> None:
         """Raise SceneError naming ``output.size`` when the device cannot hold it:
@@ -501,7 +505,7 @@ class Backend:
                     rpass.draw_indexed(n, 1, first)
             rpass.end()
             if k + 1 < len(parts):
-                self._finish_part(encoder)
+                self._finish_part(encoder, k)
         readback.copy_texture(encoder, col, stage_col, W, H, 16)
         if gbuffer:
             readback.copy_texture(encoder, dep, stage_dep, W, H, 4, aspect="depth-only")
