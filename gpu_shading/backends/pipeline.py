@@ -109,8 +109,8 @@ NO_TRIANGLE = 0xFFFFFFFF
 #: On a software adapter a mesh of more triangles is drawn in parts of this many, each
 #: part submitted on its own, the host waiting for part k - 1 once part k is submitted:
 #: llvmpipe bins all of a draw's triangles into its scenes before it rasterizes them,
-#: about 120 bytes a triangle (the 1.1M-triangle mesh's peak 674-720 MiB in one draw,
-#: 579-583 in parts). Each part costs a render pass (the warm frame at 1.1M 361 ->
+#: about 100 bytes a triangle (the 1.1M-triangle mesh's peak 659-703 MiB in one draw,
+#: 565-570 in parts). Each part costs a render pass (the warm frame at 1.1M 361 ->
 #: 419 ms, at 4.4M 940 -> 1,250; docs/performance.md, "Large meshes"). The parts draw
 #: in order into the same targets (each after the first loads them), so the image and
 #: the ties of equal depths are the same.
