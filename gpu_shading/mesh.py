@@ -127,9 +127,8 @@ class DrawData:
     materials: tuple[Material, ...]
     slots: tuple = ()
     geometry: object = field(default_factory=object, compare=False, repr=False)
-    # face_normals as prepare kept them (None: computed on first use, into _cache,
-    # which copies made by dataclasses.replace share with their geometry).
-    _face_normals: np.ndarray | None = field(default=None, repr=False)
+    # Arrays derived from the geometry ("face_normals": as prepare kept them, else
+    # computed on first use); copies made by dataclasses.replace share it.
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -139,8 +138,6 @@ class DrawData:
     @property
     def face_normals(self) -> np.ndarray:
         """Unit geometric face normals, float64 [M, 3] (:func:`face_geometry`)."""
-        if self._face_normals is not None:
-            return self._face_normals
         if "face_normals" not in self._cache:
             self._cache["face_normals"] = face_geometry(self.positions, self.faces)[0]
         return self._cache["face_normals"]
@@ -1040,5 +1037,5 @@ def prepare(scene: Scene) -> DrawData:
         face_material=_one(fmat_l, np.zeros(0, np.int32)),
         materials=tuple(materials),
         slots=tuple(slots),
-        _face_normals=fn,
+        _cache={} if fn is None else {"face_normals": fn},
     )

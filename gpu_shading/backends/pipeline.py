@@ -371,9 +371,7 @@ class Backend:
         step = 3 * DRAW_PART
         if not self.gpu.is_software or count <= step:
             return [(0, count)]
-        parts = [(a, min(step, count - a)) for a in range(0, count, step)]
-        self.timer.reserve(len(parts))
-        return parts
+        return [(a, min(step, count - a)) for a in range(0, count, step)]
 
     def _finish_part(self, encoder, k: int) -> None:
         """Submit ``encoder`` (part ``k`` of a frame's draw), then wait until the
@@ -473,6 +471,7 @@ class Backend:
         self.timer.start_frame()
         vertices, indices, count = self._geometry
         parts = self._draw_parts(count)
+        self.timer.reserve(len(parts))  # a timed pass per part
         for k, (first, n) in enumerate(parts):
             encoder = self.device.create_command_encoder()
             timestamp_writes = {}

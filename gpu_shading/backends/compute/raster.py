@@ -654,9 +654,10 @@ class RasterStage:
             large_capacity = ch.large_capacity or max(4096, ch.n_faces // RECORD_SHARE)
         large = min(max(large_capacity, ch.large_capacity),
                     self.large_limit(ch, clip_capacity))  # fmt: skip
-        # Setup without RECORD_ALL stores a large face's record by its place in the
-        # large list, which may run beyond the faces' where fans are large too.
-        records = clip_capacity + max(large, ch.n_faces if self.records_all else 0)
+        # The fans' records, then one per large-list entry: setup without RECORD_ALL
+        # stores a large face's record by its place in the list. With records_all
+        # the list has an entry per slot, so every face has its record too.
+        records = clip_capacity + large
         # Each buffer made anew only where it grows (the given triangles' records,
         # uploaded once, stay where the large list grows).
         if records > ch.record_capacity:
