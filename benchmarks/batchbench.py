@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .machine import describe_here
+from .machine import compile_bytecode, describe_here
 
 ROOT = Path(__file__).resolve().parents[1]
 PYVISTA = "PyVista loop, one Plotter"
@@ -167,6 +167,7 @@ def main(argv=None) -> int:
     p.add_argument("--json", help="also write the figures here")
     args = p.parse_args(argv)
     print(describe_here())
+    print(compile_bytecode())
     tmp = Path(tempfile.mkdtemp(prefix="gpu-shading-batchbench-"))
     if args.folder:
         files = sorted(f for f in Path(args.folder).rglob("*")

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .machine import describe_here
+from .machine import compile_bytecode, describe_here
 from .speed import scanned_mesh
 
 #: Size label -> subdivision levels over the base mesh.
@@ -185,6 +185,7 @@ def triangles(path: Path) -> int:
 
 
 def run(args) -> list[dict]:
+    print(compile_bytecode())
     folder = Path(args.meshes or tempfile.mkdtemp(prefix="gpu-shading-large-"))
     folder.mkdir(parents=True, exist_ok=True)
     backends = [b for b in args.large_backends.split(",") if b]

@@ -6,12 +6,15 @@ on a 2-core AMD EPYC as on a 2-core Intel Xeon before issue 30: docs/performance
 
 from __future__ import annotations
 
+import compileall
 import importlib.metadata
 import os
 import platform
 import re
 from pathlib import Path
 
+import gpu_shading
+import wgsl
 from gpu_shading.imagetest import cpu_model  # noqa: F401 (the tables' CPU)
 
 from . import peers
@@ -103,6 +106,24 @@ def describe_here() -> str:
     except Exception:  # noqa: BLE001 (the table says: no adapter)
         gpu = None
     return describe(gpu)
+
+
+def compile_bytecode() -> str:
+    """Compile the package's modules to bytecode (``__pycache__``), as installing a
+    wheel does (pip compiles every module it installs), so that the fresh processes
+    a benchmark times start as an installed package's do. A source tree that was
+    never imported, or one run with ``PYTHONDONTWRITEBYTECODE`` (set on these
+    machines), otherwise compiles every module of the package in every process:
+    0.09-0.12 s of each cold start here (docs/performance.md, "Large meshes"). The
+    peers' modules were compiled when pip installed them. Returns a line for the
+    table's header."""
+    ok = all(
+        compileall.compile_dir(Path(m.__file__).parent, quiet=2)
+        for m in (gpu_shading, wgsl)
+    )
+    return "bytecode: compiled before timing, as pip install does" + (
+        "" if ok else " (some modules failed to compile)"
+    )
 
 
 def _memory_bytes() -> int | None:

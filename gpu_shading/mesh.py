@@ -165,6 +165,24 @@ def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
     return np.take(a, index, axis=0)
 
 
+def row_box(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the smallest, the largest value of each column) of [n, k] rows, n > 0: the
+    values of ``p.min(axis=0)``, ``p.max(axis=0)``, which run row by row over k
+    values at a time (44 ms for 650k [n, 3] rows); here over blocks of 16 rows seen
+    as one row of 16 k values (4 ms), then the rows left over."""
+    n, k = p.shape
+    whole = n - n % 16
+    lo, hi = (
+        p[whole:].min(axis=0, initial=np.inf),
+        p[whole:].max(axis=0, initial=-np.inf),
+    )
+    if whole:
+        blocks = np.ascontiguousarray(p[:whole]).reshape(-1, 16 * k)
+        lo = np.minimum(lo, blocks.min(axis=0).reshape(16, k).min(axis=0))
+        hi = np.maximum(hi, blocks.max(axis=0).reshape(16, k).max(axis=0))
+    return lo, hi
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross`` of [n, 3] rows by components: the same products and differences,
     so the same bits, without its axis shuffling (docs/performance.md, "Figures
@@ -537,14 +555,17 @@ def _load_file(
 
 
 def _some_face_has_area(positions: np.ndarray, faces: np.ndarray) -> bool:
-    """Whether any face has a non-zero area: the first few thousand faces settle it
-    for any real mesh; all of them are looked at only when those are all flat."""
-    p = np.where(np.isfinite(positions), positions, 0.0)
-    for part in (faces[:4096], faces[4096:]):
-        if len(part):
-            _, cross = face_normals(p, part)
-            if (np.abs(cross) > 0).any(axis=1).any():
-                return True
+    """Whether any face has a non-zero area (a coordinate that is not finite counted
+    as 0): the first few thousand faces settle it for any real mesh; the others are
+    looked at, a block at a time, only when those are all flat. Only the faces'
+    corners are gathered (a finite copy of every position took 0.2 s at 4.4M)."""
+    ends = [*range(4096, len(faces), FACE_BLOCK), len(faces)]
+    for s, e in zip([0, *ends[:-1]], ends, strict=True):
+        p = np.take(positions, faces[s:e], axis=0)  # [n, 3 corners, 3]
+        p = np.where(np.isfinite(p), p, 0.0)
+        cross = _cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        if (np.abs(cross) > 0).any():
+            return True
     return False
 
 
@@ -673,14 +694,14 @@ def load_mesh(
 
 def _check_faces(m: MeshData, where: str) -> None:
     n = len(m.positions)
-    if len(m.faces):
+    # Two reductions first: the masks below only where an index is out of range.
+    if len(m.faces) and (m.faces.min() < 0 or m.faces.max() >= n):
         out = (m.faces < 0) | (m.faces >= n)
-        if out.any():
-            f = int(np.argmax(out.any(axis=1)))
-            raise MeshError(
-                f"{where}: faces[{f}] = {m.faces[f].tolist()}: index out of "
-                f"range for {n} vertices"
-            )
+        f = int(np.argmax(out.any(axis=1)))
+        raise MeshError(
+            f"{where}: faces[{f}] = {m.faces[f].tolist()}: index out of "
+            f"range for {n} vertices"
+        )
 
 
 def _cleaned(m: MeshData, where: str) -> dict:

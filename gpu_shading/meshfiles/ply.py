@@ -67,13 +67,17 @@ class PlyElement:
 
 @dataclass
 class Ragged:
-    """A list property: ``counts`` int64 [records] and every list's items, flat."""
+    """A list property: ``counts`` int64 [records] and every list's items, flat;
+    ``size``: the one length of every list where the reader knows it."""
 
     counts: np.ndarray
     values: np.ndarray
+    size: int | None = None
 
     def fixed(self) -> int | None:
         """The one length every list has, or None."""
+        if self.size is not None and len(self.counts):
+            return self.size
         if len(self.counts) and (self.counts == self.counts[0]).all():
             return int(self.counts[0])
         return None
@@ -126,7 +130,9 @@ def _truncated(where, e) -> MeshError:
 # ------------------------------------------------------------------------- binary
 
 
-def _binary_element(e: PlyElement, body: bytes, pos: int, order: str, where: str):
+def _binary_element(
+    e: PlyElement, body: bytes | memoryview, pos: int, order: str, where: str
+):
     """``({property: array or Ragged}, next position)`` of one binary element."""
     lists = [(n, t) for n, t in e.props if not isinstance(t, str)]
     if not lists:
@@ -177,10 +183,13 @@ def _binary_element(e: PlyElement, body: bytes, pos: int, order: str, where: str
                 if isinstance(t, str):
                     out[name] = a
                 else:
+                    # Straight into int64 rows: a.reshape copied the strided
+                    # items first (4.4M triangles: 115 -> 35 ms with the counts).
                     k = a.shape[1] if a.ndim == 2 else 1
-                    out[name] = Ragged(
-                        np.full(e.count, k, np.int64), a.reshape(-1).astype(np.int64)
-                    )
+                    values = np.empty((e.count, k), np.int64)
+                    values[:] = a.reshape(e.count, k)
+                    counts = np.broadcast_to(np.int64(k), (e.count,))
+                    out[name] = Ragged(counts, values.reshape(-1), k)
             return out, pos + dt.itemsize * e.count
     # Mixed lengths: record by record.
     cols: dict = {name: [] for name, _ in e.props}
@@ -294,7 +303,7 @@ def _ascii_element(e: PlyElement, tokens: list, pos: int, where: str):
     return out, pos
 
 
-def read_body(fmt, elements, body: bytes, where: str) -> dict:
+def read_body(fmt, elements, body: bytes | memoryview, where: str) -> dict:
     """Every element as ``{property: array}`` (a list property: :class:`Ragged`)."""
     out = {}
     if fmt == "ascii":
@@ -376,6 +385,16 @@ def _colour(el: dict, e: PlyElement | None, what: str, ignored: Ignored):
     return None
 
 
+def _columns(el: dict, names) -> np.ndarray:
+    """Properties of an element as the columns of float64 [count, len(names)] rows,
+    each cast as it is copied in (np.stack of float64 copies took 3x as long)."""
+    cols = [el[n] for n in names]
+    out = np.empty((len(cols[0]), len(cols)))
+    for k, c in enumerate(cols):
+        out[:, k] = c
+    return out
+
+
 def read_ply(data: bytes, where: str) -> FileMesh:
     """Read a PLY file (bytes); see the module docstring for what is read."""
     head = ply_header(data, where)
@@ -386,17 +405,17 @@ def read_ply(data: bytes, where: str) -> FileMesh:
     # before the body is read (a polygon makes at least one triangle).
     faces_declared = sum(e.count for e in elements if e.name == "face")
     check_triangles(faces_declared, where, "the file's header")
-    els = read_body(fmt, elements, data[offset:], where)
+    # A binary body is read in place: slicing the bytes copied the file.
+    body = data[offset:] if fmt == "ascii" else memoryview(data)[offset:]
+    els = read_body(fmt, elements, body, where)
     by_name = {e.name: e for e in elements}
     vert = els.get("vertex", {})
     if not all(k in vert for k in "xyz"):
         raise MeshError(f"{where}: PLY vertex element without x, y, z")
-    pos = np.stack([np.asarray(vert[k], np.float64) for k in "xyz"], axis=1)
+    pos = _columns(vert, "xyz")
     normals = None
     if all(k in vert for k in ("nx", "ny", "nz")):
-        normals = np.stack(
-            [np.asarray(vert[k], np.float64) for k in ("nx", "ny", "nz")], 1
-        )
+        normals = _columns(vert, ("nx", "ny", "nz"))
     ignored = Ignored(where.split(" = ")[-1])
     colors = _colour(vert, by_name.get("vertex"), "vertex", ignored)
     tris, face_colors = [], None

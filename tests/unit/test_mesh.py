@@ -501,3 +501,29 @@ def test_used_columns_are_contiguous_planes_of_the_used_vertices():
         used = np.unique(faces)
         assert u.flags.c_contiguous and u.shape == (3, len(used))
         assert (u == P[used].T).all()
+
+
+@pytest.mark.parametrize("n", [1, 15, 16, 17, 1000])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_row_box_is_min_and_max(n, dtype):
+    from gpu_shading.mesh import row_box
+
+    rng = np.random.default_rng(n)
+    for k in (3, 4):
+        p = rng.normal(size=(n, k)).astype(dtype)
+        lo, hi = row_box(p)
+        assert lo.dtype == dtype and hi.dtype == dtype
+        assert np.array_equal(lo, p.min(axis=0)) and np.array_equal(hi, p.max(axis=0))
+
+
+def test_some_face_has_area_looks_past_the_first_block():
+    from gpu_shading.mesh import _some_face_has_area
+
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [np.nan, 0, 0], [np.inf, 1, 0]])
+    flat = np.tile([0, 1, 1], (5000, 1))
+    assert not _some_face_has_area(p, flat)
+    assert _some_face_has_area(p, np.vstack([flat, [[0, 1, 2]]]))
+    # A coordinate that is not finite counts as 0: (nan, 0, 0) is the origin,
+    # (inf, 1, 0) is (0, 1, 0).
+    assert not _some_face_has_area(p, np.vstack([flat, [[0, 1, 3]]]))
+    assert _some_face_has_area(p, np.vstack([flat, [[0, 1, 4]]]))

@@ -42,7 +42,7 @@ from ...gpu.inputs import FrameInputs, ShadingInputs, check_output
 from ...gpu.inputs import gbuffer as gbuffer_from
 from ...gpu.readback import map_array
 from ...gpu.resources import MAP_READ, STORAGE, Resources, U
-from ...mesh import DrawData
+from ...mesh import DrawData, row_box
 from ...scene import Scene
 from ..prepared import PreparedMeshes
 from .bindings import (
@@ -264,7 +264,7 @@ class Backend:
             if g is draw.geometry:
                 return lo, hi
         p = draw.positions
-        lo, hi = (p.min(axis=0), p.max(axis=0)) if len(p) else (np.zeros(3),) * 2
+        lo, hi = row_box(p) if len(p) else (np.zeros(3),) * 2
         self._bounds = [(draw.geometry, lo, hi), *self._bounds[: self.KEEP_FRAMES - 1]]
         return lo, hi
 
