@@ -9,6 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
+#: zlib's level for the image data: level 2 deflates a rendered image 3.7x as fast
+#: as zlib's default 6, the file a third larger (61 renders: 256 x 256 thumbnails
+#: and a 1024 x 1024 frame, 0.76 against 2.86 ms an image, 15.0 against 11.2 kB;
+#: the 1024 x 1024 frame of a scan alone 70-73 -> 19-20 ms, 310 -> 371 kB). The
+#: pixels are the same at every level. PNG's row filters (Sub, Up) made these
+#: images larger at levels 2 and 6.
+LEVEL = 2
+
 
 def write_png(path: Path, image: np.ndarray) -> None:
     """An 8-bit RGB PNG of ``image`` (uint8 [H, W, 3]) with the standard library
@@ -28,7 +36,7 @@ def write_png(path: Path, image: np.ndarray) -> None:
     with open(path, "wb") as f:
         f.write(b"\x89PNG\r\n\x1a\n")
         f.write(chunk(b"IHDR", header))
-        f.write(chunk(b"IDAT", zlib.compress(rows.tobytes(), 6)))
+        f.write(chunk(b"IDAT", zlib.compress(rows.tobytes(), LEVEL)))
         f.write(chunk(b"IEND", b""))
 
 
