@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import compileall
 import importlib.metadata
+import importlib.util
 import os
 import platform
 import re
 from pathlib import Path
 
 import gpu_shading
-import wgsl
 from gpu_shading.imagetest import cpu_model  # noqa: F401 (the tables' CPU)
 
 from . import peers
@@ -117,10 +117,11 @@ def compile_bytecode() -> str:
     0.09-0.12 s of each cold start here (docs/performance.md, "Large meshes"). The
     peers' modules were compiled when pip installed them. Returns a line for the
     table's header."""
-    ok = all(
-        compileall.compile_dir(Path(m.__file__).parent, quiet=2)
-        for m in (gpu_shading, wgsl)
-    )
+    dirs = [Path(gpu_shading.__file__).parent]
+    spec = importlib.util.find_spec("wgsl")  # the source tree's shader package
+    if spec is not None and spec.origin:
+        dirs.append(Path(spec.origin).parent)
+    ok = all(compileall.compile_dir(d, quiet=2) for d in dirs)
     return "bytecode: compiled before timing, as pip install does" + (
         "" if ok else " (some modules failed to compile)"
     )

@@ -51,6 +51,8 @@ class Backend(Protocol):
 
     def prepare(self, scene: Scene) -> DrawData: ...
 
+    def warm(self, scene: Scene) -> None: ...
+
     def compilations(self, scene: Scene | None = None) -> list: ...
 
 
@@ -206,6 +208,15 @@ class Renderer:
         the same geometry: a moved camera, a new light or material). Returns the
         :class:`~gpu_shading.mesh.DrawData`."""
         return self._impl.prepare(effective_scene(scene))
+
+    def warm(self, scene: Scene | str) -> None:
+        """Make now what the scene's frames need that does not depend on its
+        meshes -- the compute backend's raster stage for the output size (its
+        pipelines and buffers), the pipeline backend's render targets -- so its
+        first :meth:`render` finds them. It touches no prepared mesh: one thread
+        may warm while another runs :meth:`prepare` (the command line does, while
+        a large mesh's normals are computed)."""
+        self._impl.warm(effective_scene(scene))
 
     def compilations(self, scene: Scene | None = None) -> list:
         """The modules and pipelines compiled for this renderer (with ``scene``: those

@@ -138,22 +138,29 @@ def _renderer(args):
 
 def cmd_render(args) -> int:
     # The adapter and device (wgpu's import and set-up) are made on a second thread
-    # while this one reads the scene or mesh file (docs/performance.md, "Large
-    # meshes").
+    # while this one reads the scene or mesh file; then that thread makes the
+    # frame's raster stage (its pipelines and buffers) while this one prepares the
+    # draw data (docs/performance.md, "Large meshes").
     with ThreadPoolExecutor(1) as pool:
         making = pool.submit(_renderer, args)
         scene = _effective_scene(load_scene_or_mesh(args.scene, args.size), args)
         renderer = making.result()  # (a scene error above wins: raised first)
-    if args.explain:
-        explain(scene, args)
+        if args.explain:
+            explain(scene, args)
+        before = len(renderer.compilations()) if args.explain else 0
+        warming = pool.submit(renderer.warm, scene)
+        try:
+            renderer.prepare(scene)
+        finally:
+            failed = warming.exception()  # (a mesh error above wins)
+        if failed is not None:
+            raise failed
     if args.turntable is not None or args.compare is not None:
         return render_frames(scene, renderer, args)
-    before = len(renderer.compilations()) if args.explain else 0
     # One render: once its draw data is prepared, the process needs the file no
     # more, and its arrays go before the frame's buffers come (4.4M triangles: 130
     # MB less at the peak on compute, 300 MB on the pipeline backend;
     # docs/performance.md, "Large meshes").
-    renderer.prepare(scene)
     forget_files()
     # Read back only what the output file needs: the 8-bit image for a PNG.
     linear = Path(args.output).suffix.lower() in LINEAR_SUFFIXES

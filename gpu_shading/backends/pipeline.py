@@ -327,6 +327,13 @@ class Backend:
         its next frame."""
         return self._meshes.get(scene)
 
+    def warm(self, scene: Scene) -> None:
+        """The render targets for the scene's output size, made before its first
+        frame needs them; touches no prepared mesh, so it may run on one thread
+        while :meth:`prepare` runs on another."""
+        self.check_size(scene)
+        self._ensure_targets(scene.output.width, scene.output.height)
+
     def compilations(
         self, scene: Scene | None = None, specialize: bool | None = None
     ) -> list[Compilation]:

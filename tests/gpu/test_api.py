@@ -106,6 +106,34 @@ def test_an_image_only_output_needs_no_linear_buffers(gpu):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+def test_warm_makes_ahead_what_the_first_frame_takes(gpu, backend):
+    """warm() makes the size's stage or targets before any mesh is prepared (on
+    another thread, as the command line does); the frame after it finds them and
+    is the frame of a renderer that was not warmed."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scene = small()
+    r = gpu_shading.Renderer(backend)
+    with ThreadPoolExecutor(1) as pool:
+        warming = pool.submit(r.warm, scene)
+        r.prepare(scene)
+        warming.result()
+    made = r.created()
+    if backend == "compute":
+        assert made.get("buffers", 0) > 0
+    if backend == "pipeline":
+        assert made.get("textures", 0) >= 2  # colour and depth, at least
+    image = r.render(scene).image
+    np.testing.assert_array_equal(
+        image, gpu_shading.Renderer(backend).render(scene).image
+    )
+    if backend != "reference":  # a size the device cannot hold: refused as render would
+        huge = scene.with_output(width=16384, height=16384)
+        with pytest.raises(SceneError, match=r"output\.size = \[16384, 16384\]"):
+            gpu_shading.Renderer(backend).warm(huge)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_prepare_reads_the_files_once_for_the_renders_after(
     gpu, backend, tmp_path, monkeypatch
 ):

@@ -280,6 +280,14 @@ class Backend:
         its next frame."""
         return self._meshes.get(scene)
 
+    def warm(self, scene: Scene) -> None:
+        """The raster stage for the scene's output size (its pipelines and
+        buffers), made before the scene's first frame needs it; touches no
+        prepared mesh, so it may run on one thread while :meth:`prepare` runs on
+        another."""
+        check_size(self.gpu, scene)
+        self.stage(scene.output.width, scene.output.height)
+
     def compilations(self, scene: Scene | None = None) -> list[Compilation]:
         """The compute modules and pipelines compiled on this device (with
         ``scene``: the raster stage's and the shading passes' for its key)."""

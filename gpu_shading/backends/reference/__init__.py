@@ -111,6 +111,9 @@ class Backend:
             ),
         )
 
+    def warm(self, scene: Scene) -> None:
+        """Nothing to make ahead: the oracle keeps no device state."""
+
     def render(self, scene: Scene, outputs=OUTPUTS) -> RenderResult:
         draw = self.prepare(scene)
         check_reference_work(draw, scene)
