@@ -206,6 +206,7 @@ def cold_start(backends=("compute", "pipeline"), runs: int = 3) -> list[Target]:
     out = []
     if not COLD_SCENE.exists():
         return [Target("cold start", "-", None, 0.8, note=f"{COLD_SCENE} missing")]
+    machine.compile_bytecode()  # as an installed package starts (pip compiles it)
     py = sys.executable
     bare = np.median([_run([py, "-c", "pass"])[0] for _ in range(runs)])
     with tempfile.TemporaryDirectory() as tmp:
