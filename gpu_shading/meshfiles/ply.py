@@ -364,7 +364,19 @@ def fan(lists: Ragged) -> tuple[np.ndarray, np.ndarray]:
     return tri.reshape(-1, 3), poly
 
 
-def _colour(el: dict, e: PlyElement | None, what: str, ignored: Ignored):
+def _scalar(el: dict, name: str, what: str, where: str) -> np.ndarray:
+    """Property ``name`` of element ``what``, refused where the header makes it a
+    list (a coordinate, normal or colour is one number a record)."""
+    v = el[name]
+    if isinstance(v, Ragged):
+        raise MeshError(
+            f"{where}: PLY {what} property {name!r} is a list; it must be one "
+            "number per record"
+        )
+    return v
+
+
+def _colour(el: dict, e: PlyElement | None, what: str, ignored: Ignored, where: str):
     """A colour of an element (float64 [count, 3] in [0, 1]) or None; its alpha below
     the maximum is named in ``ignored``."""
     if e is None:
@@ -372,23 +384,25 @@ def _colour(el: dict, e: PlyElement | None, what: str, ignored: Ignored):
     types = dict(e.props)
     for names in COLOUR_NAMES:
         if all(n in el for n in names):
+            values = [_scalar(el, n, what, where) for n in names]
             t = np.dtype(_PLY_TYPES[types[names[0]]])
             top = float(np.iinfo(t).max) if t.kind in "iu" else None
-            c = np.stack([unit_colors(el[n], top) for n in names], axis=1)
+            c = np.stack([unit_colors(v, top) for v in values], axis=1)
             for a in ALPHA_NAMES:
                 if a in el:
+                    alpha = _scalar(el, a, what, where)
                     at = np.dtype(_PLY_TYPES[types[a]])
                     amax = float(np.iinfo(at).max) if at.kind in "iu" else 1.0
-                    if (np.asarray(el[a], np.float64) < amax).any():
+                    if (np.asarray(alpha, np.float64) < amax).any():
                         ignored.add(f"opacity ({what} {a})")
             return c
     return None
 
 
-def _columns(el: dict, names) -> np.ndarray:
+def _columns(el: dict, names, what: str, where: str) -> np.ndarray:
     """Properties of an element as the columns of float64 [count, len(names)] rows,
     each cast as it is copied in (np.stack of float64 copies took 3x as long)."""
-    cols = [el[n] for n in names]
+    cols = [_scalar(el, n, what, where) for n in names]
     out = np.empty((len(cols[0]), len(cols)))
     for k, c in enumerate(cols):
         out[:, k] = c
@@ -412,12 +426,12 @@ def read_ply(data: bytes, where: str) -> FileMesh:
     vert = els.get("vertex", {})
     if not all(k in vert for k in "xyz"):
         raise MeshError(f"{where}: PLY vertex element without x, y, z")
-    pos = _columns(vert, "xyz")
+    pos = _columns(vert, "xyz", "vertex", where)
     normals = None
     if all(k in vert for k in ("nx", "ny", "nz")):
-        normals = _columns(vert, ("nx", "ny", "nz"))
+        normals = _columns(vert, ("nx", "ny", "nz"), "vertex", where)
     ignored = Ignored(where.split(" = ")[-1])
-    colors = _colour(vert, by_name.get("vertex"), "vertex", ignored)
+    colors = _colour(vert, by_name.get("vertex"), "vertex", ignored, where)
     tris, face_colors = [], None
     if "tristrips" in els:
         for name, t in by_name["tristrips"].props:
@@ -436,7 +450,7 @@ def read_ply(data: bytes, where: str) -> FileMesh:
         if lists is not None:
             t, poly = fan(lists)
             tris.insert(0, t)
-            fc = _colour(face, by_name["face"], "face", ignored)
+            fc = _colour(face, by_name["face"], "face", ignored, where)
             if fc is not None:
                 face_colors = fc[poly]
                 if tris[1:]:  # strips too: their triangles get no face colour

@@ -241,6 +241,52 @@ def test_ply_vertex_colours_written_by_trimesh(tmp_path):
     np.testing.assert_allclose(m.colors, want, atol=1e-6)
 
 
+@pytest.mark.parametrize(
+    "props, row, name",
+    [
+        (["list uchar float x", "float y", "float z"], "1 {x} {y} 0", "'x'"),
+        (
+            ["float x", "float y", "float z", "list uchar uchar red", "uchar green",
+             "uchar blue"],
+            "{x} {y} 0 1 255 0 0",
+            "'red'",
+        ),
+    ],
+)  # fmt: skip
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian"])
+def test_ply_list_where_a_number_belongs_is_named(tmp_path, props, row, name, fmt):
+    """A coordinate or colour declared as a list property is refused by name, in
+    both encodings (it was an internal error: a list has no single value)."""
+    rows = [row.format(x=x, y=y) for x, y in ((0, 0), (1, 0), (0, 1))]
+    head = ["ply", f"format {fmt} 1.0", "element vertex 3"]
+    head += [f"property {p}" for p in props]
+    head += ["element face 1", "property list uchar int vertex_indices", "end_header"]
+    text = "\n".join(head) + "\n"
+    if fmt == "ascii":
+        data = (text + "\n".join([*rows, "3 0 1 2"]) + "\n").encode()
+    else:
+        # Binary records, built per property type (list: a uchar count first).
+        kinds = {"float": "<f4", "uchar": "u1", "int": "<i4"}
+        body = b""
+        for r in rows:
+            vals = iter(r.split())
+            for p in props:
+                parts = p.split()
+                if parts[0] == "list":
+                    n = int(next(vals))
+                    body += np.uint8(n).tobytes()
+                    for _ in range(n):
+                        body += np.array(float(next(vals)), kinds[parts[2]]).tobytes()
+                else:
+                    body += np.array(float(next(vals)), kinds[parts[0]]).tobytes()
+        body += np.uint8(3).tobytes() + np.array([0, 1, 2], "<i4").tobytes()
+        data = text.encode() + body
+    path = tmp_path / "list.ply"
+    path.write_bytes(data)
+    with pytest.raises(MeshError, match=rf"PLY vertex property {name} is a list"):
+        load_mesh(MeshSpec("file", (("file", str(path)),)))
+
+
 def test_ply_face_colours_need_no_scipy(tmp_path):
     """A PLY with per-face colours (trimesh cannot load it without SciPy) reads in a
     fresh interpreter, and SciPy is never imported."""
