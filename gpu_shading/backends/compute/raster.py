@@ -281,7 +281,7 @@ def setup_order(positions: np.ndarray, faces: np.ndarray) -> np.ndarray | None:
         return None
     # By component: each plane's corner sums (three times the centroid: the same
     # order) from one gather per corner, the box from contiguous planes. Gathering
-    # [M, 3, 3] rows and reducing them took 440 ms at 1.1M shuffled faces, this 130.
+    # [M, 3, 3] rows and reducing them took 440 ms at 1.1M shuffled faces, this 170.
     planes = np.ascontiguousarray(positions[:, :3].T)
     code = np.zeros(m, np.uint64)
     for k in range(3):
