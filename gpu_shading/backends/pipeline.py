@@ -245,7 +245,9 @@ class Backend:
             else None
         )
         dep = self.res.texture("depth", size, DEPTH_FORMAT, use)
-        self._targets = (size, col, tid, dep)
+        # Their views, made once: each frame (and each part of its draw) attaches them.
+        views = tuple(None if t is None else t.create_view() for t in (col, tid, dep))
+        self._targets = (size, col, tid, dep, views)
         return self._targets
 
     def _varyings(self, key: FeatureKey) -> str:
@@ -443,7 +445,7 @@ class Backend:
             )  # fmt: skip
             self._bind_key = bind_key
         pipe = self._pipeline(key)
-        _, col, tid, dep = self._ensure_targets(W, H)
+        _, col, tid, dep, (col_view, tid_view, dep_view) = self._ensure_targets(W, H)
         read_ids = gbuffer and tid is not None
         col_pitch = readback.texture_rows(W, 16)
         stage_col = self.res.named("stage_colour", col_pitch * H, MAP_READ)
@@ -460,7 +462,7 @@ class Backend:
         bg = fi.background
         attachments = [
             {
-                "view": col.create_view(),
+                "view": col_view,
                 "clear_value": (float(bg[0]), float(bg[1]), float(bg[2]), 0.0),
                 "load_op": "clear",
                 "store_op": "store",
@@ -469,7 +471,7 @@ class Backend:
         if tid is not None:
             attachments.append(
                 {
-                    "view": tid.create_view(),
+                    "view": tid_view,
                     "clear_value": (NO_TRIANGLE, 0, 0, 0),
                     "load_op": "clear",
                     "store_op": "store",
@@ -488,7 +490,7 @@ class Backend:
             rpass = encoder.begin_render_pass(
                 color_attachments=[{**a, "load_op": load} for a in attachments],
                 depth_stencil_attachment={
-                    "view": dep.create_view(),
+                    "view": dep_view,
                     "depth_clear_value": 1.0,
                     "depth_load_op": load,
                     "depth_store_op": "store",
