@@ -151,7 +151,9 @@ def empty_scene(scene: Scene) -> Scene:
 
 
 #: Run with ``python -c`` in a fresh process (so that nothing is imported yet):
-#: seconds to import gpu_shading, import wgpu-native (its cffi parses wgpu.h), create
+#: seconds to import gpu_shading, import wgpu-native as the package does (cffi's parse
+#: of wgpu.h read from the user's cache folder, :func:`gpu_shading.gpu.device.
+#: import_wgpu_native`), create
 #: the adapter and device, render the first frame (compiles) and a second one (the
 #: compute backend compiles its owned-tile passes there when the first frame had large
 #: triangles).
@@ -162,7 +164,8 @@ import gpu_shading
 t1 = time.perf_counter()
 backend, path = sys.argv[1], sys.argv[2]
 if backend != "reference":
-    import wgpu.backends.wgpu_native
+    from gpu_shading.gpu.device import import_wgpu_native
+    import_wgpu_native()
 t2 = time.perf_counter()
 if backend != "reference":
     from gpu_shading.gpu.device import get_gpu
@@ -248,8 +251,8 @@ def cold_start(backends=("compute", "pipeline"), runs: int = 3) -> list[Target]:
                         dev,
                         0.1,
                         note="adapter + device; wgpu-native's import before it "
-                        f"({1e3 * med['wgpu_import_s']:.0f} ms: cffi parses wgpu.h "
-                        "in every process) is a row of its own",
+                        f"({1e3 * med['wgpu_import_s']:.0f} ms, wgpu.h's parse read "
+                        "from the cache folder) is a row of its own",
                         unit=" s",
                     )
                 )

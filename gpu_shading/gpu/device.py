@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
 import os
+import pickle
 import re
+import sys
 import tempfile
 from dataclasses import dataclass
 
@@ -175,21 +178,125 @@ def _shader_cache_per_vector_width() -> None:
             env["MESA_SHADER_CACHE_DIR"] = base
 
 
+def user_cache_dir() -> str:
+    """This package's folder below the user's cache folder (``$XDG_CACHE_HOME`` or
+    ``~/.cache``, then ``gpu-shading``); made by whoever writes there."""
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(
+        os.path.expanduser("~"), ".cache"
+    )
+    return os.path.join(home, "gpu-shading")
+
+
 _IDENTIFIER = re.compile(r"[A-Za-z_]\w*")
 
 
-def _fast_ffi_types() -> None:
-    """Make wgpu-py's first use of each C type string cheap.
+def _parse_with_cut_preamble(parser, parse, csource):
+    """``parse(csource)`` (cffi's ``Parser._parse``) with the parser's typedefs cut to
+    those that ``csource`` names.
 
-    wgpu-py's cffi (ABI mode) parses every new type string it passes to ``ffi.new``
+    Why: cffi (ABI mode) parses every new type string wgpu-py passes to ``ffi.new``
     (``"WGPUDeviceDescriptor *"``, about 200 distinct ones in a first frame) with
-    pycparser, after a preamble of ``typedef int NAME;`` for *every* typedef of
-    wgpu.h (about 4,700), so each first use costs milliseconds: most of the device
-    creation and of a first frame's pipeline creation on lavapipe
-    (docs/performance.md, "Figures behind the code"). pycparser only needs to know
-    which identifiers *in the parsed text* are type names, so the preamble is cut to
-    those: the parse, and so the type, is the same. Cached per type string by cffi as
-    before."""
+    pycparser, after a preamble of ``typedef int NAME;`` for *every* typedef of wgpu.h
+    (about 4,700), so each first use costs milliseconds: most of the device creation
+    and of a first frame's pipeline creation on lavapipe (docs/performance.md,
+    "Figures behind the code"). pycparser only needs to know which identifiers *in the
+    parsed text* are type names, so the preamble is cut to those: the parse, and so
+    the type, is the same (``tests/gpu/test_device.py``). Cached per type string by
+    cffi as before."""
+    names = set(_IDENTIFIER.findall(csource))
+    full = parser._declarations
+    parser._declarations = {
+        k: v for k, v in full.items() if not k.startswith("typedef ") or k[8:] in names
+    }
+    try:
+        return parse(csource)
+    finally:
+        parser._declarations = full
+
+
+#: The module of wgpu-py that parses wgpu.h when it is imported.
+_FFI_MODULE = "wgpu.backends.wgpu_native._ffi"
+
+
+def _header_parse_path(versions: str, csource: str) -> str:
+    digest = hashlib.sha256(versions.encode() + b"\0" + csource.encode()).hexdigest()
+    return os.path.join(user_cache_dir(), f"wgpu-h-{digest[:32]}.pickle")
+
+
+def _kept_header_parse(parse, versions: str, csource: str):
+    """``parse(csource)`` for the first ``cdef`` of a fresh cffi ``FFI`` (no typedef
+    known yet, so its syntax tree is a function of the text alone), kept on disk: read
+    back when a process has parsed the same text with the same versions before."""
+    path = _header_parse_path(versions, csource)
+    try:
+        with open(path, "rb") as f:
+            ast, macros = pickle.load(f)
+        return ast, macros, csource
+    except Exception:  # absent, unreadable, or not what a write leaves: parse it
+        pass
+    ast, macros, csource = parse(csource)
+    folder = os.path.dirname(path)
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                pickle.dump((ast, macros), f, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, path)  # whole or not at all, for concurrent processes
+        except BaseException:
+            os.unlink(tmp)
+            raise
+    except Exception:  # a read-only or full disk: parsed again next time
+        pass
+    return ast, macros, csource
+
+
+def import_wgpu_native() -> None:
+    """Import wgpu-py's wgpu-native backend with its C parsing cut short (what device
+    creation does first; the benchmarks time it apart).
+
+    Importing it hands the whole of wgpu.h (108 KB of C) to ``ffi.cdef``, which parses
+    it with pycparser, then parses a few type strings with the full preamble of
+    :func:`_parse_with_cut_preamble`: about 0.4 s of pure Python in every process,
+    holding the interpreter, so a thread that reads a mesh meanwhile waits
+    (docs/performance.md, "wgpu.h parsed once"). For the import only, cffi's parser
+    keeps the header's syntax tree on disk below :func:`user_cache_dir` (a pickle,
+    keyed by the text and the versions of cffi, pycparser and Python; read back in
+    about 20 ms) and cuts the preamble of the later parses. cffi builds its
+    declarations from the same tree as before, so every type is the same
+    (``tests/gpu/test_device.py``). A file that cannot be read or written is parsed
+    as before."""
+    if _FFI_MODULE in sys.modules:
+        return
+    try:
+        import cffi
+        import pycparser
+        from cffi import cparser
+    except Exception:  # no cffi: wgpu-py's own import says what is missing
+        return
+    original = cparser.Parser._parse
+    versions = (
+        f"cffi {cffi.__version__} pycparser {pycparser.__version__} {sys.version}"
+    )
+
+    def _parse(self, csource):
+        parse = functools.partial(original, self)
+        if self._declarations:
+            return _parse_with_cut_preamble(self, parse, csource)
+        return _kept_header_parse(parse, versions, csource)
+
+    cparser.Parser._parse = _parse
+    try:
+        import wgpu.backends.wgpu_native._ffi  # noqa: F401
+    except Exception:  # not the wgpu-native backend: wgpu-py reports it later
+        pass
+    finally:
+        cparser.Parser._parse = original
+
+
+def _fast_ffi_types() -> None:
+    """Cut the preamble of every later type string wgpu-py's cffi parses
+    (:func:`_parse_with_cut_preamble`)."""
     try:
         from wgpu.backends.wgpu_native._ffi import ffi
     except Exception:  # not the wgpu-native backend
@@ -198,21 +305,7 @@ def _fast_ffi_types() -> None:
     if parser is None or getattr(parser, "_gpu_shading_fast", False):
         return
     parse = parser._parse
-
-    def _parse(csource):
-        names = set(_IDENTIFIER.findall(csource))
-        full = parser._declarations
-        parser._declarations = {
-            k: v
-            for k, v in full.items()
-            if not k.startswith("typedef ") or k[8:] in names
-        }
-        try:
-            return parse(csource)
-        finally:
-            parser._declarations = full
-
-    parser._parse = _parse
+    parser._parse = functools.partial(_parse_with_cut_preamble, parser, parse)
     parser._gpu_shading_fast = True
     parser._gpu_shading_full_parse = parse  # tests compare the two
 
@@ -220,6 +313,7 @@ def _fast_ffi_types() -> None:
 def _enumerate() -> list:
     _quiet_wsi_probe()
     _shader_cache_per_vector_width()
+    import_wgpu_native()
     _fast_ffi_types()
     try:
         # Only Vulkan: lavapipe and every hardware driver we target speak it, and the

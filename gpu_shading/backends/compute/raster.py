@@ -274,7 +274,9 @@ def setup_order(positions: np.ndarray, faces: np.ndarray) -> np.ndarray | None:
     m = len(faces)
     if m < 2:
         return None
-    pick = np.unique(np.linspace(0, m - 2, min(m - 1, 4096)).astype(np.int64))
+    # Strictly increasing (a step of 1, or above 1 where m > 4097), so distinct
+    # without np.unique, which imports numpy.ma (15 ms of every cold render).
+    pick = np.linspace(0, m - 2, min(m - 1, 4096)).astype(np.int64)
     a, b = faces[pick], faces[pick + 1]
     shared = (a[:, :, None] == b[:, None, :]).any(axis=(1, 2)).mean()
     if shared >= COHERENT_SHARE:
