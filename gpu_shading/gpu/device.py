@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
 import os
 import pickle
 import re
 import sys
 import tempfile
+import zlib
 from dataclasses import dataclass
 
 import wgpu
@@ -218,37 +218,45 @@ def _parse_with_cut_preamble(parser, parse, csource):
 _FFI_MODULE = "wgpu.backends.wgpu_native._ffi"
 
 
-def _header_parse_path(versions: str, csource: str) -> str:
-    digest = hashlib.sha256(versions.encode() + b"\0" + csource.encode()).hexdigest()
-    return os.path.join(user_cache_dir(), f"wgpu-h-{digest[:32]}.pickle")
+def _header_parse_path(csource: str) -> str:
+    """Where the parse of ``csource`` is kept: named by its length and CRC-32 (the
+    file holds the text and the versions it was parsed with, compared on reading;
+    zlib, not hashlib, whose OpenSSL adds 3.7 MB to every process)."""
+    text = csource.encode()
+    name = f"wgpu-h-{len(text)}-{zlib.crc32(text):08x}.pickle"
+    return os.path.join(user_cache_dir(), name)
 
 
 def _kept_header_parse(parse, versions: str, csource: str):
     """``parse(csource)`` for the first ``cdef`` of a fresh cffi ``FFI`` (no typedef
-    known yet, so its syntax tree is a function of the text alone), kept on disk: read
-    back when a process has parsed the same text with the same versions before."""
-    path = _header_parse_path(versions, csource)
+    known yet, so its result is a function of the text alone), kept on disk: read
+    back when a process has parsed the same text with the same versions before.
+    What is kept is what ``parse`` returned (the syntax tree, the macros and the
+    preprocessed text cffi quotes in its errors)."""
+    path = _header_parse_path(csource)
     try:
         with open(path, "rb") as f:
-            ast, macros = pickle.load(f)
-        return ast, macros, csource
+            kept_versions, kept_source, parsed = pickle.load(f)
+        if kept_versions == versions and kept_source == csource:
+            return parsed
     except Exception:  # absent, unreadable, or not what a write leaves: parse it
         pass
-    ast, macros, csource = parse(csource)
+    parsed = parse(csource)
     folder = os.path.dirname(path)
     try:
         os.makedirs(folder, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as f:
-                pickle.dump((ast, macros), f, protocol=pickle.HIGHEST_PROTOCOL)
+                kept = (versions, csource, parsed)
+                pickle.dump(kept, f, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(tmp, path)  # whole or not at all, for concurrent processes
         except BaseException:
             os.unlink(tmp)
             raise
     except Exception:  # a read-only or full disk: parsed again next time
         pass
-    return ast, macros, csource
+    return parsed
 
 
 def import_wgpu_native() -> None:
@@ -260,9 +268,10 @@ def import_wgpu_native() -> None:
     :func:`_parse_with_cut_preamble`: about 0.4 s of pure Python in every process,
     holding the interpreter, so a thread that reads a mesh meanwhile waits
     (docs/performance.md, "wgpu.h parsed once"). For the import only, cffi's parser
-    keeps the header's syntax tree on disk below :func:`user_cache_dir` (a pickle,
-    keyed by the text and the versions of cffi, pycparser and Python; read back in
-    about 20 ms) and cuts the preamble of the later parses. cffi builds its
+    keeps the header's syntax tree on disk below :func:`user_cache_dir` (a pickle
+    with the text and the versions of cffi, pycparser and Python it was parsed with,
+    used only where both match; read back in about 20 ms) and cuts the preamble of
+    the later parses. cffi builds its
     declarations from the same tree as before, so every type is the same
     (``tests/gpu/test_device.py``). A file that cannot be read or written is parsed
     as before."""
