@@ -57,7 +57,7 @@ def counted(self, text, *args, **kwargs):  # pycparser's parses of the whole hea
     return parse(self, text, *args, **kwargs)
 
 pycparser.CParser.parse = counted
-device.import_wgpu_native()
+device.get_gpu()  # the path every renderer takes: import_wgpu_native first
 pycparser.CParser.parse = parse
 from cffi import FFI
 from wgpu.backends.wgpu_native._ffi import ffi, get_wgpu_header
