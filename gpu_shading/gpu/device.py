@@ -197,12 +197,12 @@ def _parse_with_cut_preamble(parser, parse, csource):
     Why: cffi (ABI mode) parses every new type string wgpu-py passes to ``ffi.new``
     (``"WGPUDeviceDescriptor *"``, about 200 distinct ones in a first frame) with
     pycparser, after a preamble of ``typedef int NAME;`` for *every* typedef of wgpu.h
-    (about 4,700), so each first use costs milliseconds: most of the device creation
-    and of a first frame's pipeline creation on lavapipe (docs/performance.md,
-    "Figures behind the code"). pycparser only needs to know which identifiers *in the
-    parsed text* are type names, so the preamble is cut to those: the parse, and so
-    the type, is the same (``tests/gpu/test_device.py``). Cached per type string by
-    cffi as before."""
+    (432 in wgpu-py 0.32's), so each first use costs milliseconds: most of the device
+    creation and of a first frame's pipeline creation on lavapipe
+    (docs/performance.md, "Figures behind the code"). pycparser only needs to know
+    which identifiers *in the parsed text* are type names, so the preamble is cut to
+    those: the parse, and so the type, is the same (``tests/gpu/test_device.py``).
+    Cached per type string by cffi as before."""
     names = set(_IDENTIFIER.findall(csource))
     full = parser._declarations
     parser._declarations = {
