@@ -122,6 +122,14 @@ def _quiet_wsi_probe() -> None:
     os.environ["XDG_RUNTIME_DIR"] = path
 
 
+def cache_home() -> str:
+    """The user's cache folder: ``$XDG_CACHE_HOME``, else ``~/.cache`` (where Mesa's
+    shader cache and this package's own folder live)."""
+    return os.environ.get("XDG_CACHE_HOME") or os.path.join(
+        os.path.expanduser("~"), ".cache"
+    )
+
+
 #: The sub-folder of the Mesa shader cache that holds one forced vector width's code.
 _WIDTH_DIR = re.compile(r"lp-vector-width-[\w.-]+")
 
@@ -158,8 +166,7 @@ def _shader_cache_per_vector_width() -> None:
     if env.get("MESA_SHADER_CACHE_DISABLE", "").strip().lower() in ("1", "true", "yes"):
         return
     width = re.sub(r"[^\w.-]", "", env.get("LP_NATIVE_VECTOR_WIDTH", ""))
-    home = env.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    default = os.path.join(home, "mesa_shader_cache")
+    default = os.path.join(cache_home(), "mesa_shader_cache")
     base = env.get("MESA_SHADER_CACHE_DIR") or default
     inherited = _WIDTH_DIR.fullmatch(os.path.basename(os.path.normpath(base)))
     if inherited:
@@ -179,12 +186,9 @@ def _shader_cache_per_vector_width() -> None:
 
 
 def user_cache_dir() -> str:
-    """This package's folder below the user's cache folder (``$XDG_CACHE_HOME`` or
-    ``~/.cache``, then ``gpu-shading``); made by whoever writes there."""
-    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(
-        os.path.expanduser("~"), ".cache"
-    )
-    return os.path.join(home, "gpu-shading")
+    """This package's folder below the user's cache folder (:func:`cache_home`, then
+    ``gpu-shading``); made by whoever writes there."""
+    return os.path.join(cache_home(), "gpu-shading")
 
 
 _IDENTIFIER = re.compile(r"[A-Za-z_]\w*")
